@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(bldc_drive VERSION 0.1.0 DESCRIPTION "BLDC hardware-in-the-loop drive server" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(BLDC_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(BLDC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(BLDC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+# Warnings live on an interface target that every project target links PRIVATE, so
+# they never leak to consumers and there is no global add_compile_options.
+add_library(bldc_warnings INTERFACE)
+target_compile_options(bldc_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion
+  $<$<BOOL:${BLDC_WERROR}>:-Werror>)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(lcm 1.5 REQUIRED)  # from the project's .venv (pip install lcm==1.5.3)
+
+add_subdirectory(src/core)     # pure core: Eigen + std only
+add_subdirectory(plant)        # SUNDIALS plant, depends on core
+add_subdirectory(src/sim)      # in-process closed-loop scenario, core + plant
+add_subdirectory(lcm_types)    # bldc_lcm message types
+add_subdirectory(tools)        # command-line programs
+
+if(BLDC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(test)
+endif()
+if(BLDC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

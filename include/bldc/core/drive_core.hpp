@@ -1,0 +1,109 @@
+#pragma once
+/// The per-sample algorithm the drive hosts: identification stage, then the certainty-
+/// equivalence GPI cascade. Pure: the caller supplies measurements and applies the voltages.
+
+#include <cstdint>
+#include <string>
+
+#include "bldc/core/current_gpi.hpp"
+#include "bldc/core/electrical_identifier.hpp"
+#include "bldc/core/excitation.hpp"
+#include "bldc/core/identified_params.hpp"
+#include "bldc/core/measurement.hpp"
+#include "bldc/core/mechanical_identifier.hpp"
+#include "bldc/core/motor_params.hpp"
+#include "bldc/core/reference.hpp"
+#include "bldc/core/velocity_gpi.hpp"
+
+namespace bldc::core {
+
+enum class DriveMode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2 };
+
+struct DriveCoreConfig {
+  double period_s = 1e-4;  ///< nominal control period (used for the first sample of a stage)
+  MotorLimits limits{};    ///< copied into the loops and the excitation by the constructor
+  ExcitationConfig excitation{};
+  ElectricalIdentifierConfig electrical{};
+  MechanicalIdentifierConfig mechanical{};
+  VelocityLoopConfig velocity{};
+  CurrentLoopConfig current{};
+  ReferenceConfig reference{};
+  /// The held voltage acts over the coming period while θ advances by ω·Ts; the back-EMF is
+  /// cancelled at θ + emf_advance_periods·ω·Ts (0.5: the period's mid-point; 0: the paper).
+  double emf_advance_periods = 0.5;
+  /// Solve the electrical normal equations every this many identification samples (≥ 1).
+  int solve_every = 1;
+  PlausibilityBounds bounds{};
+};
+
+/// Empty when the whole configuration is valid, else a message naming the first bad field.
+std::string ValidateDriveCoreConfig(const DriveCoreConfig& config);
+
+/// Everything one step computed, for telemetry (filled in place; no allocation).
+struct StepTelemetry {
+  DriveMode mode = DriveMode::kIdle;
+  double stage_time_s = 0.0;          ///< time since the current stage's first sample
+  Measurement measurement{};
+  PhaseArray u_V{0.0, 0.0, 0.0};      ///< voltages to hold over the next period
+  ReferenceSample reference{};        ///< ω* and derivatives (control)
+  double ip_A = 0.0;                  ///< DC-equivalent current Ip (control)
+  double dip_dt_A_s = 0.0;
+  PhaseArray i_ref_A{0.0, 0.0, 0.0};  ///< ik* = Ip·iS(θk)
+  double tau_u_A = 0.0;               ///< Σ e(θk)·ik from the measurement
+  double velocity_integral_rad = 0.0;
+  PhaseArray current_integral_As{0.0, 0.0, 0.0};
+  double excitation_gain = 0.0;       ///< fold-back gain of the excitation (identify)
+  std::uint8_t saturation_mask = 0;   ///< bit k: phase k voltage clamped; bit 3: Ip clamped
+  IdentifiedParams estimate{};        ///< latest estimate (identify) or the one in use (control)
+};
+
+/// Owns the identifiers, the excitation and the cascade. Stage changes are requested between
+/// steps; the next Step() is the stage's first sample (its time origin). Single-threaded:
+/// only the control thread calls it. Step() is noexcept and never allocates.
+class DriveCore {
+ public:
+  /// config must have passed ValidateDriveCoreConfig (checked again here: a bad config is a
+  /// programming error at this point and aborts).
+  explicit DriveCore(const DriveCoreConfig& config);
+
+  /// IDLE: zero voltage from the next step on.
+  void Stop() noexcept;
+  /// IDENTIFY: resets both identifiers and the excitation.
+  void StartIdentification() noexcept;
+  /// CONTROL with the latest identified estimate, if plausible; otherwise stays in the current
+  /// mode and returns why.
+  PlausibilityStatus StartControl() noexcept;
+  /// CONTROL with given parameters (known motor, or a replayed estimate).
+  PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
+
+  /// One sample: returns the voltages to hold until the next sample.
+  const PhaseArray& Step(const Measurement& m, StepTelemetry* telemetry = nullptr) noexcept;
+
+  DriveMode mode() const noexcept { return mode_; }
+  /// Solves both identifiers with the data so far (identify) / the estimate in use (control).
+  const IdentifiedParams& estimate() const noexcept { return estimate_; }
+  const DriveCoreConfig& config() const noexcept { return config_; }
+
+ private:
+  void UpdateEstimate() noexcept;
+  void StepIdentify(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
+  void StepControl(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
+
+  DriveCoreConfig config_;
+  ElectricalIdentifier electrical_;
+  MechanicalIdentifier mechanical_;
+  IdentificationExcitation excitation_;
+  VelocityGpi velocity_;
+  CurrentGpi current_;
+  DriveMode mode_ = DriveMode::kIdle;
+  bool stage_started_ = false;
+  double stage_origin_s_ = 0.0;
+  double prev_t_s_ = 0.0;
+  int identify_samples_ = 0;
+  PhaseArray u_V_{0.0, 0.0, 0.0};
+  IdentifiedParams estimate_{};
+};
+
+std::string_view ToString(DriveMode m) noexcept;
+
+}  // namespace bldc::core

@@ -1,0 +1,51 @@
+#pragma once
+/// The open-loop identification excitation (38) and its current-limited variant.
+
+#include <string>
+
+#include "bldc/core/phase_profiles.hpp"
+
+namespace bldc::core {
+
+enum class ExcitationMode {
+  /// uk = A·e(ωref·t − (k−1)·2π/3), exactly (38). With the paper's 70 V this drives the
+  /// paper's motor to ~66 A: for reproducing the paper on the emulator only.
+  kPaperOpenLoop,
+  /// (38) scaled by a fold-back gain g ∈ (0, 1] that falls as soon as any measured phase
+  /// current exceeds foldback_fraction·current_limit_A and recovers slowly otherwise. The
+  /// identifier sees the voltages actually applied, so the scaling costs no accuracy; it only
+  /// needs no knowledge of the motor's parameters.
+  kCurrentLimited,
+};
+
+struct ExcitationConfig {
+  ExcitationMode mode = ExcitationMode::kCurrentLimited;
+  double amplitude_V = 70.0;        ///< A of (38)
+  double omega_ref_rad_s = 600.0;   ///< ωref of (38), the artificial field speed
+  double current_limit_A = 10.0;    ///< the motor's rating (kCurrentLimited)
+  double foldback_fraction = 0.6;   ///< fold back above this fraction of the limit
+  double recovery_per_s = 20.0;     ///< g regains at most this much per second
+  double min_gain = 0.02;           ///< g never falls below this (keeps the input rich)
+  double initial_gain = 0.1;        ///< g at the start: a soft start, since the first samples
+                                    ///< see no current yet and cannot fold back in time
+};
+
+/// Generates the identification voltages, one call per sample. Single-threaded, noexcept.
+class IdentificationExcitation {
+ public:
+  explicit IdentificationExcitation(const ExcitationConfig& config = {}) noexcept;
+  void Reset() noexcept;
+  /// Voltages to hold over the next period, for time t_s since identification start, given the
+  /// currents measured at t_s; dt_s is the period (for the gain's recovery rate).
+  PhaseArray Step(double t_s, const PhaseArray& i_meas_A, double dt_s) noexcept;
+  double gain() const noexcept { return gain_; }
+
+ private:
+  ExcitationConfig config_;
+  double gain_ = 0.1;
+};
+
+/// Empty when valid, otherwise a message naming the bad field.
+std::string ValidateExcitation(const ExcitationConfig& config);
+
+}  // namespace bldc::core

@@ -1,0 +1,199 @@
+#include "bldc/core/drive_core.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace bldc::core {
+
+std::string ValidateDriveCoreConfig(const DriveCoreConfig& c) {
+  if (!(std::isfinite(c.period_s) && c.period_s > 0.0 && c.period_s <= 0.1)) {
+    return "period_s must be in (0, 0.1], got " + std::to_string(c.period_s);
+  }
+  if (auto m = ValidateMotorLimits(c.limits); !m.empty()) return "limits." + m;
+  if (auto m = ValidateExcitation(c.excitation); !m.empty()) return m;
+  if (auto m = ValidateDamping("velocity", c.velocity.zeta, c.velocity.omega_n_rad_s); !m.empty())
+    return m;
+  if (auto m = ValidateDamping("current", c.current.zeta, c.current.omega_n_rad_s); !m.empty())
+    return m;
+  if (auto m = ValidateReference(c.reference); !m.empty()) return m;
+  if (!(c.electrical.use_phase[0] || c.electrical.use_phase[1] || c.electrical.use_phase[2])) {
+    return "electrical.use_phase: at least one phase must be used";
+  }
+  if (!(c.electrical.min_rcond > 0.0 && c.electrical.min_rcond < 1.0)) {
+    return "electrical.min_rcond must be in (0, 1), got " + std::to_string(c.electrical.min_rcond);
+  }
+  if (!(c.mechanical.min_time_s >= 0.0)) {
+    return "mechanical.min_time_s must be >= 0, got " + std::to_string(c.mechanical.min_time_s);
+  }
+  if (!(std::isfinite(c.emf_advance_periods) && c.emf_advance_periods >= 0.0 &&
+        c.emf_advance_periods <= 2.0)) {
+    return "emf_advance_periods must be in [0, 2], got " + std::to_string(c.emf_advance_periods);
+  }
+  if (c.solve_every < 1) return "solve_every must be >= 1, got " + std::to_string(c.solve_every);
+  return {};
+}
+
+namespace {
+DriveCoreConfig WithLimits(DriveCoreConfig c) {
+  if (const std::string msg = ValidateDriveCoreConfig(c); !msg.empty()) {
+    std::fprintf(stderr, "%s:%d: DriveCore given an invalid config: %s\n", __FILE__, __LINE__,
+                 msg.c_str());
+    std::abort();
+  }
+  c.velocity.ip_limit_A = c.limits.current_limit_A;
+  c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
+  c.excitation.current_limit_A = c.limits.current_limit_A;
+  return c;
+}
+}  // namespace
+
+DriveCore::DriveCore(const DriveCoreConfig& config)
+    : config_(WithLimits(config)),
+      electrical_(config_.electrical),
+      mechanical_(config_.mechanical),
+      excitation_(config_.excitation),
+      velocity_(config_.velocity),
+      current_(config_.current) {}
+
+void DriveCore::Stop() noexcept {
+  mode_ = DriveMode::kIdle;
+  stage_started_ = false;
+  u_V_ = {0.0, 0.0, 0.0};
+}
+
+void DriveCore::StartIdentification() noexcept {
+  electrical_.Reset();
+  mechanical_.Reset();
+  excitation_.Reset();
+  estimate_ = {};
+  identify_samples_ = 0;
+  mode_ = DriveMode::kIdentify;
+  stage_started_ = false;
+  u_V_ = {0.0, 0.0, 0.0};
+}
+
+void DriveCore::UpdateEstimate() noexcept {
+  const ElectricalEstimate el = electrical_.Solve();
+  const MechanicalEstimate me = mechanical_.Solve();
+  estimate_.params.Rs_Ohm = el.Rs_Ohm;
+  estimate_.params.L_H = el.L_H;
+  estimate_.params.ep_Nm_A = el.ep_Nm_A;
+  estimate_.ep_over_J = me.ep_over_J;
+  estimate_.params.J_kgm2 = me.ep_over_J != 0.0 ? el.ep_Nm_A / me.ep_over_J : 0.0;
+  estimate_.gram_rcond = el.gram_rcond;
+  estimate_.electrical_conditioned = el.conditioned;
+  estimate_.mechanical_conditioned = me.conditioned;
+  estimate_.elapsed_s = electrical_.elapsed_s();
+}
+
+PlausibilityStatus DriveCore::StartControl() noexcept {
+  if (mode_ == DriveMode::kIdentify) UpdateEstimate();
+  return StartControlWith(estimate_);
+}
+
+PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) noexcept {
+  const PlausibilityStatus status = CheckPlausible(params, config_.bounds);
+  if (status != PlausibilityStatus::kOk) return status;
+  estimate_ = params;
+  velocity_.Reset();
+  velocity_.SetEpOverJ(params.ep_over_J);
+  current_.Reset();
+  current_.SetParams(params.params);
+  mode_ = DriveMode::kControl;
+  stage_started_ = false;
+  return status;
+}
+
+const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
+  double dt = config_.period_s;
+  if (!stage_started_) {
+    stage_started_ = true;
+    stage_origin_s_ = m.t_s;
+  } else if (const double measured = m.t_s - prev_t_s_; measured > 0.0) {
+    dt = measured;
+  }
+  prev_t_s_ = m.t_s;
+  const double t = m.t_s - stage_origin_s_;
+  if (tel != nullptr) {
+    *tel = StepTelemetry{};
+    tel->mode = mode_;
+    tel->stage_time_s = t;
+    tel->measurement = m;
+  }
+  switch (mode_) {
+    case DriveMode::kIdle:
+      u_V_ = {0.0, 0.0, 0.0};
+      break;
+    case DriveMode::kIdentify:
+      StepIdentify(m, t, dt, tel);
+      break;
+    case DriveMode::kControl:
+      StepControl(m, t, dt, tel);
+      break;
+  }
+  if (tel != nullptr) {
+    tel->u_V = u_V_;
+    tel->estimate = estimate_;
+  }
+  return u_V_;
+}
+
+void DriveCore::StepIdentify(const Measurement& m, double t, double dt,
+                             StepTelemetry* tel) noexcept {
+  const PhaseArray e = BackEmfShapes(m.theta_rad);
+  const double tau_u = TorqueCurrent(e, m.i_A);
+  // u_V_ still holds the voltages applied over the period that ends at this sample.
+  electrical_.Update(t, m.i_A, m.omega_rad_s, e, u_V_);
+  mechanical_.Update(t, m.omega_rad_s, tau_u);
+  if (++identify_samples_ % config_.solve_every == 0) UpdateEstimate();
+  u_V_ = excitation_.Step(t, m.i_A, dt);
+  if (tel != nullptr) {
+    tel->tau_u_A = tau_u;
+    tel->excitation_gain = excitation_.gain();
+  }
+}
+
+void DriveCore::StepControl(const Measurement& m, double t, double dt,
+                            StepTelemetry* tel) noexcept {
+  const PhaseArray e = BackEmfShapes(m.theta_rad);
+  const double tau_u = TorqueCurrent(e, m.i_A);
+  const ReferenceSample ref = EvaluateReference(config_.reference, t);
+  const VelocityLoopOutput vel = velocity_.Step(ref, m.omega_rad_s, tau_u, dt);
+  const PhaseArray shape = CurrentShapes(m.theta_rad);
+  PhaseArray i_ref{};
+  PhaseArray di_ref{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    i_ref[k] = vel.ip_A * shape[k];
+    di_ref[k] = vel.dip_dt_A_s * shape[k];  // (35): the impulses of diS/dθ are left out
+  }
+  const double advance_rad = config_.emf_advance_periods * m.omega_rad_s * dt;
+  const PhaseArray e_emf = BackEmfShapes(m.theta_rad + advance_rad);
+  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, m.i_A, m.omega_rad_s, e_emf, dt);
+  u_V_ = cur.u_V;
+  if (tel != nullptr) {
+    tel->reference = ref;
+    tel->ip_A = vel.ip_A;
+    tel->dip_dt_A_s = vel.dip_dt_A_s;
+    tel->i_ref_A = i_ref;
+    tel->tau_u_A = tau_u;
+    tel->velocity_integral_rad = vel.integral_rad;
+    tel->current_integral_As = cur.integral_As;
+    std::uint8_t mask = vel.saturated ? 0x8 : 0x0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (cur.saturated[k]) mask = static_cast<std::uint8_t>(mask | (1u << k));
+    }
+    tel->saturation_mask = mask;
+  }
+}
+
+std::string_view ToString(DriveMode m) noexcept {
+  switch (m) {
+    case DriveMode::kIdle: return "IDLE";
+    case DriveMode::kIdentify: return "IDENTIFY";
+    case DriveMode::kControl: return "CONTROL";
+  }
+  return "UNKNOWN";
+}
+
+}  // namespace bldc::core

@@ -1,0 +1,46 @@
+#include "bldc/core/identified_params.hpp"
+
+#include <array>
+#include <cmath>
+#include <utility>
+
+namespace bldc::core {
+
+PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const PlausibilityBounds& bounds,
+                                  std::string_view* first_bad_field) noexcept {
+  const std::array<std::pair<std::string_view, std::array<double, 3>>, 4> fields{{
+      {"Rs_Ohm", {id.params.Rs_Ohm, bounds.min.Rs_Ohm, bounds.max.Rs_Ohm}},
+      {"L_H", {id.params.L_H, bounds.min.L_H, bounds.max.L_H}},
+      {"ep_Nm_A", {id.params.ep_Nm_A, bounds.min.ep_Nm_A, bounds.max.ep_Nm_A}},
+      {"J_kgm2", {id.params.J_kgm2, bounds.min.J_kgm2, bounds.max.J_kgm2}},
+  }};
+  const auto fail = [&](PlausibilityStatus s, std::string_view field) {
+    if (first_bad_field != nullptr) *first_bad_field = field;
+    return s;
+  };
+  if (!id.electrical_conditioned) return fail(PlausibilityStatus::kNotConditioned, "electrical");
+  if (!id.mechanical_conditioned) return fail(PlausibilityStatus::kNotConditioned, "mechanical");
+  for (const auto& [name, v] : fields) {
+    if (!std::isfinite(v[0])) return fail(PlausibilityStatus::kNotFinite, name);
+  }
+  for (const auto& [name, v] : fields) {
+    if (!(v[0] > 0.0)) return fail(PlausibilityStatus::kNonPositive, name);
+  }
+  for (const auto& [name, v] : fields) {
+    if (v[0] < v[1] || v[0] > v[2]) return fail(PlausibilityStatus::kOutOfBounds, name);
+  }
+  return PlausibilityStatus::kOk;
+}
+
+std::string_view ToString(PlausibilityStatus s) noexcept {
+  switch (s) {
+    case PlausibilityStatus::kOk: return "ok";
+    case PlausibilityStatus::kNotConditioned: return "identification not conditioned";
+    case PlausibilityStatus::kNotFinite: return "identified value not finite";
+    case PlausibilityStatus::kNonPositive: return "identified value not positive";
+    case PlausibilityStatus::kOutOfBounds: return "identified value out of bounds";
+  }
+  return "unknown";
+}
+
+}  // namespace bldc::core

@@ -1,0 +1,34 @@
+#include "bldc/core/reference.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace bldc::core {
+
+ReferenceSample EvaluateReference(const ReferenceConfig& config, double t_s) noexcept {
+  if (config.kind == ReferenceKind::kConstant) return {config.constant_rad_s, 0.0, 0.0};
+  const PaperTrajectory& p = config.paper;
+  if (t_s < p.t1_s) return {p.step1_rad_s, 0.0, 0.0};
+  if (t_s < p.t2_s) return {p.step2_rad_s, 0.0, 0.0};
+  const double w = p.frequency_rad_s;
+  const double arg = w * (t_s - p.t2_s);
+  return {p.step2_rad_s + p.amplitude_rad_s * std::sin(arg), p.amplitude_rad_s * w * std::cos(arg),
+          -p.amplitude_rad_s * w * w * std::sin(arg)};
+}
+
+std::string ValidateReference(const ReferenceConfig& config) {
+  std::ostringstream os;
+  const PaperTrajectory& p = config.paper;
+  const auto finite = [](double v) { return std::isfinite(v); };
+  if (!finite(config.constant_rad_s)) {
+    os << "reference.constant_rad_s must be finite, got " << config.constant_rad_s;
+  } else if (!finite(p.step1_rad_s) || !finite(p.step2_rad_s) || !finite(p.amplitude_rad_s) ||
+             !finite(p.frequency_rad_s)) {
+    os << "reference.paper: speeds, amplitude and frequency must be finite";
+  } else if (!(p.t1_s > 0.0) || !(p.t2_s > p.t1_s)) {
+    os << "reference.paper: need 0 < t1_s < t2_s, got t1_s=" << p.t1_s << " t2_s=" << p.t2_s;
+  }
+  return os.str();
+}
+
+}  // namespace bldc::core

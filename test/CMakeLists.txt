@@ -1,0 +1,13 @@
+# bldc_add_test(NAME <name> SOURCES <files...> LIBS <targets...> LABELS <labels...>)
+# One GoogleTest executable per unit; every test case is registered with ctest and labelled
+# so that `ctest -L unit` (fast), `-L plant`, `-L sim` pick a set.
+function(bldc_add_test)
+  cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main bldc_warnings)
+  gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 30)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(plant)
+add_subdirectory(sim)

@@ -1,0 +1,8 @@
+bldc_add_test(NAME core_phase_profiles_test SOURCES phase_profiles_test.cpp
+              LIBS bldc::core LABELS unit)
+bldc_add_test(NAME core_identifier_test SOURCES identifier_test.cpp
+              LIBS bldc::core LABELS unit)
+bldc_add_test(NAME core_gpi_test SOURCES gpi_test.cpp
+              LIBS bldc::core LABELS unit)
+bldc_add_test(NAME core_drive_core_test SOURCES drive_core_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::core LABELS unit)

@@ -1,0 +1,210 @@
+#include <cmath>
+#include <complex>
+
+#include <gtest/gtest.h>
+
+#include "bldc/core/current_gpi.hpp"
+#include "bldc/core/excitation.hpp"
+#include "bldc/core/gpi_gains.hpp"
+#include "bldc/core/reference.hpp"
+#include "bldc/core/velocity_gpi.hpp"
+
+namespace bldc::core {
+namespace {
+
+/// Solution of ë + c1·ė + c0·e = 0 with e(0) = e0, ė(0) = de0 (roots may be complex).
+double SecondOrderResponse(const GpiGains& g, double e0, double de0, double t) {
+  using C = std::complex<double>;
+  const C disc = std::sqrt(C(g.c1 * g.c1 - 4.0 * g.c0, 0.0));
+  const C s1 = (-g.c1 + disc) / 2.0, s2 = (-g.c1 - disc) / 2.0;
+  if (std::abs(s1 - s2) < 1e-9) return (e0 + (de0 - s1.real() * e0) * t) * std::exp(s1.real() * t);
+  const C b = (C(de0) - s1 * e0) / (s2 - s1);
+  const C a = C(e0) - b;
+  return (a * std::exp(s1 * t) + b * std::exp(s2 * t)).real();
+}
+
+TEST(GainsFromDamping, GivesThePapersOuterAndInnerGains) {
+  const GpiGains outer = GainsFromDamping(1.0, 100.0);
+  EXPECT_DOUBLE_EQ(outer.c1, 200.0);
+  EXPECT_DOUBLE_EQ(outer.c0, 1e4);
+  const GpiGains inner = GainsFromDamping(4.0, 300.0);
+  EXPECT_DOUBLE_EQ(inner.c1, 2400.0);
+  EXPECT_DOUBLE_EQ(inner.c0, 9e4);
+  EXPECT_FALSE(ValidateDamping("velocity", 0.0, 100.0).empty());
+  EXPECT_FALSE(ValidateDamping("velocity", 1.0, NAN).empty());
+}
+
+class VelocityErrorDynamics : public ::testing::TestWithParam<double> {};
+
+TEST_P(VelocityErrorDynamics, FollowTheDesignedCharacteristicPolynomialWithExactParameters) {
+  // Ideal inner loop: J·dω/dt = 2·ep·Ip − τL (29). The tracking error must obey
+  // ë + k1·ė + k0·e = 0 (32) whatever the constant load.
+  const double ep = 0.5128, J = 2e-4, tau_load = 0.01;
+  VelocityLoopConfig cfg;
+  cfg.zeta = GetParam();
+  VelocityGpi loop(cfg);
+  loop.SetEpOverJ(ep / J);
+  const ReferenceSample ref{100.0, 0.0, 0.0};
+  double omega = 80.0;
+  const double dt = 1e-6;
+  const double e0 = omega - ref.omega_rad_s;
+  const double de0 = -loop.gains().c1 * e0 - tau_load / J;
+  double worst = 0.0;
+  for (int n = 0; n < 60000; ++n) {
+    const double t = n * dt;
+    worst = std::max(worst, std::abs((omega - ref.omega_rad_s) - SecondOrderResponse(loop.gains(), e0, de0, t)));
+    const VelocityLoopOutput out = loop.Step(ref, omega, 0.0, dt);
+    ASSERT_FALSE(out.saturated);
+    omega += dt * (2.0 * ep * out.ip_A - tau_load) / J;
+  }
+  EXPECT_LT(worst, 2e-3 * std::abs(e0) + 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(Damping, VelocityErrorDynamics, ::testing::Values(1.0, 0.5, 2.0));
+
+TEST(VelocityGpi, IpDerivativeIsExactWhenTheModelTorqueIsSupplied) {
+  const double ep = 0.5128, J = 2e-4, tau_load = 0.01;
+  VelocityGpi loop;
+  loop.SetEpOverJ(ep / J);
+  ReferenceConfig rc;
+  rc.paper.t1_s = 0.001;
+  rc.paper.t2_s = 0.002;
+  double omega = 100.0, ip = 0.0;
+  const double dt = 1e-6;
+  double prev_ip = 0.0, prev_dip = 0.0, worst = 0.0, scale = 0.0;
+  for (int n = 0; n < 300000; ++n) {
+    const double t = n * dt;
+    // Ideal current tracking: ik = Ip·iS(θk) so τu = Σ e·i = −2·Ip (previous command).
+    const VelocityLoopOutput out = loop.Step(EvaluateReference(rc, t), omega, -2.0 * ip, dt);
+    if (n > 200000) {
+      worst = std::max(worst, std::abs((out.ip_A - prev_ip) / dt - prev_dip));
+      scale = std::max(scale, std::abs(prev_dip));
+    }
+    prev_ip = out.ip_A;
+    prev_dip = out.dip_dt_A_s;
+    ip = out.ip_A;
+    omega += dt * (2.0 * ep * ip - tau_load) / J;
+  }
+  ASSERT_GT(scale, 10.0);
+  EXPECT_LT(worst, 1e-2 * scale);
+}
+
+TEST(VelocityGpi, ClampsIpAtTheCurrentLimitAndFreezesTheIntegrator) {
+  VelocityLoopConfig cfg;
+  cfg.ip_limit_A = 10.0;
+  VelocityGpi loop(cfg);
+  loop.SetEpOverJ(0.5128 / 2e-4);
+  const ReferenceSample ref{1000.0, 0.0, 0.0};
+  for (int n = 0; n < 1000; ++n) {
+    const VelocityLoopOutput out = loop.Step(ref, 0.0, 0.0, 1e-4);
+    EXPECT_DOUBLE_EQ(out.ip_A, 10.0);
+    EXPECT_TRUE(out.saturated);
+    EXPECT_DOUBLE_EQ(out.dip_dt_A_s, 0.0);
+  }
+  EXPECT_DOUBLE_EQ(loop.integral_rad(), 0.0) << "integrator wound up while clamped";
+  // Once the speed overshoots, the loop leaves the clamp at once (no stored wind-up).
+  const VelocityLoopOutput out = loop.Step(ref, 1005.0, 0.0, 1e-4);
+  EXPECT_FALSE(out.saturated);
+  EXPECT_LT(out.ip_A, 0.0);
+  const VelocityLoopOutput neg = loop.Step({-1000.0, 0.0, 0.0}, 0.0, 0.0, 1e-4);
+  EXPECT_DOUBLE_EQ(neg.ip_A, -10.0);
+}
+
+class CurrentErrorDynamics : public ::testing::TestWithParam<double> {};
+
+TEST_P(CurrentErrorDynamics, FollowTheDesignedCharacteristicPolynomialWithExactParameters) {
+  const MotorParams motor = PaperMotor();
+  CurrentLoopConfig cfg;
+  cfg.zeta = GetParam();
+  CurrentGpi loop(cfg);
+  loop.SetParams(motor);
+  const double omega = 150.0;
+  PhaseArray i{0.0, 0.0, 0.0};
+  const PhaseArray i_ref{5.0, -5.0, 0.0};
+  const double dt = 1e-7;
+  double worst = 0.0;
+  for (int n = 0; n < 30000; ++n) {
+    const double t = n * dt;
+    const PhaseArray e = BackEmfShapes(omega * t);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double e0 = -i_ref[k];
+      const double de0 = -loop.gains().c1 * e0;
+      worst = std::max(worst, std::abs((i[k] - i_ref[k]) - SecondOrderResponse(loop.gains(), e0, de0, t)));
+    }
+    const CurrentLoopOutput out = loop.Step(i_ref, {0.0, 0.0, 0.0}, i, omega, e, dt);
+    for (std::size_t k = 0; k < 3; ++k) {
+      ASSERT_FALSE(out.saturated[k]);
+      i[k] += dt * (motor.ep_Nm_A * omega * e[k] - motor.Rs_Ohm * i[k] + out.u_V[k]) / motor.L_H;
+    }
+  }
+  EXPECT_LT(worst, 5e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Damping, CurrentErrorDynamics, ::testing::Values(4.0, 1.0, 0.7));
+
+TEST(CurrentGpi, ClampsEachPhaseVoltageAtTheBusLimitAndFreezesItsIntegrator) {
+  CurrentLoopConfig cfg;
+  cfg.voltage_limit_V = 200.0;
+  CurrentGpi loop(cfg);
+  loop.SetParams(PaperMotor());
+  CurrentLoopOutput out;
+  for (int n = 0; n < 100; ++n) {
+    out = loop.Step({100.0, -100.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.0,
+                    {0.0, 0.0, 0.0}, 1e-4);
+    EXPECT_DOUBLE_EQ(out.u_V[0], 200.0);
+    EXPECT_DOUBLE_EQ(out.u_V[1], -200.0);
+    EXPECT_TRUE(out.saturated[0]);
+    EXPECT_TRUE(out.saturated[1]);
+    EXPECT_FALSE(out.saturated[2]);
+  }
+  EXPECT_DOUBLE_EQ(out.integral_As[0], 0.0);
+  EXPECT_DOUBLE_EQ(out.integral_As[1], 0.0);
+}
+
+TEST(Reference, FollowsThePapersTrajectoryAndItsDerivatives) {
+  const ReferenceConfig rc;
+  EXPECT_EQ(EvaluateReference(rc, 0.0).omega_rad_s, 300.0);
+  EXPECT_EQ(EvaluateReference(rc, 0.2499).omega_rad_s, 300.0);
+  EXPECT_EQ(EvaluateReference(rc, 0.25).omega_rad_s, 100.0);
+  EXPECT_EQ(EvaluateReference(rc, 0.5).omega_rad_s, 100.0);
+  EXPECT_NEAR(EvaluateReference(rc, 0.5 + std::numbers::pi / 40).omega_rad_s, 360.0, 1e-9);
+  EXPECT_NEAR(EvaluateReference(rc, 0.5 + 3 * std::numbers::pi / 40).omega_rad_s, -160.0, 1e-9);
+  for (double t = 0.51; t < 1.0; t += 0.013) {
+    const ReferenceSample a = EvaluateReference(rc, t), b = EvaluateReference(rc, t + 1e-7);
+    EXPECT_NEAR((b.omega_rad_s - a.omega_rad_s) / 1e-7, a.domega_rad_s2, 1e-3 * 5200);
+    EXPECT_NEAR((b.domega_rad_s2 - a.domega_rad_s2) / 1e-7, a.ddomega_rad_s3, 1e-3 * 104000);
+  }
+  ReferenceConfig bad;
+  bad.paper.t2_s = 0.1;
+  EXPECT_NE(ValidateReference(bad).find("t1_s"), std::string::npos);
+}
+
+TEST(IdentificationExcitation, PaperModeIsExactlyEquation38) {
+  ExcitationConfig cfg;
+  cfg.mode = ExcitationMode::kPaperOpenLoop;
+  IdentificationExcitation x(cfg);
+  for (double t = 0.0; t < 0.05; t += 1.7e-4) {
+    const PhaseArray u = x.Step(t, {50.0, 50.0, 50.0}, 1e-4);
+    EXPECT_DOUBLE_EQ(u[0], 70.0 * BackEmfShape(600.0 * t));
+    EXPECT_DOUBLE_EQ(u[1], 70.0 * BackEmfShape(600.0 * t - 2.0 * std::numbers::pi / 3.0));
+    EXPECT_DOUBLE_EQ(u[2], 70.0 * BackEmfShape(600.0 * t - 4.0 * std::numbers::pi / 3.0));
+  }
+}
+
+TEST(IdentificationExcitation, CurrentLimitedModeFoldsBackWhenACurrentExceedsItsThreshold) {
+  IdentificationExcitation x;  // default: current limited, 10 A, fold back above 6 A
+  const double g0 = x.gain();
+  x.Step(0.0, {1.0, 0.0, 0.0}, 1e-4);
+  EXPECT_GT(x.gain(), g0);  // recovers while below the threshold
+  const double before = x.gain();
+  x.Step(1e-4, {0.0, -12.0, 0.0}, 1e-4);
+  EXPECT_NEAR(x.gain(), before * 6.0 / 12.0, 1e-12);
+  for (int n = 0; n < 1000; ++n) x.Step(2e-4, {0.0, 100.0, 0.0}, 1e-4);
+  EXPECT_DOUBLE_EQ(x.gain(), ExcitationConfig{}.min_gain);
+  ExcitationConfig bad;
+  bad.foldback_fraction = 1.5;
+  EXPECT_NE(ValidateExcitation(bad).find("foldback_fraction"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace bldc::core
