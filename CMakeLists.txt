@@ -30,9 +30,8 @@ find_package(lcm 1.5 REQUIRED)  # from the project's .venv (pip install lcm==1.5
 
 add_subdirectory(src/core)     # pure core: Eigen + std only
 add_subdirectory(plant)        # SUNDIALS plant, depends on core
-add_subdirectory(src/sim)      # in-process closed-loop scenario, core + plant
+add_subdirectory(src/sim)      # in-process closed-loop scenario + the bldc-sim program
 add_subdirectory(lcm_types)    # bldc_lcm message types
-add_subdirectory(tools)        # command-line programs
 
 if(BLDC_BUILD_TESTS)
   enable_testing()
@@ -42,5 +41,5 @@ if(BLDC_BUILD_TESTS)
 endif()
 if(BLDC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
+  add_subdirectory(test/bench)
 endif()

@@ -1,0 +1,40 @@
+# bldc_lcm message types. lcm-gen (from the LCM 1.5.3 wheel in .venv, found by the top-level
+# find_package(lcm)) turns each *.lcm file into a header-only C++ class under
+# <build>/lcm_types/include/bldc_lcm/<type>.hpp, included as "bldc_lcm/<type>.hpp".
+#
+# Targets (both INTERFACE):
+#   bldc::lcm_types    (alias of bldc_lcm): the generated headers and LCM's core types, enough to
+#                      encode()/decode(); no library to link, no LCM runtime.
+#   bldc::lcm_runtime  (alias of bldc_lcm_runtime): the above plus LCM's runtime, the imported
+#                      target `lcm` (liblcm.so and lcm/lcm-cpp.hpp from .venv), to publish and
+#                      subscribe. Prefer it to a bare `lcm`, which CMake would silently turn into
+#                      -llcm (possibly Debian's old liblcm) if find_package(lcm) had not run.
+#
+# In the .lcm files each field's comment sits on the line(s) above it: lcm-gen copies a comment
+# into the generated header as the doc of the field that follows it.
+
+include(${LCM_USE_FILE})  # lcm_wrap_types(), lcm_add_library()
+
+set(BLDC_LCM_TYPES
+  identified_params_t.lcm
+  motor_true_state_t.lcm
+)
+
+set(_bldc_lcm_include_dir ${CMAKE_CURRENT_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${_bldc_lcm_include_dir})
+
+lcm_wrap_types(
+  CPP_HEADERS bldc_lcm_cpp_headers
+  DESTINATION ${_bldc_lcm_include_dir}
+  ${BLDC_LCM_TYPES}
+)
+
+lcm_add_library(bldc_lcm CPP ${bldc_lcm_cpp_headers})
+# SYSTEM: generated code is not ours to fix, so it must not trip -Werror in the consumers.
+target_include_directories(bldc_lcm SYSTEM INTERFACE
+  $<BUILD_INTERFACE:${_bldc_lcm_include_dir}>)
+add_library(bldc::lcm_types ALIAS bldc_lcm)
+
+add_library(bldc_lcm_runtime INTERFACE)
+target_link_libraries(bldc_lcm_runtime INTERFACE bldc_lcm lcm)
+add_library(bldc::lcm_runtime ALIAS bldc_lcm_runtime)

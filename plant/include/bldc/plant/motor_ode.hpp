@@ -1,0 +1,48 @@
+#pragma once
+/// The motor model (1)–(5) of bldc::core as an OdeSystem for CvodeIntegrator, with the inputs
+/// held constant between calls to SetInputs (zero-order hold), an optional rotor lock and an
+/// optional energy ledger.
+
+#include "bldc/core/motor_model.hpp"
+#include "bldc/core/motor_params.hpp"
+#include "bldc/core/phase_profiles.hpp"
+#include "bldc/plant/cvode_integrator.hpp"
+
+namespace bldc::plant {
+
+/// State layout: x = [i1, i2, i3, ω, θ] (core::MotorStateVector) and, with the ledger,
+/// [E_in, E_cu, E_load] [J]:
+///   L·dik/dt = ep·ω·e(θk) − Rs·ik + uk,  J·dω/dt = −ep·Σk e(θk)·ik − τL,  dθ/dt = ω,  (1)–(5)
+///   dE_in/dt = Σk uk·ik,  dE_cu/dt = Rs·Σk ik²,  dE_load/dt = τL·ω.
+/// Since the coupling is lossless, ΔStoredEnergy = E_in − E_cu − E_load exactly; the ledger
+/// lets a test (or a report) check the integration against that identity.
+/// With the rotor locked dω/dt = 0 (the lock absorbs the torque; start it at ω = 0).
+/// Derivatives and Jacobian never fail (they return 0); the integrator checks finiteness.
+class MotorOde final : public OdeSystem {
+ public:
+  static constexpr int kLedgerSize = 3;
+  static constexpr int kInputEnergy = core::kMotorStateSize;       ///< index of E_in
+  static constexpr int kCopperEnergy = core::kMotorStateSize + 1;  ///< index of E_cu
+  static constexpr int kLoadEnergy = core::kMotorStateSize + 2;    ///< index of E_load
+  static constexpr int kMaxSize = core::kMotorStateSize + kLedgerSize;
+
+  /// `params` must satisfy core::ValidateMotorParams (the plant checks it).
+  MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy) noexcept;
+
+  /// Holds u_V [V] and tau_load_Nm [N·m] until the next call. Call it only between
+  /// integration segments, followed by CvodeIntegrator::Reinit.
+  void SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept;
+
+  int Size() const noexcept override;
+  int Derivatives(double t_s, const double* x, double* dxdt) noexcept override;
+  int Jacobian(double t_s, const double* x, DenseMatrixRef jac) noexcept override;
+
+ private:
+  core::MotorParams params_;
+  bool lock_rotor_;
+  bool track_energy_;
+  core::PhaseArray u_V_{0.0, 0.0, 0.0};
+  double tau_load_Nm_ = 0.0;
+};
+
+}  // namespace bldc::plant

@@ -1,0 +1,62 @@
+#include "bldc/plant/motor_ode.hpp"
+
+namespace bldc::plant {
+namespace {
+constexpr int kOmega = 3;
+constexpr int kTheta = 4;
+
+core::MotorStateVector MotorPart(const double* x) noexcept {
+  return {x[0], x[1], x[2], x[kOmega], x[kTheta]};
+}
+}  // namespace
+
+MotorOde::MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy) noexcept
+    : params_(params), lock_rotor_(lock_rotor), track_energy_(track_energy) {}
+
+void MotorOde::SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept {
+  u_V_ = u_V;
+  tau_load_Nm_ = tau_load_Nm;
+}
+
+int MotorOde::Size() const noexcept {
+  return track_energy_ ? kMaxSize : core::kMotorStateSize;
+}
+
+int MotorOde::Derivatives(double /*t_s*/, const double* x, double* dxdt) noexcept {
+  const core::MotorStateVector d =
+      core::MotorDerivatives(params_, MotorPart(x), u_V_, tau_load_Nm_);
+  for (std::size_t k = 0; k < d.size(); ++k) dxdt[k] = d[k];
+  if (lock_rotor_) dxdt[kOmega] = 0.0;
+  if (track_energy_) {
+    double p_in_W = 0.0;
+    double i2_A2 = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      p_in_W += u_V_[k] * x[k];
+      i2_A2 += x[k] * x[k];
+    }
+    dxdt[kInputEnergy] = p_in_W;
+    dxdt[kCopperEnergy] = params_.Rs_Ohm * i2_A2;
+    dxdt[kLoadEnergy] = tau_load_Nm_ * x[kOmega];
+  }
+  return 0;
+}
+
+int MotorOde::Jacobian(double /*t_s*/, const double* x, DenseMatrixRef jac) noexcept {
+  const core::MotorJacobian j = core::MotorDerivativesJacobian(params_, MotorPart(x));
+  for (int r = 0; r < core::kMotorStateSize; ++r) {
+    if (lock_rotor_ && r == kOmega) continue;
+    for (int c = 0; c < core::kMotorStateSize; ++c) {
+      jac(r, c) = j[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+    }
+  }
+  if (track_energy_) {
+    for (int k = 0; k < 3; ++k) {
+      jac(kInputEnergy, k) = u_V_[static_cast<std::size_t>(k)];
+      jac(kCopperEnergy, k) = 2.0 * params_.Rs_Ohm * x[k];
+    }
+    jac(kLoadEnergy, kOmega) = tau_load_Nm_;
+  }
+  return 0;
+}
+
+}  // namespace bldc::plant

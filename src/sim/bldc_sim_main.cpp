@@ -1,0 +1,176 @@
+/// bldc-sim: the paper's experiment in one process (DriveCore against the SUNDIALS plant).
+/// Prints the identified parameters and tracking errors; optionally writes a JSON summary.
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "bldc/sim/scenario.hpp"
+
+namespace {
+
+using bldc::sim::ScenarioConfig;
+using bldc::sim::ScenarioResult;
+
+nlohmann::json ParamsJson(const bldc::core::MotorParams& p) {
+  return {{"Rs_Ohm", p.Rs_Ohm}, {"L_H", p.L_H}, {"ep_Nm_A", p.ep_Nm_A}, {"J_kgm2", p.J_kgm2}};
+}
+
+nlohmann::json SummaryJson(const ScenarioConfig& cfg, const ScenarioResult& r) {
+  nlohmann::json tracking = nlohmann::json::array();
+  for (const auto& s : r.tracking) {
+    tracking.push_back({{"from_s", s.from_s}, {"to_s", s.to_s}, {"rms_rad_s", s.rms_rad_s},
+                        {"max_abs_rad_s", s.max_abs_rad_s}});
+  }
+  nlohmann::json faults = nlohmann::json::array();
+  if (r.control_status != bldc::core::PlausibilityStatus::kOk) {
+    faults.push_back({{"name", "identification_implausible"},
+                      {"reason", std::string(bldc::core::ToString(r.control_status))}});
+  }
+  if (r.plant_status != bldc::plant::Status::kOk) {
+    faults.push_back({{"name", "plant_failure"},
+                      {"reason", bldc::plant::ToString(r.plant_status)}});
+  }
+  return {
+      {"mode", "in-process"},
+      {"identification",
+       {{"true", ParamsJson(r.true_params)},
+        {"estimated", ParamsJson(r.estimate.params)},
+        {"ep_over_J", r.estimate.ep_over_J},
+        {"gram_rcond", r.estimate.gram_rcond},
+        {"duration_s", cfg.identification_s}}},
+      {"tracking", tracking},
+      {"peaks", {{"abs_u_V", r.peak_abs_u_V}, {"abs_i_A", r.peak_abs_i_A},
+                 {"abs_i_control_A", r.peak_abs_i_control_A}}},
+      {"loop", {{"period_us", cfg.drive.period_s * 1e6}, {"cycles", r.samples}, {"overruns", 0}}},
+      {"faults", faults},
+  };
+}
+
+void PrintResult(const ScenarioResult& r) {
+  const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
+  const auto& t = r.true_params;
+  const auto& e = r.estimate.params;
+  fmt::print("\n  parameter        true          identified     error\n");
+  fmt::print("  Rs   [Ohm]   {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.Rs_Ohm, e.Rs_Ohm, 100 * err[0]);
+  fmt::print("  L    [H]     {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.L_H, e.L_H, 100 * err[1]);
+  fmt::print("  ep   [Nm/A]  {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.ep_Nm_A, e.ep_Nm_A, 100 * err[2]);
+  fmt::print("  J    [kgm2]  {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.J_kgm2, e.J_kgm2, 100 * err[3]);
+  fmt::print("\n  control window [s]    rms |w - w*| [rad/s]   max [rad/s]\n");
+  for (const auto& s : r.tracking) {
+    fmt::print("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", s.from_s, s.to_s,
+               s.rms_rad_s, s.max_abs_rad_s);
+  }
+  fmt::print("\n  peak |u| = {:.2f} V, peak |i| = {:.2f} A (control stage {:.2f} A)\n",
+             r.peak_abs_u_V, r.peak_abs_i_A, r.peak_abs_i_control_A);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bldc-sim: the paper's identification + GPI control experiment, in one process"};
+  double period_us = 100.0;
+  double snr_db = 20.0;
+  bool no_noise = false;
+  std::uint64_t seed = 1;
+  int seeds = 1;
+  bool paper_excitation = false;
+  bool all_phases = false;
+  double emf_advance = 0.5;
+  double identification_s = 0.05;
+  double control_s = 1.0;
+  std::string summary_path;
+  app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(1.0, 10000.0));
+  app.add_option("--snr-db", snr_db, "measurement SNR [dB] (NOTES.md definition)");
+  app.add_flag("--no-noise", no_noise, "noise-free measurements");
+  app.add_option("--seed", seed, "noise seed");
+  app.add_option("--seeds", seeds, "run this many seeds (seed, seed+1, ...) and print statistics")
+      ->check(CLI::Range(1, 1000));
+  app.add_flag("--paper-excitation", paper_excitation,
+               "the paper's exact 70 V open-loop input (38): ~66 A, emulator only");
+  app.add_flag("--all-phases", all_phases, "stack all three phase equations in (18)");
+  app.add_option("--emf-advance", emf_advance, "back-EMF cancellation advance [periods]")
+      ->check(CLI::Range(0.0, 2.0));
+  app.add_option("--identification-s", identification_s, "identification time [s]")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--control-s", control_s, "control time [s]")->check(CLI::NonNegativeNumber);
+  app.add_option("--summary", summary_path, "write a JSON summary here");
+  CLI11_PARSE(app, argc, argv);
+
+  ScenarioConfig cfg = bldc::sim::PaperScenario();
+  cfg.drive.period_s = period_us * 1e-6;
+  cfg.identification_s = identification_s;
+  cfg.control_s = control_s;
+  cfg.drive.emf_advance_periods = emf_advance;
+  if (paper_excitation) cfg.drive.excitation.mode = bldc::core::ExcitationMode::kPaperOpenLoop;
+  if (all_phases) cfg.drive.electrical.use_phase = {true, true, true};
+  if (!no_noise) {
+    cfg.plant.noise.mode = bldc::plant::NoiseMode::kSnr;
+    cfg.plant.noise.snr_db = snr_db;
+  }
+  if (const std::string msg = bldc::sim::ValidateScenario(cfg); !msg.empty()) {
+    std::cerr << "bldc-sim: invalid configuration: " << msg << "\n";
+    return 2;
+  }
+  fmt::print("bldc-sim: period {} us, {}, identification {} s ({}), control {} s\n", period_us,
+             no_noise ? std::string("no noise") : fmt::format("{} dB SNR", snr_db),
+             identification_s, paper_excitation ? "paper's 70 V input" : "current-limited input",
+             control_s);
+
+  std::vector<ScenarioResult> results;
+  for (int s = 0; s < seeds; ++s) {
+    cfg.plant.noise.seed = seed + static_cast<std::uint64_t>(s);
+    results.push_back(bldc::sim::RunScenario(cfg));
+    const ScenarioResult& r = results.back();
+    if (seeds > 1) {
+      const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
+      fmt::print("  seed {:4d}: Rs {:+7.3f} %  L {:+7.3f} %  ep {:+7.3f} %  J {:+7.3f} %  "
+                 "rms {:.3f} / {:.3f} / {:.3f} rad/s\n",
+                 cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3],
+                 r.tracking[0].rms_rad_s, r.tracking[1].rms_rad_s, r.tracking[2].rms_rad_s);
+    }
+  }
+  int exit_code = 0;
+  for (const ScenarioResult& r : results) {
+    if (r.control_status != bldc::core::PlausibilityStatus::kOk) {
+      std::cerr << "bldc-sim: control refused: " << bldc::core::ToString(r.control_status) << "\n";
+      exit_code = 1;
+    }
+    if (r.plant_status != bldc::plant::Status::kOk) {
+      std::cerr << "bldc-sim: plant failed: " << bldc::plant::ToString(r.plant_status) << "\n";
+      exit_code = 1;
+    }
+  }
+  if (seeds > 1) {
+    std::array<double, 4> mean{}, worst{};
+    for (const ScenarioResult& r : results) {
+      const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
+      for (std::size_t k = 0; k < 4; ++k) {
+        mean[k] += std::abs(err[k]) / seeds;
+        worst[k] = std::max(worst[k], std::abs(err[k]));
+      }
+    }
+    fmt::print("\n  |error| over {} seeds:  mean  Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
+               seeds, 100 * mean[0], 100 * mean[1], 100 * mean[2], 100 * mean[3]);
+    fmt::print("                          max   Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
+               100 * worst[0], 100 * worst[1], 100 * worst[2], 100 * worst[3]);
+  }
+  PrintResult(results.front());
+  if (!summary_path.empty()) {
+    std::ofstream out(summary_path);
+    if (!out) {
+      std::cerr << "bldc-sim: cannot write summary file " << summary_path << "\n";
+      return 2;
+    }
+    out << SummaryJson(cfg, results.front()).dump(2) << "\n";
+    fmt::print("  summary written to {}\n", summary_path);
+  }
+  return exit_code;
+}

@@ -1,0 +1,156 @@
+// Closed loop, in process: DriveCore against the SUNDIALS plant through the paper's experiment
+// (identification 50 ms, then the reference to t = 1 s of control time). The bounds are what the
+// method was measured to achieve (see the closing note), with a margin.
+
+#include <cmath>
+#include <ostream>
+
+#include <gtest/gtest.h>
+
+#include "bldc/sim/scenario.hpp"
+
+namespace bldc::sim {
+namespace {
+
+ScenarioConfig Noisy(ScenarioConfig c, std::uint64_t seed) {
+  c.plant.noise.mode = plant::NoiseMode::kSnr;
+  c.plant.noise.snr_db = 20.0;
+  c.plant.noise.seed = seed;
+  return c;
+}
+
+ScenarioConfig AtPeriod(double period_s) {
+  ScenarioConfig c = PaperScenario();
+  c.drive.period_s = period_s;
+  return c;
+}
+
+struct NoiseFreeBounds {
+  double period_s;
+  double max_rel_err;                 // each of Rs, L, ep, J
+  std::array<double, 3> max_rms_rad_s;  // per tracking window
+};
+
+void PrintTo(const NoiseFreeBounds& b, std::ostream* os) { *os << b.period_s * 1e6 << " us"; }
+
+class NoiseFree : public ::testing::TestWithParam<NoiseFreeBounds> {};
+
+TEST_P(NoiseFree, IdentifiesWithinAFractionOfAPercentAndTracksTheReference) {
+  const NoiseFreeBounds b = GetParam();
+  const ScenarioResult r = RunScenario(AtPeriod(b.period_s));
+  ASSERT_EQ(r.plant_status, plant::Status::kOk);
+  ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk);
+  const auto err = RelativeErrors(r.estimate.params, r.true_params);
+  const char* names[] = {"Rs", "L", "ep", "J"};
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_LT(std::abs(err[k]), b.max_rel_err) << names[k];
+  ASSERT_EQ(r.tracking.size(), 3u);
+  for (std::size_t s = 0; s < 3; ++s) {
+    EXPECT_GT(r.tracking[s].samples, 0);
+    EXPECT_LT(r.tracking[s].rms_rad_s, b.max_rms_rad_s[s]) << "window " << s;
+  }
+  EXPECT_LE(r.peak_abs_u_V, 200.0 + 1e-9);
+  EXPECT_LT(r.peak_abs_i_A, 10.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Periods, NoiseFree,
+    ::testing::Values(NoiseFreeBounds{100e-6, 1.5e-3, {0.1, 0.05, 0.3}},
+                      NoiseFreeBounds{50e-6, 5e-4, {0.03, 0.03, 0.2}}),
+    [](const auto& p) { return p.param.period_s > 75e-6 ? "At100us" : "At50us"; });
+
+TEST(PaperExcitation, ReproducesThePapersIdentificationExactlyButOverloadsTheMotor) {
+  ScenarioConfig c = PaperScenario();
+  c.drive.excitation.mode = core::ExcitationMode::kPaperOpenLoop;
+  const ScenarioResult r = RunScenario(c);
+  ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk);
+  const auto err = RelativeErrors(r.estimate.params, r.true_params);
+  for (double e : err) EXPECT_LT(std::abs(e), 2e-3);
+  EXPECT_GT(r.peak_abs_i_A, 50.0);  // the paper's 70 V input: ~66 A, far over the 10 A rating
+  EXPECT_LE(r.peak_abs_u_V, 200.0 + 1e-9);
+}
+
+struct NoisyBounds {
+  double period_s;
+  std::array<double, 4> max_mean_abs_err;  // Rs, L, ep, J over the seeds
+  std::array<double, 4> max_abs_err;
+  double max_rms_rad_s;                    // any window, any seed
+};
+
+void PrintTo(const NoisyBounds& b, std::ostream* os) { *os << b.period_s * 1e6 << " us"; }
+
+class TwentyDecibels : public ::testing::TestWithParam<NoisyBounds> {};
+
+TEST_P(TwentyDecibels, EstimatesScatterBySeveralPercentAndTrackingStaysBounded) {
+  const NoisyBounds b = GetParam();
+  constexpr int kSeeds = 10;
+  std::array<double, 4> mean{}, worst{};
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const ScenarioResult r = RunScenario(Noisy(AtPeriod(b.period_s), static_cast<std::uint64_t>(seed)));
+    ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk) << "seed " << seed;
+    const auto err = RelativeErrors(r.estimate.params, r.true_params);
+    for (std::size_t k = 0; k < 4; ++k) {
+      mean[k] += std::abs(err[k]) / kSeeds;
+      worst[k] = std::max(worst[k], std::abs(err[k]));
+    }
+    for (const TrackingSegment& s : r.tracking) {
+      EXPECT_LT(s.rms_rad_s, b.max_rms_rad_s) << "seed " << seed << " window " << s.from_s;
+    }
+    EXPECT_LE(r.peak_abs_u_V, 200.0 + 1e-9);
+    EXPECT_LT(r.peak_abs_i_control_A, 10.5) << "seed " << seed;
+  }
+  const char* names[] = {"Rs", "L", "ep", "J"};
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_LT(mean[k], b.max_mean_abs_err[k]) << names[k];
+    EXPECT_LT(worst[k], b.max_abs_err[k]) << names[k];
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Periods, TwentyDecibels,
+    ::testing::Values(NoisyBounds{100e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0},
+                      NoisyBounds{50e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0}),
+    [](const auto& p) { return p.param.period_s > 75e-6 ? "At100us" : "At50us"; });
+
+TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFold) {
+  // The held voltage acts while θ advances by ω·Ts; cancelling the back-EMF at the sampled
+  // angle (the paper, advance 0) lags by half a period on average.
+  ScenarioConfig paper = PaperScenario();
+  paper.drive.emf_advance_periods = 0.0;
+  ScenarioConfig mid = PaperScenario();
+  mid.drive.emf_advance_periods = 0.5;
+  const ScenarioResult a = RunScenario(paper);
+  const ScenarioResult b = RunScenario(mid);
+  for (std::size_t s = 0; s < 3; ++s) {
+    EXPECT_LT(3.0 * b.tracking[s].rms_rad_s, a.tracking[s].rms_rad_s) << "window " << s;
+  }
+}
+
+TEST(Scenario, SameSeedGivesTheSameRunAndAnotherSeedDoesNot) {
+  const ScenarioResult a = RunScenario(Noisy(PaperScenario(), 7));
+  const ScenarioResult b = RunScenario(Noisy(PaperScenario(), 7));
+  const ScenarioResult c = RunScenario(Noisy(PaperScenario(), 8));
+  EXPECT_EQ(a.estimate.params.Rs_Ohm, b.estimate.params.Rs_Ohm);
+  EXPECT_EQ(a.tracking[2].rms_rad_s, b.tracking[2].rms_rad_s);
+  EXPECT_NE(a.estimate.params.Rs_Ohm, c.estimate.params.Rs_Ohm);
+}
+
+TEST(Scenario, RejectsABadConfigurationNamingTheField) {
+  ScenarioConfig c = PaperScenario();
+  c.identification_s = -1.0;
+  EXPECT_THROW(
+      {
+        try {
+          RunScenario(c);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("identification_s"), std::string::npos);
+          throw;
+        }
+      },
+      std::invalid_argument);
+  c = PaperScenario();
+  c.plant.params.L_H = 0.0;
+  EXPECT_THROW(RunScenario(c), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace bldc::sim
