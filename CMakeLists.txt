@@ -32,6 +32,9 @@ add_subdirectory(src/core)     # pure core: Eigen + std only
 add_subdirectory(plant)        # SUNDIALS plant, depends on core
 add_subdirectory(src/sim)      # in-process closed-loop scenario + the bldc-sim program
 add_subdirectory(lcm_types)    # bldc_lcm message types
+add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic timer, RT set-up
+add_subdirectory(drivers)      # the hardware seam: emulator link (and CAN, later)
+add_subdirectory(src/drive)    # bldc-drive, the drive server
 
 if(BLDC_BUILD_TESTS)
   enable_testing()

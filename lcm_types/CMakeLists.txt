@@ -16,6 +16,15 @@
 include(${LCM_USE_FILE})  # lcm_wrap_types(), lcm_add_library()
 
 set(BLDC_LCM_TYPES
+  command_reply_t.lcm
+  drive_command_t.lcm
+  drive_samples_t.lcm
+  drive_state_t.lcm
+  drive_status_t.lcm
+  link_stats_t.lcm
+  loop_stats_t.lcm
+  plant_params_t.lcm
+  plant_samples_t.lcm
   identified_params_t.lcm
   motor_true_state_t.lcm
 )

@@ -21,3 +21,5 @@ target_link_libraries(bldc_plant
   PRIVATE
     bldc_warnings)
 target_compile_features(bldc_plant PUBLIC cxx_std_20)
+
+add_subdirectory(app)  # bldc-plant, the emulator process

@@ -1,0 +1,1 @@
+# Drivers (bldc::drivers): written in the next step.

@@ -1,0 +1,77 @@
+#pragma once
+/// The one seam between the drive's control loop and a power stage: the SUNDIALS emulator over
+/// a local socket, or an inverter on a CAN bus. The control loop only ever sees this interface.
+
+#include <cstdint>
+#include <string_view>
+
+#include "bldc/core/measurement.hpp"
+#include "bldc/core/motor_model.hpp"
+
+namespace bldc::drivers {
+
+/// Banded result codes (moteus style): 0 ok; 1–9 no data yet (not an error); 2x link faults;
+/// 3x faults the power stage reports; 4x bad calls.
+enum class DriverStatus : std::uint8_t {
+  kOk = 0,
+  kNoNewSample = 1,     ///< nothing newer than the last Read (polled real-time mode)
+  kTimeout = 20,        ///< no sample by the deadline
+  kLinkLost = 21,       ///< peer closed, socket or bus error
+  kProtocolError = 22,  ///< malformed, unexpected or out-of-sequence frame
+  kPeerFault = 30,      ///< the power stage (emulator / inverter) reports a fault
+  kNotOpen = 40,        ///< Open() not called or failed
+  kInvalidArgument = 41,///< non-finite voltage or similar
+};
+
+const char* ToString(DriverStatus s) noexcept;
+
+/// What the drive tells the power stage about itself with every command (the emulator uses it
+/// to restart its SNR statistics per stage; an inverter may use it for its own checks).
+enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
+
+/// One sample from the power stage.
+struct Feedback {
+  core::Measurement measurement{};  ///< t_s on the power stage's time base
+  std::int64_t sample_utime = 0;    ///< host time the sample was received [µs since epoch]
+  std::int64_t sequence = 0;        ///< the peer's sample counter
+  std::uint32_t peer_status = 0;    ///< peer status / fault bits (0 = healthy)
+  /// The emulator also sends its true state, so runs can be scored; never set by hardware.
+  bool has_truth = false;
+  core::MotorState truth{};
+  double tau_load_Nm = 0.0;
+};
+
+/// Counters of the link, for telemetry.
+struct LinkHealth {
+  bool connected = false;
+  bool enabled = false;
+  std::uint64_t commands_sent = 0;
+  std::uint64_t samples_received = 0;
+  std::uint64_t timeouts = 0;
+  std::uint64_t protocol_errors = 0;
+  double round_trip_last_us = 0.0;
+  double round_trip_max_us = 0.0;
+};
+
+/// Implementations: EmulatorDriver (drivers/), CanDriver (issue 4). Open() runs at start-up
+/// (may block, allocate and throw std::runtime_error with a clear message); every other call is
+/// made by the real-time thread only and is noexcept, non-allocating and bounded in time.
+class Driver {
+ public:
+  virtual ~Driver() = default;
+
+  /// Connects to the power stage. Throws std::runtime_error naming what failed.
+  virtual void Open() = 0;
+  /// Power stage on / off. Disable() is the safe state: zero voltage, bridge off.
+  virtual DriverStatus Enable() noexcept = 0;
+  virtual DriverStatus Disable() noexcept = 0;
+  /// Phase voltages to hold from now until the next Write [V], and the drive's mode.
+  virtual DriverStatus Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept = 0;
+  /// The newest sample. Lockstep transports wait for the reply to the last Write until
+  /// deadline_ns (CLOCK_MONOTONIC); polled transports return kNoNewSample when none is newer.
+  virtual DriverStatus Read(Feedback& out, std::int64_t deadline_ns) noexcept = 0;
+  virtual LinkHealth Health() const noexcept = 0;
+  virtual std::string_view Name() const noexcept = 0;
+};
+
+}  // namespace bldc::drivers

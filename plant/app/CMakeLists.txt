@@ -1,0 +1,1 @@
+# bldc-plant, the emulator process: written in the next step.

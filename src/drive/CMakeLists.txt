@@ -1,0 +1,1 @@
+# bldc-drive, the drive server: written in the next step.

@@ -1,0 +1,1 @@
+# Real-time primitives (bldc::rt): written in the next step.
