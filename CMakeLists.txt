@@ -22,7 +22,7 @@ target_compile_options(bldc_warnings INTERFACE
   $<$<BOOL:${BLDC_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode arkode nvecserial sunlinsoldense sunmatrixdense)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -30,6 +30,7 @@ find_package(lcm 1.5 REQUIRED)  # from the project's .venv (pip install lcm==1.5
 
 add_subdirectory(src/core)     # pure core: Eigen + std only
 add_subdirectory(plant)        # SUNDIALS plant, depends on core
+add_subdirectory(src/report)   # run summaries (JSON, tables) shared by bldc-sim and bldc-drive
 add_subdirectory(src/sim)      # in-process closed-loop scenario + the bldc-sim program
 add_subdirectory(lcm_types)    # bldc_lcm message types
 add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic timer, RT set-up

@@ -1,6 +1,8 @@
-# SUNDIALS plant: the motor model of bldc::core integrated by CVODE, plus load and noise.
+# SUNDIALS plant: the motor model of bldc::core integrated by CVODE (or ARKODE ERKStep), plus
+# load and noise.
 # Depends on core, never the other way.
 add_library(bldc_plant
+  src/arkode_integrator.cpp
   src/cvode_integrator.cpp
   src/load_profile.cpp
   src/motor_ode.cpp
@@ -15,6 +17,7 @@ target_link_libraries(bldc_plant
   PUBLIC
     bldc::core
     SUNDIALS::cvode_shared
+    SUNDIALS::arkode_shared
     SUNDIALS::nvecserial_shared
     SUNDIALS::sunlinsoldense_shared
     SUNDIALS::sunmatrixdense_shared

@@ -1,1 +1,17 @@
-# bldc-plant, the emulator process: written in the next step.
+# bldc-plant, the emulator process. The server logic (options, the lockstep and real-time
+# loops, the LCM truth publisher) is a library so tests can drive it; main is only wiring.
+# Sits above the plant, the drivers (wire format + socket) and rt; nothing depends on it.
+add_library(bldc_plant_app STATIC
+  plant_app_options.cpp
+  emulator_server.cpp
+  truth_publisher.cpp
+)
+add_library(bldc::plant_app ALIAS bldc_plant_app)
+target_include_directories(bldc_plant_app PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_link_libraries(bldc_plant_app
+  PUBLIC bldc::plant bldc::drivers bldc::rt
+  PRIVATE bldc::lcm_runtime CLI11::CLI11 fmt::fmt bldc_warnings)
+
+add_executable(bldc-plant bldc_plant_main.cpp)
+target_link_libraries(bldc-plant PRIVATE bldc::plant_app fmt::fmt bldc_warnings)

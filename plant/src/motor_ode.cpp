@@ -27,6 +27,7 @@ int MotorOde::Derivatives(double /*t_s*/, const double* x, double* dxdt) noexcep
       core::MotorDerivatives(params_, MotorPart(x), u_V_, tau_load_Nm_);
   for (std::size_t k = 0; k < d.size(); ++k) dxdt[k] = d[k];
   if (lock_rotor_) dxdt[kOmega] = 0.0;
+  if (phases_open_) dxdt[0] = dxdt[1] = dxdt[2] = 0.0;
   if (track_energy_) {
     double p_in_W = 0.0;
     double i2_A2 = 0.0;
@@ -45,6 +46,7 @@ int MotorOde::Jacobian(double /*t_s*/, const double* x, DenseMatrixRef jac) noex
   const core::MotorJacobian j = core::MotorDerivativesJacobian(params_, MotorPart(x));
   for (int r = 0; r < core::kMotorStateSize; ++r) {
     if (lock_rotor_ && r == kOmega) continue;
+    if (phases_open_ && r < 3) continue;
     for (int c = 0; c < core::kMotorStateSize; ++c) {
       jac(r, c) = j[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
     }

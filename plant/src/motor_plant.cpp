@@ -1,20 +1,98 @@
 #include "bldc/plant/motor_plant.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 namespace bldc::plant {
 namespace {
 
+constexpr int kOmega = 3;
 constexpr int kTheta = 4;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 // Load-step times closer than this fraction of a period to a segment end are taken at that
 // end: the accumulated time base is not more accurate than that.
 constexpr double kStepTimeResolution = 1e-9;
+
+// The corners of e(θk) (phase_profiles.hpp: −π/6, π/6, 5π/6, 7π/6 for θk = θ − k·2π/3) fall,
+// over the three phases, on θ = π/6 + n·π/3.
+constexpr double kCornerOrigin_rad = std::numbers::pi / 6.0;
+constexpr double kCornerSpacing_rad = std::numbers::pi / 3.0;
+// A corner this close to the current angle counts as passed: the step that still straddles
+// it then does so within a few ns of its start (at 300 rad/s), which costs no accuracy.
+// A prediction that falls short by more than this just splits again, a short step later.
+constexpr double kCornerMargin_rad = 1e-6;
+// Splits per segment at most (|ω|·Ts/(π/3) corners per period: 16 at 100 µs is 50 krad/s);
+// beyond that the rest of the segment is integrated in one go, accurate to the error test.
+constexpr int kMaxCornerSplits = 16;
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+// Smallest τ in (0, tau_max_s] with ω·τ + ½·α·τ² = d_rad, else +inf.
+double FirstReach_s(double d_rad, double omega_rad_s, double alpha_rad_s2,
+                    double tau_max_s) noexcept {
+  double best = kNever;
+  const auto consider = [&](double tau_s) {
+    if (tau_s > 0.0 && tau_s <= tau_max_s && tau_s < best) best = tau_s;
+  };
+  const double a = 0.5 * alpha_rad_s2;
+  const double b = omega_rad_s;
+  const double c = -d_rad;
+  if (a == 0.0) {
+    if (b != 0.0) consider(-c / b);
+    return best;
+  }
+  const double disc = b * b - 4.0 * a * c;
+  if (disc < 0.0) return kNever;
+  // Cancellation-free roots q/a and c/q.
+  const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+  if (q == 0.0) return kNever;
+  consider(q / a);
+  consider(c / q);
+  return best;
+}
+
+// Time until θ(τ) ≈ θ + ω·τ + ½·α·τ² first reaches a corner of e, +inf if not within
+// tau_max_s. The neglected cubic term (dα/dt)·τ³/6 was measured at ≤ 2e-5 rad over a whole
+// 100 µs period in closed loop (3e-6 in identification): at 300 rad/s the step boundary lands
+// within ~0.1 µs of the true corner, where the straddling error is ~(0.1 µs / 100 µs)³ of
+// what a whole step across it costs.
+double TimeToNextCorner_s(double theta_rad, double omega_rad_s, double alpha_rad_s2,
+                          double tau_max_s) noexcept {
+  const double n_up =
+      std::floor((theta_rad + kCornerMargin_rad - kCornerOrigin_rad) / kCornerSpacing_rad) + 1.0;
+  const double n_down =
+      std::ceil((theta_rad - kCornerMargin_rad - kCornerOrigin_rad) / kCornerSpacing_rad) - 1.0;
+  const double up_rad = kCornerOrigin_rad + n_up * kCornerSpacing_rad;
+  const double down_rad = kCornerOrigin_rad + n_down * kCornerSpacing_rad;
+  return std::min(FirstReach_s(up_rad - theta_rad, omega_rad_s, alpha_rad_s2, tau_max_s),
+                  FirstReach_s(down_rad - theta_rad, omega_rad_s, alpha_rad_s2, tau_max_s));
+}
+
+// Integrates to t_end_s with a step boundary at every corner of e(θ) the rotor passes. At a
+// corner d²i/dt² jumps (e(θ) is only piecewise linear), and an explicit Runge–Kutta step that
+// straddles one can pass its embedded error test while missing the tolerance by 100×
+// (measured: 2e-5 to 7e-5 of the RMS current in closed loop at rtol 1e-7, against ~5e-8 with
+// the split). The RHS is continuous there, so no Reinit is needed: only the step boundary.
+Status AdvanceSplitAtCorners(ArkodeErkIntegrator& integrator, OdeSystem& ode, double t_end_s,
+                             double min_gap_s) noexcept {
+  std::array<double, MotorOde::kMaxSize> dxdt{};
+  for (int split = 0; split < kMaxCornerSplits; ++split) {
+    const double t_s = integrator.Time_s();
+    const std::span<const double> x = integrator.State();
+    if (ode.Derivatives(t_s, x.data(), dxdt.data()) != 0) break;  // MotorOde never fails
+    const double tau_s =
+        TimeToNextCorner_s(x[kTheta], x[kOmega], dxdt[kOmega], t_end_s - t_s - min_gap_s);
+    if (tau_s == kNever) break;
+    if (const Status s = integrator.AdvanceTo(t_s + tau_s); s != Status::kOk) return s;
+  }
+  return integrator.AdvanceTo(t_end_s);
+}
 
 const PlantConfig& Validated(const PlantConfig& c) {
   if (auto msg = ValidatePlantConfig(c); !msg.empty()) {
@@ -27,6 +105,18 @@ Tolerances MakeTolerances(const PlantConfig& c, int n) {
   return Tolerances{c.rtol, std::vector<double>(static_cast<std::size_t>(n), c.atol)};
 }
 
+std::variant<CvodeIntegrator, ArkodeErkIntegrator> MakeIntegrator(const PlantConfig& c,
+                                                                  OdeSystem& ode,
+                                                                  std::span<const double> x0) {
+  const Tolerances tol = MakeTolerances(c, ode.Size());
+  if (c.integrator == IntegratorKind::kArkodeErk) {
+    return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(
+        std::in_place_type<ArkodeErkIntegrator>, ode, x0, tol);
+  }
+  return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(std::in_place_type<CvodeIntegrator>,
+                                                            ode, x0, tol);
+}
+
 // Takes whole revolutions out of θ so that it stays in [−π, π]; e(θ) is 2π-periodic.
 void WrapAngle(double& theta_rad, std::int64_t& turns) noexcept {
   if (std::abs(theta_rad) <= std::numbers::pi) return;
@@ -36,6 +126,20 @@ void WrapAngle(double& theta_rad, std::int64_t& turns) noexcept {
 }
 
 }  // namespace
+
+std::optional<IntegratorKind> ParseIntegratorKind(std::string_view name) noexcept {
+  if (name == "cvode") return IntegratorKind::kCvodeBdf;
+  if (name == "arkode-erk") return IntegratorKind::kArkodeErk;
+  return std::nullopt;
+}
+
+const char* ToString(IntegratorKind kind) noexcept {
+  switch (kind) {
+    case IntegratorKind::kCvodeBdf: return "cvode";
+    case IntegratorKind::kArkodeErk: return "arkode-erk";
+  }
+  return "unknown";
+}
 
 std::string ValidatePlantConfig(const PlantConfig& c) {
   std::ostringstream os;
@@ -51,6 +155,10 @@ std::string ValidatePlantConfig(const PlantConfig& c) {
       os << name << " must be finite, got " << v;
       return os.str();
     }
+  }
+  if (c.integrator != IntegratorKind::kCvodeBdf && c.integrator != IntegratorKind::kArkodeErk) {
+    os << "integrator must be cvode or arkode-erk, got " << static_cast<int>(c.integrator);
+    return os.str();
   }
   if (!(std::isfinite(c.rtol) && c.rtol > 0.0 && c.rtol < 1.0)) {
     os << "rtol must be finite and in (0, 1), got " << c.rtol;
@@ -74,14 +182,20 @@ MotorPlant::MotorPlant(const PlantConfig& config)
       n_(ode_->Size()),
       x_{config.initial.i_A[0], config.initial.i_A[1], config.initial.i_A[2],
          config.initial.omega_rad_s, config.initial.theta_rad},
-      integrator_(*ode_, std::span<const double>(x_.data(), static_cast<std::size_t>(n_)),
-                  MakeTolerances(config, n_)) {
+      integrator_(MakeIntegrator(
+          config, *ode_, std::span<const double>(x_.data(), static_cast<std::size_t>(n_)))) {
   WrapAngle(x_[kTheta], turns_);
 }
 
-Status MotorPlant::Step(const core::PhaseArray& u_V, double period_s) noexcept {
+void MotorPlant::SetBridgeEnabled(bool enabled) noexcept {
+  ode_->SetPhasesOpen(!enabled);
+  if (!enabled) x_[0] = x_[1] = x_[2] = 0.0;
+}
+
+Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcept {
+  const core::PhaseArray u_V = ode_->phases_open() ? core::PhaseArray{0.0, 0.0, 0.0} : u_V_in;
   if (!(std::isfinite(period_s) && period_s > 0.0)) return Status::kInvalidInput;
-  for (const double u : u_V) {
+  for (const double u : u_V_in) {
     if (!std::isfinite(u)) return Status::kInvalidInput;
   }
   // Work on copies and commit at the end, so that a failed step leaves the plant unchanged.
@@ -92,20 +206,31 @@ Status MotorPlant::Step(const core::PhaseArray& u_V, double period_s) noexcept {
 
   const double t_end_s = t_s_ + period_s;
   const double resolution_s = kStepTimeResolution * period_s;
-  double t_s = t_s_;
-  for (;;) {
-    // Torque on [t_s, segment end): steps within the resolution after t_s count as at t_s.
-    const double t_probe_s = t_s + resolution_s;
-    const double t_next_step_s = config_.load.NextStepAfter(t_probe_s);
-    const double t_seg_end_s = t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
-    ode_->SetInputs(u_V, config_.load.TorqueAt(t_probe_s));
-    if (const Status s = integrator_.Reinit(t_s, xs); s != Status::kOk) return s;
-    if (const Status s = integrator_.AdvanceTo(t_seg_end_s); s != Status::kOk) return s;
-    const std::span<const double> reached = integrator_.State();
-    std::copy(reached.begin(), reached.end(), xs.begin());
-    if (t_seg_end_s == t_end_s) break;
-    t_s = t_seg_end_s;
-  }
+  // The same segment loop for either integrator (std::visit never throws here: the variant
+  // is never valueless, its alternatives' moves are noexcept).
+  const auto integrate = [&](auto& integrator) noexcept -> Status {
+    double t_s = t_s_;
+    for (;;) {
+      // Torque on [t_s, segment end): steps within the resolution after t_s count as at t_s.
+      const double t_probe_s = t_s + resolution_s;
+      const double t_next_step_s = config_.load.NextStepAfter(t_probe_s);
+      const double t_seg_end_s =
+          t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
+      ode_->SetInputs(u_V, config_.load.TorqueAt(t_probe_s));
+      if (const Status s = integrator.Reinit(t_s, xs); s != Status::kOk) return s;
+      if constexpr (std::is_same_v<std::decay_t<decltype(integrator)>, ArkodeErkIntegrator>) {
+        const Status s = AdvanceSplitAtCorners(integrator, *ode_, t_seg_end_s, resolution_s);
+        if (s != Status::kOk) return s;
+      } else {
+        if (const Status s = integrator.AdvanceTo(t_seg_end_s); s != Status::kOk) return s;
+      }
+      const std::span<const double> reached = integrator.State();
+      std::copy(reached.begin(), reached.end(), xs.begin());
+      if (t_seg_end_s == t_end_s) return Status::kOk;
+      t_s = t_seg_end_s;
+    }
+  };
+  if (const Status s = std::visit(integrate, integrator_); s != Status::kOk) return s;
   x_ = x;
   turns_ = turns;
   t_s_ = t_end_s;
@@ -121,6 +246,16 @@ core::MotorState MotorPlant::TrueState() const noexcept {
 core::Measurement MotorPlant::Sample() noexcept { return noise_.Apply(t_s_, TrueState()); }
 
 void MotorPlant::RestartNoiseStatistics() noexcept { noise_.RestartStatistics(); }
+
+IntegratorCounters MotorPlant::Counters() const noexcept {
+  return std::visit([](const auto& integrator) noexcept { return integrator.Counters(); },
+                    integrator_);
+}
+
+int MotorPlant::LastIntegratorFlag() const noexcept {
+  return std::visit([](const auto& integrator) noexcept { return integrator.LastFlag(); },
+                    integrator_);
+}
 
 std::optional<EnergyLedger> MotorPlant::Energy() const noexcept {
   if (!config_.track_energy) return std::nullopt;

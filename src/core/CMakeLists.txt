@@ -13,6 +13,8 @@ add_library(bldc_core
   current_gpi.cpp
   identified_params.cpp
   drive_core.cpp
+  drive_controller.cpp
+  fault.cpp
 )
 add_library(bldc::core ALIAS bldc_core)
 target_include_directories(bldc_core PUBLIC

@@ -59,6 +59,7 @@ DriveCore::DriveCore(const DriveCoreConfig& config)
 void DriveCore::Stop() noexcept {
   mode_ = DriveMode::kIdle;
   stage_started_ = false;
+  stage_samples_ = 0;
   u_V_ = {0.0, 0.0, 0.0};
 }
 
@@ -70,6 +71,7 @@ void DriveCore::StartIdentification() noexcept {
   identify_samples_ = 0;
   mode_ = DriveMode::kIdentify;
   stage_started_ = false;
+  stage_samples_ = 0;
   u_V_ = {0.0, 0.0, 0.0};
 }
 
@@ -102,6 +104,7 @@ PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) n
   current_.SetParams(params.params);
   mode_ = DriveMode::kControl;
   stage_started_ = false;
+  stage_samples_ = 0;
   return status;
 }
 
@@ -114,6 +117,7 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
     dt = measured;
   }
   prev_t_s_ = m.t_s;
+  ++stage_samples_;
   const double t = m.t_s - stage_origin_s_;
   if (tel != nullptr) {
     *tel = StepTelemetry{};
@@ -143,8 +147,9 @@ void DriveCore::StepIdentify(const Measurement& m, double t, double dt,
                              StepTelemetry* tel) noexcept {
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
-  // u_V_ still holds the voltages applied over the period that ends at this sample.
-  electrical_.Update(t, m.i_A, m.omega_rad_s, e, u_V_);
+  // The voltages held over the period that ends at this sample: as the power stage reports
+  // them, else the last command (exact in lockstep, where it takes effect at once).
+  electrical_.Update(t, m.i_A, m.omega_rad_s, e, m.u_applied_valid ? m.u_applied_V : u_V_);
   mechanical_.Update(t, m.omega_rad_s, tau_u);
   if (++identify_samples_ % config_.solve_every == 0) UpdateEstimate();
   u_V_ = excitation_.Step(t, m.i_A, dt);

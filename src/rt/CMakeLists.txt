@@ -1,1 +1,18 @@
-# Real-time primitives (bldc::rt): written in the next step.
+# Real-time primitives: clock reads, the SPSC telemetry queue, the latest-value command mailbox,
+# the absolute-deadline periodic timer, RT thread set-up, the latency histogram, the stop flag.
+# Standard library and POSIX only; nothing here depends on the core, the plant or LCM.
+find_package(Threads REQUIRED)
+
+add_library(bldc_rt
+  clock.cpp
+  periodic_timer.cpp
+  realtime_setup.cpp
+  latency_histogram.cpp
+  stop_flag.cpp
+)
+add_library(bldc::rt ALIAS bldc_rt)
+target_include_directories(bldc_rt PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(bldc_rt PUBLIC Threads::Threads PRIVATE bldc_warnings)
+target_compile_features(bldc_rt PUBLIC cxx_std_20)

@@ -4,7 +4,7 @@ add_library(bldc::sim ALIAS bldc_sim)
 target_include_directories(bldc_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(bldc_sim PUBLIC bldc::core bldc::plant PRIVATE bldc_warnings)
+target_link_libraries(bldc_sim PUBLIC bldc::core bldc::plant bldc::report PRIVATE bldc_warnings)
 
 add_executable(bldc-sim bldc_sim_main.cpp)
 target_link_libraries(bldc-sim PRIVATE bldc::sim CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -15,63 +15,8 @@
 #include "bldc/sim/scenario.hpp"
 
 namespace {
-
 using bldc::sim::ScenarioConfig;
 using bldc::sim::ScenarioResult;
-
-nlohmann::json ParamsJson(const bldc::core::MotorParams& p) {
-  return {{"Rs_Ohm", p.Rs_Ohm}, {"L_H", p.L_H}, {"ep_Nm_A", p.ep_Nm_A}, {"J_kgm2", p.J_kgm2}};
-}
-
-nlohmann::json SummaryJson(const ScenarioConfig& cfg, const ScenarioResult& r) {
-  nlohmann::json tracking = nlohmann::json::array();
-  for (const auto& s : r.tracking) {
-    tracking.push_back({{"from_s", s.from_s}, {"to_s", s.to_s}, {"rms_rad_s", s.rms_rad_s},
-                        {"max_abs_rad_s", s.max_abs_rad_s}});
-  }
-  nlohmann::json faults = nlohmann::json::array();
-  if (r.control_status != bldc::core::PlausibilityStatus::kOk) {
-    faults.push_back({{"name", "identification_implausible"},
-                      {"reason", std::string(bldc::core::ToString(r.control_status))}});
-  }
-  if (r.plant_status != bldc::plant::Status::kOk) {
-    faults.push_back({{"name", "plant_failure"},
-                      {"reason", bldc::plant::ToString(r.plant_status)}});
-  }
-  return {
-      {"mode", "in-process"},
-      {"identification",
-       {{"true", ParamsJson(r.true_params)},
-        {"estimated", ParamsJson(r.estimate.params)},
-        {"ep_over_J", r.estimate.ep_over_J},
-        {"gram_rcond", r.estimate.gram_rcond},
-        {"duration_s", cfg.identification_s}}},
-      {"tracking", tracking},
-      {"peaks", {{"abs_u_V", r.peak_abs_u_V}, {"abs_i_A", r.peak_abs_i_A},
-                 {"abs_i_control_A", r.peak_abs_i_control_A}}},
-      {"loop", {{"period_us", cfg.drive.period_s * 1e6}, {"cycles", r.samples}, {"overruns", 0}}},
-      {"faults", faults},
-  };
-}
-
-void PrintResult(const ScenarioResult& r) {
-  const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
-  const auto& t = r.true_params;
-  const auto& e = r.estimate.params;
-  fmt::print("\n  parameter        true          identified     error\n");
-  fmt::print("  Rs   [Ohm]   {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.Rs_Ohm, e.Rs_Ohm, 100 * err[0]);
-  fmt::print("  L    [H]     {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.L_H, e.L_H, 100 * err[1]);
-  fmt::print("  ep   [Nm/A]  {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.ep_Nm_A, e.ep_Nm_A, 100 * err[2]);
-  fmt::print("  J    [kgm2]  {:12.6g}   {:12.6g}   {:+8.4f} %\n", t.J_kgm2, e.J_kgm2, 100 * err[3]);
-  fmt::print("\n  control window [s]    rms |w - w*| [rad/s]   max [rad/s]\n");
-  for (const auto& s : r.tracking) {
-    fmt::print("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", s.from_s, s.to_s,
-               s.rms_rad_s, s.max_abs_rad_s);
-  }
-  fmt::print("\n  peak |u| = {:.2f} V, peak |i| = {:.2f} A (control stage {:.2f} A)\n",
-             r.peak_abs_u_V, r.peak_abs_i_A, r.peak_abs_i_control_A);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,6 +32,9 @@ int main(int argc, char** argv) {
   double identification_s = 0.05;
   double control_s = 1.0;
   std::string summary_path;
+  std::string integrator = "cvode";
+  app.add_option("--integrator", integrator, "plant integrator: cvode (BDF, reference) or arkode-erk")
+      ->check(CLI::IsMember({"cvode", "arkode-erk"}));
   app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(1.0, 10000.0));
   app.add_option("--snr-db", snr_db, "measurement SNR [dB] (NOTES.md definition)");
   app.add_flag("--no-noise", no_noise, "noise-free measurements");
@@ -102,13 +50,19 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--control-s", control_s, "control time [s]")->check(CLI::NonNegativeNumber);
   app.add_option("--summary", summary_path, "write a JSON summary here");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
 
   ScenarioConfig cfg = bldc::sim::PaperScenario();
-  cfg.drive.period_s = period_us * 1e-6;
+  cfg.drive.period_s = period_us / 1e6;  // division: 100 / 1e6 is exactly the double 1e-4
   cfg.identification_s = identification_s;
   cfg.control_s = control_s;
   cfg.drive.emf_advance_periods = emf_advance;
+  cfg.plant.integrator = *bldc::plant::ParseIntegratorKind(integrator);
   if (paper_excitation) cfg.drive.excitation.mode = bldc::core::ExcitationMode::kPaperOpenLoop;
   if (all_phases) cfg.drive.electrical.use_phase = {true, true, true};
   if (!no_noise) {
@@ -130,11 +84,12 @@ int main(int argc, char** argv) {
     results.push_back(bldc::sim::RunScenario(cfg));
     const ScenarioResult& r = results.back();
     if (seeds > 1) {
-      const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
+      const auto err = bldc::report::RelativeErrors(r.estimate.params, r.true_params);
       fmt::print("  seed {:4d}: Rs {:+7.3f} %  L {:+7.3f} %  ep {:+7.3f} %  J {:+7.3f} %  "
                  "rms {:.3f} / {:.3f} / {:.3f} rad/s\n",
                  cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3],
-                 r.tracking[0].rms_rad_s, r.tracking[1].rms_rad_s, r.tracking[2].rms_rad_s);
+                 r.summary.tracking[0].rms_rad_s, r.summary.tracking[1].rms_rad_s,
+                 r.summary.tracking[2].rms_rad_s);
     }
   }
   int exit_code = 0;
@@ -151,7 +106,7 @@ int main(int argc, char** argv) {
   if (seeds > 1) {
     std::array<double, 4> mean{}, worst{};
     for (const ScenarioResult& r : results) {
-      const auto err = bldc::sim::RelativeErrors(r.estimate.params, r.true_params);
+      const auto err = bldc::report::RelativeErrors(r.estimate.params, r.true_params);
       for (std::size_t k = 0; k < 4; ++k) {
         mean[k] += std::abs(err[k]) / seeds;
         worst[k] = std::max(worst[k], std::abs(err[k]));
@@ -162,14 +117,14 @@ int main(int argc, char** argv) {
     fmt::print("                          max   Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
                100 * worst[0], 100 * worst[1], 100 * worst[2], 100 * worst[3]);
   }
-  PrintResult(results.front());
+  std::fputs(bldc::report::FormatSummaryTable(results.front().summary).c_str(), stdout);
   if (!summary_path.empty()) {
     std::ofstream out(summary_path);
     if (!out) {
       std::cerr << "bldc-sim: cannot write summary file " << summary_path << "\n";
       return 2;
     }
-    out << SummaryJson(cfg, results.front()).dump(2) << "\n";
+    out << bldc::report::ToJson(results.front().summary).dump(2) << "\n";
     fmt::print("  summary written to {}\n", summary_path);
   }
   return exit_code;

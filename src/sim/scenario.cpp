@@ -26,15 +26,6 @@ std::string ValidateScenario(const ScenarioConfig& c) {
   return {};
 }
 
-std::vector<TrackingSegment> PaperTrackingWindows() {
-  return {TrackingSegment{0.15, 0.25}, TrackingSegment{0.40, 0.50}, TrackingSegment{0.60, 1.0}};
-}
-
-std::array<double, 4> RelativeErrors(const core::MotorParams& e, const core::MotorParams& t) {
-  return {e.Rs_Ohm / t.Rs_Ohm - 1.0, e.L_H / t.L_H - 1.0, e.ep_Nm_A / t.ep_Nm_A - 1.0,
-          e.J_kgm2 / t.J_kgm2 - 1.0};
-}
-
 namespace {
 int PeriodsIn(double duration_s, double period_s) {
   return static_cast<int>(std::lround(duration_s / period_s));
@@ -53,8 +44,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   core::DriveCore drive(config.drive);
   ScenarioResult result;
   result.true_params = config.plant.params;
-  result.tracking = PaperTrackingWindows();
-  std::vector<double> sum_sq(result.tracking.size(), 0.0);
+  report::SummaryAccumulator acc;
   if (config.record_trace) result.trace.reserve(static_cast<std::size_t>(n_identify + n_control));
 
   core::StepTelemetry tel;
@@ -62,26 +52,13 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     for (int n = 0; n < periods; ++n) {
       const core::MotorState truth = motor.TrueState();
       const core::Measurement m = motor.Sample();
+      // The emulator process learns of a stage change with the stage's first command, so its
+      // new SNR window starts with the stage's second sample; do the same here, so the two
+      // give the same numbers for the same seed.
+      if (n == 0) motor.RestartNoiseStatistics();
       const core::PhaseArray u = drive.Step(m, &tel);
-      for (std::size_t k = 0; k < 3; ++k) {
-        result.peak_abs_u_V = std::max(result.peak_abs_u_V, std::abs(u[k]));
-        result.peak_abs_i_A = std::max(result.peak_abs_i_A, std::abs(truth.i_A[k]));
-        if (control) {
-          result.peak_abs_i_control_A = std::max(result.peak_abs_i_control_A, std::abs(truth.i_A[k]));
-        }
-      }
-      if (control) {
-        const double t_c = tel.stage_time_s;
-        const double err = truth.omega_rad_s - tel.reference.omega_rad_s;
-        for (std::size_t s = 0; s < result.tracking.size(); ++s) {
-          TrackingSegment& seg = result.tracking[s];
-          if (t_c >= seg.from_s - 1e-9 && t_c < seg.to_s - 1e-9) {
-            sum_sq[s] += err * err;
-            seg.max_abs_rad_s = std::max(seg.max_abs_rad_s, std::abs(err));
-            ++seg.samples;
-          }
-        }
-      }
+      acc.Add(control, tel.stage_time_s, truth.omega_rad_s, tel.reference.omega_rad_s, u,
+              truth.i_A);
       if (config.record_trace) {
         result.trace.push_back(TraceSample{m.t_s, tel, truth, motor.LoadTorque_Nm()});
       }
@@ -92,19 +69,36 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     return true;
   };
 
+  report::RunSummary& summary = result.summary;
+  summary.mode = "in-process";
+  summary.true_params = config.plant.params;
+  summary.identification_s = config.identification_s;
+  summary.tracking_on_true_speed = true;
+  summary.loop.period_us = period_s * 1e6;
+  summary.loop.timing = "in-process";
+  const auto finish = [&] {
+    summary.estimate = result.estimate;
+    summary.loop.cycles = result.samples;
+    report::TakeTracking(acc, summary);
+    if (result.control_status != core::PlausibilityStatus::kOk) {
+      summary.faults.push_back({"identification_implausible",
+                                std::string(core::ToString(result.control_status)), 0.0,
+                                config.identification_s});
+    }
+    if (result.plant_status != plant::Status::kOk) {
+      summary.faults.push_back({"plant_failure", plant::ToString(result.plant_status), 0.0,
+                                motor.Time_s()});
+    }
+    return result;
+  };
+
   drive.StartIdentification();
-  motor.RestartNoiseStatistics();
-  if (!run_stage(n_identify, false)) return result;
+  if (!run_stage(n_identify, false)) return finish();
   result.control_status = drive.StartControl();
   result.estimate = drive.estimate();
-  if (result.control_status != core::PlausibilityStatus::kOk) return result;
-  motor.RestartNoiseStatistics();
+  if (result.control_status != core::PlausibilityStatus::kOk) return finish();
   run_stage(n_control, true);
-  for (std::size_t s = 0; s < result.tracking.size(); ++s) {
-    TrackingSegment& seg = result.tracking[s];
-    if (seg.samples > 0) seg.rms_rad_s = std::sqrt(sum_sq[s] / seg.samples);
-  }
-  return result;
+  return finish();
 }
 
 }  // namespace bldc::sim

@@ -6,3 +6,5 @@ bldc_add_test(NAME core_gpi_test SOURCES gpi_test.cpp
               LIBS bldc::core LABELS unit)
 bldc_add_test(NAME core_drive_core_test SOURCES drive_core_test.cpp ../support/alloc_counter.cpp
               LIBS bldc::core LABELS unit)
+bldc_add_test(NAME core_drive_controller_test SOURCES drive_controller_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::core LABELS unit)

@@ -267,3 +267,32 @@ TEST(MotorPlant, SnrNoiseOnASteadyLockedRotorCurrentHasSigmaOfRmsOverTen) {
 
 }  // namespace
 }  // namespace bldc::plant
+
+namespace bldc::plant {
+namespace {
+
+TEST(MotorPlant, ADisabledBridgeOpensThePhasesSoTheSpinningRotorCoastsWithoutCurrent) {
+  PlantConfig cfg;
+  cfg.initial.omega_rad_s = 300.0;
+  cfg.load.constant_Nm = 0.01;
+  MotorPlant plant(cfg);
+  // Zero voltage on a spinning rotor is a short circuit: the back-EMF drives large currents.
+  for (int n = 0; n < 50; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  double peak = 0.0;
+  for (double i : plant.TrueState().i_A) peak = std::max(peak, std::abs(i));
+  EXPECT_GT(peak, 20.0);
+  plant.SetBridgeEnabled(false);
+  EXPECT_FALSE(plant.bridge_enabled());
+  const double omega0 = plant.TrueState().omega_rad_s;
+  for (int n = 0; n < 100; ++n) ASSERT_EQ(plant.Step({150.0, -150.0, 0.0}, 1e-4), Status::kOk);
+  const core::MotorState s = plant.TrueState();
+  for (double i : s.i_A) EXPECT_EQ(i, 0.0);
+  // Only the load decelerates it: Δω = −τL/J·t = −0.01/2e-4·0.01 = −0.5 rad/s.
+  EXPECT_NEAR(s.omega_rad_s - omega0, -0.5, 1e-6);
+  plant.SetBridgeEnabled(true);
+  ASSERT_EQ(plant.Step({50.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  EXPECT_GT(std::abs(plant.TrueState().i_A[0]), 0.1);
+}
+
+}  // namespace
+}  // namespace bldc::plant

@@ -41,16 +41,9 @@ void* realloc(void* ptr, std::size_t size) noexcept {
 namespace bldc::plant {
 namespace {
 
-TEST(MotorPlant, StepAndSampleDoNotAllocate) {
-#ifndef BLDC_COUNT_ALLOCATIONS
-  GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
-#else
-  PlantConfig c;
-  c.load.constant_Nm = 0.01;
-  c.load.steps = {{0.0042, 0.02}};  // exercises the split period too
-  c.noise.mode = NoiseMode::kSnr;
-  c.track_energy = true;
-  MotorPlant plant(c);
+#ifdef BLDC_COUNT_ALLOCATIONS
+// Steps `plant` 100 periods (and one rejected period) with the counter on: none may allocate.
+void ExpectStepAndSampleDoNotAllocate(MotorPlant& plant) {
   ASSERT_EQ(plant.Step({1.0, 0.0, -1.0}, 1e-4), Status::kOk);  // warm-up outside the guard
 
   // The counter must see an allocation made through a shared library (libstdc++'s new).
@@ -77,6 +70,37 @@ TEST(MotorPlant, StepAndSampleDoNotAllocate) {
   EXPECT_TRUE(all_ok);
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_EQ(g_allocations, 0);
+}
+#endif
+
+TEST(MotorPlant, StepAndSampleDoNotAllocate) {
+#ifndef BLDC_COUNT_ALLOCATIONS
+  GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
+#else
+  PlantConfig c;
+  c.load.constant_Nm = 0.01;
+  c.load.steps = {{0.0042, 0.02}};  // exercises the split period too
+  c.noise.mode = NoiseMode::kSnr;
+  c.track_energy = true;
+  MotorPlant plant(c);
+  ExpectStepAndSampleDoNotAllocate(plant);
+#endif
+}
+
+TEST(MotorPlant, ErkStepAndSampleDoNotAllocate) {
+#ifndef BLDC_COUNT_ALLOCATIONS
+  GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
+#else
+  PlantConfig c;
+  c.integrator = IntegratorKind::kArkodeErk;
+  c.load.constant_Nm = 0.01;
+  c.load.steps = {{0.0042, 0.02}};  // exercises the split period too
+  c.noise.mode = NoiseMode::kSnr;
+  c.track_energy = true;
+  c.initial.omega_rad_s = 300.0;    // and the step boundaries at the corners of e(θ)
+  MotorPlant plant(c);
+  ExpectStepAndSampleDoNotAllocate(plant);
+  EXPECT_EQ(plant.Counters().jac_evals, 0);
 #endif
 }
 

@@ -9,6 +9,7 @@
 
 #include "bldc/core/drive_core.hpp"
 #include "bldc/plant/motor_plant.hpp"
+#include "bldc/report/run_summary.hpp"
 
 namespace bldc::sim {
 
@@ -27,15 +28,6 @@ ScenarioConfig PaperScenario();
 /// Empty when valid, otherwise names the first bad field.
 std::string ValidateScenario(const ScenarioConfig& config);
 
-/// Tracking error of the true speed against ω* over the control-time window [from_s, to_s).
-struct TrackingSegment {
-  double from_s = 0.0;
-  double to_s = 0.0;
-  double rms_rad_s = 0.0;
-  double max_abs_rad_s = 0.0;
-  int samples = 0;
-};
-
 /// One recorded sample (ScenarioConfig::record_trace).
 struct TraceSample {
   double t_s = 0.0;
@@ -46,12 +38,11 @@ struct TraceSample {
 
 struct ScenarioResult {
   core::MotorParams true_params{};
-  core::IdentifiedParams estimate{};         ///< at the end of identification
+  core::IdentifiedParams estimate{};          ///< at the end of identification
   core::PlausibilityStatus control_status{};  ///< why control did (not) start
-  std::vector<TrackingSegment> tracking;      ///< the paper's three windows
-  double peak_abs_u_V = 0.0;                  ///< over the whole run, commanded
-  double peak_abs_i_A = 0.0;                  ///< over the whole run, true currents
-  double peak_abs_i_control_A = 0.0;          ///< control stage only, true currents
+  /// Tracking on the true speed in the paper's windows, peaks of the commanded voltage and of
+  /// the true currents, as bldc-drive reports them.
+  report::RunSummary summary;
   int samples = 0;
   plant::Status plant_status = plant::Status::kOk;
   std::vector<TraceSample> trace;
@@ -60,12 +51,5 @@ struct ScenarioResult {
 /// Runs the scenario. Throws std::invalid_argument for a bad config (naming the field);
 /// a plant integration failure ends the run early with result.plant_status set.
 ScenarioResult RunScenario(const ScenarioConfig& config);
-
-/// The paper's tracking windows in control time: [0.15, 0.25), [0.40, 0.50), [0.60, 1.0).
-std::vector<TrackingSegment> PaperTrackingWindows();
-
-/// Relative error estimate/truth − 1 for each parameter, in the order Rs, L, ep, J.
-std::array<double, 4> RelativeErrors(const core::MotorParams& estimate,
-                                     const core::MotorParams& truth);
 
 }  // namespace bldc::sim

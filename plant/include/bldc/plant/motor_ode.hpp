@@ -33,6 +33,11 @@ class MotorOde final : public OdeSystem {
   /// integration segments, followed by CvodeIntegrator::Reinit.
   void SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept;
 
+  /// Open phases (power stage off): no current can flow, so the currents' derivatives are
+  /// zero; the caller zeroes the current states when it opens them. Between segments only.
+  void SetPhasesOpen(bool open) noexcept { phases_open_ = open; }
+  bool phases_open() const noexcept { return phases_open_; }
+
   int Size() const noexcept override;
   int Derivatives(double t_s, const double* x, double* dxdt) noexcept override;
   int Jacobian(double t_s, const double* x, DenseMatrixRef jac) noexcept override;
@@ -41,6 +46,7 @@ class MotorOde final : public OdeSystem {
   core::MotorParams params_;
   bool lock_rotor_;
   bool track_energy_;
+  bool phases_open_ = false;
   core::PhaseArray u_V_{0.0, 0.0, 0.0};
   double tau_load_Nm_ = 0.0;
 };

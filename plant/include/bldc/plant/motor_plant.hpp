@@ -1,17 +1,21 @@
 #pragma once
-/// The simulated motor: equations (1)–(5) integrated by CVODE under a zero-order-hold input,
-/// with a load profile and measurement noise. Stands in for the real motor behind the drive.
+/// The simulated motor: equations (1)–(5) integrated by CVODE (or ARKODE ERKStep) under a
+/// zero-order-hold input, with a load profile and measurement noise. Stands in for the real
+/// motor behind the drive.
 
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <variant>
 
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
+#include "bldc/plant/arkode_integrator.hpp"
 #include "bldc/plant/cvode_integrator.hpp"
 #include "bldc/plant/load_profile.hpp"
 #include "bldc/plant/motor_ode.hpp"
@@ -20,22 +24,44 @@
 
 namespace bldc::plant {
 
-/// Default CVODE tolerances. Measured at a 100 µs period against rtol = atol = 1e-12: on the
-/// paper's 50 ms identification input the largest state error is ~7e-6 of the signal's RMS
-/// (1e-6: ~1e-4; 1e-8: ~5e-7), the locked-rotor RL step is within 1e-5 of U/R, and the energy
-/// balance closes to ~5e-6 of the throughput; the cost is ~20 BDF steps, ~33 RHS and one
-/// Jacobian evaluation per period (1e-6: ~15 steps). Most steps go into re-climbing the BDF
-/// order after the Reinit at each period start, so tolerances change the cost only mildly.
+/// Default tolerances of both integrators. Measured at a 100 µs period against CVODE at
+/// rtol = atol = 1e-12.
+/// CVODE: on the paper's 50 ms identification input the largest state error is ~7e-6 of the
+/// signal's RMS (1e-6: ~1e-4; 1e-8: ~5e-7), the locked-rotor RL step is within 1e-5 of U/R,
+/// and the energy balance closes to ~5e-6 of the throughput; the cost is ~20 BDF steps, ~33
+/// RHS and one Jacobian evaluation per period (1e-6: ~15 steps). Most steps go into
+/// re-climbing the BDF order after the Reinit at each period start, so tolerances change the
+/// cost only mildly.
+/// ARKODE ERK: ~1e-8 of RMS on the paper input and in closed-loop identification, ~1e-7 in
+/// closed-loop control; ~1 step (8 RHS) per period, so anything from 1e-5 to 3e-8 costs the
+/// same; identified parameters agree with those from the 1e-12 plant to ~1e-9.
 inline constexpr double kDefaultRtol = 1e-7;
 inline constexpr double kDefaultAtol = 1e-7;
+
+/// Which SUNDIALS integrator advances the plant over each period.
+enum class IntegratorKind : std::uint8_t {
+  kCvodeBdf = 0,   ///< CVODE BDF, dense Newton, analytic Jacobian: the reference ("cvode")
+  /// ARKODE ERKStep, Cash–Karp 5(4) ("arkode-erk"): a restart every period costs a one-step
+  /// method nothing, so it is ~15× cheaper than BDF here. The model is not stiff at the
+  /// paper's parameters (L/Rs = 4 ms, electromechanical ~1.5 ms, against one ~100 µs step per
+  /// period); a motor with L/Rs of a few µs would make it take many steps (kTooMuchWork).
+  kArkodeErk = 1,
+};
+
+/// "cvode" → kCvodeBdf, "arkode-erk" → kArkodeErk, anything else → nullopt. Never allocates.
+std::optional<IntegratorKind> ParseIntegratorKind(std::string_view name) noexcept;
+/// The name ParseIntegratorKind accepts ("cvode", "arkode-erk"); "unknown" otherwise.
+const char* ToString(IntegratorKind kind) noexcept;
 
 struct PlantConfig {
   core::MotorParams params{};   ///< motor parameters, see core::ValidateMotorParams
   LoadProfile load{};           ///< load torque τL(t) [N·m]
   NoiseConfig noise{};          ///< measurement noise of Sample()
   core::MotorState initial{};   ///< state at t = 0
-  double rtol = kDefaultRtol;   ///< CVODE relative tolerance, in (0, 1)
-  /// CVODE absolute tolerance, > 0, applied to every state in its SI unit (A, rad/s, rad, and
+  /// The integrator; its rtol / atol are the two fields below.
+  IntegratorKind integrator = IntegratorKind::kCvodeBdf;
+  double rtol = kDefaultRtol;   ///< integrator relative tolerance, in (0, 1)
+  /// Integrator absolute tolerance, > 0, applied to every state in its SI unit (A, rad/s, rad, and
   /// J for the energy ledger). The angle is integrated wrapped to [−π, π] (the revolutions are
   /// counted apart), so its error control does not loosen as the rotor turns.
   double atol = kDefaultAtol;
@@ -62,7 +88,9 @@ struct EnergyLedger {
 /// Each period (and each load-step segment inside it) starts with CvodeIntegrator::Reinit:
 /// the input jumps there, so di/dt jumps, and a BDF history reaching back across the jump
 /// fails error tests until CVODE has cut order and step itself (measured: more steps per
-/// period than restarting, and CV_ERR_FAILURE at rtol 1e-7).
+/// period than restarting, and CV_ERR_FAILURE at rtol 1e-7). ArkodeErkIntegrator is reset at
+/// the same points; with it a segment also gets a step boundary at every corner of e(θ) the
+/// rotor passes (an explicit step straddling one can pass its error test 100× off).
 ///
 /// Threading: one thread. Step, Sample and the getters are noexcept and do not allocate.
 /// Movable, not copyable.
@@ -78,6 +106,13 @@ class MotorPlant {
   /// they were before the call (a step is atomic).
   Status Step(const core::PhaseArray& u_V, double period_s) noexcept;
 
+  /// Power stage on/off. Off opens the phases: the currents go to zero at once and stay there
+  /// (the free-wheeling diodes conduct only while the back-EMF exceeds the bus voltage, which
+  /// the paper's motor never reaches), the voltages passed to Step are ignored and the rotor
+  /// coasts against the load. On (the default) applies the voltages. Between steps only.
+  void SetBridgeEnabled(bool enabled) noexcept;
+  bool bridge_enabled() const noexcept { return !ode_->phases_open(); }
+
   /// The noise-free state at Time_s(); θ unwrapped [rad].
   core::MotorState TrueState() const noexcept;
   /// Plant time [s], the sum of the periods stepped.
@@ -92,9 +127,12 @@ class MotorPlant {
   /// Energy integrals since construction, nullopt unless PlantConfig::track_energy.
   std::optional<EnergyLedger> Energy() const noexcept;
   /// Integrator work since construction.
-  IntegratorCounters Counters() const noexcept { return integrator_.Counters(); }
-  /// Raw CVODE flag of the last failure (diagnostics, see CvodeIntegrator::LastFlag).
-  int LastCvodeFlag() const noexcept { return integrator_.LastFlag(); }
+  IntegratorCounters Counters() const noexcept;
+  /// Raw flag of the integrator's last failure (CVODE's CV_*, or ARKODE's ARK_* with
+  /// kArkodeErk); 0 if none. Diagnostics, see CvodeIntegrator::LastFlag.
+  int LastIntegratorFlag() const noexcept;
+  /// Same as LastIntegratorFlag (the older name, from when CVODE was the only integrator).
+  int LastCvodeFlag() const noexcept { return LastIntegratorFlag(); }
 
   const PlantConfig& Config() const noexcept { return config_; }
 
@@ -108,7 +146,7 @@ class MotorPlant {
   StateArray x_{};                 // integrator state, θ wrapped to [−π, π]
   std::int64_t turns_ = 0;         // whole revolutions taken out of θ
   double t_s_ = 0.0;
-  CvodeIntegrator integrator_;
+  std::variant<CvodeIntegrator, ArkodeErkIntegrator> integrator_;  // by config_.integrator
 };
 
 }  // namespace bldc::plant

@@ -1,0 +1,118 @@
+#pragma once
+/// The Driver for the SUNDIALS emulator (bldc-plant) over a local SOCK_SEQPACKET socket.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "bldc/drivers/driver.hpp"
+#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/drivers/unix_seqpacket.hpp"
+
+namespace bldc::drivers {
+
+struct EmulatorDriverConfig {
+  std::string socket_path = "/tmp/bldc-plant.sock";
+  /// How long Open() keeps retrying the connection and then waits for the Hello [ns].
+  std::int64_t connect_timeout_ns = 5'000'000'000;
+  /// Must match the emulator's --timing (Open() checks it against the Hello).
+  bool lockstep = true;
+  /// Lockstep: busy-poll this long for the answer before sleeping [ns]; 0 = sleep at once.
+  /// With the drive and the emulator pinned to different CPUs (and bldc-plant --spin-us) it
+  /// cuts the transport from ~90 to ~5 µs per period on a VM, where waking a sleeping CPU is
+  /// slow; it burns a CPU. Never on a CPU shared with the emulator: it starves it (~400 µs).
+  std::int64_t spin_ns = 0;
+};
+
+/// Counters beyond LinkHealth (telemetry, tests).
+struct EmulatorLinkStats {
+  std::uint64_t send_drops = 0;        ///< Writes refused because the socket was full
+  std::uint64_t samples_skipped = 0;   ///< real time: older samples drained and not returned
+  std::uint64_t peer_faults = 0;       ///< samples with a kStatus* fault bit
+  std::uint64_t round_trips = 0;       ///< Write → matching Sample round trips measured
+  double round_trip_sum_us = 0.0;      ///< their sum [µs] (mean = sum / round_trips)
+  /// The same minus the emulator's own time from receiving the command to sending the answer
+  /// (SampleFrame::service_ns, mostly the integration): the transport alone [µs].
+  double transport_last_us = 0.0;
+  double transport_sum_us = 0.0;
+  double transport_max_us = 0.0;
+  SampleFrame last_sample{};           ///< the newest valid Sample received (all fields)
+};
+
+/// Client side of the emulator link.
+///
+/// Lockstep (config.lockstep): Write sends Command n; Read waits until its deadline for the
+/// Sample answering it (command_sequence == n) — any other answer is kProtocolError. Before the
+/// first Write, Read returns the Sample the emulator sent on connect (t = 0 on a fresh plant).
+/// Each Write must be followed by its Read; a second Read of the same answer is kNoNewSample.
+///
+/// Real time (polled): Write sends without blocking (a full socket drops the command, counts
+/// it and returns kTimeout); Read drains every queued Sample without blocking and returns the
+/// newest, or kNoNewSample if none is newer than the last one returned (deadline ignored).
+///
+/// Read fills out (measurement.u_applied_V: the voltage the emulator held over the period
+/// ending at the sample, u_applied_valid = true) and returns kOk, or kPeerFault (out filled too) when the Sample carries a
+/// fault bit; kTimeout when the deadline passes (lockstep); kLinkLost once the emulator closed
+/// or reset the connection (every later call also returns kLinkLost; reconnecting means a new
+/// Open()). Enable()/Disable() set the enable flag of the next Command; in real time Disable()
+/// also sends a zero-voltage disabled Command at once.
+///
+/// Threading: Open() and Hello() at start-up; everything else from the one real-time thread.
+/// All calls but Open() are noexcept and allocation-free.
+class EmulatorDriver final : public Driver {
+ public:
+  explicit EmulatorDriver(EmulatorDriverConfig config);
+
+  /// Connects (retrying until connect_timeout_ns), reads the Hello and checks that its timing
+  /// matches config.lockstep. Throws std::runtime_error naming the path and what failed.
+  void Open() override;
+  DriverStatus Enable() noexcept override;
+  DriverStatus Disable() noexcept override;
+  DriverStatus Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept override;
+  DriverStatus Read(Feedback& out, std::int64_t deadline_ns) noexcept override;
+  LinkHealth Health() const noexcept override;
+  std::string_view Name() const noexcept override { return "emulator"; }
+
+  /// The emulator's Hello (true parameters, period, timing, noise) — valid after Open().
+  const HelloFrame& Hello() const noexcept { return hello_; }
+  EmulatorLinkStats Stats() const noexcept { return stats_; }
+
+  /// Asks the emulator to exit cleanly (a Command with the shutdown flag). Non-blocking.
+  DriverStatus RequestShutdown() noexcept;
+
+ private:
+  DriverStatus SendCommand(const CommandFrame& f) noexcept;
+  DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
+  DriverStatus ReadPolled(Feedback& out) noexcept;
+  DriverStatus Deliver(const SampleFrame& s, Feedback& out) noexcept;
+  void NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept;
+  DriverStatus LinkLost() noexcept;
+
+  static constexpr std::size_t kPendingSlots = 16;  // outstanding Writes kept for round trips
+  struct PendingWrite {
+    std::uint64_t sequence = 0;
+    std::int64_t sent_ns = 0;
+  };
+
+  EmulatorDriverConfig config_;
+  SeqpacketSocket socket_;
+  HelloFrame hello_{};
+  bool open_ = false;
+  bool link_lost_ = false;
+  bool enabled_ = false;
+  DriveModeCode last_mode_ = DriveModeCode::kIdle;
+  std::uint64_t next_sequence_ = 1;
+  std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
+  bool answer_consumed_ = false;             // lockstep: the expected answer was returned
+  bool have_sample_ = false;
+  std::uint64_t last_returned_sample_ = 0;   // period index of the last Sample returned
+  std::uint64_t last_timed_command_ = 0;     // newest command whose round trip was taken
+  std::array<PendingWrite, kPendingSlots> pending_{};
+  std::array<std::byte, kMaxFrameBytes + 1> rx_{};
+  CommandBuffer tx_{};
+  LinkHealth health_{};
+  EmulatorLinkStats stats_{};
+};
+
+}  // namespace bldc::drivers

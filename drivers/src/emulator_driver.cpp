@@ -1,0 +1,255 @@
+#include "bldc/drivers/emulator_driver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "bldc/rt/clock.hpp"
+
+namespace bldc::drivers {
+namespace {
+
+/// Upper bound on the messages one polled Read drains (keeps the call bounded in time even if
+/// the peer floods the socket; the rest waits for the next Read).
+constexpr int kMaxDrainPerRead = 256;
+
+bool AllFinite(const core::PhaseArray& u) noexcept {
+  return std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
+}
+
+}  // namespace
+
+EmulatorDriver::EmulatorDriver(EmulatorDriverConfig config) : config_(std::move(config)) {}
+
+void EmulatorDriver::Open() {
+  const std::int64_t start_ns = rt::MonotonicNowNs();
+  socket_ = SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
+
+  std::size_t n = 0;
+  const SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
+  if (s != SocketStatus::kOk) {
+    socket_.Close();
+    throw std::runtime_error("emulator at " + config_.socket_path +
+                             ": no Hello after connecting (" + ToString(s) + ")");
+  }
+  HelloFrame hello;
+  const DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
+  if (d != DecodeStatus::kOk) {
+    socket_.Close();
+    throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" +
+                             ToString(d) + ", " + std::to_string(n) + " bytes)");
+  }
+  const EmulatorTiming want = config_.lockstep ? EmulatorTiming::kLockstep
+                                               : EmulatorTiming::kRealtime;
+  if (hello.timing != want) {
+    socket_.Close();
+    throw std::runtime_error(std::string("emulator at ") + config_.socket_path + " runs " +
+                             ToString(hello.timing) + " timing, the drive expects " +
+                             ToString(want));
+  }
+  hello_ = hello;
+  open_ = true;
+  link_lost_ = false;
+  enabled_ = false;
+  last_mode_ = DriveModeCode::kIdle;
+  next_sequence_ = 1;
+  last_written_sequence_ = 0;
+  answer_consumed_ = false;
+  have_sample_ = false;
+  last_returned_sample_ = 0;
+  last_timed_command_ = 0;
+  pending_ = {};
+  health_ = LinkHealth{};
+  health_.connected = true;
+  stats_ = EmulatorLinkStats{};
+}
+
+DriverStatus EmulatorDriver::LinkLost() noexcept {
+  link_lost_ = true;
+  health_.connected = false;
+  socket_.Close();
+  return DriverStatus::kLinkLost;
+}
+
+DriverStatus EmulatorDriver::Enable() noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (link_lost_) return DriverStatus::kLinkLost;
+  enabled_ = true;
+  return DriverStatus::kOk;
+}
+
+DriverStatus EmulatorDriver::Disable() noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  enabled_ = false;
+  if (link_lost_) return DriverStatus::kLinkLost;
+  if (config_.lockstep) return DriverStatus::kOk;  // the next Write carries it
+  CommandFrame f;
+  f.sequence = next_sequence_++;
+  f.mode = last_mode_;
+  return SendCommand(f);
+}
+
+DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (link_lost_) return DriverStatus::kLinkLost;
+  if (!AllFinite(u_V)) return DriverStatus::kInvalidArgument;
+  CommandFrame f;
+  f.sequence = next_sequence_++;
+  f.u_V = enabled_ ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  f.enable = enabled_;
+  f.mode = mode;
+  last_mode_ = mode;
+  return SendCommand(f);
+}
+
+DriverStatus EmulatorDriver::RequestShutdown() noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (link_lost_) return DriverStatus::kLinkLost;
+  CommandFrame f;
+  f.sequence = next_sequence_++;
+  f.shutdown = true;
+  f.mode = last_mode_;
+  return SendCommand(f);
+}
+
+DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f) noexcept {
+  Encode(f, tx_);
+  const std::int64_t now_ns = rt::MonotonicNowNs();
+  switch (socket_.TrySend(tx_)) {
+    case SocketStatus::kOk:
+      break;
+    case SocketStatus::kWouldBlock:
+      ++stats_.send_drops;
+      return DriverStatus::kTimeout;
+    default:
+      return LinkLost();
+  }
+  ++health_.commands_sent;
+  pending_[f.sequence % kPendingSlots] = PendingWrite{f.sequence, now_ns};
+  if (config_.lockstep && !f.shutdown) {
+    last_written_sequence_ = f.sequence;
+    answer_consumed_ = false;
+  }
+  return DriverStatus::kOk;
+}
+
+void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept {
+  const std::uint64_t c = s.command_sequence;
+  if (c == 0 || c <= last_timed_command_) return;
+  const PendingWrite& p = pending_[c % kPendingSlots];
+  if (p.sequence != c) return;
+  last_timed_command_ = c;
+  const double rtt_us = static_cast<double>(received_ns - p.sent_ns) * 1e-3;
+  const double transport_us = rtt_us - static_cast<double>(s.service_ns) * 1e-3;
+  health_.round_trip_last_us = rtt_us;
+  health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
+  ++stats_.round_trips;
+  stats_.round_trip_sum_us += rtt_us;
+  stats_.transport_last_us = transport_us;
+  stats_.transport_sum_us += transport_us;
+  stats_.transport_max_us = std::max(stats_.transport_max_us, transport_us);
+}
+
+DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexcept {
+  out.measurement = s.measured;
+  // What the emulator actually held over the period ending here (a real-time command takes
+  // effect at the next period start, a dropped one never): the identifier integrates this.
+  out.measurement.u_applied_valid = true;
+  out.measurement.u_applied_V = s.u_V;
+  out.sample_utime = rt::RealtimeNowUs();
+  out.sequence = static_cast<std::int64_t>(s.sequence);
+  out.peer_status = s.status;
+  out.has_truth = true;
+  out.truth = s.truth;
+  out.tau_load_Nm = s.tau_load_Nm;
+  ++health_.samples_received;
+  stats_.last_sample = s;
+  have_sample_ = true;
+  last_returned_sample_ = s.sequence;
+  if ((s.status & kStatusFaultMask) != 0) {
+    ++stats_.peer_faults;
+    return DriverStatus::kPeerFault;
+  }
+  return DriverStatus::kOk;
+}
+
+DriverStatus EmulatorDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (link_lost_) return DriverStatus::kLinkLost;
+  return config_.lockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+}
+
+DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
+  if (answer_consumed_) return DriverStatus::kNoNewSample;
+  std::size_t n = 0;
+  const std::int64_t spin_until_ns =
+      config_.spin_ns > 0 ? rt::MonotonicNowNs() + config_.spin_ns : 0;
+  switch (socket_.Receive(rx_, n, deadline_ns, spin_until_ns)) {
+    case SocketStatus::kOk:
+      break;
+    case SocketStatus::kTimeout:
+      ++health_.timeouts;
+      return DriverStatus::kTimeout;
+    case SocketStatus::kTruncated:
+      ++health_.protocol_errors;
+      return DriverStatus::kProtocolError;
+    default:
+      return LinkLost();
+  }
+  const std::int64_t received_ns = rt::MonotonicNowNs();
+  SampleFrame s;
+  if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk ||
+      s.command_sequence != last_written_sequence_) {
+    ++health_.protocol_errors;
+    return DriverStatus::kProtocolError;
+  }
+  answer_consumed_ = true;
+  NoteRoundTrip(s, received_ns);
+  return Deliver(s, out);
+}
+
+DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
+  SampleFrame newest;
+  bool have_newest = false;
+  bool closed = false;
+  bool bad_frame = false;
+  for (int k = 0; k < kMaxDrainPerRead; ++k) {
+    std::size_t n = 0;
+    const SocketStatus st = socket_.TryReceive(rx_, n);
+    if (st == SocketStatus::kWouldBlock) break;
+    if (st == SocketStatus::kTruncated) {
+      ++health_.protocol_errors;
+      bad_frame = true;
+      continue;
+    }
+    if (st != SocketStatus::kOk) {
+      closed = true;
+      break;
+    }
+    SampleFrame s;
+    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk) {
+      ++health_.protocol_errors;
+      bad_frame = true;
+      continue;
+    }
+    NoteRoundTrip(s, rt::MonotonicNowNs());
+    if (have_newest) ++stats_.samples_skipped;
+    if (!have_newest || s.sequence > newest.sequence) newest = s;
+    have_newest = true;
+  }
+  if (have_newest && (!have_sample_ || newest.sequence > last_returned_sample_)) {
+    return Deliver(newest, out);  // a close seen meanwhile is reported by the next Read
+  }
+  if (closed) return LinkLost();
+  if (bad_frame) return DriverStatus::kProtocolError;
+  return DriverStatus::kNoNewSample;
+}
+
+LinkHealth EmulatorDriver::Health() const noexcept {
+  LinkHealth h = health_;
+  h.enabled = enabled_;
+  return h;
+}
+
+}  // namespace bldc::drivers

@@ -1,0 +1,126 @@
+#pragma once
+/// The drive's state machine around DriveCore: IDLE → IDENTIFY → CONTROL, FAULT from any state
+/// (latched, cleared by command), fault detection on every sample, commands, and the timed
+/// sequence (identify for a while, then control for a while). Pure: the real-time loop hands it
+/// what the driver read and applies what it returns.
+
+#include <cstdint>
+
+#include "bldc/core/drive_core.hpp"
+#include "bldc/core/fault.hpp"
+
+namespace bldc::core {
+
+/// Numbering shared with bldc_lcm (drive_samples_t.mode, drive_status_t.mode).
+enum class DriveState : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
+std::string_view ToString(DriveState s) noexcept;
+
+/// Numbering shared with bldc_lcm::drive_command_t.command.
+enum class CommandType : std::uint8_t {
+  kNone = 0,
+  kStartIdentification = 1,
+  kStartControl = 2,
+  kSetReference = 3,
+  kStop = 4,
+  kClearFault = 5,
+};
+
+/// A command already validated for ranges by the receiving side.
+struct DriveCommand {
+  CommandType type = CommandType::kNone;
+  std::int64_t seq = -1;
+  double identification_s = 0.0;  ///< kStartIdentification: > 0 → start control after this
+  double control_s = 0.0;         ///< kStartIdentification/kStartControl: > 0 → stop after this
+  bool has_reference = false;     ///< kSetReference/kStartControl: use `reference`
+  ReferenceConfig reference{};
+};
+
+enum class CommandResult : std::uint8_t {
+  kNone = 0,          ///< no command this cycle
+  kApplied = 1,
+  kRefusedInFault = 2,     ///< only kClearFault and kStop act in FAULT
+  kRefusedImplausible = 3, ///< kStartControl without a plausible estimate
+};
+
+/// What the driver said this cycle.
+enum class SampleStatus : std::uint8_t {
+  kFresh = 0,     ///< a new sample in `measurement`
+  kNoNew = 1,     ///< nothing newer (polled link): counts as a missed sample
+  kTimeout = 2,   ///< deadline passed: counts as a missed sample
+  kLinkLost = 3,
+  kProtocolError = 4,
+  kPeerFault = 5,
+};
+
+struct CycleInput {
+  SampleStatus status = SampleStatus::kNoNew;
+  Measurement measurement{};
+  std::uint32_t peer_status = 0;  ///< the peer's status bits (the value of a kPeerFault)
+};
+
+struct CycleOutput {
+  PhaseArray u_V{0.0, 0.0, 0.0};  ///< voltages to hold over the next period
+  bool power_enabled = false;     ///< the power stage should be on
+  DriveState state = DriveState::kIdle;
+  bool state_changed = false;
+  bool stepped = false;           ///< DriveCore ran on a fresh sample this cycle
+  bool sequence_done = false;     ///< a timed control stage ended this cycle (now IDLE)
+  CommandResult command_result = CommandResult::kNone;
+  PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
+};
+
+struct DriveControllerConfig {
+  DriveCoreConfig core{};
+  /// FAULT after more than this many consecutive periods without a fresh sample.
+  int max_missed_samples = 20;
+  /// FAULT when a measured |ik| exceeds this [A]; 0 disables (the paper's 70 V input needs it).
+  double over_current_trip_A = 15.0;
+  /// FAULT when the measured |ω| exceeds this [rad/s]; 0 disables.
+  double over_speed_trip_rad_s = 1000.0;
+};
+
+/// Empty when valid, otherwise names the first bad field.
+std::string ValidateDriveControllerConfig(const DriveControllerConfig& config);
+
+/// Single-threaded (the control thread). Cycle() is noexcept and never allocates.
+class DriveController {
+ public:
+  /// config must be valid (ValidateDriveControllerConfig); an invalid one aborts.
+  explicit DriveController(const DriveControllerConfig& config);
+
+  /// One control period: fault checks on the input, the command (nullptr: none), timed
+  /// transitions, then DriveCore on a fresh sample. `telemetry` (optional) is filled when
+  /// DriveCore steps.
+  CycleOutput Cycle(const CycleInput& input, const DriveCommand* command,
+                    StepTelemetry* telemetry) noexcept;
+
+  DriveState state() const noexcept { return state_; }
+  const Fault& fault() const noexcept { return fault_; }
+  const DriveCore& core() const noexcept { return core_; }
+  std::int64_t cycles() const noexcept { return cycle_; }
+  std::int64_t last_applied_command_seq() const noexcept { return last_applied_seq_; }
+  int missed_samples() const noexcept { return missed_; }
+
+ private:
+  void Trip(FaultCode code, double value) noexcept;
+  void SetState(DriveState s) noexcept;
+  CommandResult Apply(const DriveCommand& cmd, CycleOutput& out) noexcept;
+  bool StartControl(CycleOutput& out) noexcept;
+  void CheckSample(const CycleInput& in) noexcept;
+
+  DriveControllerConfig config_;
+  DriveCore core_;
+  DriveState state_ = DriveState::kIdle;
+  bool changed_ = false;
+  Fault fault_{};
+  std::int64_t cycle_ = 0;
+  int missed_ = 0;
+  std::int64_t identify_target_ = 0;  // samples; 0 = manual
+  std::int64_t control_target_ = 0;
+  std::int64_t control_after_identify_ = 0;
+  std::int64_t stage_count_ = 0;      // samples stepped in the current stage
+  std::int64_t last_applied_seq_ = -1;
+  PhaseArray u_V_{0.0, 0.0, 0.0};
+};
+
+}  // namespace bldc::core

@@ -1,0 +1,40 @@
+#pragma once
+/// What the control thread hands the publisher thread for every cycle, through a bounded
+/// lock-free queue. Trivially copyable, fixed size.
+
+#include <cstdint>
+#include <type_traits>
+
+#include "bldc/core/drive_controller.hpp"
+#include "bldc/drivers/driver.hpp"
+
+namespace bldc::drive {
+
+struct CycleRecord {
+  std::int64_t sequence = 0;        ///< drive cycle counter
+  std::int64_t sample_utime = 0;    ///< host time of the sample [µs since epoch]
+  core::DriveState state = core::DriveState::kIdle;
+  bool state_changed = false;
+  bool stepped = false;             ///< a fresh sample went through the algorithm
+  bool sequence_done = false;
+  bool power_enabled = false;
+  core::CommandResult command_result = core::CommandResult::kNone;
+  std::int64_t command_seq = -1;    ///< seq of the command seen this cycle (-1 none)
+  std::int64_t last_applied_command_seq = -1;
+  core::PlausibilityStatus plausibility = core::PlausibilityStatus::kOk;
+  core::Fault fault{};
+  drivers::DriverStatus driver_status = drivers::DriverStatus::kOk;
+  core::StepTelemetry telemetry{};  ///< valid when stepped
+  core::PhaseArray u_V{0.0, 0.0, 0.0};
+  bool has_truth = false;
+  core::MotorState truth{};
+  double tau_load_Nm = 0.0;
+  float wake_latency_us = 0.0F;
+  float compute_us = 0.0F;
+  std::int64_t missed_slots = 0;    ///< slots skipped before this cycle (overrun)
+  drivers::LinkHealth link{};
+};
+
+static_assert(std::is_trivially_copyable_v<CycleRecord>);
+
+}  // namespace bldc::drive

@@ -1,0 +1,59 @@
+/// bldc-plant: the emulator process. The SUNDIALS motor behind an AF_UNIX socket for one drive
+/// at a time (lockstep or real time), with its true state published on LCM. Thin: parsing,
+/// wiring and reporting; the loops live in EmulatorServer.
+
+#include <cstdio>
+#include <exception>
+#include <memory>
+
+#include <fmt/core.h>
+
+#include "bldc/rt/stop_flag.hpp"
+#include "emulator_server.hpp"
+#include "plant_app_options.hpp"
+#include "truth_publisher.hpp"
+
+namespace app = bldc::plant::app;
+
+int main(int argc, char** argv) {
+  const app::ParseOutcome parsed = app::ParsePlantAppOptions(argc, argv);
+  if (parsed.exit_code >= 0) {
+    std::fputs(parsed.message.c_str(), parsed.exit_code == 0 ? stdout : stderr);
+    std::fputc('\n', parsed.exit_code == 0 ? stdout : stderr);
+    return parsed.exit_code;
+  }
+  const app::PlantAppOptions& o = parsed.options;
+  if (!bldc::rt::InstallStopSignalHandlers()) {
+    std::perror("bldc-plant: cannot install SIGINT/SIGTERM handlers");
+    return 1;
+  }
+
+  std::unique_ptr<app::TruthQueue> queue;
+  std::unique_ptr<app::TruthPublisher> publisher;
+  std::unique_ptr<app::EmulatorServer> server;
+  try {
+    if (o.lcm) {
+      queue = std::make_unique<app::TruthQueue>();
+      app::PlantParamsInfo info;
+      info.params = o.params;
+      info.period_us = o.period_us;
+      info.timing = bldc::drivers::ToString(o.timing);
+      info.noise_mode = o.noise ? "snr" : "none";
+      info.snr_db = o.snr_db;
+      info.seed = static_cast<std::int64_t>(o.seed);
+      info.tau_load_Nm = o.load_Nm;
+      publisher = std::make_unique<app::TruthPublisher>(o.lcm_url, info, *queue);
+    }
+    server = std::make_unique<app::EmulatorServer>(o, queue.get());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "bldc-plant: {}\n", e.what());
+    return 2;
+  }
+  if (!o.quiet) fmt::print(stderr, "bldc-plant: {}\n", app::DescribeOptions(o));
+  // Before the loop thread pins itself / raises its priority, so this thread inherits neither.
+  if (publisher) publisher->Start();
+  const int code = server->Run();
+  if (publisher) publisher->Stop();
+  if (!o.quiet) fmt::print(stderr, "{}\n", server->SummaryLine());
+  return code;
+}

@@ -1,0 +1,123 @@
+#pragma once
+/// The emulator's server loop: the SUNDIALS plant behind an AF_UNIX SOCK_SEQPACKET socket,
+/// speaking the drivers' emulator protocol to one drive at a time.
+///
+/// On connect: Hello, then the Sample at the current plant time (t = 0 on a fresh plant).
+///
+/// Lockstep: each Command is applied (zero voltage unless enabled), the plant steps exactly one
+/// period and the Sample taken at its end answers the command. Nothing advances between
+/// commands, so runs reproduce src/sim/scenario.cpp's RunScenario sample for sample.
+///
+/// Real time: a PeriodicTimer at the period; each period drains the queued commands (the
+/// newest wins), steps one period with the held voltage and sends the Sample without blocking
+/// (a full socket drops it and counts). The clock starts with the first connection; after a
+/// disconnect the plant runs on with zero voltage until a drive connects again.
+///
+/// Noise statistics: the plant starts in DriveModeCode::kIdle; a Command whose mode differs
+/// from the previous Command's restarts the SNR window (plant::NoiseModel) before the Sample
+/// that answers it. A drive sends the mode it computed the command in, so a stage's first
+/// command (computed from the stage's first sample) starts the new window with the stage's
+/// second sample, exactly as src/sim/scenario.cpp's RunScenario does: same seed, same samples.
+
+/// Watchdog (wall clock, both timings): once a drive has sent a command, no command for
+/// watchdog_ms holds zero voltage with the bridge off and sets kStatusWatchdogTripped in every
+/// Sample until a Command arrives again (which re-arms it; the first Sample after that still
+/// carries the bit, so a lockstep drive learns of the trip).
+///
+/// Integrator failure: the bit kStatusIntegratorFailed answers, zero voltage is held and Run()
+/// returns 1. Threading: Run() on the thread that becomes the plant loop; the loop never
+/// allocates, logs or throws; telemetry leaves through the TruthQueue.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/drivers/unix_seqpacket.hpp"
+#include "bldc/plant/motor_plant.hpp"
+#include "plant_app_options.hpp"
+#include "truth_publisher.hpp"
+
+namespace bldc::plant::app {
+
+/// What a run did, for the exit summary.
+struct ServerSummary {
+  std::int64_t periods = 0;             ///< periods stepped
+  std::uint64_t connections = 0;
+  std::uint64_t commands = 0;           ///< valid Commands received
+  std::uint64_t watchdog_trips = 0;
+  std::uint64_t telemetry_drops = 0;    ///< TruthQueue full
+  std::uint64_t send_drops = 0;         ///< Samples not sent (socket full / send timeout)
+  std::uint64_t protocol_errors = 0;    ///< malformed or unexpected frames received
+  std::uint64_t bad_commands = 0;       ///< non-finite voltages (zero held instead)
+  std::int64_t overruns = 0;            ///< real time: periods that started ≥ 1 period late
+  std::int64_t max_wake_latency_ns = 0; ///< real time: worst timer wake-up latency
+  Status plant_status = Status::kOk;    ///< the integrator failure, if any
+  const char* exit_reason = "running"; ///< a literal: set on the loop, so no std::string
+  int exit_code = 0;
+};
+
+class EmulatorServer {
+ public:
+  /// Builds the plant from the options, binds the socket and takes the sample at t = 0.
+  /// Throws std::invalid_argument (bad plant config) or std::runtime_error (socket) with a
+  /// message naming the bad value. telemetry may be null (no LCM); it must outlive the server.
+  EmulatorServer(const PlantAppOptions& options, TruthQueue* telemetry);
+
+  /// Applies --cpu / --priority to the calling thread (warnings on stderr; with --require-rt a
+  /// refusal returns 1), then serves drives until SIGINT/SIGTERM (rt::StopRequested), a
+  /// shutdown Command, --max-periods or an integrator failure. Returns the exit code.
+  int Run();
+
+  const ServerSummary& Summary() const noexcept { return summary_; }
+  /// One line for stderr: periods, drops, watchdog trips, ...
+  std::string SummaryLine() const;
+
+ private:
+  bool WaitForDrive() noexcept;
+  void Greet() noexcept;
+  void ServeLockstep() noexcept;
+  void RunRealtime() noexcept;
+  void DrainCommands(std::int64_t now_ns) noexcept;
+  void ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept;
+  bool StepPeriod() noexcept;
+  void TakeSample() noexcept;
+  void CheckWatchdog(std::int64_t now_ns) noexcept;
+  void Disconnect() noexcept;
+  drivers::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
+  void Finish(const char* reason, int exit_code) noexcept;
+
+  PlantAppOptions options_;
+  TruthQueue* telemetry_;
+  MotorPlant plant_;
+  drivers::SeqpacketListener listener_;
+  drivers::SeqpacketSocket drive_;
+  bool connected_ = false;
+  double period_s_;
+  std::int64_t period_ns_;
+  std::int64_t watchdog_ns_;
+  std::int64_t spin_ns_;
+
+  core::PhaseArray held_u_V_{0.0, 0.0, 0.0};  // applied over the coming period
+  bool bridge_on_ = false;
+  std::uint64_t last_command_seq_ = 0;        // newest Command of this connection
+  std::int64_t last_command_ns_ = 0;
+  bool watchdog_armed_ = false;
+  bool tripped_ = false;
+  bool watchdog_unreported_ = false;
+  bool bad_command_ = false;
+  bool integrator_failed_ = false;
+  drivers::DriveModeCode mode_ = drivers::DriveModeCode::kIdle;  // of the last Command
+  bool restart_noise_ = false;
+  std::int64_t overruns_ = 0;
+
+  drivers::SampleFrame sample_{};  // the newest Sample (period index sample_.sequence)
+  drivers::SampleBuffer sample_tx_{};
+  drivers::HelloBuffer hello_tx_{};
+  std::array<std::byte, drivers::kMaxFrameBytes + 1> rx_{};
+
+  bool done_ = false;
+  ServerSummary summary_{};
+};
+
+}  // namespace bldc::plant::app

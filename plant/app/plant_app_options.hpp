@@ -1,0 +1,66 @@
+#pragma once
+/// Command line of bldc-plant, the emulator process: parsed and validated at start-up into
+/// PlantAppOptions, or an exit code and a message naming the bad flag and value.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bldc/core/motor_params.hpp"
+#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/plant/load_profile.hpp"
+#include "bldc/plant/motor_plant.hpp"
+
+namespace bldc::plant::app {
+
+struct PlantAppOptions {
+  std::string socket_path = "/tmp/bldc-plant.sock";
+  drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;
+  double period_us = 100.0;             ///< plant period [µs]
+  bool noise = true;                    ///< false: --no-noise
+  double snr_db = 20.0;                 ///< the paper's 20 dB (NOTES.md definition) [dB]
+  std::uint64_t seed = 1;               ///< noise seed
+  double load_Nm = 0.01;                ///< constant load torque [N·m] (the paper's)
+  std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
+  core::MotorParams params = core::PaperMotor();
+  double watchdog_ms = 20.0;            ///< no command for this long: bridge off [ms]; 0 = off
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  bool lcm = true;                      ///< false: --no-lcm
+  int cpu = -1;                         ///< pin the loop thread; -1 = no
+  int priority = 0;                     ///< SCHED_FIFO priority of the loop (real time); 0 = no
+  bool require_rt = false;              ///< refuse to run if cpu / priority are not granted
+  double spin_us = 0.0;                 ///< lockstep: busy-poll for a command this long [µs]
+  std::int64_t max_periods = 0;         ///< exit after this many periods; 0 = never
+  bool quiet = false;                   ///< no banner, no exit summary
+
+  /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs
+  /// is exactly the 1e-4 the in-process scenario uses).
+  double Period_s() const noexcept { return period_us / 1e6; }
+  std::int64_t Period_ns() const noexcept;
+  std::int64_t Watchdog_ns() const noexcept;
+  std::int64_t Spin_ns() const noexcept;
+};
+
+/// Result of parsing: exit_code < 0 means run with options; otherwise exit with exit_code
+/// (0 after --help, 2 for a bad flag or value) after printing message (stdout for help,
+/// stderr otherwise).
+struct ParseOutcome {
+  PlantAppOptions options;
+  int exit_code = -1;
+  std::string message;
+};
+
+/// Parses and validates argv. Never throws; may allocate (start-up only).
+ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv);
+
+/// Checks ranges the parser cannot (motor parameters, load steps, RT request). Empty when
+/// valid, else a message naming the flag and the value.
+std::string ValidatePlantAppOptions(const PlantAppOptions& o);
+
+/// The plant the options describe: motor, load, noise (kSnr at snr_db, or kNone), seed.
+plant::PlantConfig MakePlantConfig(const PlantAppOptions& o);
+
+/// One line describing the set-up, for the start banner.
+std::string DescribeOptions(const PlantAppOptions& o);
+
+}  // namespace bldc::plant::app

@@ -1,0 +1,195 @@
+#include "bldc/core/drive_controller.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace bldc::core {
+
+std::string_view ToString(DriveState s) noexcept {
+  switch (s) {
+    case DriveState::kIdle: return "IDLE";
+    case DriveState::kIdentify: return "IDENTIFY";
+    case DriveState::kControl: return "CONTROL";
+    case DriveState::kFault: return "FAULT";
+  }
+  return "UNKNOWN";
+}
+
+std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
+  if (auto m = ValidateDriveCoreConfig(c.core); !m.empty()) return m;
+  if (c.max_missed_samples < 0) {
+    return "max_missed_samples must be >= 0, got " + std::to_string(c.max_missed_samples);
+  }
+  if (!(std::isfinite(c.over_current_trip_A) && c.over_current_trip_A >= 0.0)) {
+    return "over_current_trip_A must be >= 0, got " + std::to_string(c.over_current_trip_A);
+  }
+  if (c.over_current_trip_A > 0.0 && c.over_current_trip_A < c.core.limits.current_limit_A) {
+    return "over_current_trip_A must be 0 (off) or >= limits.current_limit_A, got " +
+           std::to_string(c.over_current_trip_A);
+  }
+  if (!(std::isfinite(c.over_speed_trip_rad_s) && c.over_speed_trip_rad_s >= 0.0)) {
+    return "over_speed_trip_rad_s must be >= 0, got " + std::to_string(c.over_speed_trip_rad_s);
+  }
+  return {};
+}
+
+namespace {
+const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
+  if (const std::string msg = ValidateDriveControllerConfig(c); !msg.empty()) {
+    std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__,
+                 __LINE__, msg.c_str());
+    std::abort();
+  }
+  return c;
+}
+
+std::int64_t PeriodsIn(double duration_s, double period_s) noexcept {
+  return duration_s > 0.0 ? std::llround(duration_s / period_s) : 0;
+}
+}  // namespace
+
+DriveController::DriveController(const DriveControllerConfig& config)
+    : config_(Checked(config)), core_(config_.core) {}
+
+void DriveController::SetState(DriveState s) noexcept {
+  if (s != state_) changed_ = true;
+  state_ = s;
+  stage_count_ = 0;
+}
+
+void DriveController::Trip(FaultCode code, double value) noexcept {
+  if (state_ == DriveState::kFault) return;  // the first fault is the one latched
+  fault_ = Fault{code, value, cycle_};
+  core_.Stop();
+  identify_target_ = control_target_ = control_after_identify_ = 0;
+  u_V_ = {0.0, 0.0, 0.0};
+  SetState(DriveState::kFault);
+}
+
+void DriveController::CheckSample(const CycleInput& in) noexcept {
+  switch (in.status) {
+    case SampleStatus::kLinkLost: Trip(FaultCode::kLinkLost, 0.0); return;
+    case SampleStatus::kProtocolError: Trip(FaultCode::kProtocolError, 0.0); return;
+    case SampleStatus::kPeerFault: Trip(FaultCode::kPeerFault, in.peer_status); return;
+    case SampleStatus::kNoNew:
+    case SampleStatus::kTimeout:
+      if (++missed_ > config_.max_missed_samples) Trip(FaultCode::kFeedbackTimeout, missed_);
+      return;
+    case SampleStatus::kFresh: break;
+  }
+  missed_ = 0;
+  const Measurement& m = in.measurement;
+  const double values[] = {m.i_A[0], m.i_A[1], m.i_A[2], m.omega_rad_s, m.theta_rad, m.t_s};
+  for (double v : values) {
+    if (!std::isfinite(v)) {
+      Trip(FaultCode::kNonFiniteMeasurement, v);
+      return;
+    }
+  }
+  if (config_.over_current_trip_A > 0.0) {
+    for (double i : m.i_A) {
+      if (std::abs(i) > config_.over_current_trip_A) {
+        Trip(FaultCode::kOverCurrent, i);
+        return;
+      }
+    }
+  }
+  if (config_.over_speed_trip_rad_s > 0.0 && std::abs(m.omega_rad_s) > config_.over_speed_trip_rad_s) {
+    Trip(FaultCode::kOverSpeed, m.omega_rad_s);
+  }
+}
+
+bool DriveController::StartControl(CycleOutput& out) noexcept {
+  const PlausibilityStatus status = state_ == DriveState::kIdentify
+                                        ? core_.StartControl()
+                                        : core_.StartControlWith(core_.estimate());
+  out.plausibility = status;
+  if (status != PlausibilityStatus::kOk) return false;
+  SetState(DriveState::kControl);
+  return true;
+}
+
+CommandResult DriveController::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
+  if (state_ == DriveState::kFault && cmd.type != CommandType::kClearFault &&
+      cmd.type != CommandType::kStop) {
+    return CommandResult::kRefusedInFault;
+  }
+  switch (cmd.type) {
+    case CommandType::kNone: return CommandResult::kNone;
+    case CommandType::kStartIdentification:
+      core_.StartIdentification();
+      identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);
+      control_after_identify_ = PeriodsIn(cmd.control_s, config_.core.period_s);
+      control_target_ = 0;
+      SetState(DriveState::kIdentify);
+      break;
+    case CommandType::kStartControl:
+      if (cmd.has_reference) core_.SetReference(cmd.reference);
+      if (!StartControl(out)) return CommandResult::kRefusedImplausible;
+      identify_target_ = 0;
+      control_target_ = PeriodsIn(cmd.control_s, config_.core.period_s);
+      break;
+    case CommandType::kSetReference:
+      if (cmd.has_reference) core_.SetReference(cmd.reference);
+      break;
+    case CommandType::kStop:
+      if (state_ != DriveState::kFault) {
+        core_.Stop();
+        identify_target_ = control_target_ = control_after_identify_ = 0;
+        SetState(DriveState::kIdle);
+      }
+      break;
+    case CommandType::kClearFault:
+      if (state_ == DriveState::kFault) {
+        fault_ = {};
+        missed_ = 0;
+        SetState(DriveState::kIdle);
+      }
+      break;
+  }
+  last_applied_seq_ = cmd.seq;
+  return CommandResult::kApplied;
+}
+
+CycleOutput DriveController::Cycle(const CycleInput& input, const DriveCommand* command,
+                                   StepTelemetry* telemetry) noexcept {
+  CycleOutput out;
+  changed_ = false;
+  CheckSample(input);
+  if (command != nullptr) out.command_result = Apply(*command, out);
+
+  // Timed transitions, taken before the sample is used so that the stage boundary falls on a
+  // sample exactly as in the in-process scenario.
+  if (state_ == DriveState::kIdentify && identify_target_ > 0 && stage_count_ >= identify_target_) {
+    if (StartControl(out)) {
+      control_target_ = control_after_identify_;
+    } else {
+      Trip(FaultCode::kIdentificationImplausible, static_cast<double>(out.plausibility));
+    }
+    identify_target_ = 0;
+  }
+  if (state_ == DriveState::kControl && control_target_ > 0 && stage_count_ >= control_target_) {
+    core_.Stop();
+    control_target_ = 0;
+    SetState(DriveState::kIdle);
+    out.sequence_done = true;
+  }
+
+  const bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
+  if (!active) {
+    u_V_ = {0.0, 0.0, 0.0};
+  } else if (input.status == SampleStatus::kFresh) {
+    u_V_ = core_.Step(input.measurement, telemetry);
+    out.stepped = true;
+    ++stage_count_;
+  }  // else: no fresh sample, the previous voltages stay held
+  out.u_V = u_V_;
+  out.power_enabled = active;
+  out.state = state_;
+  out.state_changed = changed_;
+  ++cycle_;
+  return out;
+}
+
+}  // namespace bldc::core

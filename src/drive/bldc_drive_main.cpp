@@ -1,0 +1,173 @@
+/// bldc-drive: the drive server. Hosts the algebraic identifier and the GPI cascade in a
+/// SCHED_FIFO control thread behind a Driver (the emulator today, a CAN inverter next), with
+/// every signal on LCM.
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "bldc/drive/drive_server.hpp"
+#include "bldc/drivers/emulator_driver.hpp"
+#include "bldc/rt/stop_flag.hpp"
+
+namespace {
+
+using bldc::drive::DriveServerConfig;
+using bldc::drive::Timing;
+
+int Fail(int code, const std::string& msg) {
+  std::cerr << "bldc-drive: " << msg << "\n";
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bldc-drive: BLDC drive server (algebraic identification + GPI cascade)"};
+  std::string driver_kind = "emulator";
+  std::string socket_path = "/tmp/bldc-plant.sock";
+  std::string timing = "realtime";
+  double period_us = 100.0;
+  int priority = 80;
+  int cpu = -1;
+  bool no_mlock = false;
+  bool require_rt = false;
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  bool no_lcm = false;
+  std::string run = "none";
+  double identification_s = 0.05;
+  double control_s = 1.0;
+  bool exit_when_done = false;
+  bool exit_on_fault = false;
+  std::string summary_path;
+  bool progress = false;
+  int max_missed = 50;
+  double over_current_trip_A = 15.0;
+  bool paper_excitation = false;
+  bool all_phases = false;
+  double emf_advance = 0.5;
+  double lockstep_timeout_ms = 50.0;
+  double connect_timeout_s = 5.0;
+  double max_run_s = 0.0;
+
+  app.add_option("--driver", driver_kind, "power stage: emulator")
+      ->check(CLI::IsMember({"emulator"}));
+  app.add_option("--socket", socket_path, "emulator socket path");
+  app.add_option("--timing", timing, "realtime (sleep to deadlines) or lockstep (emulator only)")
+      ->check(CLI::IsMember({"realtime", "lockstep"}));
+  app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(10.0, 10000.0));
+  app.add_option("--priority", priority, "SCHED_FIFO priority of the control thread (0: none)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--cpu", cpu, "pin the control thread to this CPU (-1: no pinning)")
+      ->check(CLI::Range(-1, 1023));
+  app.add_flag("--no-mlock", no_mlock, "do not lock memory");
+  app.add_flag("--require-rt", require_rt, "refused real-time set-up is an error");
+  app.add_option("--lcm-url", lcm_url, "LCM URL (default stays on this host: ttl=0)");
+  app.add_flag("--no-lcm", no_lcm, "publish nothing (tests)");
+  app.add_option("--run", run, "start a sequence at once: none (wait for LCM commands) or paper")
+      ->check(CLI::IsMember({"none", "paper"}));
+  app.add_option("--identification-s", identification_s, "identification time of --run paper [s]")
+      ->check(CLI::Range(0.001, 1.0));
+  app.add_option("--control-s", control_s, "control time of --run paper [s]")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_flag("--exit-when-done", exit_when_done, "exit when the sequence ends");
+  app.add_flag("--exit-on-fault", exit_on_fault, "exit (code 1) once a fault is latched");
+  app.add_option("--summary", summary_path, "write the run's JSON summary here at exit");
+  app.add_flag("--progress", progress, "print progress lines to stderr");
+  app.add_option("--max-missed", max_missed, "FAULT after this many periods without a sample")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--over-current-trip-A", over_current_trip_A, "over-current trip (0: off) [A]")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--paper-excitation", paper_excitation,
+               "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)");
+  app.add_flag("--all-phases", all_phases, "stack all three phase equations in (18)");
+  app.add_option("--emf-advance", emf_advance, "back-EMF cancellation advance [periods]")
+      ->check(CLI::Range(0.0, 2.0));
+  app.add_option("--lockstep-timeout-ms", lockstep_timeout_ms, "lockstep reply timeout [ms]")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--connect-timeout-s", connect_timeout_s, "wait this long for the emulator [s]")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-run-s", max_run_s, "stop after this much sample time (0: no limit) [s]")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  DriveServerConfig cfg;
+  cfg.timing = timing == "lockstep" ? Timing::kLockstep : Timing::kRealtime;
+  auto& core = cfg.controller.core;
+  core.period_s = period_us / 1e6;  // division: 100 / 1e6 is exactly the double 1e-4
+  core.emf_advance_periods = emf_advance;
+  if (all_phases) core.electrical.use_phase = {true, true, true};
+  cfg.controller.max_missed_samples = cfg.timing == Timing::kLockstep ? 0 : max_missed;
+  cfg.controller.over_current_trip_A = over_current_trip_A;
+  if (paper_excitation) {
+    core.excitation.mode = bldc::core::ExcitationMode::kPaperOpenLoop;
+    cfg.controller.over_current_trip_A = 0.0;
+    std::cerr << "bldc-drive: warning: --paper-excitation drives the paper's motor to ~66 A "
+                 "(rating 10 A); over-current trip off. Emulator use only.\n";
+  }
+  if (cfg.timing == Timing::kRealtime) {
+    cfg.realtime.priority = priority;
+    cfg.realtime.cpu = cpu;
+    cfg.realtime.lock_memory = !no_mlock;
+  }
+  cfg.require_rt = require_rt;
+  cfg.lockstep_timeout_s = lockstep_timeout_ms * 1e-3;
+  cfg.lcm_url = lcm_url;
+  cfg.lcm_enabled = !no_lcm;
+  cfg.exit_when_done = exit_when_done;
+  cfg.exit_on_fault = exit_on_fault;
+  cfg.progress = progress;
+  cfg.max_run_s = max_run_s;
+  cfg.driver_name = driver_kind;
+  if (run == "paper") {
+    bldc::core::DriveCommand start;
+    start.type = bldc::core::CommandType::kStartIdentification;
+    start.seq = 0;
+    start.identification_s = identification_s;
+    start.control_s = control_s;
+    cfg.initial_command = start;
+  }
+  if (const std::string msg = bldc::drive::ValidateDriveServerConfig(cfg); !msg.empty()) {
+    return Fail(2, "invalid configuration: " + msg);
+  }
+
+  bldc::rt::InstallStopSignalHandlers();
+  try {
+    bldc::drivers::EmulatorDriverConfig ecfg;
+    ecfg.socket_path = socket_path;
+    ecfg.lockstep = cfg.timing == Timing::kLockstep;
+    ecfg.connect_timeout_ns = static_cast<std::int64_t>(connect_timeout_s * 1e9);
+    auto driver = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
+    driver->Open();
+    const auto& hello = driver->Hello();
+    if (std::abs(hello.period_s - core.period_s) > 1e-12) {
+      return Fail(2, fmt::format("--period-us {} does not match the emulator's period of {} us",
+                                 period_us, hello.period_s * 1e6));
+    }
+    std::optional<bldc::core::MotorParams> truth = hello.params;
+    std::cerr << fmt::format("bldc-drive: {} via {} ({}), period {} us, LCM {}\n", driver_kind,
+                             socket_path, timing, period_us, no_lcm ? "off" : lcm_url);
+    bldc::drive::DriveServer server(cfg, std::move(driver), truth);
+    const bldc::drive::DriveRunResult result = server.Run();
+    std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);
+    if (!summary_path.empty()) {
+      std::ofstream out(summary_path);
+      if (!out) return Fail(2, "cannot write summary file " + summary_path);
+      out << bldc::report::ToJson(result.summary).dump(2) << "\n";
+    }
+    return result.exit_code;
+  } catch (const std::exception& e) {
+    return Fail(1, e.what());
+  }
+}

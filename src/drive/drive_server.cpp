@@ -1,0 +1,232 @@
+#include "bldc/drive/drive_server.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <thread>
+
+#include <fmt/core.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "bldc/drive/cycle_record.hpp"
+#include "bldc/drive/telemetry_publisher.hpp"
+#include "bldc/rt/clock.hpp"
+#include "bldc/rt/latest_value.hpp"
+#include "bldc/rt/periodic_timer.hpp"
+#include "bldc/rt/spsc_queue.hpp"
+#include "bldc/rt/stop_flag.hpp"
+
+namespace bldc::drive {
+
+std::string ValidateDriveServerConfig(const DriveServerConfig& c) {
+  if (auto m = core::ValidateDriveControllerConfig(c.controller); !m.empty()) return m;
+  if (auto m = rt::ValidateRealtimeRequest(c.realtime); !m.empty()) return m;
+  if (!(std::isfinite(c.lockstep_timeout_s) && c.lockstep_timeout_s > 0.0)) {
+    return "lockstep_timeout_s must be > 0, got " + std::to_string(c.lockstep_timeout_s);
+  }
+  if (!(std::isfinite(c.state_rate_Hz) && c.state_rate_Hz > 0.0)) {
+    return "state_rate_Hz must be > 0, got " + std::to_string(c.state_rate_Hz);
+  }
+  if (!(std::isfinite(c.max_run_s) && c.max_run_s >= 0.0)) {
+    return "max_run_s must be >= 0, got " + std::to_string(c.max_run_s);
+  }
+  return {};
+}
+
+namespace {
+
+core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
+  switch (s) {
+    case drivers::DriverStatus::kOk: return core::SampleStatus::kFresh;
+    case drivers::DriverStatus::kNoNewSample: return core::SampleStatus::kNoNew;
+    case drivers::DriverStatus::kTimeout: return core::SampleStatus::kTimeout;
+    case drivers::DriverStatus::kProtocolError: return core::SampleStatus::kProtocolError;
+    case drivers::DriverStatus::kPeerFault: return core::SampleStatus::kPeerFault;
+    case drivers::DriverStatus::kLinkLost:
+    case drivers::DriverStatus::kNotOpen:
+    case drivers::DriverStatus::kInvalidArgument: return core::SampleStatus::kLinkLost;
+  }
+  return core::SampleStatus::kLinkLost;
+}
+
+drivers::DriveModeCode ToModeCode(core::DriveState s) noexcept {
+  switch (s) {
+    case core::DriveState::kIdle: return drivers::DriveModeCode::kIdle;
+    case core::DriveState::kIdentify: return drivers::DriveModeCode::kIdentify;
+    case core::DriveState::kControl: return drivers::DriveModeCode::kControl;
+    case core::DriveState::kFault: return drivers::DriveModeCode::kFault;
+  }
+  return drivers::DriveModeCode::kFault;
+}
+
+constexpr std::size_t kQueueCapacity = 1u << 15;  // 3.3 s of samples at 10 kHz
+
+}  // namespace
+
+struct DriveServer::Impl {
+  DriveServerConfig cfg;
+  std::unique_ptr<drivers::Driver> driver;
+  std::optional<core::MotorParams> true_params;
+  core::DriveController controller;
+  rt::SpscQueue<CycleRecord, kQueueCapacity> queue;
+  rt::LatestValue<core::DriveCommand> mailbox;
+  std::atomic<bool> rt_done{false};
+  std::atomic<bool> stop{false};
+  std::atomic<std::int64_t> dropped{0};
+  std::atomic<std::int64_t> overruns{0};
+  std::atomic<std::int64_t> missed_slots{0};
+  rt::RealtimeReport rt_report;
+  std::string rt_error;  // written by the control thread before rt_done
+
+  Impl(const DriveServerConfig& c, std::unique_ptr<drivers::Driver> d,
+       std::optional<core::MotorParams> truth)
+      : cfg(c), driver(std::move(d)), true_params(truth), controller(c.controller) {}
+
+  void ControlThread() noexcept;
+};
+
+// The real-time thread. After the set-up at its top nothing here allocates, locks, logs or
+// throws: telemetry leaves through `queue`, commands arrive through `mailbox`.
+void DriveServer::Impl::ControlThread() noexcept {
+  const bool wants_rt = cfg.realtime.priority > 0 || cfg.realtime.cpu >= 0 || cfg.realtime.lock_memory;
+  if (wants_rt) {
+    try {
+      rt_report = rt::ApplyRealtimeToThisThread(cfg.realtime);
+    } catch (const std::exception& e) {
+      rt_report.problems = e.what();
+    }
+    if (!rt_report.AllGranted(cfg.realtime)) {
+      if (cfg.require_rt) {
+        rt_error = "real-time set-up refused (--require-rt): " + rt_report.problems;
+        rt_done.store(true, std::memory_order_release);
+        return;
+      }
+      std::fprintf(stderr, "[drive] warning: real-time set-up partly refused, running anyway: %s\n",
+                   rt_report.problems.c_str());
+    }
+  }
+  const double period_s = cfg.controller.core.period_s;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
+  const auto lockstep_timeout_ns = static_cast<std::int64_t>(std::llround(cfg.lockstep_timeout_s * 1e9));
+  const bool realtime = cfg.timing == Timing::kRealtime;
+  rt::PeriodicTimer timer(period_ns);
+  timer.Start(rt::MonotonicNowNs() + period_ns);
+
+  drivers::Feedback fb;
+  core::DriveCommand command;
+  CycleRecord rec;
+  bool enabled = false;
+  double first_t_s = std::nan("");
+  std::int64_t sequence = 0;
+  while (!stop.load(std::memory_order_relaxed) && !rt::StopRequested()) {
+    rt::WakeInfo wake{};
+    if (realtime) wake = timer.WaitNext();
+    const std::int64_t t0_ns = rt::MonotonicNowNs();
+    const drivers::DriverStatus status =
+        driver->Read(fb, realtime ? t0_ns : t0_ns + lockstep_timeout_ns);
+    core::CycleInput in;
+    in.status = ToSampleStatus(status);
+    in.measurement = fb.measurement;
+    in.peer_status = fb.peer_status;
+    const bool has_command = mailbox.TryRead(command);
+    const core::CycleOutput out =
+        controller.Cycle(in, has_command ? &command : nullptr, &rec.telemetry);
+    if (out.power_enabled != enabled) {
+      if (out.power_enabled) {
+        driver->Enable();
+      } else {
+        driver->Disable();
+      }
+      enabled = out.power_enabled;
+    }
+    driver->Write(out.u_V, ToModeCode(out.state));
+    const std::int64_t t1_ns = rt::MonotonicNowNs();
+
+    rec.sequence = sequence;
+    rec.sample_utime = fb.sample_utime;
+    rec.state = out.state;
+    rec.state_changed = out.state_changed;
+    rec.stepped = out.stepped;
+    rec.sequence_done = out.sequence_done;
+    rec.power_enabled = out.power_enabled;
+    rec.command_result = out.command_result;
+    rec.command_seq = has_command ? command.seq : -1;
+    rec.last_applied_command_seq = controller.last_applied_command_seq();
+    rec.plausibility = out.plausibility;
+    rec.fault = controller.fault();
+    rec.driver_status = status;
+    rec.u_V = out.u_V;
+    rec.has_truth = fb.has_truth && status == drivers::DriverStatus::kOk;
+    rec.truth = fb.truth;
+    rec.tau_load_Nm = fb.tau_load_Nm;
+    rec.wake_latency_us = realtime ? static_cast<float>(static_cast<double>(wake.latency_ns) * 1e-3) : 0.0F;
+    rec.compute_us = static_cast<float>(static_cast<double>(t1_ns - t0_ns) * 1e-3);
+    rec.missed_slots = wake.missed_slots;
+    rec.link = driver->Health();
+    if (!out.stepped) rec.telemetry = core::StepTelemetry{};
+    if (!queue.TryPush(rec)) dropped.fetch_add(1, std::memory_order_relaxed);
+    overruns.store(timer.overruns(), std::memory_order_relaxed);
+    missed_slots.store(timer.missed_slots(), std::memory_order_relaxed);
+
+    ++sequence;
+    if (out.sequence_done && cfg.exit_when_done) break;
+    if (out.state == core::DriveState::kFault && cfg.exit_on_fault) break;
+    if (status == drivers::DriverStatus::kOk) {
+      if (std::isnan(first_t_s)) first_t_s = fb.measurement.t_s;
+      if (cfg.max_run_s > 0.0 && fb.measurement.t_s - first_t_s >= cfg.max_run_s) break;
+    }
+  }
+  driver->Disable();
+  driver->Write({0.0, 0.0, 0.0}, drivers::DriveModeCode::kIdle);
+  rt_done.store(true, std::memory_order_release);
+}
+
+DriveServer::DriveServer(const DriveServerConfig& config, std::unique_ptr<drivers::Driver> driver,
+                         std::optional<core::MotorParams> true_params) {
+  if (const std::string msg = ValidateDriveServerConfig(config); !msg.empty()) {
+    throw std::invalid_argument("drive configuration: " + msg);
+  }
+  if (!driver) throw std::invalid_argument("drive: no driver");
+  impl_ = std::make_unique<Impl>(config, std::move(driver), true_params);
+}
+
+DriveServer::~DriveServer() = default;
+
+DriveRunResult DriveServer::Run() {
+  Impl& s = *impl_;
+  TelemetryPublisher publisher(s.cfg, s.true_params);  // throws if LCM cannot be opened
+  publisher.OnCommand([&s](const core::DriveCommand& cmd) { s.mailbox.Write(cmd); });
+  if (s.cfg.initial_command) s.mailbox.Write(*s.cfg.initial_command);
+
+  std::thread control([&s] { s.ControlThread(); });
+  CycleRecord rec;
+  for (;;) {
+    int popped = 0;
+    while (popped < 4096 && s.queue.TryPop(rec)) {
+      publisher.Consume(rec);
+      ++popped;
+    }
+    if (popped == 0) {
+      if (s.rt_done.load(std::memory_order_acquire)) {
+        if (!s.queue.TryPop(rec)) break;  // drained: the control thread pushes nothing more
+        publisher.Consume(rec);
+      } else {
+        publisher.Idle(0.001);  // serve LCM commands, or sleep 1 ms
+      }
+    }
+    publisher.Periodic(s.overruns.load(), s.missed_slots.load(), s.dropped.load(), s.rt_report);
+    if (publisher.WantsStop()) s.stop.store(true);
+  }
+  control.join();
+  if (!s.rt_error.empty()) throw std::runtime_error(s.rt_error);
+  publisher.Finish(s.overruns.load(), s.missed_slots.load(), s.dropped.load(), s.rt_report);
+
+  DriveRunResult result;
+  result.summary = publisher.Summary();
+  result.fault = publisher.FirstFault();
+  result.exit_code = result.summary.faults.empty() ? 0 : 1;
+  return result;
+}
+
+}  // namespace bldc::drive

@@ -1,0 +1,66 @@
+#include "bldc/rt/periodic_timer.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+
+#include "bldc/rt/clock.hpp"
+
+namespace bldc::rt {
+namespace {
+
+void SleepUntilNs(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / kNsPerS);
+  ts.tv_nsec = static_cast<long>(deadline_ns % kNsPerS);
+  // clock_nanosleep returns the error number instead of setting errno. With an absolute
+  // deadline, retrying after a signal cannot stretch the period.
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+}  // namespace
+
+SlotPlan PlanNextSlot(std::int64_t deadline_ns, std::int64_t now_ns,
+                      std::int64_t period_ns) noexcept {
+  const std::int64_t late_ns = now_ns - deadline_ns;
+  if (late_ns < period_ns) return {deadline_ns, 0};
+  // Slots deadline + k·period for k = 0 .. late/period are not in the future: skip them all.
+  const std::int64_t missed = late_ns / period_ns + 1;
+  return {deadline_ns + missed * period_ns, missed};
+}
+
+PeriodicTimer::PeriodicTimer(std::int64_t period_ns) noexcept : period_ns_(period_ns) {
+  if (period_ns <= 0) {
+    std::fprintf(stderr, "%s:%d: PeriodicTimer period_ns must be > 0, got %lld\n", __FILE__,
+                 __LINE__, static_cast<long long>(period_ns));
+    std::abort();
+  }
+}
+
+void PeriodicTimer::Start(std::int64_t first_deadline_ns) noexcept {
+  next_deadline_ns_ = first_deadline_ns;
+  overruns_ = 0;
+  missed_slots_ = 0;
+  started_ = true;
+}
+
+WakeInfo PeriodicTimer::WaitNext() noexcept {
+  if (!started_) Start(MonotonicNowNs() + period_ns_);
+  const SlotPlan plan = PlanNextSlot(next_deadline_ns_, MonotonicNowNs(), period_ns_);
+  if (plan.missed_slots > 0) {
+    ++overruns_;
+    missed_slots_ += plan.missed_slots;
+  }
+  SleepUntilNs(plan.deadline_ns);
+  WakeInfo info;
+  info.deadline_ns = plan.deadline_ns;
+  info.woke_ns = MonotonicNowNs();
+  info.latency_ns = info.woke_ns - plan.deadline_ns;
+  info.missed_slots = plan.missed_slots;
+  next_deadline_ns_ = plan.deadline_ns + period_ns_;
+  return info;
+}
+
+}  // namespace bldc::rt

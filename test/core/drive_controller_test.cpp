@@ -1,0 +1,188 @@
+#include "bldc/core/drive_controller.hpp"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "../support/alloc_counter.hpp"
+#include "../support/rk4_motor.hpp"
+
+namespace bldc::core {
+namespace {
+
+struct Motor {
+  MotorParams params = PaperMotor();
+  MotorStateVector x{};
+  double t_s = 0.0;
+  CycleInput Fresh() const {
+    const MotorState s = FromVector(x);
+    return CycleInput{SampleStatus::kFresh, Measurement{t_s, s.i_A, s.omega_rad_s, s.theta_rad}, 0};
+  }
+  /// A disabled power stage opens the phases: no current flows (the back-EMF of the paper's
+  /// motor stays below the 200 V bus, so the free-wheeling diodes do not conduct).
+  void Advance(const PhaseArray& u, bool power_enabled = true) {
+    test::Rk4Advance(params, x, u, 0.01, 1e-4, 4);
+    if (!power_enabled) x[0] = x[1] = x[2] = 0.0;
+    t_s += 1e-4;
+  }
+};
+
+DriveCommand Identify(double identification_s, double control_s, std::int64_t seq = 1) {
+  DriveCommand c;
+  c.type = CommandType::kStartIdentification;
+  c.seq = seq;
+  c.identification_s = identification_s;
+  c.control_s = control_s;
+  return c;
+}
+
+DriveCommand Simple(CommandType type, std::int64_t seq) {
+  DriveCommand c;
+  c.type = type;
+  c.seq = seq;
+  return c;
+}
+
+TEST(DriveController, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamples) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 0.02);
+  int identify = 0, control = 0, done_at = -1;
+  for (int n = 0; n < 800; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    if (n == 0) {
+      EXPECT_EQ(out.command_result, CommandResult::kApplied);
+    }
+    if (out.stepped && out.state == DriveState::kIdentify) ++identify;
+    if (out.stepped && out.state == DriveState::kControl) ++control;
+    if (out.sequence_done) done_at = n;
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  EXPECT_EQ(identify, 500);
+  EXPECT_EQ(control, 200);
+  EXPECT_EQ(done_at, 700);
+  EXPECT_EQ(dc.state(), DriveState::kIdle);
+  EXPECT_EQ(dc.last_applied_command_seq(), 1);
+}
+
+TEST(DriveController, GivesTheSameVoltagesAsDriveCoreSequencedByHand) {
+  DriveController dc{DriveControllerConfig{}};
+  DriveCore reference{DriveCoreConfig{}};
+  Motor a, b;
+  const DriveCommand start = Identify(0.05, 0.0);
+  reference.StartIdentification();
+  for (int n = 0; n < 2000; ++n) {
+    if (n == 500) {
+      ASSERT_EQ(reference.StartControl(), PlausibilityStatus::kOk);
+    }
+    const CycleOutput out = dc.Cycle(a.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    const CycleInput in = b.Fresh();
+    const PhaseArray u = reference.Step(in.measurement);
+    ASSERT_EQ(out.u_V, u) << "sample " << n;
+    a.Advance(out.u_V);
+    b.Advance(u);
+  }
+  EXPECT_EQ(dc.state(), DriveState::kControl);
+}
+
+TEST(DriveController, LatchesALostLinkAsAFaultWithZeroVoltageUntilCleared) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  dc.Cycle(motor.Fresh(), &start, nullptr);
+  CycleInput lost;
+  lost.status = SampleStatus::kLinkLost;
+  CycleOutput out = dc.Cycle(lost, nullptr, nullptr);
+  EXPECT_EQ(out.state, DriveState::kFault);
+  EXPECT_TRUE(out.state_changed);
+  EXPECT_FALSE(out.power_enabled);
+  EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
+  EXPECT_EQ(dc.fault().code, FaultCode::kLinkLost);
+  // Latched: fresh samples and other commands do not leave FAULT.
+  const DriveCommand again = Identify(0.0, 0.0, 2);
+  out = dc.Cycle(motor.Fresh(), &again, nullptr);
+  EXPECT_EQ(out.command_result, CommandResult::kRefusedInFault);
+  EXPECT_EQ(out.state, DriveState::kFault);
+  const DriveCommand clear = Simple(CommandType::kClearFault, 3);
+  out = dc.Cycle(motor.Fresh(), &clear, nullptr);
+  EXPECT_EQ(out.state, DriveState::kIdle);
+  EXPECT_EQ(dc.fault().code, FaultCode::kNone);
+}
+
+TEST(DriveController, FaultsAfterMoreThanTheAllowedMissedSamples) {
+  DriveControllerConfig cfg;
+  cfg.max_missed_samples = 3;
+  DriveController dc(cfg);
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  dc.Cycle(motor.Fresh(), &start, nullptr);
+  CycleInput none;
+  none.status = SampleStatus::kNoNew;
+  for (int n = 0; n < 3; ++n) EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kIdentify);
+  EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kFeedbackTimeout);
+  EXPECT_EQ(dc.fault().value, 4.0);
+}
+
+TEST(DriveController, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  CycleInput in = motor.Fresh();
+  in.measurement.omega_rad_s = NAN;
+  dc.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(dc.fault().code, FaultCode::kNonFiniteMeasurement);
+
+  DriveController dc2{DriveControllerConfig{}};
+  in = motor.Fresh();
+  in.measurement.i_A[1] = -16.0;
+  dc2.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(dc2.fault().code, FaultCode::kOverCurrent);
+  EXPECT_EQ(dc2.fault().value, -16.0);
+}
+
+TEST(DriveController, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  const DriveCommand control = Simple(CommandType::kStartControl, 1);
+  const CycleOutput out = dc.Cycle(motor.Fresh(), &control, nullptr);
+  EXPECT_EQ(out.command_result, CommandResult::kRefusedImplausible);
+  EXPECT_EQ(out.plausibility, PlausibilityStatus::kNotConditioned);
+  EXPECT_EQ(out.state, DriveState::kIdle);
+  EXPECT_EQ(dc.last_applied_command_seq(), -1);
+}
+
+TEST(DriveController, ATimedIdentificationThatCannotConditionEndsInFault) {
+  DriveController dc{DriveControllerConfig{}};
+  const DriveCommand start = Identify(0.001, 0.0);  // 10 samples at rest: nothing to identify
+  CycleInput in{SampleStatus::kFresh, Measurement{}, 0};
+  for (int n = 0; n < 20; ++n) {
+    in.measurement.t_s = n * 1e-4;
+    dc.Cycle(in, n == 0 ? &start : nullptr, nullptr);
+  }
+  EXPECT_EQ(dc.state(), DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kIdentificationImplausible);
+}
+
+TEST(DriveController, CycleDoesNotAllocate) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  StepTelemetry tel;
+  const DriveCommand start = Identify(0.05, 0.1);
+  test::AllocationScope scope;
+  for (int n = 0; n < 2000; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, &tel);
+    motor.Advance(out.u_V);
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+}
+
+TEST(ValidateDriveControllerConfig, RejectsATripLevelBelowTheCurrentLimit) {
+  DriveControllerConfig c;
+  c.over_current_trip_A = 5.0;
+  EXPECT_NE(ValidateDriveControllerConfig(c).find("over_current_trip_A"), std::string::npos);
+  c.over_current_trip_A = 0.0;
+  EXPECT_TRUE(ValidateDriveControllerConfig(c).empty());
+}
+
+}  // namespace
+}  // namespace bldc::core

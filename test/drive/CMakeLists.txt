@@ -1,0 +1,13 @@
+# The drive server: command validation (unit) and the two programs as processes (integration).
+bldc_add_test(NAME drive_command_validation_test SOURCES command_validation_test.cpp
+              LIBS bldc::drive_server LABELS unit)
+bldc_add_test(NAME drive_processes_test SOURCES processes_test.cpp ../support/child_process.cpp
+              LIBS bldc::sim bldc::report nlohmann_json::nlohmann_json LABELS integration SERIAL)
+target_compile_definitions(drive_processes_test PRIVATE
+  BLDC_PLANT_BIN="$<TARGET_FILE:bldc-plant>" BLDC_DRIVE_BIN="$<TARGET_FILE:bldc-drive>")
+add_dependencies(drive_processes_test bldc-plant bldc-drive)
+bldc_add_test(NAME drive_lcm_commands_test SOURCES lcm_commands_test.cpp ../support/child_process.cpp
+              LIBS bldc::lcm_runtime LABELS integration SERIAL)
+target_compile_definitions(drive_lcm_commands_test PRIVATE
+  BLDC_PLANT_BIN="$<TARGET_FILE:bldc-plant>" BLDC_DRIVE_BIN="$<TARGET_FILE:bldc-drive>")
+add_dependencies(drive_lcm_commands_test bldc-plant bldc-drive)

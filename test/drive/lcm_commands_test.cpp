@@ -1,0 +1,156 @@
+// Commands over LCM to a running bldc-drive (lockstep against bldc-plant): every bad command is
+// rejected with a published reason and never acted on; good ones move the state machine.
+
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "../support/child_process.hpp"
+#include "bldc_lcm/command_reply_t.hpp"
+#include "bldc_lcm/drive_command_t.hpp"
+#include "bldc_lcm/drive_status_t.hpp"
+
+namespace bldc {
+namespace {
+
+using Cmd = bldc_lcm::drive_command_t;
+
+// A port of its own, so that a concurrent run on the default port cannot interfere.
+constexpr const char* kUrl = "udpm://239.255.76.67:7691?ttl=0";
+
+class LcmCommands : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(lcm_.good());
+    lcm_.subscribe("BLDC_DRIVE_COMMAND_REPLY", &LcmCommands::OnReply, this);
+    lcm_.subscribe("BLDC_DRIVE_STATUS", &LcmCommands::OnStatus, this);
+    const std::string sock = dir_.path() + "/plant.sock";
+    plant_ = std::make_unique<test::ChildProcess>(
+        std::vector<std::string>{BLDC_PLANT_BIN, "--socket", sock, "--no-lcm", "--quiet",
+                                 "--timing", "lockstep", "--no-noise"},
+        dir_.path() + "/plant.log");
+    ASSERT_TRUE(test::WaitForPath(sock, 10.0));
+    drive_ = std::make_unique<test::ChildProcess>(
+        std::vector<std::string>{BLDC_DRIVE_BIN, "--socket", sock, "--timing", "lockstep",
+                                 "--lcm-url", kUrl},
+        dir_.path() + "/drive.log");
+    ASSERT_TRUE(WaitFor([&] { return status_.has_value(); }, 10.0)) << Log();
+  }
+
+  void OnReply(const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::command_reply_t* m) {
+    replies_.push_back(*m);
+  }
+  void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::drive_status_t* m) {
+    status_ = *m;
+  }
+
+  template <typename Pred>
+  bool WaitFor(Pred pred, double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!pred()) {
+      if (std::chrono::steady_clock::now() > end) return false;
+      lcm_.handleTimeout(10);
+    }
+    return true;
+  }
+
+  /// Sends a command and waits for its reply (the first reply with that seq).
+  std::optional<bldc_lcm::command_reply_t> Send(Cmd c) {
+    c.utime = 1;
+    const std::size_t before = replies_.size();
+    lcm_.publish("BLDC_DRIVE_COMMAND", &c);
+    std::optional<bldc_lcm::command_reply_t> found;
+    WaitFor(
+        [&] {
+          for (std::size_t k = before; k < replies_.size() && !found; ++k) {
+            if (replies_[k].seq == c.seq) found = replies_[k];
+          }
+          return found.has_value();
+        },
+        5.0);
+    return found;
+  }
+
+  static Cmd Make(std::int8_t command, std::int64_t seq) {
+    Cmd c{};
+    c.command = command;
+    c.seq = seq;
+    return c;
+  }
+
+  std::string Log() const { return test::ReadFile(dir_.path() + "/drive.log"); }
+
+  test::TempDir dir_;
+  lcm::LCM lcm_{kUrl};
+  std::unique_ptr<test::ChildProcess> plant_, drive_;
+  std::vector<bldc_lcm::command_reply_t> replies_;
+  std::optional<bldc_lcm::drive_status_t> status_;
+};
+
+TEST_F(LcmCommands, BadCommandsAreRejectedWithAReasonAndGoodOnesDriveTheStateMachine) {
+  EXPECT_EQ(status_->mode, 0);  // IDLE
+
+  auto r = Send(Make(77, 1));
+  ASSERT_TRUE(r) << Log();
+  EXPECT_FALSE(r->accepted);
+  EXPECT_NE(r->reason.find("unknown command"), std::string::npos);
+
+  Cmd bad = Make(Cmd::START_IDENTIFICATION, 2);
+  bad.identification_s = std::nan("");
+  r = Send(bad);
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+  EXPECT_NE(r->reason.find("identification_s"), std::string::npos);
+
+  Cmd fast = Make(Cmd::SET_REFERENCE, 3);
+  fast.reference_kind = Cmd::REFERENCE_CONSTANT;
+  fast.omega_ref_rad_s = 5000.0;
+  r = Send(fast);
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+
+  // Control before identification: valid on its face, refused by the loop, state unchanged.
+  r = Send(Make(Cmd::START_CONTROL, 4));
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->accepted);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        for (const auto& x : replies_) {
+          if (x.seq == 4 && !x.accepted) return true;
+        }
+        return false;
+      },
+      5.0));
+  EXPECT_EQ(status_->mode, 0);
+
+  Cmd start = Make(Cmd::START_IDENTIFICATION, 5);
+  start.identification_s = 0.05;
+  start.control_s = 0.0;
+  r = Send(start);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->accepted) << r->reason;
+  EXPECT_TRUE(WaitFor([&] { return status_->mode == 2; }, 10.0)) << Log();  // CONTROL
+
+  r = Send(Make(Cmd::STOP, 5));  // replayed seq
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+  EXPECT_EQ(status_->mode, 2);
+
+  r = Send(Make(Cmd::STOP, 6));
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->accepted);
+  EXPECT_TRUE(WaitFor([&] { return status_->mode == 0; }, 10.0));
+  EXPECT_EQ(status_->last_applied_command_seq, 6);
+
+  drive_->Signal(SIGTERM);
+  EXPECT_EQ(drive_->WaitExit(10.0), 0) << Log();
+}
+
+}  // namespace
+}  // namespace bldc

@@ -1,0 +1,176 @@
+// bldc-plant and bldc-drive as processes, through the real socket boundary.
+
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../support/child_process.hpp"
+#include "bldc/report/run_summary.hpp"
+#include "bldc/sim/scenario.hpp"
+
+namespace bldc {
+namespace {
+
+using test::ChildProcess;
+
+struct PairRun {
+  std::optional<int> drive_exit;
+  nlohmann::json summary;
+  std::string drive_log;
+  double wall_s = 0.0;
+};
+
+class Processes : public ::testing::Test {
+ protected:
+  std::string Socket() const { return dir_.path() + "/plant.sock"; }
+  std::string SummaryPath() const { return dir_.path() + "/summary.json"; }
+  std::string PlantLog() const { return dir_.path() + "/plant.log"; }
+  std::string DriveLog() const { return dir_.path() + "/drive.log"; }
+
+  std::unique_ptr<ChildProcess> StartPlant(std::vector<std::string> extra) {
+    std::vector<std::string> argv = {BLDC_PLANT_BIN, "--socket", Socket(), "--no-lcm", "--quiet"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    auto plant = std::make_unique<ChildProcess>(argv, PlantLog());
+    EXPECT_TRUE(test::WaitForPath(Socket(), 10.0)) << test::ReadFile(PlantLog());
+    return plant;
+  }
+
+  std::unique_ptr<ChildProcess> StartDrive(std::vector<std::string> extra) {
+    std::vector<std::string> argv = {BLDC_DRIVE_BIN, "--socket", Socket(), "--no-lcm",
+                                     "--summary", SummaryPath()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<ChildProcess>(argv, DriveLog());
+  }
+
+  PairRun Finish(ChildProcess& drive, double timeout_s) {
+    PairRun r;
+    const auto t0 = std::chrono::steady_clock::now();
+    r.drive_exit = drive.WaitExit(timeout_s);
+    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.drive_log = test::ReadFile(DriveLog());
+    const std::string text = test::ReadFile(SummaryPath());
+    if (!text.empty()) r.summary = nlohmann::json::parse(text);
+    return r;
+  }
+
+  test::TempDir dir_;
+};
+
+double Param(const nlohmann::json& s, const char* which, const char* name) {
+  return s.at("identification").at(which).at(name).get<double>();
+}
+
+TEST_F(Processes, LockstepPaperRunGivesExactlyTheNumbersOfTheInProcessSimulation) {
+  sim::ScenarioConfig cfg = sim::PaperScenario();
+  cfg.plant.noise.mode = plant::NoiseMode::kSnr;
+  cfg.plant.noise.snr_db = 20.0;
+  cfg.plant.noise.seed = 3;
+  const sim::ScenarioResult ref = sim::RunScenario(cfg);
+  ASSERT_EQ(ref.control_status, core::PlausibilityStatus::kOk);
+
+  auto plant = StartPlant({"--timing", "lockstep", "--seed", "3", "--snr-db", "20"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
+  const PairRun run = Finish(*drive, 120.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  const nlohmann::json& s = run.summary;
+  EXPECT_EQ(Param(s, "estimated", "Rs_Ohm"), ref.estimate.params.Rs_Ohm);
+  EXPECT_EQ(Param(s, "estimated", "L_H"), ref.estimate.params.L_H);
+  EXPECT_EQ(Param(s, "estimated", "ep_Nm_A"), ref.estimate.params.ep_Nm_A);
+  EXPECT_EQ(Param(s, "estimated", "J_kgm2"), ref.estimate.params.J_kgm2);
+  EXPECT_EQ(Param(s, "true", "Rs_Ohm"), 0.7);
+  ASSERT_EQ(s.at("tracking").size(), 3u);
+  for (std::size_t w = 0; w < 3; ++w) {
+    EXPECT_EQ(s["tracking"][w]["rms_rad_s"].get<double>(), ref.summary.tracking[w].rms_rad_s) << w;
+    EXPECT_EQ(s["tracking"][w]["max_abs_rad_s"].get<double>(), ref.summary.tracking[w].max_abs_rad_s);
+  }
+  EXPECT_EQ(s["peaks"]["abs_u_V"].get<double>(), ref.summary.peak_abs_u_V);
+  EXPECT_EQ(s["peaks"]["abs_i_A"].get<double>(), ref.summary.peak_abs_i_A);
+  EXPECT_TRUE(s["faults"].empty()) << s.dump(2);
+  EXPECT_EQ(s["loop"]["timing"], "lockstep");
+  EXPECT_EQ(s["loop"]["cycles"].get<std::int64_t>(), 10501);  // 500 + 10000 + the stop cycle
+}
+
+TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndRespectsTheLimits) {
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
+  const PairRun run = Finish(*drive, 120.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
+    EXPECT_LT(std::abs(Param(run.summary, "estimated", name) / Param(run.summary, "true", name) - 1.0),
+              1.5e-3)
+        << name;
+  }
+  EXPECT_LE(run.summary["peaks"]["abs_u_V"].get<double>(), 200.0);
+  EXPECT_LT(run.summary["peaks"]["abs_i_A"].get<double>(), 10.0);
+}
+
+TEST_F(Processes, KillingTheEmulatorFaultsTheDriveWithLinkLostAndAReason) {
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--control-s", "1000",
+                           "--exit-on-fault"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  plant->Signal(SIGKILL);
+  const PairRun run = Finish(*drive, 10.0);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  EXPECT_LT(run.wall_s, 1.0);
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "link_lost");
+  EXPECT_NE(run.drive_log.find("FAULT link_lost"), std::string::npos) << run.drive_log;
+}
+
+TEST_F(Processes, AStalledEmulatorFaultsTheDriveWithinTheLockstepTimeout) {
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--control-s", "1000",
+                           "--exit-on-fault", "--lockstep-timeout-ms", "50"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  plant->Signal(SIGSTOP);
+  const PairRun run = Finish(*drive, 10.0);
+  plant->Signal(SIGCONT);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  EXPECT_LT(run.wall_s, 1.0);
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "feedback_timeout");
+}
+
+TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
+  auto plant = StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70"});
+  // A generous stall limit: this VM stalls for milliseconds now and then (see README).
+  auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.2",
+                           "--exit-when-done", "--exit-on-fault", "--max-missed", "500",
+                           "--cpu", "1", "--priority", "80"});
+  const PairRun run = Finish(*drive, 30.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  const nlohmann::json& s = run.summary;
+  EXPECT_TRUE(s["faults"].empty()) << s.dump(2);
+  EXPECT_EQ(s["loop"]["timing"], "realtime");
+  EXPECT_GE(s["loop"]["cycles"].get<std::int64_t>(), 2500);
+  EXPECT_GT(s["loop"]["wake_latency_us"]["max"].get<double>(), 0.0);
+  // Real time adds the transport's sample-to-command delay to the zero-order hold: the
+  // estimates are looser than in lockstep but still within a few percent.
+  for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
+    EXPECT_LT(std::abs(Param(s, "estimated", name) / Param(s, "true", name) - 1.0), 0.05) << name;
+  }
+}
+
+TEST_F(Processes, ABadFlagOrAPeriodMismatchIsRefusedWithAMessageAndExitCodeTwo) {
+  {
+    ChildProcess bad({BLDC_DRIVE_BIN, "--period-us", "-5"}, DriveLog());
+    EXPECT_EQ(bad.WaitExit(10.0), 2);
+    EXPECT_NE(test::ReadFile(DriveLog()).find("--period-us"), std::string::npos);
+  }
+  auto plant = StartPlant({"--timing", "lockstep", "--period-us", "100"});
+  auto drive = StartDrive({"--timing", "lockstep", "--period-us", "50"});
+  const PairRun run = Finish(*drive, 10.0);
+  EXPECT_EQ(run.drive_exit, 2);
+  EXPECT_NE(run.drive_log.find("does not match"), std::string::npos) << run.drive_log;
+}
+
+}  // namespace
+}  // namespace bldc

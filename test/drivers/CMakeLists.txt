@@ -1,0 +1,9 @@
+# bldc::drivers: the emulator wire format (pure codec: unit), the SOCK_SEQPACKET transport and
+# EmulatorDriver against a scripted fake emulator on a real socket (integration).
+bldc_add_test(NAME drivers_emulator_protocol_test SOURCES emulator_protocol_test.cpp
+              LIBS bldc::drivers LABELS unit)
+bldc_add_test(NAME drivers_unix_seqpacket_test SOURCES unix_seqpacket_test.cpp
+              LIBS bldc::drivers bldc::rt LABELS integration)
+bldc_add_test(NAME drivers_emulator_driver_test
+              SOURCES emulator_driver_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::drivers bldc::rt LABELS integration)

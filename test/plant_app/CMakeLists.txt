@@ -1,0 +1,15 @@
+# bldc-plant: its command line (unit, in-process) and the real process behind EmulatorDriver
+# (integration: bit-identity with the in-process plant and RunScenario, watchdog, link loss,
+# exit codes). The process tests start real-time plants on the CPUs: SERIAL.
+bldc_add_test(NAME plant_app_options_test SOURCES plant_app_options_test.cpp
+              LIBS bldc::plant_app LABELS unit)
+bldc_add_test(NAME plant_app_process_test SOURCES plant_process_test.cpp
+              LIBS bldc::drivers bldc::plant bldc::sim bldc::rt LABELS integration SERIAL)
+target_compile_definitions(plant_app_process_test PRIVATE
+  BLDC_PLANT_EXE="$<TARGET_FILE:bldc-plant>")
+add_dependencies(plant_app_process_test bldc-plant)
+bldc_add_test(NAME plant_app_truth_publisher_test SOURCES truth_publisher_test.cpp
+              LIBS bldc::plant_app bldc::lcm_runtime LABELS integration)
+bldc_add_test(NAME plant_app_emulator_server_test
+              SOURCES emulator_server_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::plant_app LABELS integration)

@@ -1,0 +1,61 @@
+#include <gtest/gtest.h>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <thread>
+
+#include "bldc/rt/latest_value.hpp"
+
+namespace bldc::rt {
+namespace {
+
+/// Eight copies of one counter: a torn read (fields from two writes) shows as unequal fields.
+struct Stamp {
+  std::array<std::int64_t, 8> fields;
+};
+
+TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
+  // The writer keeps going until the reader has taken many values, so the two threads really
+  // overlap however the scheduler starts them (and under TSan's slowdown).
+  constexpr std::int64_t kMinWrites = 200'000, kMaxWrites = 50'000'000, kMinReads = 20'000;
+  LatestValue<Stamp> mailbox;
+  std::atomic<std::int64_t> reads_taken{0};
+  std::atomic<std::int64_t> last_written{0};
+  std::thread writer([&] {
+    std::int64_t counter = 0;
+    do {
+      ++counter;
+      Stamp stamp{};
+      stamp.fields.fill(counter);
+      mailbox.Write(stamp);
+    } while (counter < kMaxWrites &&
+             (counter < kMinWrites || reads_taken.load(std::memory_order_relaxed) < kMinReads));
+    last_written.store(counter, std::memory_order_release);
+  });
+  std::int64_t last = 0, reads = 0, torn = 0, not_newer = 0;
+  const auto check = [&](const Stamp& stamp) {
+    reads_taken.store(++reads, std::memory_order_relaxed);
+    for (const std::int64_t field : stamp.fields) {
+      if (field != stamp.fields[0]) ++torn;
+    }
+    if (stamp.fields[0] <= last) ++not_newer;
+    last = stamp.fields[0];
+  };
+  Stamp out{};
+  while (last_written.load(std::memory_order_acquire) == 0) {
+    if (mailbox.TryRead(out)) check(out);
+  }
+  writer.join();
+  if (mailbox.TryRead(out)) check(out);
+  EXPECT_EQ(torn, 0);
+  EXPECT_EQ(not_newer, 0);
+  EXPECT_EQ(last, last_written.load());  // the final write is always delivered
+  EXPECT_GE(reads, kMinReads);
+  EXPECT_FALSE(mailbox.TryRead(out));
+  RecordProperty("writes", std::to_string(last));
+  RecordProperty("reads", std::to_string(reads));
+}
+
+}  // namespace
+}  // namespace bldc::rt
