@@ -103,23 +103,26 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
   return SendCommand(f);
 }
 
-DriverStatus EmulatorDriver::RequestShutdown() noexcept {
+DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
   CommandFrame f;
   f.sequence = next_sequence_++;
   f.shutdown = true;
   f.mode = last_mode_;
-  return SendCommand(f);
+  return SendCommand(f, deadline_ns);
 }
 
-DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f) noexcept {
+/// deadline_ns 0: never wait (the real-time calls); otherwise wait for room until then.
+DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t deadline_ns) noexcept {
   Encode(f, tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  switch (socket_.TrySend(tx_)) {
+  const SocketStatus sent = deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
+  switch (sent) {
     case SocketStatus::kOk:
       break;
     case SocketStatus::kWouldBlock:
+    case SocketStatus::kTimeout:
       ++stats_.send_drops;
       return DriverStatus::kTimeout;
     default:

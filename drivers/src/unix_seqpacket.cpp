@@ -205,6 +205,7 @@ SocketStatus SeqpacketSocket::TryReceive(std::span<std::byte> buffer,
                                          std::size_t& received_bytes) noexcept {
   received_bytes = 0;
   if (fd_ < 0) return SocketStatus::kNotOpen;
+  bool reset_reported = false;
   for (;;) {
     // MSG_TRUNC: the return value is the message's real length (Linux ≥ 3.4 for AF_UNIX).
     const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC);
@@ -213,6 +214,14 @@ SocketStatus SeqpacketSocket::TryReceive(std::span<std::byte> buffer,
       return received_bytes > buffer.size() ? SocketStatus::kTruncated : SocketStatus::kOk;
     }
     if (n == 0) return SocketStatus::kClosed;  // EOF: we never send empty messages
+    // A peer that closes with unread data of its own makes the kernel report ECONNRESET once,
+    // ahead of the messages it sent before closing (unix_release_sock): read on, so those
+    // (a shutdown command, a last sample) still arrive; kClosed comes with the EOF after them.
+    // The kernel clears the error as it reports it, so one more read is enough (bounded).
+    if (errno == ECONNRESET && !reset_reported) {
+      reset_reported = true;
+      continue;
+    }
     if (errno != EINTR) return Classify(errno);
   }
 }

@@ -196,6 +196,8 @@ bool EmulatorServer::StepPeriod() noexcept {
                         x.omega_rad_s, x.theta_rad, held_u_V_, plant_.LoadTorque_Nm()};
     if (!telemetry_->TryPush(r)) ++summary_.telemetry_drops;
   }
+  // An open bridge opens the phases in the plant too: no current, the rotor coasts.
+  if (plant_.bridge_enabled() != bridge_on_) plant_.SetBridgeEnabled(bridge_on_);
   const Status st = plant_.Step(held_u_V_, period_s_);
   if (st != Status::kOk) {
     integrator_failed_ = true;

@@ -93,6 +93,11 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
       ->capture_default_str();
   app.add_flag("--no-noise", no_noise, "noise-free measurements");
   app.add_option("--seed", o.seed, "noise seed")->capture_default_str();
+  std::string integrator = plant::ToString(o.integrator);
+  app.add_option("--integrator", integrator,
+                 "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
+      ->check(CLI::IsMember({"arkode-erk", "cvode"}))
+      ->capture_default_str();
   app.add_option("--load-Nm", o.load_Nm, "constant load torque [N*m]")
       ->check(CLI::Range(-100.0, 100.0))
       ->capture_default_str();
@@ -143,6 +148,7 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
                                   : drivers::EmulatorTiming::kLockstep;
   o.noise = !no_noise;
   o.lcm = !no_lcm;
+  o.integrator = *plant::ParseIntegratorKind(integrator);  // checked by IsMember above
   for (const std::string& text : load_steps) {
     plant::LoadStep step;
     if (std::string msg = ParseLoadStep(text, step); !msg.empty()) {
@@ -197,6 +203,7 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   plant::PlantConfig c;
   c.params = o.params;
   c.load.constant_Nm = o.load_Nm;
+  c.integrator = o.integrator;
   c.load.steps = o.load_steps;
   c.noise.seed = o.seed;
   if (o.noise) {

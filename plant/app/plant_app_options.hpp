@@ -32,6 +32,10 @@ struct PlantAppOptions {
   double spin_us = 0.0;                 ///< lockstep: busy-poll for a command this long [µs]
   std::int64_t max_periods = 0;         ///< exit after this many periods; 0 = never
   bool quiet = false;                   ///< no banner, no exit summary
+  /// ARKODE's explicit ERK by default: ~2 µs a period against CVODE BDF's ~35 µs, agreeing with
+  /// a tight CVODE reference to ~1e-8 of RMS (test/plant/motor_plant_erk_test.cpp); CVODE, the
+  /// reference integrator, with --integrator cvode.
+  plant::IntegratorKind integrator = plant::IntegratorKind::kArkodeErk;
 
   /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs
   /// is exactly the 1e-4 the in-process scenario uses).

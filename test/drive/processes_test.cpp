@@ -75,7 +75,8 @@ TEST_F(Processes, LockstepPaperRunGivesExactlyTheNumbersOfTheInProcessSimulation
   const sim::ScenarioResult ref = sim::RunScenario(cfg);
   ASSERT_EQ(ref.control_status, core::PlausibilityStatus::kOk);
 
-  auto plant = StartPlant({"--timing", "lockstep", "--seed", "3", "--snr-db", "20"});
+  auto plant = StartPlant(
+      {"--timing", "lockstep", "--seed", "3", "--snr-db", "20", "--integrator", "cvode"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
   const PairRun run = Finish(*drive, 120.0);
   ASSERT_EQ(run.drive_exit, 0) << run.drive_log;

@@ -361,7 +361,25 @@ TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
   FakeEmulator fake(EmulatorTiming::kLockstep, "shutdown");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
-  ASSERT_EQ(driver.RequestShutdown(), DriverStatus::kOk);
+  ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
+  EXPECT_TRUE(fake.ReceiveCommand().shutdown);
+}
+
+TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
+  FakeEmulator fake(EmulatorTiming::kRealtime, "shutfull");
+  EmulatorDriver driver(ConfigFor(fake, false));
+  fake.Connect(driver);
+  int sent = 0;
+  while (driver.Write({0, 0, 0}, DriveModeCode::kIdle) == DriverStatus::kOk) ++sent;
+  const std::int64_t start = MonotonicNowNs();
+  EXPECT_EQ(driver.RequestShutdown(start + 5 * kMs), DriverStatus::kTimeout);
+  EXPECT_GE(MonotonicNowNs() - start, 5 * kMs);
+  std::thread reader([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int k = 0; k < sent; ++k) fake.ReceiveCommand();
+  });
+  EXPECT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
+  reader.join();
   EXPECT_TRUE(fake.ReceiveCommand().shutdown);
 }
 

@@ -86,6 +86,18 @@ TEST(UnixSeqpacket, APeerThatClosedIsReportedAsClosedOnReceiveAndSendWithoutSigp
   EXPECT_EQ(b.Send(Msg(1), MonotonicNowNs() + 10 * kMs), SocketStatus::kClosed);
 }
 
+TEST(UnixSeqpacket, MessagesSentBeforeAResettingCloseAreStillDeliveredBeforeClosed) {
+  auto [a, b] = SeqpacketSocket::Pair();
+  ASSERT_EQ(b.TrySend(Msg(1)), SocketStatus::kOk);  // a never reads this: its close resets b
+  ASSERT_EQ(a.TrySend(Msg(42)), SocketStatus::kOk);  // e.g. a shutdown command
+  a.Close();
+  std::array<std::byte, 16> buf{};
+  std::size_t n = 0;
+  ASSERT_EQ(b.TryReceive(buf, n), SocketStatus::kOk);
+  EXPECT_EQ(std::to_integer<int>(buf[0]), 42);
+  EXPECT_EQ(b.TryReceive(buf, n), SocketStatus::kClosed);
+}
+
 TEST(UnixSeqpacket, AFullSendQueueMakesTrySendReturnWouldBlockAndSendTimeOut) {
   auto [a, b] = SeqpacketSocket::Pair();
   ASSERT_TRUE(a.SetSendBufferBytes(4096));

@@ -62,7 +62,7 @@ TEST(EmulatorServer, TheLockstepLoopAndTheDriverAllocateNothingPerPeriod) {
   EXPECT_TRUE(all_ok);
   EXPECT_EQ(allocations, 0u);
   ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs() + kS), DriverStatus::kOk);
-  driver.RequestShutdown();
+  driver.RequestShutdown(rt::MonotonicNowNs() + kS);
   loop.join();
   EXPECT_EQ(code, 0);
   EXPECT_EQ(server.Summary().periods, 210);

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -54,16 +55,30 @@ bool SameBits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
+/// Removes the files at the end (declared before the process, so it runs after the reaping).
+struct RemoveOnExit {
+  std::vector<std::string> paths;
+  ~RemoveOnExit() {
+    for (const std::string& p : paths) std::remove(p.c_str());
+  }
+};
+
 /// A running bldc-plant on a fresh socket, with its stderr in a file.
 struct Plant {
   std::string socket;
+  RemoveOnExit files;  // a killed plant leaves its socket behind; the stderr file always
   ChildProcess process;
   Plant(const std::string& tag, std::vector<std::string> flags)
       : socket(TempPath(tag, ".sock")),
+        files{{socket, TempPath(tag, ".err")}},
         process(Args(socket, std::move(flags)), TempPath(tag, ".err")) {}
   static std::vector<std::string> Args(const std::string& socket, std::vector<std::string> flags) {
     std::vector<std::string> a{BLDC_PLANT_EXE, "--socket", socket};
     if (std::find(flags.begin(), flags.end(), "--lcm-url") == flags.end()) a.push_back("--no-lcm");
+    // The in-process references use MotorPlant's default integrator, CVODE.
+    if (std::find(flags.begin(), flags.end(), "--integrator") == flags.end()) {
+      a.insert(a.end(), {"--integrator", "cvode"});
+    }
     a.insert(a.end(), flags.begin(), flags.end());
     return a;
   }
@@ -140,7 +155,7 @@ TEST(PlantProcess, LockstepSamplesAreBitIdenticalToAnInProcessPlantIncludingTheN
   }
   EXPECT_TRUE(restart_matters);
   EXPECT_EQ(driver.Stats().last_sample.status, 0u);
-  ASSERT_EQ(driver.RequestShutdown(), DriverStatus::kOk);
+  ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
   EXPECT_EQ(plant.process.Wait(5s), 0) << plant.process.Stderr();
   EXPECT_FALSE(PathExists(plant.socket));
 }
@@ -179,7 +194,7 @@ TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenar
       ASSERT_EQ(drive.StartControl(), core::PlausibilityStatus::kOk);
     }
   }
-  driver.RequestShutdown();
+  driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs);
   EXPECT_EQ(plant.process.Wait(5s), 0) << plant.process.Stderr();
 }
 
@@ -253,7 +268,7 @@ TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {
   ASSERT_EQ(driver.Write({1, 1, 1}, DriveModeCode::kIdentify), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk)
       << "a timely command re-arms the watchdog and clears the bit";
-  driver.RequestShutdown();
+  driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs);
   EXPECT_EQ(plant.process.Wait(5s), 0);
 }
 
@@ -313,7 +328,7 @@ TEST(PlantProcess, WithTelemetryOnThePlantPublishesFromItsOwnThreadAndDropsNothi
     ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk) << n;
     ASSERT_EQ(driver.Write(TestVoltage(n), DriveModeCode::kIdentify), DriverStatus::kOk);
   }
-  driver.RequestShutdown();
+  driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs);
   EXPECT_EQ(plant.process.Wait(5s), 0);
   const std::string err = plant.process.Stderr();
   EXPECT_NE(err.find("LCM memq://"), std::string::npos) << err;

@@ -47,16 +47,17 @@ struct EmulatorLinkStats {
 /// first Write, Read returns the Sample the emulator sent on connect (t = 0 on a fresh plant).
 /// Each Write must be followed by its Read; a second Read of the same answer is kNoNewSample.
 ///
-/// Real time (polled): Write sends without blocking (a full socket drops the command, counts
-/// it and returns kTimeout); Read drains every queued Sample without blocking and returns the
-/// newest, or kNoNewSample if none is newer than the last one returned (deadline ignored).
+/// Real time (polled): Write sends without blocking (a full socket — the emulator has not read
+/// ~10 commands — drops the command, counts it and returns kTimeout); Read drains every queued
+/// Sample without blocking and returns the newest, or kNoNewSample if none is newer than the
+/// last one returned (deadline ignored).
 ///
 /// Read fills out (measurement.u_applied_V: the voltage the emulator held over the period
-/// ending at the sample, u_applied_valid = true) and returns kOk, or kPeerFault (out filled too) when the Sample carries a
-/// fault bit; kTimeout when the deadline passes (lockstep); kLinkLost once the emulator closed
-/// or reset the connection (every later call also returns kLinkLost; reconnecting means a new
-/// Open()). Enable()/Disable() set the enable flag of the next Command; in real time Disable()
-/// also sends a zero-voltage disabled Command at once.
+/// ending at the sample, u_applied_valid = true) and returns kOk, or kPeerFault (out filled
+/// too) when the Sample carries a fault bit; kTimeout when the deadline passes (lockstep);
+/// kLinkLost once the emulator closed or reset the connection (every later call also returns
+/// kLinkLost; reconnecting means a new Open()). Enable()/Disable() set the enable flag of the
+/// next Command; in real time Disable() also sends a zero-voltage disabled Command at once.
 ///
 /// Threading: Open() and Hello() at start-up; everything else from the one real-time thread.
 /// All calls but Open() are noexcept and allocation-free.
@@ -78,11 +79,13 @@ class EmulatorDriver final : public Driver {
   const HelloFrame& Hello() const noexcept { return hello_; }
   EmulatorLinkStats Stats() const noexcept { return stats_; }
 
-  /// Asks the emulator to exit cleanly (a Command with the shutdown flag). Non-blocking.
-  DriverStatus RequestShutdown() noexcept;
+  /// Asks the emulator to exit cleanly (a Command with the shutdown flag), waiting for room in
+  /// the socket until deadline_ns (the receiver queues only ~10 messages, see
+  /// unix_seqpacket.hpp). kOk once sent, kTimeout if there was no room in time.
+  DriverStatus RequestShutdown(std::int64_t deadline_ns) noexcept;
 
  private:
-  DriverStatus SendCommand(const CommandFrame& f) noexcept;
+  DriverStatus SendCommand(const CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
   DriverStatus Deliver(const SampleFrame& s, Feedback& out) noexcept;

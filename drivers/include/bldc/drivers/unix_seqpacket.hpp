@@ -7,6 +7,10 @@
 /// SocketStatus. Descriptors are non-blocking and close-on-exec; sends use MSG_NOSIGNAL, so a
 /// closed peer is kClosed, never SIGPIPE. Deadlines are CLOCK_MONOTONIC [ns]
 /// (rt::MonotonicNowNs); waits use ppoll, so they are exact to the scheduler, not to 1 ms.
+///
+/// Queue depth: Linux sends AF_UNIX SOCK_SEQPACKET through the datagram path, so a receiver
+/// holds at most net.unix.max_dgram_qlen (default 10) unread messages; beyond that TrySend
+/// returns kWouldBlock. At 10 kHz that is ~1 ms of slack before a stalled reader causes drops.
 
 #include <cstddef>
 #include <cstdint>
@@ -60,7 +64,8 @@ class SeqpacketSocket {
   /// sleeping CPU costs tens of µs on some machines (VMs), spinning costs a CPU. 0: no spin.
   SocketStatus Receive(std::span<std::byte> buffer, std::size_t& received_bytes,
                        std::int64_t deadline_ns, std::int64_t spin_until_ns = 0) noexcept;
-  /// Receives one message if one is queued; kWouldBlock otherwise.
+  /// Receives one message if one is queued; kWouldBlock otherwise. Messages the peer sent
+  /// before closing are delivered before kClosed, even when the close was a reset.
   SocketStatus TryReceive(std::span<std::byte> buffer, std::size_t& received_bytes) noexcept;
 
   /// Waits until a message is queued (or the peer closed) or deadline_ns: kOk, kTimeout,
