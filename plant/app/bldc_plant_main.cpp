@@ -8,6 +8,7 @@
 
 #include <fmt/core.h>
 
+#include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
 #include "emulator_server.hpp"
 #include "plant_app_options.hpp"
@@ -52,6 +53,11 @@ int main(int argc, char** argv) {
   if (!o.quiet) fmt::print(stderr, "bldc-plant: {}\n", app::DescribeOptions(o));
   // Before the loop thread pins itself / raises its priority, so this thread inherits neither.
   if (publisher) publisher->Start();
+  // In real time the emulator wakes every period too: keep the CPUs out of deep idle states.
+  std::unique_ptr<bldc::rt::CpuLatencyGuard> latency_guard;
+  if (o.timing == bldc::drivers::EmulatorTiming::kRealtime) {
+    latency_guard = std::make_unique<bldc::rt::CpuLatencyGuard>(0);
+  }
   const int code = server->Run();
   if (publisher) publisher->Stop();
   if (!o.quiet) fmt::print(stderr, "{}\n", server->SummaryLine());

@@ -155,6 +155,7 @@ void EmulatorServer::Disconnect() noexcept {
   bridge_on_ = false;
   watchdog_armed_ = false;
   tripped_ = false;
+  over_current_ = false;
   last_command_seq_ = 0;
 }
 
@@ -176,8 +177,9 @@ void EmulatorServer::ApplyCommand(const drivers::CommandFrame& c, std::int64_t n
     return;
   }
   bad_command_ = false;
-  bridge_on_ = c.enable;
-  held_u_V_ = c.enable ? c.u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  const bool on = c.enable && !over_current_;  // an over-current trip latches the bridge off
+  bridge_on_ = on;
+  held_u_V_ = on ? c.u_V : core::PhaseArray{0.0, 0.0, 0.0};
 }
 
 void EmulatorServer::CheckWatchdog(std::int64_t now_ns) noexcept {
@@ -211,6 +213,15 @@ bool EmulatorServer::StepPeriod() noexcept {
     restart_noise_ = false;
   }
   TakeSample();
+  if (options_.trip_current_A > 0.0 && !over_current_) {
+    for (const double i : sample_.truth.i_A) {
+      if (std::abs(i) > options_.trip_current_A) over_current_ = true;
+    }
+  }
+  if (over_current_) {
+    held_u_V_ = {0.0, 0.0, 0.0};
+    bridge_on_ = false;
+  }
   sample_.sequence += 1;
   sample_.u_V = held_u_V_;
   sample_.flags = bridge_on_ ? drivers::kSampleBridgeEnabled : std::uint8_t{0};
@@ -233,6 +244,7 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   if (tripped_ || watchdog_unreported_) status |= drivers::kStatusWatchdogTripped;
   if (integrator_failed_) status |= drivers::kStatusIntegratorFailed;
   if (bad_command_) status |= drivers::kStatusBadCommand;
+  if (over_current_) status |= drivers::kStatusOverCurrent;
   sample_.status = status;
   sample_.overruns = static_cast<std::uint64_t>(overruns_);
   sample_.command_sequence = last_command_seq_;  // the command held over the period (0: none)

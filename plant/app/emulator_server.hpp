@@ -103,6 +103,7 @@ class EmulatorServer {
   std::uint64_t last_command_seq_ = 0;        // newest Command of this connection
   std::int64_t last_command_ns_ = 0;
   bool watchdog_armed_ = false;
+  bool over_current_ = false;  // inverter over-current trip, latched per connection
   bool tripped_ = false;
   bool watchdog_unreported_ = false;
   bool bad_command_ = false;

@@ -114,6 +114,10 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   app.add_option("--J-kgm2", o.params.J_kgm2, "rotor + load inertia [kg*m^2]")
       ->check(PositiveFinite())
       ->capture_default_str();
+  app.add_option("--trip-current-A", o.trip_current_A,
+                 "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
+      ->check(CLI::Range(0.0, 1e4))
+      ->capture_default_str();
   app.add_option("--watchdog-ms", o.watchdog_ms,
                  "no command for this long: zero voltage, bridge off [ms]; 0 = off")
       ->check(CLI::Range(0.0, 60000.0))

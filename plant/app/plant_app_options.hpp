@@ -23,7 +23,11 @@ struct PlantAppOptions {
   double load_Nm = 0.01;                ///< constant load torque [N·m] (the paper's)
   std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
   core::MotorParams params = core::PaperMotor();
-  double watchdog_ms = 20.0;            ///< no command for this long: bridge off [ms]; 0 = off
+  double watchdog_ms = 5.0;             ///< no command for this long: bridge off [ms]; 0 = off
+  /// The inverter's own over-current protection (a hardware comparator on a real one): any
+  /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];
+  /// 0 = off. Held voltages on a spinning motor run away within milliseconds.
+  double trip_current_A = 20.0;
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   bool lcm = true;                      ///< false: --no-lcm
   int cpu = -1;                         ///< pin the loop thread; -1 = no

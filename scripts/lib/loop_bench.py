@@ -48,12 +48,17 @@ def run_pair(tmp: Path, timing: str, period_us: float, control_s: float,
         drive = subprocess.run([str(DRIVE), "--socket", str(sock), "--timing", timing,
                                 "--period-us", str(period_us), "--no-lcm", "--run", "paper",
                                 "--control-s", str(control_s), "--exit-when-done",
-                                "--summary", str(summary), *drive_args],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                "--exit-on-fault", "--summary", str(summary), *drive_args],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               timeout=120)
         wall = time.monotonic() - t0
-        if drive.returncode != 0:
+        if drive.returncode not in (0, 1) or not summary.exists():
             raise RuntimeError(f"bldc-drive ({timing}) exited {drive.returncode}:\n{drive.stderr}")
-        return json.loads(summary.read_text()), wall
+        result = json.loads(summary.read_text())
+        if drive.returncode == 1:  # a fault ended the run early: its timing still counts
+            print(f"loop_bench: note: the {timing} run ended on a fault: "
+                  f"{result['faults']}", file=sys.stderr)
+        return result, wall
     finally:
         plant.terminate()
         plant.wait(timeout=10)
@@ -74,25 +79,48 @@ def main() -> int:
             return 1
 
     loops = int(round(args.seconds * 1e6 / args.period_us))
-    ct = subprocess.run([sys.executable, str(ROOT / "scripts/lib/cyclictest_percentiles.py"),
-                         "--run", "--cpu", str(args.cpu), "--priority", str(args.priority),
-                         "--period-us", str(int(args.period_us)), "--loops", str(loops)],
-                        capture_output=True, text=True)
-    if ct.returncode != 0:
-        print(f"loop_bench: cyclictest failed:\n{ct.stderr}", file=sys.stderr)
-        return 1
-    cyclic = json.loads(ct.stdout)
+
+    def cyclictest() -> dict:
+        ct = subprocess.run([sys.executable, str(ROOT / "scripts/lib/cyclictest_percentiles.py"),
+                             "--run", "--cpu", str(args.cpu), "--priority", str(args.priority),
+                             "--period-us", str(int(args.period_us)), "--loops", str(loops)],
+                            capture_output=True, text=True)
+        if ct.returncode != 0:
+            raise RuntimeError(f"cyclictest failed:\n{ct.stderr}")
+        return json.loads(ct.stdout)
+
+    cyclic = cyclictest()
+    # The same, with the emulator running in real time on the other CPU, as during the drive's
+    # run: the machine's limit under the load the drive itself sees.
+    with tempfile.TemporaryDirectory(prefix="bldc-bench.") as d:
+        sock = Path(d) / "idle.sock"
+        plant = subprocess.Popen([str(PLANT), "--socket", str(sock), "--timing", "realtime",
+                                  "--period-us", str(args.period_us), "--no-lcm", "--quiet",
+                                  "--cpu", str(args.plant_cpu), "--priority",
+                                  str(args.priority - 10), "--integrator", "arkode-erk"])
+        try:
+            wait_for(sock, 10.0)
+            cyclic_loaded = cyclictest()
+        finally:
+            plant.terminate()
+            plant.wait(timeout=10)
 
     with tempfile.TemporaryDirectory(prefix="bldc-bench.") as d:
         tmp = Path(d)
         rt, _ = run_pair(tmp, "realtime", args.period_us, max(args.seconds - 0.05, 0.0),
                          ["--cpu", str(args.plant_cpu), "--priority", str(args.priority - 10),
                           "--integrator", "arkode-erk"],
-                         ["--cpu", str(args.cpu), "--priority", str(args.priority)])
+                         # A stall limit of 0.1 s: this run measures the loop, it is not a
+                         # fault test (the VM stalls for milliseconds now and then).
+                         ["--cpu", str(args.cpu), "--priority", str(args.priority),
+                          "--max-missed", "1000"])
         lockstep = {}
         for integrator in ("arkode-erk", "cvode"):
-            summ, wall = run_pair(tmp, "lockstep", args.period_us, 1.0,
-                                  ["--integrator", integrator], [])
+            # Both ends of the lockstep link on one CPU: a hand-off across CPUs costs a
+            # wake-up of the other vCPU (~35 us here), on one CPU a few us.
+            summ, wall = run_pair(tmp, "lockstep", args.period_us, 5.0,
+                                  ["--integrator", integrator, "--cpu", str(args.cpu)],
+                                  ["--cpu", str(args.cpu)])
             sim_s = summ["loop"]["cycles"] * args.period_us * 1e-6
             lockstep[integrator] = {"sim_s": sim_s, "wall_s": wall, "speed": sim_s / wall,
                                     "compute_p50_us": summ["loop"]["compute_us"]["p50"]}
@@ -103,9 +131,12 @@ def main() -> int:
     result = {
         "period_us": args.period_us,
         "cyclictest_us": {k: cyclic[k] for k in ("p50_us", "p99_us", "p99_9_us", "max_us")},
+        "cyclictest_with_emulator_us": {k: cyclic_loaded[k]
+                                        for k in ("p50_us", "p99_us", "p99_9_us", "max_us")},
         "drive_wake_latency_us": {"p50": wl["p50"], "p99": wl["p99"], "p999": wl["p999"],
                                   "max": wl["max"]},
         "p99_ratio_to_cyclictest": wl["p99"] / max(cyclic["p99_us"], 1e-9),
+        "p99_ratio_to_cyclictest_with_emulator": wl["p99"] / max(cyclic_loaded["p99_us"], 1e-9),
         "cycles": loop["cycles"],
         "overruns": loop["overruns"],
         "overruns_per_1e4_cycles": 1e4 * loop["overruns"] / cycles,
@@ -119,9 +150,13 @@ def main() -> int:
     print(f"  wake latency [us]      p50      p99    p99.9      max")
     print(f"  cyclictest        {cyclic['p50_us']:8.1f} {cyclic['p99_us']:8.1f} "
           f"{cyclic['p99_9_us']:8.1f} {cyclic['max_us']:8.1f}")
+    print(f"  cyclictest + emu  {cyclic_loaded['p50_us']:8.1f} {cyclic_loaded['p99_us']:8.1f} "
+          f"{cyclic_loaded['p99_9_us']:8.1f} {cyclic_loaded['max_us']:8.1f}")
     print(f"  bldc-drive        {wl['p50']:8.1f} {wl['p99']:8.1f} {wl['p999']:8.1f} "
           f"{wl['max']:8.1f}")
-    print(f"  p99 ratio drive/cyclictest: {result['p99_ratio_to_cyclictest']:.2f} (target <= 1.5)")
+    print(f"  p99 ratio drive/cyclictest: {result['p99_ratio_to_cyclictest']:.2f} idle, "
+          f"{result['p99_ratio_to_cyclictest_with_emulator']:.2f} with the emulator running "
+          f"(target <= 1.5)")
     print(f"  overruns: {loop['overruns']} ({result['overruns_per_1e4_cycles']:.2f} per 1e4 "
           f"cycles), missed slots {loop['missed_slots']}, telemetry dropped "
           f"{loop['telemetry_dropped']}")

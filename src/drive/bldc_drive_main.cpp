@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 
 #include "bldc/drive/drive_server.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
+#include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
 
 namespace {
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
   int priority = 80;
   int cpu = -1;
   bool no_mlock = false;
+  bool allow_deep_idle = false;
   bool require_rt = false;
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   bool no_lcm = false;
@@ -68,6 +71,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(-1, 1023));
   app.add_flag("--no-mlock", no_mlock, "do not lock memory");
   app.add_flag("--require-rt", require_rt, "refused real-time set-up is an error");
+  app.add_flag("--allow-deep-idle", allow_deep_idle,
+               "do not hold the CPUs out of deep idle states (/dev/cpu_dma_latency) in real time");
   app.add_option("--lcm-url", lcm_url, "LCM URL (default stays on this host: ttl=0)");
   app.add_flag("--no-lcm", no_lcm, "publish nothing (tests)");
   app.add_option("--run", run, "start a sequence at once: none (wait for LCM commands) or paper")
@@ -116,9 +121,9 @@ int main(int argc, char** argv) {
     std::cerr << "bldc-drive: warning: --paper-excitation drives the paper's motor to ~66 A "
                  "(rating 10 A); over-current trip off. Emulator use only.\n";
   }
+  cfg.realtime.cpu = cpu;  // pinning helps lockstep too: on one CPU a round trip is ~6 us
   if (cfg.timing == Timing::kRealtime) {
     cfg.realtime.priority = priority;
-    cfg.realtime.cpu = cpu;
     cfg.realtime.lock_memory = !no_mlock;
   }
   cfg.require_rt = require_rt;
@@ -143,6 +148,16 @@ int main(int argc, char** argv) {
   }
 
   bldc::rt::InstallStopSignalHandlers();
+  // Deep C-state exits add tens of µs to every wake-up; cyclictest avoids them the same way.
+  std::optional<bldc::rt::CpuLatencyGuard> latency_guard;
+  if (cfg.timing == Timing::kRealtime && !allow_deep_idle) {
+    latency_guard.emplace(0);
+    if (!latency_guard->active()) {
+      if (require_rt) return Fail(1, "--require-rt: " + latency_guard->error());
+      std::cerr << "bldc-drive: warning: CPUs may enter deep idle states: "
+                << latency_guard->error() << "\n";
+    }
+  }
   try {
     bldc::drivers::EmulatorDriverConfig ecfg;
     ecfg.socket_path = socket_path;

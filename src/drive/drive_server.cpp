@@ -200,6 +200,13 @@ DriveRunResult DriveServer::Run() {
   if (s.cfg.initial_command) s.mailbox.Write(*s.cfg.initial_command);
 
   std::thread control([&s] { s.ControlThread(); });
+  if (s.cfg.realtime.cpu >= 0) {
+    // The publisher (this thread) keeps off the control thread's CPU.
+    if (const std::string why = rt::AvoidCpuForThisThread(s.cfg.realtime.cpu); !why.empty()) {
+      std::fprintf(stderr, "[drive] note: publisher thread not moved off CPU %d: %s\n",
+                   s.cfg.realtime.cpu, why.c_str());
+    }
+  }
   CycleRecord rec;
   for (;;) {
     int popped = 0;

@@ -7,6 +7,7 @@ add_library(bldc_rt
   clock.cpp
   periodic_timer.cpp
   realtime_setup.cpp
+  cpu_latency_guard.cpp
   latency_histogram.cpp
   stop_flag.cpp
 )

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstring>
 #include <cstdint>
 #include <string>
 #include <system_error>
@@ -140,6 +141,23 @@ RealtimeReport ApplyRealtimeToThisThread(const RealtimeRequest& req) {
     }
   }
   return report;
+}
+
+}  // namespace bldc::rt
+
+namespace bldc::rt {
+
+std::string AvoidCpuForThisThread(int cpu) {
+  const long online = sysconf(_SC_NPROCESSORS_ONLN);
+  if (online < 2) return "only one CPU online";
+  if (cpu < 0 || cpu >= online) return "cpu " + std::to_string(cpu) + " is not an online CPU";
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (long c = 0; c < online; ++c) {
+    if (c != cpu) CPU_SET(static_cast<std::size_t>(c), &set);
+  }
+  const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+  return rc == 0 ? std::string() : std::string("pthread_setaffinity_np: ") + std::strerror(rc);
 }
 
 }  // namespace bldc::rt

@@ -140,6 +140,19 @@ TEST_F(Processes, AStalledEmulatorFaultsTheDriveWithinTheLockstepTimeout) {
   EXPECT_EQ(run.summary["faults"][0]["name"], "feedback_timeout");
 }
 
+TEST_F(Processes, TheInvertersOverCurrentTripOpensTheBridgeAndFaultsTheDrive) {
+  // A trip level below the 10 A the control stage reaches at the first reference step.
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise", "--trip-current-A", "8"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-on-fault",
+                           "--exit-when-done"});
+  const PairRun run = Finish(*drive, 30.0);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "peer_fault");
+  EXPECT_NE(run.summary["faults"][0]["reason"].get<std::string>().find("0x8"), std::string::npos);
+  EXPECT_LT(run.summary["peaks"]["abs_i_A"].get<double>(), 10.0);
+}
+
 TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   auto plant = StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70"});
   // A generous stall limit: this VM stalls for milliseconds now and then (see README).

@@ -42,3 +42,12 @@ std::string ValidateRealtimeRequest(const RealtimeRequest& req);
 RealtimeReport ApplyRealtimeToThisThread(const RealtimeRequest& req);
 
 }  // namespace bldc::rt
+
+namespace bldc::rt {
+
+/// Lets the calling thread run on every online CPU but `cpu` (start-up only): the drive's
+/// non-real-time threads keep off the control thread's CPU. Empty on success, or why not
+/// (including "only one CPU online").
+std::string AvoidCpuForThisThread(int cpu);
+
+}  // namespace bldc::rt
