@@ -118,10 +118,11 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
                  "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
       ->check(CLI::Range(0.0, 1e4))
       ->capture_default_str();
-  app.add_option("--watchdog-ms", o.watchdog_ms,
-                 "no command for this long: zero voltage, bridge off [ms]; 0 = off")
-      ->check(CLI::Range(0.0, 60000.0))
-      ->capture_default_str();
+  auto* watchdog = app.add_option(
+      "--watchdog-ms", o.watchdog_ms,
+      "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 5 in "
+      "realtime, 500 in lockstep)")
+      ->check(CLI::Range(0.0, 60000.0));
   app.add_option("--lcm-url", o.lcm_url, "LCM provider for the truth telemetry")
       ->capture_default_str();
   app.add_flag("--no-lcm", no_lcm, "publish no telemetry");
@@ -152,6 +153,9 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
                                   : drivers::EmulatorTiming::kLockstep;
   o.noise = !no_noise;
   o.lcm = !no_lcm;
+  if (watchdog->count() == 0) {
+    o.watchdog_ms = o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0;
+  }
   o.integrator = *plant::ParseIntegratorKind(integrator);  // checked by IsMember above
   for (const std::string& text : load_steps) {
     plant::LoadStep step;

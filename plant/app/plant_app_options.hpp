@@ -23,7 +23,11 @@ struct PlantAppOptions {
   double load_Nm = 0.01;                ///< constant load torque [N·m] (the paper's)
   std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
   core::MotorParams params = core::PaperMotor();
-  double watchdog_ms = 5.0;             ///< no command for this long: bridge off [ms]; 0 = off
+  /// No command for this long: bridge off [ms]; 0 = off. Unless given: 5 ms in real time
+  /// (50 periods at 10 kHz), 500 ms in lockstep, where simulated time stands still while the
+  /// drive is late, so only a drive that is really gone should trip it (a loaded CI machine
+  /// stalls for milliseconds).
+  double watchdog_ms = 5.0;
   /// The inverter's own over-current protection (a hardware comparator on a real one): any
   /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];
   /// 0 = off. Held voltages on a spinning motor run away within milliseconds.

@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   bool paper_excitation = false;
   bool all_phases = false;
   double emf_advance = 0.5;
-  double lockstep_timeout_ms = 50.0;
+  double lockstep_timeout_ms = 200.0;  // wall clock: a loaded CI machine stalls for ms
   double connect_timeout_s = 5.0;
   double max_run_s = 0.0;
 

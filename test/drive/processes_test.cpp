@@ -43,8 +43,9 @@ class Processes : public ::testing::Test {
   }
 
   std::unique_ptr<ChildProcess> StartDrive(std::vector<std::string> extra) {
+    // --exit-on-fault: a faulted run ends (and fails the test) instead of hanging in FAULT.
     std::vector<std::string> argv = {BLDC_DRIVE_BIN, "--socket", Socket(), "--no-lcm",
-                                     "--summary", SummaryPath()};
+                                     "--exit-on-fault", "--summary", SummaryPath()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<ChildProcess>(argv, DriveLog());
   }
@@ -114,8 +115,7 @@ TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndResp
 
 TEST_F(Processes, KillingTheEmulatorFaultsTheDriveWithLinkLostAndAReason) {
   auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
-  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--control-s", "1000",
-                           "--exit-on-fault"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--control-s", "1000"});
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   plant->Signal(SIGKILL);
   const PairRun run = Finish(*drive, 10.0);
@@ -129,7 +129,7 @@ TEST_F(Processes, KillingTheEmulatorFaultsTheDriveWithLinkLostAndAReason) {
 TEST_F(Processes, AStalledEmulatorFaultsTheDriveWithinTheLockstepTimeout) {
   auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--control-s", "1000",
-                           "--exit-on-fault", "--lockstep-timeout-ms", "50"});
+                           "--lockstep-timeout-ms", "50"});
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   plant->Signal(SIGSTOP);
   const PairRun run = Finish(*drive, 10.0);
@@ -143,8 +143,7 @@ TEST_F(Processes, AStalledEmulatorFaultsTheDriveWithinTheLockstepTimeout) {
 TEST_F(Processes, TheInvertersOverCurrentTripOpensTheBridgeAndFaultsTheDrive) {
   // A trip level below the 10 A the control stage reaches at the first reference step.
   auto plant = StartPlant({"--timing", "lockstep", "--no-noise", "--trip-current-A", "8"});
-  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-on-fault",
-                           "--exit-when-done"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
   const PairRun run = Finish(*drive, 30.0);
   ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
   ASSERT_FALSE(run.summary["faults"].empty());
@@ -157,7 +156,7 @@ TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   auto plant = StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70"});
   // A generous stall limit: this VM stalls for milliseconds now and then (see README).
   auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.2",
-                           "--exit-when-done", "--exit-on-fault", "--max-missed", "500",
+                           "--exit-when-done", "--max-missed", "500",
                            "--cpu", "1", "--priority", "80"});
   const PairRun run = Finish(*drive, 30.0);
   ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
