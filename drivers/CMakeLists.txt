@@ -13,3 +13,10 @@ target_include_directories(bldc_drivers PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(bldc_drivers PUBLIC bldc::core PRIVATE bldc::rt bldc_warnings)
 target_compile_features(bldc_drivers PUBLIC cxx_std_20)
+# CAN: the bus seam (SocketCAN and an in-memory fake) and the inverter protocol (pure codec).
+target_sources(bldc_drivers PRIVATE
+  src/can_bus.cpp
+  src/can_fake_bus.cpp
+  src/can_socket_bus.cpp
+  src/can_inverter_protocol.cpp
+)

@@ -38,10 +38,18 @@ TEST(PlantAppOptions, TheDefaultsAreThePapersMotorLoadNoiseAndPeriodInLockstep) 
   EXPECT_EQ(o.load_Nm, 0.01);
   EXPECT_EQ(o.params.Rs_Ohm, core::PaperMotor().Rs_Ohm);
   EXPECT_EQ(o.params.J_kgm2, core::PaperMotor().J_kgm2);
-  EXPECT_EQ(o.Watchdog_ns(), 20'000'000);
+  EXPECT_EQ(o.Watchdog_ns(), 500'000'000) << "lockstep: only a drive that is gone trips it";
+  EXPECT_EQ(o.trip_current_A, 20.0);
+  EXPECT_EQ(o.integrator, plant::IntegratorKind::kArkodeErk);
   EXPECT_TRUE(o.lcm);
   EXPECT_EQ(o.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
   EXPECT_EQ(o.max_periods, 0);
+}
+
+TEST(PlantAppOptions, TheWatchdogDefaultsToFiveMillisecondsInRealTimeUnlessGiven) {
+  EXPECT_EQ(Parse({"--timing", "realtime"}).options.Watchdog_ns(), 5'000'000);
+  EXPECT_EQ(Parse({"--timing", "realtime", "--watchdog-ms", "2"}).options.Watchdog_ns(), 2'000'000);
+  EXPECT_EQ(Parse({"--watchdog-ms", "20"}).options.Watchdog_ns(), 20'000'000);
 }
 
 TEST(PlantAppOptions, EveryFlagIsParsedIntoItsField) {

@@ -1,0 +1,174 @@
+#pragma once
+/// The drive ↔ inverter CAN FD protocol (docs/inverter_protocol.md, drivers/can/
+/// bldc_inverter.dbc): pure functions, no I/O, no allocation, no exceptions.
+///
+/// 11-bit IDs = base + node_id (node_id 0..15). All fields little-endian. Every frame starts
+/// with an E2E header in the manner of AUTOSAR E2E Profile 5: bytes 0–1 CRC-16/CCITT-FALSE
+/// (poly 0x1021, init 0xFFFF) over the data ID (low byte, high byte; not sent) and bytes 2..len-1,
+/// byte 2 an alive counter (+1 mod 256 per frame sent). Data ID = 0xB000 | CAN ID, so it is
+/// unique per message type and node; a frame for another node or type fails the check.
+///
+///   Fault     0x080+n  8 B  counter, reserved, fault_bits u32
+///   Command   0x100+n 16 B  counter, flags(b0 enable), mode u8, rsvd, u_V[3] i16 ×0.01 V, 4 rsvd
+///   Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
+///                           theta u16 ×2π/65536 rad, omega i32 ×0.001 rad/s,
+///                           bus u16 ×0.01 V, u_V[3] i16 ×0.01 V, status u32, sample_time u32 µs
+///   Heartbeat 0x700+n  8 B  counter, state u8, uptime u32 ms, 1 rsvd
+
+#include <array>
+#include <cstdint>
+
+#include "bldc/drivers/can_frame.hpp"
+#include "bldc/drivers/driver.hpp"
+
+namespace bldc::drivers {
+
+inline constexpr std::uint8_t kInverterMaxNodeId = 15;
+inline constexpr std::uint32_t kFaultBaseId = 0x080;
+inline constexpr std::uint32_t kCommandBaseId = 0x100;
+inline constexpr std::uint32_t kFeedbackBaseId = 0x180;
+inline constexpr std::uint32_t kHeartbeatBaseId = 0x700;
+inline constexpr std::uint8_t kFaultFrameBytes = 8;
+inline constexpr std::uint8_t kCommandFrameBytesCan = 16;
+inline constexpr std::uint8_t kFeedbackFrameBytesCan = 32;
+inline constexpr std::uint8_t kHeartbeatFrameBytes = 8;
+inline constexpr std::uint16_t kE2eDataIdPrefix = 0xB000;
+
+inline constexpr double kVoltScale_V = 0.01;
+inline constexpr double kCurrentScale_A = 0.01;
+inline constexpr double kOmegaScale_rad_s = 0.001;
+inline constexpr double kThetaScale_rad = 6.283185307179586 / 65536.0;
+
+enum class InverterMessage : std::uint8_t { kFault, kCommand, kFeedback, kHeartbeat };
+
+/// Encode / decode results. Bands: 0 ok; 1x bad input to Encode; 2x frame rejected by Decode.
+enum class CanCodecStatus : std::uint8_t {
+  kOk = 0,
+  kBadNodeId = 10,    ///< node_id above kInverterMaxNodeId
+  kOutOfRange = 11,   ///< a value is non-finite or does not fit its field
+  kWrongId = 20,      ///< another message type, node, extended ID, or not an FD data frame
+  kBadLength = 21,    ///< len is not the message's size
+  kCrcError = 22,     ///< E2E CRC mismatch (corrupted)
+  kBadField = 23,     ///< reserved bits set or an enumerated field out of range
+};
+
+const char* ToString(CanCodecStatus s) noexcept;
+
+/// CAN ID of a message for a node; 0 when node_id is out of range.
+std::uint32_t InverterCanId(InverterMessage m, std::uint8_t node_id) noexcept;
+/// E2E data ID (0xB000 | CAN ID).
+std::uint16_t E2eDataId(InverterMessage m, std::uint8_t node_id) noexcept;
+/// CRC-16/CCITT-FALSE over the data ID (little-endian) and then bytes.
+std::uint16_t E2eCrc16(std::uint16_t data_id, const std::uint8_t* bytes, std::size_t n) noexcept;
+
+inline constexpr std::uint8_t kInverterEnable = 1u << 0;
+
+/// Drive → inverter, once per control period.
+struct InverterCommand {
+  std::uint8_t alive_counter = 0;
+  bool enable = false;
+  DriveModeCode mode = DriveModeCode::kIdle;
+  std::array<double, 3> u_V{0.0, 0.0, 0.0};  ///< phase voltages to hold [V], |u| ≤ 327.67
+};
+
+/// Inverter → drive, once per control period, sampled at sample_time_us.
+struct InverterFeedback {
+  std::uint8_t alive_counter = 0;
+  bool bridge_enabled = false;
+  std::array<double, 3> i_A{0.0, 0.0, 0.0};  ///< phase currents [A], |i| ≤ 327.67
+  double theta_rad = 0.0;                    ///< rotor electrical angle, wrapped to [0, 2π)
+  double omega_rad_s = 0.0;                  ///< electrical speed [rad/s]
+  double bus_V = 0.0;                        ///< DC bus voltage [V], 0..655.35
+  std::array<double, 3> u_V{0.0, 0.0, 0.0};  ///< voltage applied over the last period [V]
+  std::uint32_t status = 0;                  ///< fault / status bits (0 = healthy)
+  std::uint32_t sample_time_us = 0;          ///< inverter clock at sampling [µs], wraps
+};
+
+struct InverterHeartbeat {
+  std::uint8_t alive_counter = 0;
+  std::uint8_t state = 0;         ///< inverter state machine (0 init, 1 ready, 2 running, 3 fault)
+  std::uint32_t uptime_ms = 0;
+};
+
+struct InverterFault {
+  std::uint8_t alive_counter = 0;
+  std::uint32_t fault_bits = 0;
+};
+
+/// Encoders fill out (id, fd, brs, len, data; rx_timestamp_ns untouched). out is written only
+/// on kOk.
+CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& out) noexcept;
+CanCodecStatus Encode(const InverterFeedback& m, std::uint8_t node_id, CanFrame& out) noexcept;
+CanCodecStatus Encode(const InverterHeartbeat& m, std::uint8_t node_id, CanFrame& out) noexcept;
+CanCodecStatus Encode(const InverterFault& m, std::uint8_t node_id, CanFrame& out) noexcept;
+
+/// Decoders check node_id, ID, length and the E2E CRC (with the data ID expected from
+/// node_id), then fields; out is written only on kOk. The counter check is E2eReceiver's.
+CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterCommand& out) noexcept;
+CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFeedback& out) noexcept;
+CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterHeartbeat& out) noexcept;
+CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFault& out) noexcept;
+
+/// E2E check result of one received frame. Only kOk and kOkSomeLost may be acted on.
+enum class E2eStatus : std::uint8_t {
+  kOk = 0,             ///< counter = last + 1
+  kOkSomeLost = 1,     ///< counter jumped by 2..max_delta: data good, frames lost in between
+  kRepeated = 2,       ///< same counter as the last accepted frame (duplicate)
+  kWrongSequence = 3,  ///< counter jumped by more than max_delta (or went back)
+  kCrcError = 4,       ///< CRC mismatch or wrong length: corrupted
+  kWrongDataId = 5,    ///< for another node / message (misaddressed)
+  kStale = 6,          ///< older than max_age_ns when checked
+  kBadNodeId = 7,      ///< the receiver's own node id is invalid
+};
+
+const char* ToString(E2eStatus s) noexcept;
+constexpr bool IsUsable(E2eStatus s) noexcept {
+  return s == E2eStatus::kOk || s == E2eStatus::kOkSomeLost;
+}
+
+struct E2eCounters {
+  std::uint64_t ok = 0;
+  std::uint64_t lost_frames = 0;  ///< frames missing, summed over kOkSomeLost jumps
+  std::uint64_t repeated = 0;
+  std::uint64_t wrong_sequence = 0;
+  std::uint64_t crc_errors = 0;
+  std::uint64_t wrong_data_id = 0;
+  std::uint64_t stale = 0;
+};
+
+/// Per-message receiver state (one per message type and node). Real-time thread only.
+class E2eReceiver {
+ public:
+  /// max_delta: the largest counter jump still accepted (frames lost in between);
+  /// max_age_ns: how old (now − rx timestamp) a frame may be when checked.
+  E2eReceiver(std::uint8_t max_delta, std::int64_t max_age_ns) noexcept
+      : max_delta_(max_delta), max_age_ns_(max_age_ns) {}
+
+  /// Classifies one frame from the decoder's result and its counter. The first usable frame
+  /// synchronises the counter. A rejected frame never moves the accepted counter.
+  E2eStatus Check(CanCodecStatus decoded, std::uint8_t counter, std::int64_t rx_timestamp_ns,
+                  std::int64_t now_ns) noexcept;
+  const E2eCounters& Counters() const noexcept { return counters_; }
+  void Reset() noexcept { synced_ = false; }
+
+ private:
+  std::uint8_t max_delta_;
+  std::int64_t max_age_ns_;
+  bool synced_ = false;
+  std::uint8_t last_counter_ = 0;
+  E2eCounters counters_{};
+};
+
+/// Decodes and E2E-checks in one call; out is written only when the result IsUsable.
+template <typename Message>
+E2eStatus DecodeChecked(const CanFrame& f, std::uint8_t node_id, E2eReceiver& rx,
+                        std::int64_t now_ns, Message& out) noexcept {
+  if (node_id > kInverterMaxNodeId) return E2eStatus::kBadNodeId;
+  Message m{};
+  const CanCodecStatus d = Decode(f, node_id, m);
+  const E2eStatus s = rx.Check(d, m.alive_counter, f.rx_timestamp_ns, now_ns);
+  if (IsUsable(s)) out = m;
+  return s;
+}
+
+}  // namespace bldc::drivers

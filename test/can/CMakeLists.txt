@@ -1,0 +1,16 @@
+# CAN: the bus seam (FakeCanBus, SocketCanBus start-up errors) and the inverter protocol codec
+# with its E2E checks (unit); the DBC consistency check decodes codec output with cantools.
+bldc_add_test(NAME can_bus_test SOURCES can_bus_test.cpp LIBS bldc::drivers LABELS unit)
+bldc_add_test(NAME can_inverter_protocol_test SOURCES can_inverter_protocol_test.cpp
+              LIBS bldc::drivers LABELS unit)
+
+# Test-only program: prints encoded frames (candump -L) and their values (JSON).
+add_executable(can_codec_dump can_codec_dump.cpp)
+target_link_libraries(can_codec_dump PRIVATE bldc::drivers bldc_warnings)
+set(BLDC_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
+add_test(NAME CanDbcMatchesCodec
+         COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_check.py
+                 --dump $<TARGET_FILE:can_codec_dump>
+                 --dbc ${PROJECT_SOURCE_DIR}/drivers/can/bldc_inverter.dbc
+                 --workdir ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(CanDbcMatchesCodec PROPERTIES LABELS unit)
