@@ -27,7 +27,7 @@ struct PlantAppOptions {
   /// (50 periods at 10 kHz), 500 ms in lockstep, where simulated time stands still while the
   /// drive is late, so only a drive that is really gone should trip it (a loaded CI machine
   /// stalls for milliseconds).
-  double watchdog_ms = 5.0;
+  double watchdog_ms = 500.0;  // the lockstep default; the parser makes it 5 in real time
   /// The inverter's own over-current protection (a hardware comparator on a real one): any
   /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];
   /// 0 = off. Held voltages on a spinning motor run away within milliseconds.
