@@ -59,7 +59,6 @@ DriveCore::DriveCore(const DriveCoreConfig& config)
 void DriveCore::Stop() noexcept {
   mode_ = DriveMode::kIdle;
   stage_started_ = false;
-  stage_samples_ = 0;
   u_V_ = {0.0, 0.0, 0.0};
 }
 
@@ -71,7 +70,6 @@ void DriveCore::StartIdentification() noexcept {
   identify_samples_ = 0;
   mode_ = DriveMode::kIdentify;
   stage_started_ = false;
-  stage_samples_ = 0;
   u_V_ = {0.0, 0.0, 0.0};
 }
 
@@ -104,7 +102,6 @@ PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) n
   current_.SetParams(params.params);
   mode_ = DriveMode::kControl;
   stage_started_ = false;
-  stage_samples_ = 0;
   return status;
 }
 
@@ -117,7 +114,6 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
     dt = measured;
   }
   prev_t_s_ = m.t_s;
-  ++stage_samples_;
   const double t = m.t_s - stage_origin_s_;
   if (tel != nullptr) {
     *tel = StepTelemetry{};

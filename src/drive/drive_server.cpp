@@ -72,7 +72,6 @@ struct DriveServer::Impl {
   rt::SpscQueue<CycleRecord, kQueueCapacity> queue;
   rt::LatestValue<core::DriveCommand> mailbox;
   std::atomic<bool> rt_done{false};
-  std::atomic<bool> stop{false};
   std::atomic<std::int64_t> dropped{0};
   std::atomic<std::int64_t> overruns{0};
   std::atomic<std::int64_t> missed_slots{0};
@@ -119,7 +118,7 @@ void DriveServer::Impl::ControlThread() noexcept {
   bool enabled = false;
   double first_t_s = std::nan("");
   std::int64_t sequence = 0;
-  while (!stop.load(std::memory_order_relaxed) && !rt::StopRequested()) {
+  while (!rt::StopRequested()) {
     rt::WakeInfo wake{};
     if (realtime) wake = timer.WaitNext();
     const std::int64_t t0_ns = rt::MonotonicNowNs();
@@ -223,7 +222,6 @@ DriveRunResult DriveServer::Run() {
       }
     }
     publisher.Periodic(s.overruns.load(), s.missed_slots.load(), s.dropped.load(), s.rt_report);
-    if (publisher.WantsStop()) s.stop.store(true);
   }
   control.join();
   if (!s.rt_error.empty()) throw std::runtime_error(s.rt_error);

@@ -79,9 +79,6 @@ class DriveCore {
   /// Replaces the velocity reference; control time keeps running from the control start.
   void SetReference(const ReferenceConfig& reference) noexcept { config_.reference = reference; }
 
-  /// Samples stepped in the current stage since it started.
-  std::int64_t stage_samples() const noexcept { return stage_samples_; }
-
   /// One sample: returns the voltages to hold until the next sample.
   const PhaseArray& Step(const Measurement& m, StepTelemetry* telemetry = nullptr) noexcept;
 
@@ -106,7 +103,6 @@ class DriveCore {
   double stage_origin_s_ = 0.0;
   double prev_t_s_ = 0.0;
   int identify_samples_ = 0;
-  std::int64_t stage_samples_ = 0;
   PhaseArray u_V_{0.0, 0.0, 0.0};
   IdentifiedParams estimate_{};
 };

@@ -47,7 +47,6 @@ class TelemetryPublisher {
   /// Flushes the partial batch and publishes the final status and statistics.
   void Finish(std::int64_t overruns, std::int64_t missed_slots, std::int64_t dropped,
               const rt::RealtimeReport& rt);
-  bool WantsStop() const { return false; }
 
   report::RunSummary Summary() const;
   core::Fault FirstFault() const;
