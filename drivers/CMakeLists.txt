@@ -19,4 +19,5 @@ target_sources(bldc_drivers PRIVATE
   src/can_fake_bus.cpp
   src/can_socket_bus.cpp
   src/can_inverter_protocol.cpp
+  src/can_driver.cpp
 )

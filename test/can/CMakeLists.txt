@@ -14,3 +14,6 @@ add_test(NAME CanDbcMatchesCodec
                  --dbc ${PROJECT_SOURCE_DIR}/drivers/can/bldc_inverter.dbc
                  --workdir ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(CanDbcMatchesCodec PROPERTIES LABELS unit)
+# CanDriver over FakeCanLink with a fake inverter on the other endpoint (unit).
+bldc_add_test(NAME can_driver_test SOURCES can_driver_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::drivers bldc::rt LABELS unit)

@@ -1,0 +1,99 @@
+#pragma once
+/// The Driver for an inverter on a CAN FD bus (docs/inverter_protocol.md) over the CanBus seam:
+/// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is can_inverter_protocol.hpp.
+
+#include <cstdint>
+#include <string_view>
+
+#include "bldc/drivers/can_bus.hpp"
+#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/drivers/driver.hpp"
+
+namespace bldc::drivers {
+
+struct CanDriverConfig {
+  std::uint8_t node_id = 0;  ///< the inverter's node id, 0..kInverterMaxNodeId
+  /// Longest wait for the Feedback answering a Write, per control period [ns]; Read waits until
+  /// the earlier of its deadline and now + reply_timeout_ns.
+  std::int64_t reply_timeout_ns = 1'000'000;
+  /// How long Write waits for room in the transmit queue [ns].
+  std::int64_t send_timeout_ns = 100'000;
+  /// This many E2E failures in a row (corrupted, repeated, out of sequence, misaddressed
+  /// frames of this node) make Read return kProtocolError; a usable frame resets the run.
+  std::uint32_t max_e2e_failures = 3;
+  /// Largest alive-counter jump still accepted (frames lost in between).
+  std::uint8_t e2e_max_delta = 2;
+  /// No usable frame (Feedback or Heartbeat) from the node for this long turns a Read timeout
+  /// into kLinkLost [ns]; 0 = off.
+  std::int64_t watchdog_ns = 100'000'000;
+};
+
+/// Counters beyond LinkHealth (telemetry, tests).
+struct CanDriverStats {
+  std::uint64_t frames_ignored = 0;       ///< frames with another ID (other nodes, messages)
+  std::uint64_t e2e_failures = 0;         ///< frames of this node rejected by the E2E check
+  std::uint64_t heartbeats_received = 0;  ///< usable Heartbeats
+  std::uint8_t last_heartbeat_state = 0;  ///< inverter state from the newest Heartbeat
+  std::uint64_t peer_faults = 0;          ///< Fault frames and Feedbacks with status bits
+  std::uint64_t round_trips = 0;          ///< Write → Feedback round trips measured
+  double round_trip_sum_us = 0.0;         ///< their sum [µs]
+  std::uint64_t send_failures = 0;        ///< Writes the bus refused (full, bus-off)
+  E2eCounters feedback_e2e{};             ///< the Feedback receiver's E2E counters
+};
+
+/// Client side of the inverter link, lockstep: Write sends one Command (enable flag from
+/// Enable/Disable, alive counter +1 per frame); Read receives until the next usable Feedback of
+/// this node and fills out (measurement.t_s from the inverter's sample time, unwrapped; the
+/// applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats are noted;
+/// a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is left
+/// as it was). kTimeout at the deadline, kLinkLost when the bus is bus-off or gone (or the
+/// watchdog expired), kProtocolError after max_e2e_failures consecutive E2E failures.
+///
+/// The E2E check does not test frame age: bus time stamps are on the bus's own clock; the
+/// reply timeout bounds how old an answer can be instead.
+///
+/// Threading: Open() at start-up; everything else from the one real-time thread. All calls but
+/// Open() are noexcept and allocation-free. The bus is not owned and must outlive the driver.
+class CanDriver final : public Driver {
+ public:
+  CanDriver(CanBus& bus, CanDriverConfig config) noexcept;
+
+  /// Checks the node id and the bus (not bus-off, interface present) and drains frames queued
+  /// before start. Throws std::runtime_error naming what failed.
+  void Open() override;
+  DriverStatus Enable() noexcept override;
+  /// Clears the enable flag and sends a zero-voltage disabled Command at once.
+  DriverStatus Disable() noexcept override;
+  DriverStatus Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept override;
+  DriverStatus Read(Feedback& out, std::int64_t deadline_ns) noexcept override;
+  LinkHealth Health() const noexcept override;
+  std::string_view Name() const noexcept override { return "can"; }
+
+  CanDriverStats Stats() const noexcept;
+
+ private:
+  DriverStatus SendCommand(const core::PhaseArray& u_V, DriveModeCode mode) noexcept;
+  DriverStatus OnE2eFailure() noexcept;
+  DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
+  DriverStatus LinkLost() noexcept;
+
+  CanBus& bus_;
+  CanDriverConfig config_;
+  E2eReceiver feedback_rx_;
+  E2eReceiver heartbeat_rx_;
+  E2eReceiver fault_rx_;
+  bool open_ = false;
+  bool enabled_ = false;
+  std::uint8_t alive_counter_ = 0;
+  std::uint32_t consecutive_e2e_failures_ = 0;
+  bool write_pending_ = false;        // a Write whose Feedback has not arrived yet
+  std::int64_t last_write_ns_ = 0;
+  std::int64_t last_rx_ns_ = 0;       // newest usable frame of this node (watchdog)
+  bool have_sample_time_ = false;
+  std::uint32_t last_sample_time_us_ = 0;
+  std::int64_t sample_time_wraps_ = 0;
+  LinkHealth health_{};
+  CanDriverStats stats_{};
+};
+
+}  // namespace bldc::drivers

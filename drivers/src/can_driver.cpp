@@ -1,0 +1,226 @@
+#include "bldc/drivers/can_driver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "bldc/rt/clock.hpp"
+
+namespace bldc::drivers {
+namespace {
+
+// Frame age is not checked (see the class comment): the receivers get an unbounded age.
+constexpr std::int64_t kNoAgeLimit = std::numeric_limits<std::int64_t>::max();
+constexpr int kMaxDrainOnOpen = 1024;
+
+bool IsLinkFailure(CanStatus s) noexcept {
+  return s == CanStatus::kBusOff || s == CanStatus::kNoInterface || s == CanStatus::kIoError;
+}
+
+}  // namespace
+
+CanDriver::CanDriver(CanBus& bus, CanDriverConfig config) noexcept
+    : bus_(bus),
+      config_(config),
+      feedback_rx_(config.e2e_max_delta, kNoAgeLimit),
+      heartbeat_rx_(config.e2e_max_delta, kNoAgeLimit),
+      fault_rx_(config.e2e_max_delta, kNoAgeLimit) {}
+
+void CanDriver::Open() {
+  const std::string node = "CAN inverter node " + std::to_string(config_.node_id);
+  if (config_.node_id > kInverterMaxNodeId) {
+    throw std::runtime_error(node + ": node id out of range (0.." +
+                             std::to_string(kInverterMaxNodeId) + ")");
+  }
+  if (bus_.State() == CanBusState::kBusOff) {
+    throw std::runtime_error(node + ": the CAN controller is bus-off");
+  }
+  // Drain what was queued before start; this also probes that the interface is there.
+  for (int k = 0; k < kMaxDrainOnOpen; ++k) {
+    CanFrame f{};
+    const CanStatus s = bus_.Receive(f, rt::MonotonicNowNs());
+    if (s == CanStatus::kTimeout) break;
+    if (IsLinkFailure(s)) {
+      throw std::runtime_error(node + ": CAN bus unusable: " + ToString(s));
+    }
+  }
+  feedback_rx_.Reset();
+  heartbeat_rx_.Reset();
+  fault_rx_.Reset();
+  open_ = true;
+  enabled_ = false;
+  write_pending_ = false;
+  consecutive_e2e_failures_ = 0;
+  last_rx_ns_ = rt::MonotonicNowNs();
+  health_ = LinkHealth{};
+  health_.connected = true;
+}
+
+DriverStatus CanDriver::Enable() noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  enabled_ = true;
+  return DriverStatus::kOk;
+}
+
+DriverStatus CanDriver::Disable() noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  enabled_ = false;
+  return SendCommand(core::PhaseArray{0.0, 0.0, 0.0}, DriveModeCode::kIdle);
+}
+
+DriverStatus CanDriver::Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  return SendCommand(u_V, mode);
+}
+
+DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
+  InverterCommand cmd;
+  cmd.alive_counter = alive_counter_;
+  cmd.enable = enabled_;
+  cmd.mode = mode;
+  for (std::size_t k = 0; k < 3; ++k) cmd.u_V[k] = u_V[k];
+  CanFrame f{};
+  if (Encode(cmd, config_.node_id, f) != CanCodecStatus::kOk) {
+    return DriverStatus::kInvalidArgument;  // non-finite or beyond ±327.67 V
+  }
+  const std::int64_t now_ns = rt::MonotonicNowNs();
+  const CanStatus s = bus_.Send(f, now_ns + config_.send_timeout_ns);
+  if (s == CanStatus::kOk || s == CanStatus::kErrorPassive) {
+    ++alive_counter_;
+    ++health_.commands_sent;
+    write_pending_ = true;
+    last_write_ns_ = now_ns;
+    return DriverStatus::kOk;
+  }
+  ++stats_.send_failures;
+  if (IsLinkFailure(s)) return LinkLost();
+  return s == CanStatus::kTimeout ? DriverStatus::kTimeout : DriverStatus::kProtocolError;
+}
+
+DriverStatus CanDriver::LinkLost() noexcept {
+  health_.connected = false;
+  return DriverStatus::kLinkLost;
+}
+
+DriverStatus CanDriver::OnE2eFailure() noexcept {
+  ++stats_.e2e_failures;
+  ++health_.protocol_errors;
+  ++consecutive_e2e_failures_;
+  if (config_.max_e2e_failures > 0 && consecutive_e2e_failures_ >= config_.max_e2e_failures) {
+    consecutive_e2e_failures_ = 0;
+    return DriverStatus::kProtocolError;
+  }
+  return DriverStatus::kOk;  // keep receiving
+}
+
+DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
+                                std::int64_t now_ns) noexcept {
+  if (have_sample_time_ && m.sample_time_us < last_sample_time_us_) ++sample_time_wraps_;
+  have_sample_time_ = true;
+  last_sample_time_us_ = m.sample_time_us;
+  const std::int64_t t_us =
+      (sample_time_wraps_ << 32) + static_cast<std::int64_t>(m.sample_time_us);
+  out.measurement.t_s = static_cast<double>(t_us) * 1e-6;
+  for (std::size_t k = 0; k < 3; ++k) {
+    out.measurement.i_A[k] = m.i_A[k];
+    out.measurement.u_applied_V[k] = m.u_V[k];
+  }
+  out.measurement.omega_rad_s = m.omega_rad_s;
+  out.measurement.theta_rad = m.theta_rad;
+  out.measurement.u_applied_valid = true;
+  out.sample_utime = rt::RealtimeNowUs();
+  ++out.sequence;  // the inverter sends no sample counter: count the samples delivered
+  out.peer_status = m.status;
+  out.has_truth = false;
+  ++health_.samples_received;
+  if (write_pending_) {
+    const double rtt_us = static_cast<double>(now_ns - last_write_ns_) * 1e-3;
+    health_.round_trip_last_us = rtt_us;
+    health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
+    ++stats_.round_trips;
+    stats_.round_trip_sum_us += rtt_us;
+    write_pending_ = false;
+  }
+  if (m.status != 0) {
+    ++stats_.peer_faults;
+    return DriverStatus::kPeerFault;
+  }
+  return DriverStatus::kOk;
+}
+
+DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (bus_.State() == CanBusState::kBusOff) return LinkLost();
+  const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
+  const std::uint32_t heartbeat_id = InverterCanId(InverterMessage::kHeartbeat, config_.node_id);
+  const std::uint32_t fault_id = InverterCanId(InverterMessage::kFault, config_.node_id);
+  const std::int64_t until_ns =
+      std::min(deadline_ns, rt::MonotonicNowNs() + config_.reply_timeout_ns);
+  for (;;) {
+    CanFrame f{};
+    const CanStatus s = bus_.Receive(f, until_ns);
+    const std::int64_t now_ns = rt::MonotonicNowNs();
+    if (IsLinkFailure(s)) return LinkLost();
+    if (s == CanStatus::kTimeout || s == CanStatus::kInvalidFrame) {
+      if (now_ns < until_ns) continue;  // a bus that does not wait (FakeCanBus): poll on
+      ++health_.timeouts;
+      if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) {
+        return LinkLost();
+      }
+      return DriverStatus::kTimeout;
+    }
+    if (f.error_frame || f.extended) {
+      ++stats_.frames_ignored;
+    } else if (f.id == feedback_id) {
+      InverterFeedback m;
+      const E2eStatus e = DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m);
+      if (IsUsable(e)) {
+        consecutive_e2e_failures_ = 0;
+        last_rx_ns_ = now_ns;
+        health_.connected = true;
+        return Deliver(m, out, now_ns);
+      }
+      if (OnE2eFailure() != DriverStatus::kOk) return DriverStatus::kProtocolError;
+    } else if (f.id == heartbeat_id) {
+      InverterHeartbeat m;
+      const E2eStatus e = DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m);
+      if (IsUsable(e)) {
+        consecutive_e2e_failures_ = 0;
+        last_rx_ns_ = now_ns;
+        ++stats_.heartbeats_received;
+        stats_.last_heartbeat_state = m.state;
+      } else if (OnE2eFailure() != DriverStatus::kOk) {
+        return DriverStatus::kProtocolError;
+      }
+    } else if (f.id == fault_id) {
+      InverterFault m;
+      const E2eStatus e = DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m);
+      if (IsUsable(e)) {
+        consecutive_e2e_failures_ = 0;
+        last_rx_ns_ = now_ns;
+        ++stats_.peer_faults;
+        out.peer_status = m.fault_bits;
+        return DriverStatus::kPeerFault;
+      }
+      if (OnE2eFailure() != DriverStatus::kOk) return DriverStatus::kProtocolError;
+    } else {
+      ++stats_.frames_ignored;
+    }
+  }
+}
+
+LinkHealth CanDriver::Health() const noexcept {
+  LinkHealth h = health_;
+  h.enabled = enabled_;
+  return h;
+}
+
+CanDriverStats CanDriver::Stats() const noexcept {
+  CanDriverStats s = stats_;
+  s.feedback_e2e = feedback_rx_.Counters();
+  return s;
+}
+
+}  // namespace bldc::drivers
