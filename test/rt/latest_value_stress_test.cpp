@@ -2,6 +2,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <thread>
 
@@ -18,7 +19,10 @@ struct Stamp {
 TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
   // The writer keeps going until the reader has taken many values, so the two threads really
   // overlap however the scheduler starts them (and under TSan's slowdown).
-  constexpr std::int64_t kMinWrites = 200'000, kMaxWrites = 50'000'000, kMinReads = 20'000;
+  // The writer stops on time, not on a count: on a loaded 2-CPU machine the reader may be
+  // starved for a long while (50 M writes once left it 94 reads in CI).
+  constexpr std::int64_t kMinWrites = 200'000, kMinReads = 20'000;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   LatestValue<Stamp> mailbox;
   std::atomic<std::int64_t> reads_taken{0};
   std::atomic<std::int64_t> last_written{0};
@@ -29,8 +33,9 @@ TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
       Stamp stamp{};
       stamp.fields.fill(counter);
       mailbox.Write(stamp);
-    } while (counter < kMaxWrites &&
-             (counter < kMinWrites || reads_taken.load(std::memory_order_relaxed) < kMinReads));
+    } while (counter < kMinWrites ||
+             (reads_taken.load(std::memory_order_relaxed) < kMinReads &&
+              std::chrono::steady_clock::now() < give_up));
     last_written.store(counter, std::memory_order_release);
   });
   std::int64_t last = 0, reads = 0, torn = 0, not_newer = 0;
