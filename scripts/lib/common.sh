@@ -17,6 +17,8 @@ BLDC_APT_PACKAGES=(
   libeigen3-dev libsundials-dev libgtest-dev libbenchmark-dev libcli11-dev libfmt-dev
   libtomlplusplus-dev nlohmann-json3-dev
   python3-venv libglib2.0-0 rt-tests default-jre-headless
+  # scripts/vmrun (SocketCAN tests in a qemu VM; installed --no-install-recommends like the rest)
+  qemu-system-x86 busybox-static cpio can-utils kmod
 )
 
 bldc_log() { printf '[%s] %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2; }

@@ -17,3 +17,13 @@ set_tests_properties(CanDbcMatchesCodec PROPERTIES LABELS unit)
 # CanDriver over FakeCanLink with a fake inverter on the other endpoint (unit).
 bldc_add_test(NAME can_driver_test SOURCES can_driver_test.cpp ../support/alloc_counter.cpp
               LIBS bldc::drivers bldc::rt LABELS unit)
+# SocketCanBus and CanDriver on vcan0 (label socketcan): skips where the kernel has no AF_CAN.
+bldc_add_test(NAME can_socketcan_vcan_test SOURCES socketcan_vcan_test.cpp
+              LIBS bldc::drivers LABELS socketcan)
+# The same tests inside a qemu VM whose kernel has SocketCAN (scripts/vmrun): they must run
+# there, not skip (BLDC_REQUIRE_AF_CAN=1). 77 = qemu or the kernel package is unavailable.
+add_test(NAME SocketCanInVm
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --rw ${PROJECT_BINARY_DIR} --
+                 env BLDC_REQUIRE_AF_CAN=1 $<TARGET_FILE:can_socketcan_vcan_test>)
+set_tests_properties(SocketCanInVm PROPERTIES LABELS "integration;vm" RUN_SERIAL TRUE
+                     SKIP_RETURN_CODE 77 TIMEOUT 300)
