@@ -4,6 +4,7 @@
 add_library(bldc_plant
   src/arkode_integrator.cpp
   src/cvode_integrator.cpp
+  src/integrator_checks.cpp
   src/load_profile.cpp
   src/motor_ode.cpp
   src/motor_plant.cpp

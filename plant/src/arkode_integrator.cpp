@@ -1,5 +1,7 @@
 #include "bldc/plant/arkode_integrator.hpp"
 
+#include "integrator_checks.hpp"
+
 #include <arkode/arkode.h>
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
@@ -17,14 +19,8 @@
 namespace bldc::plant {
 namespace {
 
-constexpr int kRecoverable = 1;
-
-bool AllFinite(const double* x, int n) noexcept {
-  for (int k = 0; k < n; ++k) {
-    if (!std::isfinite(x[k])) return false;
-  }
-  return true;
-}
+using detail::AllFinite;
+using detail::kRecoverable;
 
 Status StatusFromFlag(int flag) noexcept {
   switch (flag) {
@@ -125,12 +121,7 @@ struct ArkodeErkIntegrator::Impl {
   static void ErrorHandler(int error_code, const char* /*module*/, const char* /*function*/,
                            char* msg, void* user_data) noexcept {
     auto* self = static_cast<Impl*>(user_data);
-    if (error_code < 0) self->last_flag = error_code;  // ARK_WARNING (> 0) is not a failure
-    if (msg == nullptr) {
-      self->last_message[0] = '\0';
-      return;
-    }
-    std::snprintf(self->last_message.data(), self->last_message.size(), "%s", msg);
+    detail::KeepSundialsError(error_code, msg, self->last_flag, self->last_message);
   }
 };
 
@@ -142,31 +133,9 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(OdeSystem& system, std::span<const doub
   auto bad = [](const std::string& what) {
     throw std::invalid_argument("ArkodeErkIntegrator: " + what);
   };
-  if (n <= 0) bad("system Size() must be > 0, got " + std::to_string(n));
-  if (x0.size() != static_cast<std::size_t>(n)) {
-    bad("x0 has " + std::to_string(x0.size()) + " entries, system Size() is " +
-        std::to_string(n));
-  }
-  for (std::size_t k = 0; k < x0.size(); ++k) {
-    if (!std::isfinite(x0[k])) bad("x0[" + std::to_string(k) + "] is not finite");
-  }
-  if (!std::isfinite(t0_s)) bad("t0_s is not finite");
-  if (!(std::isfinite(tolerances.rtol) && tolerances.rtol > 0.0 && tolerances.rtol < 1.0)) {
-    std::ostringstream os;
-    os << "rtol must be finite and in (0, 1), got " << tolerances.rtol;
-    bad(os.str());
-  }
-  if (tolerances.atol.size() != static_cast<std::size_t>(n)) {
-    bad("atol has " + std::to_string(tolerances.atol.size()) + " entries, system Size() is " +
-        std::to_string(n));
-  }
-  for (std::size_t k = 0; k < tolerances.atol.size(); ++k) {
-    const double a = tolerances.atol[k];
-    if (!(std::isfinite(a) && a > 0.0)) {
-      std::ostringstream os;
-      os << "atol[" << k << "] must be finite and > 0, got " << a;
-      bad(os.str());
-    }
+  if (const std::string why = detail::CheckIntegratorInputs(n, x0, tolerances, t0_s);
+      !why.empty()) {
+    bad(why);
   }
   if (TableOf(options.method) == ARKODE_ERK_NONE) {
     bad("method is not an ErkMethod, got " +

@@ -1,5 +1,7 @@
 #include "bldc/plant/cvode_integrator.hpp"
 
+#include "integrator_checks.hpp"
+
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
@@ -36,14 +38,8 @@ const char* ToString(Status s) noexcept {
 
 namespace {
 
-constexpr int kRecoverable = 1;
-
-bool AllFinite(const double* x, int n) noexcept {
-  for (int k = 0; k < n; ++k) {
-    if (!std::isfinite(x[k])) return false;
-  }
-  return true;
-}
+using detail::AllFinite;
+using detail::kRecoverable;
 
 Status StatusFromFlag(int flag) noexcept {
   switch (flag) {
@@ -156,12 +152,7 @@ struct CvodeIntegrator::Impl {
   static void ErrorHandler(int error_code, const char* /*module*/, const char* /*function*/,
                            char* msg, void* user_data) noexcept {
     auto* self = static_cast<Impl*>(user_data);
-    if (error_code < 0) self->last_flag = error_code;  // CV_WARNING (> 0) is not a failure
-    if (msg == nullptr) {
-      self->last_message[0] = '\0';
-      return;
-    }
-    std::snprintf(self->last_message.data(), self->last_message.size(), "%s", msg);
+    detail::KeepSundialsError(error_code, msg, self->last_flag, self->last_message);
   }
 };
 
@@ -173,31 +164,9 @@ CvodeIntegrator::CvodeIntegrator(OdeSystem& system, std::span<const double> x0,
   auto bad = [](const std::string& what) {
     throw std::invalid_argument("CvodeIntegrator: " + what);
   };
-  if (n <= 0) bad("system Size() must be > 0, got " + std::to_string(n));
-  if (x0.size() != static_cast<std::size_t>(n)) {
-    bad("x0 has " + std::to_string(x0.size()) + " entries, system Size() is " +
-        std::to_string(n));
-  }
-  for (std::size_t k = 0; k < x0.size(); ++k) {
-    if (!std::isfinite(x0[k])) bad("x0[" + std::to_string(k) + "] is not finite");
-  }
-  if (!std::isfinite(t0_s)) bad("t0_s is not finite");
-  if (!(std::isfinite(tolerances.rtol) && tolerances.rtol > 0.0 && tolerances.rtol < 1.0)) {
-    std::ostringstream os;
-    os << "rtol must be finite and in (0, 1), got " << tolerances.rtol;
-    bad(os.str());
-  }
-  if (tolerances.atol.size() != static_cast<std::size_t>(n)) {
-    bad("atol has " + std::to_string(tolerances.atol.size()) + " entries, system Size() is " +
-        std::to_string(n));
-  }
-  for (std::size_t k = 0; k < tolerances.atol.size(); ++k) {
-    const double a = tolerances.atol[k];
-    if (!(std::isfinite(a) && a > 0.0)) {
-      std::ostringstream os;
-      os << "atol[" << k << "] must be finite and > 0, got " << a;
-      bad(os.str());
-    }
+  if (const std::string why = detail::CheckIntegratorInputs(n, x0, tolerances, t0_s);
+      !why.empty()) {
+    bad(why);
   }
   if (options.max_order < 1 || options.max_order > 5) {
     bad("max_order must be in 1..5, got " + std::to_string(options.max_order));
