@@ -104,6 +104,11 @@ DriverStatus CanDriver::LinkLost() noexcept {
   return DriverStatus::kLinkLost;
 }
 
+void CanDriver::OnUsableFrame(std::int64_t now_ns) noexcept {
+  consecutive_e2e_failures_ = 0;
+  last_rx_ns_ = now_ns;
+}
+
 DriverStatus CanDriver::OnE2eFailure() noexcept {
   ++stats_.e2e_failures;
   ++health_.protocol_errors;
@@ -177,8 +182,7 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
       InverterFeedback m;
       const E2eStatus e = DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m);
       if (IsUsable(e)) {
-        consecutive_e2e_failures_ = 0;
-        last_rx_ns_ = now_ns;
+        OnUsableFrame(now_ns);
         health_.connected = true;
         return Deliver(m, out, now_ns);
       }
@@ -187,8 +191,7 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
       InverterHeartbeat m;
       const E2eStatus e = DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m);
       if (IsUsable(e)) {
-        consecutive_e2e_failures_ = 0;
-        last_rx_ns_ = now_ns;
+        OnUsableFrame(now_ns);
         ++stats_.heartbeats_received;
         stats_.last_heartbeat_state = m.state;
       } else if (OnE2eFailure() != DriverStatus::kOk) {
@@ -198,8 +201,7 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
       InverterFault m;
       const E2eStatus e = DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m);
       if (IsUsable(e)) {
-        consecutive_e2e_failures_ = 0;
-        last_rx_ns_ = now_ns;
+        OnUsableFrame(now_ns);
         ++stats_.peer_faults;
         out.peer_status = m.fault_bits;
         return DriverStatus::kPeerFault;

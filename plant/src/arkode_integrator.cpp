@@ -200,10 +200,7 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
   if (!impl_) DieMovedFrom(__FILE__, __LINE__);
   Impl& m = *impl_;
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
-  // ARKODE rejects tout this close to t (ARK_TOO_CLOSE); the state cannot change measurably.
-  const double resolution = 4.0 * std::numeric_limits<double>::epsilon() *
-                            std::max({1.0, std::abs(t_s), std::abs(m.t_s)});
-  if (t_s - m.t_s <= resolution) return Status::kOk;
+  if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
 
   int flag = ERKStepSetStopTime(m.mem, t_s);
   if (flag == ARK_SUCCESS) {

@@ -1,6 +1,8 @@
 #include "integrator_checks.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace bldc::plant::detail {
@@ -10,6 +12,12 @@ bool AllFinite(const double* x, int n) noexcept {
     if (!std::isfinite(x[k])) return false;
   }
   return true;
+}
+
+bool WithinRoundOff(double t_target_s, double t_now_s) noexcept {
+  const double resolution = 4.0 * std::numeric_limits<double>::epsilon() *
+                            std::max({1.0, std::abs(t_target_s), std::abs(t_now_s)});
+  return t_target_s - t_now_s <= resolution;
 }
 
 std::string CheckIntegratorInputs(int n, std::span<const double> x0,

@@ -18,6 +18,10 @@ inline constexpr int kRecoverable = 1;
 /// True when all n values are finite. noexcept, no allocation: used inside the callbacks.
 bool AllFinite(const double* x, int n) noexcept;
 
+/// True when t_target_s lies within round-off of t_now_s: both SUNDIALS integrators reject a
+/// tout that close (CV_TOO_CLOSE / ARK_TOO_CLOSE), and the state cannot change measurably.
+bool WithinRoundOff(double t_target_s, double t_now_s) noexcept;
+
 /// Empty when an n-state system may start from x0 at t0_s with these tolerances; otherwise
 /// what is wrong, naming the field and its value (start-up only: allocates).
 std::string CheckIntegratorInputs(int n, std::span<const double> x0,

@@ -74,6 +74,8 @@ class CanDriver final : public Driver {
  private:
   DriverStatus SendCommand(const core::PhaseArray& u_V, DriveModeCode mode) noexcept;
   DriverStatus OnE2eFailure() noexcept;
+  /// A usable frame from the inverter: resets the E2E failure run and the silence watchdog.
+  void OnUsableFrame(std::int64_t now_ns) noexcept;
   DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
   DriverStatus LinkLost() noexcept;
 
