@@ -11,7 +11,7 @@ add_library(bldc::drivers ALIAS bldc_drivers)
 target_include_directories(bldc_drivers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(bldc_drivers PUBLIC bldc::core PRIVATE bldc::rt bldc_warnings)
+target_link_libraries(bldc_drivers PUBLIC bldc::core PRIVATE bldc::rt fmt::fmt bldc_warnings)
 target_compile_features(bldc_drivers PUBLIC cxx_std_20)
 # CAN: the bus seam (SocketCAN and an in-memory fake) and the inverter protocol (pure codec).
 target_sources(bldc_drivers PRIVATE

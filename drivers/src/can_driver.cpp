@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <fmt/core.h>
+
 #include "bldc/rt/clock.hpp"
 
 namespace bldc::drivers {
@@ -14,12 +16,20 @@ namespace {
 // Frame age is not checked (see the class comment): the receivers get an unbounded age.
 constexpr std::int64_t kNoAgeLimit = std::numeric_limits<std::int64_t>::max();
 constexpr int kMaxDrainOnOpen = 1024;
+/// Frames taken per polled Read at most (a Feedback and a few heartbeats per period are normal;
+/// the rest waits for the next period, so one Read stays bounded in time).
+constexpr int kMaxFramesPerPoll = 64;
 
 bool IsLinkFailure(CanStatus s) noexcept {
   return s == CanStatus::kBusOff || s == CanStatus::kNoInterface || s == CanStatus::kIoError;
 }
 
 }  // namespace
+
+CanDriver::CanDriver(std::unique_ptr<CanBus> bus, CanDriverConfig config) noexcept
+    : CanDriver(*bus, config) {
+  owned_bus_ = std::move(bus);
+}
 
 CanDriver::CanDriver(CanBus& bus, CanDriverConfig config) noexcept
     : bus_(bus),
@@ -35,7 +45,8 @@ void CanDriver::Open() {
                              std::to_string(kInverterMaxNodeId) + ")");
   }
   if (bus_.State() == CanBusState::kBusOff) {
-    throw std::runtime_error(node + ": the CAN controller is bus-off");
+    throw std::runtime_error(node + ": the CAN controller is bus-off (restart it: "
+                                    "ip link set <if> type can restart, or set restart-ms)");
   }
   // Drain what was queued before start; this also probes that the interface is there.
   for (int k = 0; k < kMaxDrainOnOpen; ++k) {
@@ -52,10 +63,60 @@ void CanDriver::Open() {
   open_ = true;
   enabled_ = false;
   write_pending_ = false;
+  have_probe_sample_ = false;
   consecutive_e2e_failures_ = 0;
   last_rx_ns_ = rt::MonotonicNowNs();
   health_ = LinkHealth{};
-  health_.connected = true;
+
+  // The probe: a sync request (no set-point) that the inverter answers with a Feedback.
+  InverterCommand probe;
+  probe.alive_counter = alive_counter_;
+  probe.sync_request = true;
+  CanFrame tx{};
+  Encode(probe, config_.node_id, tx);
+  const std::int64_t sent_ns = rt::MonotonicNowNs();
+  const CanStatus sent = bus_.Send(tx, sent_ns + config_.send_timeout_ns);
+  if (sent != CanStatus::kOk && sent != CanStatus::kErrorPassive) {
+    open_ = false;
+    throw std::runtime_error(node + ": cannot send the start-up probe: " + ToString(sent));
+  }
+  ++alive_counter_;
+  ++health_.commands_sent;
+  write_pending_ = true;
+  last_write_ns_ = sent_ns;
+  const std::int64_t deadline_ns = sent_ns + config_.open_timeout_ns;
+  const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
+  for (;;) {
+    CanFrame f{};
+    const CanStatus s = bus_.Receive(f, deadline_ns);
+    const std::int64_t now_ns = rt::MonotonicNowNs();
+    if (IsLinkFailure(s)) {
+      open_ = false;
+      throw std::runtime_error(node + ": CAN bus unusable while waiting for the inverter: " +
+                               ToString(s));
+    }
+    if (s == CanStatus::kOk && !f.error_frame && !f.extended && f.id == feedback_id) {
+      InverterFeedback m;
+      if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
+        OnUsableFrame(now_ns);
+        NoteRoundTrip(now_ns);
+        probe_sample_ = m;
+        have_probe_sample_ = true;
+        health_.connected = true;
+        return;
+      }
+      ++stats_.e2e_failures;
+    }
+    if (now_ns >= deadline_ns) {
+      open_ = false;
+      throw std::runtime_error(fmt::format(
+          "{}: no Feedback (ID 0x{:03X}) within {} ms of the start-up probe (Command ID "
+          "0x{:03X}): is the inverter powered and on this bus, is the node id right, do the "
+          "bit rates match, is the bus terminated?",
+          node, feedback_id, config_.open_timeout_ns / 1'000'000,
+          InverterCanId(InverterMessage::kCommand, config_.node_id)));
+    }
+  }
 }
 
 DriverStatus CanDriver::Enable() noexcept {
@@ -72,6 +133,7 @@ DriverStatus CanDriver::Disable() noexcept {
 
 DriverStatus CanDriver::Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
+  have_probe_sample_ = false;  // the answer to this Write is the sample wanted now
   return SendCommand(u_V, mode);
 }
 
@@ -140,14 +202,7 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
   out.peer_status = m.status;
   out.has_truth = false;
   ++health_.samples_received;
-  if (write_pending_) {
-    const double rtt_us = static_cast<double>(now_ns - last_write_ns_) * 1e-3;
-    health_.round_trip_last_us = rtt_us;
-    health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
-    ++stats_.round_trips;
-    stats_.round_trip_sum_us += rtt_us;
-    write_pending_ = false;
-  }
+  NoteRoundTrip(now_ns);
   if (m.status != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;
@@ -155,12 +210,68 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
   return DriverStatus::kOk;
 }
 
-DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
-  if (!open_) return DriverStatus::kNotOpen;
-  if (bus_.State() == CanBusState::kBusOff) return LinkLost();
+void CanDriver::NoteRoundTrip(std::int64_t now_ns) noexcept {
+  if (!write_pending_) return;
+  const double rtt_us = static_cast<double>(now_ns - last_write_ns_) * 1e-3;
+  health_.round_trip_last_us = rtt_us;
+  health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
+  ++stats_.round_trips;
+  stats_.round_trip_sum_us += rtt_us;
+  write_pending_ = false;
+}
+
+DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
+                              bool& got_feedback, Feedback& out) noexcept {
   const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
   const std::uint32_t heartbeat_id = InverterCanId(InverterMessage::kHeartbeat, config_.node_id);
   const std::uint32_t fault_id = InverterCanId(InverterMessage::kFault, config_.node_id);
+  if (f.error_frame || f.extended) {
+    ++stats_.frames_ignored;
+  } else if (f.id == feedback_id) {
+    InverterFeedback m;
+    if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
+      OnUsableFrame(now_ns);
+      health_.connected = true;
+      fb = m;
+      got_feedback = true;
+      return DriverStatus::kOk;
+    }
+    return OnE2eFailure();
+  } else if (f.id == heartbeat_id) {
+    InverterHeartbeat m;
+    if (IsUsable(DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m))) {
+      OnUsableFrame(now_ns);
+      ++stats_.heartbeats_received;
+      stats_.last_heartbeat_state = m.state;
+      return DriverStatus::kOk;
+    }
+    return OnE2eFailure();
+  } else if (f.id == fault_id) {
+    InverterFault m;
+    if (IsUsable(DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m))) {
+      OnUsableFrame(now_ns);
+      ++stats_.peer_faults;
+      out.peer_status = m.fault_bits;
+      return DriverStatus::kPeerFault;
+    }
+    return OnE2eFailure();
+  } else {
+    ++stats_.frames_ignored;
+  }
+  return DriverStatus::kOk;
+}
+
+DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
+  if (!open_) return DriverStatus::kNotOpen;
+  if (bus_.State() == CanBusState::kBusOff) return LinkLost();
+  if (have_probe_sample_) {  // the answer to the start-up probe: "command 0"
+    have_probe_sample_ = false;
+    return Deliver(probe_sample_, out, rt::MonotonicNowNs());
+  }
+  return config_.lockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+}
+
+DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
   const std::int64_t until_ns =
       std::min(deadline_ns, rt::MonotonicNowNs() + config_.reply_timeout_ns);
   for (;;) {
@@ -176,46 +287,50 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
       }
       return DriverStatus::kTimeout;
     }
-    if (f.error_frame || f.extended) {
-      ++stats_.frames_ignored;
-    } else if (f.id == feedback_id) {
-      InverterFeedback m;
-      const E2eStatus e = DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m);
-      if (IsUsable(e)) {
-        OnUsableFrame(now_ns);
-        health_.connected = true;
-        return Deliver(m, out, now_ns);
-      }
-      if (OnE2eFailure() != DriverStatus::kOk) return DriverStatus::kProtocolError;
-    } else if (f.id == heartbeat_id) {
-      InverterHeartbeat m;
-      const E2eStatus e = DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m);
-      if (IsUsable(e)) {
-        OnUsableFrame(now_ns);
-        ++stats_.heartbeats_received;
-        stats_.last_heartbeat_state = m.state;
-      } else if (OnE2eFailure() != DriverStatus::kOk) {
-        return DriverStatus::kProtocolError;
-      }
-    } else if (f.id == fault_id) {
-      InverterFault m;
-      const E2eStatus e = DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m);
-      if (IsUsable(e)) {
-        OnUsableFrame(now_ns);
-        ++stats_.peer_faults;
-        out.peer_status = m.fault_bits;
-        return DriverStatus::kPeerFault;
-      }
-      if (OnE2eFailure() != DriverStatus::kOk) return DriverStatus::kProtocolError;
-    } else {
-      ++stats_.frames_ignored;
-    }
+    InverterFeedback m;
+    bool got = false;
+    const DriverStatus h = Handle(f, now_ns, m, got, out);
+    if (h != DriverStatus::kOk) return h;
+    if (got) return Deliver(m, out, now_ns);
   }
+}
+
+DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
+  InverterFeedback newest;
+  bool got = false;
+  std::int64_t now_ns = rt::MonotonicNowNs();
+  for (int k = 0; k < kMaxFramesPerPoll; ++k) {
+    CanFrame f{};
+    const CanStatus s = bus_.Receive(f, now_ns);  // deadline now: take only what is queued
+    now_ns = rt::MonotonicNowNs();
+    if (IsLinkFailure(s)) return LinkLost();
+    if (s != CanStatus::kOk) break;
+    const DriverStatus h = Handle(f, now_ns, newest, got, out);
+    if (h != DriverStatus::kOk) return h;
+  }
+  if (got) return Deliver(newest, out, now_ns);
+  if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) return LinkLost();
+  return DriverStatus::kNoNewSample;
 }
 
 LinkHealth CanDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
+  h.round_trip_mean_us =
+      stats_.round_trips > 0 ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
+                             : 0.0;
+  h.e2e_failures = stats_.e2e_failures;
+  h.frames_lost = feedback_rx_.Counters().lost_frames;
+  h.frames_ignored = stats_.frames_ignored;
+  h.peer_faults = stats_.peer_faults;
+  h.heartbeats = stats_.heartbeats_received;
+  h.peer_state = stats_.last_heartbeat_state;
+  const CanBusCounters c = bus_.Counters();
+  h.bus_state = static_cast<std::uint8_t>(bus_.State());
+  h.bus_error_frames = c.error_frames;
+  h.bus_off_events = c.bus_off_events;
+  h.tx_error_count = c.tx_error_count;
+  h.rx_error_count = c.rx_error_count;
   return h;
 }
 

@@ -52,6 +52,7 @@ CanStatus FakeCanBus::Send(const CanFrame& frame, std::int64_t /*deadline_ns*/) 
       return CanStatus::kTimeout;
     }
   }
+  if (peer_->on_queued_ != nullptr) peer_->on_queued_(peer_->on_queued_ctx_);
   return CanStatus::kOk;
 }
 

@@ -142,7 +142,8 @@ CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& 
   if (static_cast<std::uint8_t>(m.mode) > 3) return CanCodecStatus::kOutOfRange;
   Begin(out, InverterCanId(InverterMessage::kCommand, node_id), kCommandFrameBytesCan,
         m.alive_counter);
-  out.data[3] = m.enable ? kInverterEnable : 0;
+  out.data[3] = static_cast<std::uint8_t>((m.enable ? kInverterEnable : 0u) |
+                                          (m.sync_request ? kInverterSyncRequest : 0u));
   out.data[4] = static_cast<std::uint8_t>(m.mode);
   for (std::size_t k = 0; k < 3; ++k) PutU16(out, 6 + 2 * k, u[k]);
   Seal(out, E2eDataId(InverterMessage::kCommand, node_id));
@@ -152,12 +153,13 @@ CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& 
 CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterCommand& out) noexcept {
   const CanCodecStatus s = Check(f, InverterMessage::kCommand, node_id, kCommandFrameBytesCan);
   if (s != CanCodecStatus::kOk) return s;
-  if ((f.data[3] & ~kInverterEnable) != 0 || f.data[4] > 3 || f.data[5] != 0 ||
+  if ((f.data[3] & ~(kInverterEnable | kInverterSyncRequest)) != 0 || f.data[4] > 3 || f.data[5] != 0 ||
       !ZeroFrom(f, 12, 16)) {
     return CanCodecStatus::kBadField;
   }
   out.alive_counter = f.data[2];
   out.enable = (f.data[3] & kInverterEnable) != 0;
+  out.sync_request = (f.data[3] & kInverterSyncRequest) != 0;
   out.mode = static_cast<DriveModeCode>(f.data[4]);
   for (std::size_t k = 0; k < 3; ++k) out.u_V[k] = GetI16(f, 6 + 2 * k) * kVoltScale_V;
   return CanCodecStatus::kOk;

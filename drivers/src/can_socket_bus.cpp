@@ -61,9 +61,22 @@ SocketCanBus::SocketCanBus(const std::string& interface,
   const unsigned index = ::if_nametoindex(interface.c_str());
   if (index == 0) throw std::runtime_error("no CAN interface '" + interface + "'");
 
-  // FD frames when the interface supports them; classic only otherwise.
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, interface.c_str(), interface.size() + 1);
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) ThrowErrno("SIOCGIFFLAGS on '" + interface + "'", errno);
+  if ((ifr.ifr_flags & IFF_UP) == 0) {
+    throw std::runtime_error("CAN interface '" + interface + "' is down (bring it up: "
+                             "ip link set " + interface +
+                             " up type can bitrate 1000000 dbitrate 5000000 fd on restart-ms "
+                             "100; see scripts/can-up)");
+  }
+  if (::ioctl(fd, SIOCGIFMTU, &ifr) != 0) ThrowErrno("SIOCGIFMTU on '" + interface + "'", errno);
+  const bool fd_mtu = ifr.ifr_mtu == static_cast<int>(CANFD_MTU);
+
+  // FD frames when the interface carries them (MTU 72); classic only otherwise.
   const int enable = 1;
-  fd_enabled_ = ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &enable, sizeof(enable)) == 0;
+  fd_enabled_ = fd_mtu &&
+                ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &enable, sizeof(enable)) == 0;
 
   std::vector<can_filter> filters;
   filters.reserve(accept_ids.size());

@@ -3,7 +3,9 @@
 # Sits above the plant, the drivers (wire format + socket) and rt; nothing depends on it.
 add_library(bldc_plant_app STATIC
   plant_app_options.cpp
+  power_stage.cpp
   emulator_server.cpp
+  can_inverter_server.cpp
   truth_publisher.cpp
 )
 add_library(bldc::plant_app ALIAS bldc_plant_app)

@@ -1,15 +1,21 @@
 /// bldc-plant: the emulator process. The SUNDIALS motor behind an AF_UNIX socket for one drive
-/// at a time (lockstep or real time), with its true state published on LCM. Thin: parsing,
-/// wiring and reporting; the loops live in EmulatorServer.
+/// at a time, or as a virtual CAN FD inverter on a SocketCAN interface (--can-if), lockstep or
+/// real time, with its true state published on LCM. Thin: parsing, wiring and reporting; the
+/// loops live in EmulatorServer and CanInverterServer.
 
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <span>
+#include <stdexcept>
 
 #include <fmt/core.h>
 
+#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/drivers/can_socket_bus.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "can_inverter_server.hpp"
 #include "emulator_server.hpp"
 #include "plant_app_options.hpp"
 #include "truth_publisher.hpp"
@@ -32,6 +38,9 @@ int main(int argc, char** argv) {
   std::unique_ptr<app::TruthQueue> queue;
   std::unique_ptr<app::TruthPublisher> publisher;
   std::unique_ptr<app::EmulatorServer> server;
+  std::unique_ptr<bldc::drivers::SocketCanBus> can_bus;
+  std::unique_ptr<app::CanInverterServer> inverter;
+  const bool on_can = !o.can_interface.empty();
   try {
     if (o.lcm) {
       queue = std::make_unique<app::TruthQueue>();
@@ -45,10 +54,28 @@ int main(int argc, char** argv) {
       info.tau_load_Nm = o.load_Nm;
       publisher = std::make_unique<app::TruthPublisher>(o.lcm_url, info, *queue);
     }
-    server = std::make_unique<app::EmulatorServer>(o, queue.get());
-  } catch (const std::exception& e) {
+    if (on_can) {
+      const std::uint32_t command_id = bldc::drivers::InverterCanId(
+          bldc::drivers::InverterMessage::kCommand, static_cast<std::uint8_t>(o.node_id));
+      can_bus = std::make_unique<bldc::drivers::SocketCanBus>(
+          o.can_interface, std::span<const std::uint32_t>(&command_id, 1));
+      if (!can_bus->FdEnabled()) {
+        fmt::print(stderr,
+                   "bldc-plant: {} does not carry CAN FD frames (MTU 16); the inverter "
+                   "protocol needs CAN FD: ip link set {} mtu 72 (vcan) or ... fd on\n",
+                   o.can_interface, o.can_interface);
+        return 1;
+      }
+      inverter = std::make_unique<app::CanInverterServer>(o, *can_bus, queue.get());
+    } else {
+      server = std::make_unique<app::EmulatorServer>(o, queue.get());
+    }
+  } catch (const std::invalid_argument& e) {
     fmt::print(stderr, "bldc-plant: {}\n", e.what());
     return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "bldc-plant: {}\n", e.what());
+    return on_can ? 1 : 2;
   }
   if (!o.quiet) fmt::print(stderr, "bldc-plant: {}\n", app::DescribeOptions(o));
   // Before the loop thread pins itself / raises its priority, so this thread inherits neither.
@@ -58,8 +85,10 @@ int main(int argc, char** argv) {
   if (o.timing == bldc::drivers::EmulatorTiming::kRealtime) {
     latency_guard = std::make_unique<bldc::rt::CpuLatencyGuard>(0);
   }
-  const int code = server->Run();
+  const int code = on_can ? inverter->Run() : server->Run();
   if (publisher) publisher->Stop();
-  if (!o.quiet) fmt::print(stderr, "{}\n", server->SummaryLine());
+  if (!o.quiet) {
+    fmt::print(stderr, "{}\n", on_can ? inverter->SummaryLine() : server->SummaryLine());
+  }
   return code;
 }

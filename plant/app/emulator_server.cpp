@@ -23,10 +23,6 @@ constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
 constexpr int kMaxCommandsPerPeriod = 64;
 
-bool AllFinite(const core::PhaseArray& u) noexcept {
-  return std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
-}
-
 drivers::WireNoiseMode WireNoise(NoiseMode m) noexcept {
   switch (m) {
     case NoiseMode::kNone: return drivers::WireNoiseMode::kNone;
@@ -40,15 +36,12 @@ drivers::WireNoiseMode WireNoise(NoiseMode m) noexcept {
 
 EmulatorServer::EmulatorServer(const PlantAppOptions& options, TruthQueue* telemetry)
     : options_(options),
-      telemetry_(telemetry),
-      plant_(MakePlantConfig(options)),
+      stage_(options, telemetry),
       listener_(options.socket_path),
       period_s_(options.Period_s()),
       period_ns_(options.Period_ns()),
       watchdog_ns_(options.Watchdog_ns()),
-      spin_ns_(options.Spin_ns()) {
-  TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
-}
+      spin_ns_(options.Spin_ns()) {}
 
 void EmulatorServer::Finish(const char* reason, int exit_code) noexcept {
   done_ = true;
@@ -85,11 +78,16 @@ int EmulatorServer::Run() {
     }
   }
   if (!done_) Finish("stop signal", 0);
-  summary_.periods = static_cast<std::int64_t>(sample_.sequence);
+  summary_.periods = stage_.Latest().period;
   summary_.overruns = overruns_;
-  if (integrator_failed_) {
+  summary_.plant_status = stage_.plant_status();
+  summary_.watchdog_trips = stage_.Counters().watchdog_trips;
+  summary_.telemetry_drops = stage_.Counters().telemetry_drops;
+  summary_.bad_commands = stage_.Counters().bad_setpoints;
+  if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
-               plant_.Time_s(), ToString(summary_.plant_status), plant_.LastCvodeFlag());
+               stage_.Plant().Time_s(), ToString(summary_.plant_status),
+               stage_.Plant().LastCvodeFlag());
   }
   return summary_.exit_code;
 }
@@ -99,7 +97,7 @@ std::string EmulatorServer::SummaryLine() const {
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {} connections, {} commands, "
       "{} watchdog trips, {} telemetry drops, {} send drops, {} protocol errors, "
       "{} bad commands, {} overruns, max wake latency {:.1f} us",
-      summary_.exit_reason, summary_.periods, plant_.Time_s(), summary_.connections,
+      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), summary_.connections,
       summary_.commands, summary_.watchdog_trips, summary_.telemetry_drops, summary_.send_drops,
       summary_.protocol_errors, summary_.bad_commands, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
@@ -121,10 +119,9 @@ void EmulatorServer::Greet() noexcept {
   connected_ = true;
   ++summary_.connections;
   last_command_seq_ = 0;
-  watchdog_armed_ = false;
-  tripped_ = false;
+  stage_.Reset();
   drivers::HelloFrame h;
-  const PlantConfig& c = plant_.Config();
+  const PlantConfig& c = stage_.Plant().Config();
   h.params = c.params;
   h.period_s = period_s_;
   h.period_ns = period_ns_;
@@ -137,7 +134,7 @@ void EmulatorServer::Greet() noexcept {
   h.seed = c.noise.seed;
   h.load_constant_Nm = c.load.constant_Nm;
   h.watchdog_ns = watchdog_ns_;
-  h.t_s = plant_.Time_s();
+  h.t_s = stage_.Plant().Time_s();
   drivers::Encode(h, hello_tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
   if (drive_.Send(hello_tx_, now_ns + kSendTimeoutNs) != SocketStatus::kOk) {
@@ -151,101 +148,33 @@ void EmulatorServer::Greet() noexcept {
 void EmulatorServer::Disconnect() noexcept {
   drive_.Close();
   connected_ = false;
-  held_u_V_ = {0.0, 0.0, 0.0};
-  bridge_on_ = false;
-  watchdog_armed_ = false;
-  tripped_ = false;
-  over_current_ = false;
+  stage_.Reset();
   last_command_seq_ = 0;
 }
 
 void EmulatorServer::ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept {
   ++summary_.commands;
   last_command_seq_ = c.sequence;
-  last_command_ns_ = now_ns;
-  watchdog_armed_ = watchdog_ns_ > 0;
-  tripped_ = false;
-  if (c.mode != mode_) {
-    mode_ = c.mode;
-    restart_noise_ = true;  // before the sample that answers this command
-  }
-  if (!AllFinite(c.u_V)) {
-    ++summary_.bad_commands;
-    bad_command_ = true;
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
-    return;
-  }
-  bad_command_ = false;
-  const bool on = c.enable && !over_current_;  // an over-current trip latches the bridge off
-  bridge_on_ = on;
-  held_u_V_ = on ? c.u_V : core::PhaseArray{0.0, 0.0, 0.0};
-}
-
-void EmulatorServer::CheckWatchdog(std::int64_t now_ns) noexcept {
-  if (!watchdog_armed_ || tripped_ || now_ns - last_command_ns_ <= watchdog_ns_) return;
-  tripped_ = true;
-  watchdog_unreported_ = true;
-  ++summary_.watchdog_trips;
-  held_u_V_ = {0.0, 0.0, 0.0};
-  bridge_on_ = false;
+  stage_.Apply(c.u_V, c.enable, c.mode, now_ns);
 }
 
 bool EmulatorServer::StepPeriod() noexcept {
-  if (telemetry_ != nullptr) {
-    const core::MotorState x = plant_.TrueState();
-    const TruthRecord r{static_cast<std::int64_t>(sample_.sequence), plant_.Time_s(), x.i_A,
-                        x.omega_rad_s, x.theta_rad, held_u_V_, plant_.LoadTorque_Nm()};
-    if (!telemetry_->TryPush(r)) ++summary_.telemetry_drops;
-  }
-  // An open bridge opens the phases in the plant too: no current, the rotor coasts.
-  if (plant_.bridge_enabled() != bridge_on_) plant_.SetBridgeEnabled(bridge_on_);
-  const Status st = plant_.Step(held_u_V_, period_s_);
-  if (st != Status::kOk) {
-    integrator_failed_ = true;
-    summary_.plant_status = st;
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
-    return false;  // sample_ keeps the last good state; its status gets the bit when sent
-  }
-  if (restart_noise_) {
-    plant_.RestartNoiseStatistics();
-    restart_noise_ = false;
-  }
-  TakeSample();
-  if (options_.trip_current_A > 0.0 && !over_current_) {
-    for (const double i : sample_.truth.i_A) {
-      if (std::abs(i) > options_.trip_current_A) over_current_ = true;
-    }
-  }
-  if (over_current_) {
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
-  }
-  sample_.sequence += 1;
-  sample_.u_V = held_u_V_;
-  sample_.flags = bridge_on_ ? drivers::kSampleBridgeEnabled : std::uint8_t{0};
-  if (options_.max_periods > 0 &&
-      static_cast<std::int64_t>(sample_.sequence) >= options_.max_periods) {
+  const bool ok = stage_.Step();
+  if (ok && options_.max_periods > 0 && stage_.Latest().period >= options_.max_periods) {
     Finish("max periods", 0);
   }
-  return true;
-}
-
-void EmulatorServer::TakeSample() noexcept {
-  const core::Measurement m = plant_.Sample();
-  sample_.measured = m;
-  sample_.truth = plant_.TrueState();
-  sample_.tau_load_Nm = plant_.LoadTorque_Nm();
+  return ok;
 }
 
 SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait) noexcept {
-  std::uint32_t status = 0;
-  if (tripped_ || watchdog_unreported_) status |= drivers::kStatusWatchdogTripped;
-  if (integrator_failed_) status |= drivers::kStatusIntegratorFailed;
-  if (bad_command_) status |= drivers::kStatusBadCommand;
-  if (over_current_) status |= drivers::kStatusOverCurrent;
-  sample_.status = status;
+  const StageSample& x = stage_.Latest();
+  sample_.sequence = static_cast<std::uint64_t>(x.period);
+  sample_.measured = x.measured;
+  sample_.truth = x.truth;
+  sample_.tau_load_Nm = x.tau_load_Nm;
+  sample_.u_V = x.u_V;
+  sample_.flags = x.bridge_on ? drivers::kSampleBridgeEnabled : std::uint8_t{0};
+  sample_.status = stage_.StatusBits();
   sample_.overruns = static_cast<std::uint64_t>(overruns_);
   sample_.command_sequence = last_command_seq_;  // the command held over the period (0: none)
   const std::int64_t now_ns = rt::MonotonicNowNs();
@@ -254,7 +183,7 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   const SocketStatus s =
       wait ? drive_.Send(sample_tx_, now_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
   if (s == SocketStatus::kOk) {
-    watchdog_unreported_ = false;
+    stage_.Reported();
   } else if (s == SocketStatus::kWouldBlock || s == SocketStatus::kTimeout) {
     ++summary_.send_drops;
   }
@@ -266,14 +195,12 @@ void EmulatorServer::ServeLockstep() noexcept {
     if (rt::StopRequested()) return;
     const std::int64_t now_ns = rt::MonotonicNowNs();
     std::int64_t deadline_ns = now_ns + kStopPollNs;
-    if (watchdog_armed_ && !tripped_) {
-      deadline_ns = std::min(deadline_ns, last_command_ns_ + watchdog_ns_ + 1);
-    }
+    deadline_ns = std::min(deadline_ns, stage_.WatchdogDeadline_ns());
     std::size_t n = 0;
     const SocketStatus s =
         drive_.Receive(rx_, n, deadline_ns, spin_ns_ > 0 ? now_ns + spin_ns_ : 0);
     if (s == SocketStatus::kTimeout) {
-      CheckWatchdog(rt::MonotonicNowNs());
+      stage_.CheckWatchdog(rt::MonotonicNowNs());
       continue;
     }
     if (s == SocketStatus::kTruncated) {
@@ -285,7 +212,7 @@ void EmulatorServer::ServeLockstep() noexcept {
       return;
     }
     const std::int64_t received_ns = rt::MonotonicNowNs();
-    CheckWatchdog(received_ns);  // a command after a long gap still counts as a trip
+    stage_.CheckWatchdog(received_ns);  // a command after a long gap still counts as a trip
     drivers::CommandFrame c;
     if (drivers::Decode(std::span<const std::byte>(rx_.data(), n), c) !=
         drivers::DecodeStatus::kOk) {
@@ -357,7 +284,7 @@ void EmulatorServer::RunRealtime() noexcept {
       DrainCommands(wake.woke_ns);
       if (done_) return;
     }
-    CheckWatchdog(rt::MonotonicNowNs());
+    stage_.CheckWatchdog(rt::MonotonicNowNs());
     const bool ok = StepPeriod();
     if (connected_) {
       const SocketStatus sent = SendSample(wake.woke_ns, false);

@@ -13,16 +13,9 @@
 /// (a full socket drops it and counts). The clock starts with the first connection; after a
 /// disconnect the plant runs on with zero voltage until a drive connects again.
 ///
-/// Noise statistics: the plant starts in DriveModeCode::kIdle; a Command whose mode differs
-/// from the previous Command's restarts the SNR window (plant::NoiseModel) before the Sample
-/// that answers it. A drive sends the mode it computed the command in, so a stage's first
-/// command (computed from the stage's first sample) starts the new window with the stage's
-/// second sample, exactly as src/sim/scenario.cpp's RunScenario does: same seed, same samples.
-
-/// Watchdog (wall clock, both timings): once a drive has sent a command, no command for
-/// watchdog_ms holds zero voltage with the bridge off and sets kStatusWatchdogTripped in every
-/// Sample until a Command arrives again (which re-arms it; the first Sample after that still
-/// carries the bit, so a lockstep drive learns of the trip).
+/// The power stage (held voltage, bridge, watchdog, over-current trip, SNR window restarts)
+/// is PowerStage, shared with the CAN virtual inverter; the watchdog re-arms per connection
+/// and an over-current trip latches until the next connection.
 ///
 /// Integrator failure: the bit kStatusIntegratorFailed answers, zero voltage is held and Run()
 /// returns 1. Threading: Run() on the thread that becomes the plant loop; the loop never
@@ -36,6 +29,7 @@
 #include "bldc/drivers/unix_seqpacket.hpp"
 #include "bldc/plant/motor_plant.hpp"
 #include "plant_app_options.hpp"
+#include "power_stage.hpp"
 #include "truth_publisher.hpp"
 
 namespace bldc::plant::app {
@@ -81,15 +75,12 @@ class EmulatorServer {
   void DrainCommands(std::int64_t now_ns) noexcept;
   void ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept;
   bool StepPeriod() noexcept;
-  void TakeSample() noexcept;
-  void CheckWatchdog(std::int64_t now_ns) noexcept;
   void Disconnect() noexcept;
   drivers::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
   void Finish(const char* reason, int exit_code) noexcept;
 
   PlantAppOptions options_;
-  TruthQueue* telemetry_;
-  MotorPlant plant_;
+  PowerStage stage_;
   drivers::SeqpacketListener listener_;
   drivers::SeqpacketSocket drive_;
   bool connected_ = false;
@@ -97,22 +88,10 @@ class EmulatorServer {
   std::int64_t period_ns_;
   std::int64_t watchdog_ns_;
   std::int64_t spin_ns_;
-
-  core::PhaseArray held_u_V_{0.0, 0.0, 0.0};  // applied over the coming period
-  bool bridge_on_ = false;
-  std::uint64_t last_command_seq_ = 0;        // newest Command of this connection
-  std::int64_t last_command_ns_ = 0;
-  bool watchdog_armed_ = false;
-  bool over_current_ = false;  // inverter over-current trip, latched per connection
-  bool tripped_ = false;
-  bool watchdog_unreported_ = false;
-  bool bad_command_ = false;
-  bool integrator_failed_ = false;
-  drivers::DriveModeCode mode_ = drivers::DriveModeCode::kIdle;  // of the last Command
-  bool restart_noise_ = false;
+  std::uint64_t last_command_seq_ = 0;  // newest Command of this connection
   std::int64_t overruns_ = 0;
 
-  drivers::SampleFrame sample_{};  // the newest Sample (period index sample_.sequence)
+  drivers::SampleFrame sample_{};  // the newest Sample as sent
   drivers::SampleBuffer sample_tx_{};
   drivers::HelloBuffer hello_tx_{};
   std::array<std::byte, drivers::kMaxFrameBytes + 1> rx_{};

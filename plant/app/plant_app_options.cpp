@@ -76,12 +76,25 @@ std::int64_t PlantAppOptions::Watchdog_ns() const noexcept {
 ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   ParseOutcome r;
   PlantAppOptions& o = r.options;
-  CLI::App app{"bldc-plant: the SUNDIALS motor emulator behind the drive (AF_UNIX socket)"};
+  CLI::App app{
+      "bldc-plant: the SUNDIALS motor emulator behind the drive (AF_UNIX socket, or a virtual "
+      "CAN FD inverter with --can-if)"};
   std::string timing = "lockstep";
   std::vector<std::string> load_steps;
   bool no_noise = false;
   bool no_lcm = false;
   app.add_option("--socket", o.socket_path, "socket path to listen on")->capture_default_str();
+  auto* can_if = app.add_option("--can-if", o.can_interface,
+                                "be a virtual inverter on this CAN FD interface (e.g. vcan0) "
+                                "instead of serving the socket");
+  app.add_option("--node-id", o.node_id, "the virtual inverter's CAN node id")
+      ->check(CLI::Range(0, 15))
+      ->needs(can_if)
+      ->capture_default_str();
+  app.add_option("--heartbeat-ms", o.heartbeat_ms, "CAN Heartbeat period [ms]")
+      ->check(CLI::Range(1.0, 10000.0))
+      ->needs(can_if)
+      ->capture_default_str();
   app.add_option("--timing", timing, "lockstep: one period per command; realtime: wall clock")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
@@ -181,6 +194,12 @@ std::string ValidatePlantAppOptions(const PlantAppOptions& o) {
     return "--period-us must be in [1, 1e6], got " + Number(o.period_us);
   }
   if (o.socket_path.empty()) return "--socket must not be empty";
+  if (o.node_id < 0 || o.node_id > 15) {
+    return "--node-id must be in [0, 15], got " + std::to_string(o.node_id);
+  }
+  if (!(std::isfinite(o.heartbeat_ms) && o.heartbeat_ms > 0.0)) {
+    return "--heartbeat-ms must be > 0, got " + Number(o.heartbeat_ms);
+  }
   if (const std::string m = core::ValidateMotorParams(o.params); !m.empty()) {
     return "motor parameter (--Rs-Ohm / --L-H / --ep-Nm-A / --J-kgm2): " + m;
   }
@@ -241,7 +260,12 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   } else {
     s << "off";
   }
-  s << ", socket " << o.socket_path << ", LCM " << (o.lcm ? o.lcm_url : std::string("off"));
+  if (o.can_interface.empty()) {
+    s << ", socket " << o.socket_path;
+  } else {
+    s << ", CAN " << o.can_interface << " node " << o.node_id;
+  }
+  s << ", LCM " << (o.lcm ? o.lcm_url : std::string("off"));
   if (o.cpu >= 0) s << ", cpu " << o.cpu;
   if (o.priority > 0) s << ", SCHED_FIFO " << o.priority;
   if (o.spin_us > 0.0) s << ", spin " << Number(o.spin_us) << " us";

@@ -15,6 +15,12 @@ namespace bldc::plant::app {
 
 struct PlantAppOptions {
   std::string socket_path = "/tmp/bldc-plant.sock";
+  /// Non-empty: be a virtual inverter on this CAN interface (docs/inverter_protocol.md)
+  /// instead of serving the emulator socket.
+  std::string can_interface;
+  int node_id = 0;                      ///< the virtual inverter's CAN node id, 0..15
+  double heartbeat_ms = 100.0;          ///< CAN Heartbeat period [ms]
+  double bus_V = 200.0;                 ///< the DC bus voltage the Feedback reports [V]
   drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;
   double period_us = 100.0;             ///< plant period [µs]
   bool noise = true;                    ///< false: --no-noise

@@ -1,6 +1,6 @@
 /// bldc-drive: the drive server. Hosts the algebraic identifier and the GPI cascade in a
-/// SCHED_FIFO control thread behind a Driver (the emulator today, a CAN inverter next), with
-/// every signal on LCM.
+/// SCHED_FIFO control thread behind a Driver (the emulator over a local socket, or an inverter
+/// on a CAN FD bus), with every signal on LCM.
 
 #include <cstdio>
 #include <fstream>
@@ -14,6 +14,9 @@
 #include <nlohmann/json.hpp>
 
 #include "bldc/drive/drive_server.hpp"
+#include "bldc/drivers/can_driver.hpp"
+#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/drivers/can_socket_bus.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
@@ -58,11 +61,40 @@ int main(int argc, char** argv) {
   double lockstep_timeout_ms = 200.0;  // wall clock: a loaded CI machine stalls for ms
   double connect_timeout_s = 5.0;
   double max_run_s = 0.0;
+  std::string can_if;
+  int node_id = 0;
+  double can_reply_timeout_us = 0.0;  // 0: the period (real time) / the lockstep timeout
+  double can_open_timeout_ms = 1000.0;
+  int max_e2e_failures = 3;
+  double can_watchdog_ms = 100.0;
+  std::string true_params = "auto";
 
-  app.add_option("--driver", driver_kind, "power stage: emulator")
-      ->check(CLI::IsMember({"emulator"}));
+  app.add_option("--driver", driver_kind, "power stage: emulator (local socket) or can")
+      ->check(CLI::IsMember({"emulator", "can"}));
   app.add_option("--socket", socket_path, "emulator socket path");
-  app.add_option("--timing", timing, "realtime (sleep to deadlines) or lockstep (emulator only)")
+  app.add_option("--can-if", can_if, "CAN FD interface of the inverter (--driver can), e.g. can0");
+  auto* node_id_option =
+      app.add_option("--node-id", node_id, "the inverter's CAN node id (--driver can)")
+          ->check(CLI::Range(0, 15));
+  app.add_option("--can-open-timeout-ms", can_open_timeout_ms,
+                 "wait this long for the inverter's answer to the start-up probe [ms]")
+      ->check(CLI::Range(1.0, 60000.0));
+  app.add_option("--can-reply-timeout-us", can_reply_timeout_us,
+                 "lockstep: longest wait for a Feedback per period [us] (0: --lockstep-timeout-ms)")
+      ->check(CLI::Range(0.0, 1e7));
+  app.add_option("--max-e2e-failures", max_e2e_failures,
+                 "FAULT after this many consecutive E2E-rejected frames (0: never)")
+      ->check(CLI::Range(0, 1000000));
+  app.add_option("--can-watchdog-ms", can_watchdog_ms,
+                 "no usable frame from the inverter for this long: link lost [ms] (0: off)")
+      ->check(CLI::Range(0.0, 60000.0));
+  app.add_option("--true-params", true_params,
+                 "score estimates against: auto (the emulator's, none on CAN), paper (the "
+                 "paper's motor, e.g. a virtual inverter), none")
+      ->check(CLI::IsMember({"auto", "paper", "none"}));
+  app.add_option("--timing", timing,
+                 "realtime (sleep to deadlines) or lockstep (wait for each reply: an emulator or "
+                 "a lockstep virtual inverter)")
       ->check(CLI::IsMember({"realtime", "lockstep"}));
   app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(10.0, 10000.0));
   app.add_option("--priority", priority, "SCHED_FIFO priority of the control thread (0: none)")
@@ -158,21 +190,62 @@ int main(int argc, char** argv) {
                 << latency_guard->error() << "\n";
     }
   }
+  const bool lockstep = cfg.timing == Timing::kLockstep;
+  if (driver_kind == "can" && can_if.empty()) {
+    return Fail(2, "--driver can needs --can-if (e.g. --can-if can0; see scripts/can-up)");
+  }
+  if (driver_kind != "can" && (!can_if.empty() || node_id_option->count() > 0)) {
+    return Fail(2, "--can-if / --node-id need --driver can");
+  }
   try {
-    bldc::drivers::EmulatorDriverConfig ecfg;
-    ecfg.socket_path = socket_path;
-    ecfg.lockstep = cfg.timing == Timing::kLockstep;
-    ecfg.connect_timeout_ns = static_cast<std::int64_t>(connect_timeout_s * 1e9);
-    auto driver = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
-    driver->Open();
-    const auto& hello = driver->Hello();
-    if (std::abs(hello.period_s - core.period_s) > 1e-12) {
-      return Fail(2, fmt::format("--period-us {} does not match the emulator's period of {} us",
-                                 period_us, hello.period_s * 1e6));
+    std::unique_ptr<bldc::drivers::Driver> driver;
+    std::optional<bldc::core::MotorParams> truth;
+    std::string link;
+    if (driver_kind == "can") {
+      const auto node = static_cast<std::uint8_t>(node_id);
+      const std::uint32_t ids[] = {
+          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFault, node),
+          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFeedback, node),
+          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kHeartbeat, node)};
+      auto bus = std::make_unique<bldc::drivers::SocketCanBus>(can_if, ids);
+      if (!bus->FdEnabled()) {
+        return Fail(1, fmt::format("CAN interface '{}' carries classic CAN only (MTU 16); the "
+                                   "inverter protocol needs CAN FD: ip link set {} up type can "
+                                   "bitrate 1000000 dbitrate 5000000 fd on (vcan: mtu 72)",
+                                   can_if, can_if));
+      }
+      bldc::drivers::CanDriverConfig ccfg;
+      ccfg.node_id = node;
+      ccfg.lockstep = lockstep;
+      ccfg.open_timeout_ns = static_cast<std::int64_t>(can_open_timeout_ms * 1e6);
+      ccfg.reply_timeout_ns = static_cast<std::int64_t>(
+          can_reply_timeout_us > 0.0 ? can_reply_timeout_us * 1e3 : lockstep_timeout_ms * 1e6);
+      ccfg.max_e2e_failures = static_cast<std::uint32_t>(max_e2e_failures);
+      ccfg.watchdog_ns = static_cast<std::int64_t>(can_watchdog_ms * 1e6);
+      auto can = std::make_unique<bldc::drivers::CanDriver>(std::move(bus), ccfg);
+      can->Open();  // probes the node: throws naming it when nothing answers
+      driver = std::move(can);
+      link = fmt::format("CAN {} node {}", can_if, node_id);
+    } else {
+      bldc::drivers::EmulatorDriverConfig ecfg;
+      ecfg.socket_path = socket_path;
+      ecfg.lockstep = lockstep;
+      ecfg.connect_timeout_ns = static_cast<std::int64_t>(connect_timeout_s * 1e9);
+      auto emulator = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
+      emulator->Open();
+      const auto& hello = emulator->Hello();
+      if (std::abs(hello.period_s - core.period_s) > 1e-12) {
+        return Fail(2, fmt::format("--period-us {} does not match the emulator's period of {} us",
+                                   period_us, hello.period_s * 1e6));
+      }
+      truth = hello.params;
+      driver = std::move(emulator);
+      link = "emulator via " + socket_path;
     }
-    std::optional<bldc::core::MotorParams> truth = hello.params;
-    std::cerr << fmt::format("bldc-drive: {} via {} ({}), period {} us, LCM {}\n", driver_kind,
-                             socket_path, timing, period_us, no_lcm ? "off" : lcm_url);
+    if (true_params == "paper") truth = bldc::core::PaperMotor();
+    if (true_params == "none") truth.reset();
+    std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", link, timing,
+                             period_us, no_lcm ? "off" : lcm_url);
     bldc::drive::DriveServer server(cfg, std::move(driver), truth);
     const bldc::drive::DriveRunResult result = server.Run();
     std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);

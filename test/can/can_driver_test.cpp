@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "../support/alloc_counter.hpp"
 #include "bldc/drivers/can_driver.hpp"
@@ -65,6 +66,18 @@ class FakeInverter {
     Send(NextFeedback());
   }
 
+  /// Answers the next Command as soon as it is queued (from inside the sender's Send): the
+  /// start-up probe that CanDriver::Open() sends and waits for.
+  void AnswerNextCommandAtOnce() {
+    bus_.SetOnFrameQueued(
+        [](void* self) {
+          auto* inverter = static_cast<FakeInverter*>(self);
+          inverter->bus_.SetOnFrameQueued(nullptr, nullptr);
+          inverter->Answer();
+        },
+        this);
+  }
+
   InverterCommand last_command{};
 
  private:
@@ -73,11 +86,19 @@ class FakeInverter {
   std::uint32_t sample_time_us_ = 1'000;
 };
 
+/// Opens driver against inverter, which answers the start-up probe.
+void OpenAgainst(CanDriver& driver, FakeInverter& inverter) {
+  inverter.AnswerNextCommandAtOnce();
+  driver.Open();
+  EXPECT_TRUE(inverter.last_command.sync_request);
+  EXPECT_FALSE(inverter.last_command.enable);
+}
+
 TEST(CanDriver, ARoundTripDeliversTheInvertersValues) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
   ASSERT_EQ(driver.Enable(), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({10.0, -5.0, -5.0}, DriveModeCode::kControl), DriverStatus::kOk);
   inverter.Answer();
@@ -86,7 +107,7 @@ TEST(CanDriver, ARoundTripDeliversTheInvertersValues) {
 
   Feedback fb;
   ASSERT_EQ(driver.Read(fb, Deadline()), DriverStatus::kOk);
-  EXPECT_NEAR(fb.measurement.t_s, 1e-3, 1e-12);
+  EXPECT_NEAR(fb.measurement.t_s, 1.1e-3, 1e-12);  // 1.0 ms answered the probe
   EXPECT_NEAR(fb.measurement.i_A[0], 1.25, 0.005);
   EXPECT_NEAR(fb.measurement.i_A[1], -0.5, 0.005);
   EXPECT_NEAR(fb.measurement.i_A[2], -0.75, 0.005);
@@ -100,22 +121,24 @@ TEST(CanDriver, ARoundTripDeliversTheInvertersValues) {
   ASSERT_EQ(driver.Write({1.0, 0.0, -1.0}, DriveModeCode::kControl), DriverStatus::kOk);
   inverter.Answer();
   ASSERT_EQ(driver.Read(fb, Deadline()), DriverStatus::kOk);
-  EXPECT_NEAR(fb.measurement.t_s, 1.1e-3, 1e-12);
+  EXPECT_NEAR(fb.measurement.t_s, 1.2e-3, 1e-12);
 
   const LinkHealth h = driver.Health();
   EXPECT_TRUE(h.connected);
   EXPECT_TRUE(h.enabled);
-  EXPECT_EQ(h.commands_sent, 2u);
+  EXPECT_EQ(h.commands_sent, 3u);  // the probe and two set-points
   EXPECT_EQ(h.samples_received, 2u);
   EXPECT_GE(h.round_trip_last_us, 0.0);
-  EXPECT_EQ(driver.Stats().round_trips, 2u);
+  EXPECT_GE(h.round_trip_mean_us, 0.0);
+  EXPECT_LE(h.round_trip_mean_us, h.round_trip_max_us);
+  EXPECT_EQ(driver.Stats().round_trips, 3u);
 }
 
 TEST(CanDriver, DisableSendsAZeroVoltageDisabledCommandAtOnce) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
   ASSERT_EQ(driver.Enable(), DriverStatus::kOk);
   ASSERT_EQ(driver.Disable(), DriverStatus::kOk);
   ASSERT_TRUE(inverter.ReceiveCommand());
@@ -128,7 +151,7 @@ TEST(CanDriver, ADroppedFeedbackIsATimeout) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
   link.B().Faults().drop_next = 1;
   ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
   inverter.Answer();
@@ -140,17 +163,18 @@ TEST(CanDriver, ADroppedFeedbackIsATimeout) {
 TEST(CanDriver, NonFiniteVoltagesAreRejected) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
-  driver.Open();
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
   EXPECT_EQ(driver.Write({std::nan(""), 0.0, 0.0}, DriveModeCode::kControl),
             DriverStatus::kInvalidArgument);
-  EXPECT_EQ(driver.Health().commands_sent, 0u);
+  EXPECT_EQ(driver.Health().commands_sent, 1u);  // the probe only
 }
 
 TEST(CanDriver, CorruptedDuplicatedAndMisaddressedFramesAreNeverDeliveredAndAreCounted) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
   Feedback fb;
 
   // A good one first, so the receiver is synchronised.
@@ -198,7 +222,8 @@ TEST(CanDriver, ConsecutiveE2eFailuresAreAProtocolError) {
   c.max_e2e_failures = 2;
   CanDriver driver(link.A(), c);
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
+  ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
   link.B().Faults().corrupt_next = 2;
   link.B().Faults().corrupt_byte = 4;
   inverter.Send(inverter.NextFeedback());
@@ -210,7 +235,9 @@ TEST(CanDriver, ConsecutiveE2eFailuresAreAProtocolError) {
 TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
-  driver.Open();
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
+  ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
   CanFrame f{};
   InverterHeartbeat hb;
   hb.state = 2;
@@ -232,7 +259,8 @@ TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
 TEST(CanDriver, BusOffIsALostLink) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
-  driver.Open();
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
   link.A().SetState(CanBusState::kBusOff);
   Feedback fb;
   EXPECT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kLinkLost);
@@ -258,16 +286,90 @@ TEST(CanDriver, TheWatchdogTurnsALongSilenceIntoALostLink) {
   CanDriverConfig c = Config();
   c.watchdog_ns = 1;
   CanDriver driver(link.A(), c);
-  driver.Open();
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
   Feedback fb;
+  ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kLinkLost);
+}
+
+TEST(CanDriver, OpenNamesTheNodeAndTheIdsWhenNoInverterAnswers) {
+  FakeCanLink link;
+  CanDriverConfig c = Config();
+  c.open_timeout_ns = 20'000'000;
+  CanDriver driver(link.A(), c);
+  try {
+    driver.Open();
+    FAIL() << "Open() returned without an inverter";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("node 3"), std::string::npos) << what;
+    EXPECT_NE(what.find("0x183"), std::string::npos) << what;
+    EXPECT_NE(what.find("no Feedback"), std::string::npos) << what;
+  }
+  Feedback fb;
+  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kNotOpen);
+}
+
+TEST(CanDriver, TheFirstReadDeliversTheAnswerToTheProbe) {
+  FakeCanLink link;
+  CanDriver driver(link.A(), Config());
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
+  Feedback fb;
+  ASSERT_EQ(driver.Read(fb, Deadline()), DriverStatus::kOk);
+  EXPECT_NEAR(fb.measurement.t_s, 1.0e-3, 1e-12);
+  EXPECT_EQ(driver.Health().samples_received, 1u);
+  // Only once: the next Read waits for the answer to a Write.
+  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kTimeout);
+}
+
+TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
+  FakeCanLink link;
+  CanDriverConfig c = Config();
+  c.lockstep = false;
+  CanDriver driver(link.A(), c);
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
+  Feedback fb;
+  ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kOk);  // the probe's answer
+  EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kNoNewSample);
+  inverter.Send(inverter.NextFeedback());  // 1.1 ms
+  inverter.Send(inverter.NextFeedback());  // 1.2 ms
+  inverter.Send(inverter.NextFeedback());  // 1.3 ms
+  ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kOk);
+  EXPECT_NEAR(fb.measurement.t_s, 1.3e-3, 1e-12);
+  EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kNoNewSample);
+  EXPECT_EQ(driver.Health().timeouts, 0u);
+}
+
+TEST(CanDriver, HealthCarriesTheE2eAndBusCounters) {
+  FakeCanLink link;
+  CanDriver driver(link.A(), Config());
+  FakeInverter inverter(link.B());
+  OpenAgainst(driver, inverter);
+  ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
+  link.B().Faults().corrupt_next = 1;
+  link.B().Faults().corrupt_byte = 6;
+  inverter.Send(inverter.NextFeedback());  // corrupted: rejected, its counter value lost
+  inverter.Send(inverter.NextFeedback());  // accepted with a gap of one
+  Feedback fb;
+  ASSERT_EQ(driver.Read(fb, Deadline()), DriverStatus::kOk);
+  inverter.Send(inverter.NextFeedback(), 7);  // another node's
+  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kTimeout);
+  link.A().SetState(CanBusState::kErrorPassive);
+  const LinkHealth h = driver.Health();
+  EXPECT_EQ(h.e2e_failures, 1u);
+  EXPECT_EQ(h.frames_lost, 1u);
+  EXPECT_EQ(h.frames_ignored, 1u);
+  EXPECT_EQ(h.bus_state, static_cast<std::uint8_t>(CanBusState::kErrorPassive));
 }
 
 TEST(CanDriver, WriteAndReadDoNotAllocate) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
-  driver.Open();
+  OpenAgainst(driver, inverter);
   ASSERT_EQ(driver.Enable(), DriverStatus::kOk);
   Feedback fb;
   for (int k = 0; k < 10; ++k) {

@@ -247,12 +247,12 @@ TEST(SocketCanVcan, CanDriverRoundTripsWithAnInverterThread) {
   stop = true;
   inverter.join();
   EXPECT_EQ(ok, kRounds);
-  EXPECT_EQ(answered.load(), kRounds);
+  EXPECT_EQ(answered.load(), kRounds + 1);  // and Open()'s probe
   const LinkHealth h = driver.Health();
   EXPECT_TRUE(h.connected);
-  EXPECT_EQ(h.commands_sent, static_cast<std::uint64_t>(kRounds));
+  EXPECT_EQ(h.commands_sent, static_cast<std::uint64_t>(kRounds + 1));
   EXPECT_EQ(h.samples_received, static_cast<std::uint64_t>(kRounds));
-  EXPECT_EQ(driver.Stats().round_trips, static_cast<std::uint64_t>(kRounds));
+  EXPECT_EQ(driver.Stats().round_trips, static_cast<std::uint64_t>(kRounds + 1));
   EXPECT_EQ(driver.Stats().e2e_failures, 0u);
 }
 

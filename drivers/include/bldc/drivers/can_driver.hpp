@@ -3,6 +3,7 @@
 /// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is can_inverter_protocol.hpp.
 
 #include <cstdint>
+#include <memory>
 #include <string_view>
 
 #include "bldc/drivers/can_bus.hpp"
@@ -13,6 +14,12 @@ namespace bldc::drivers {
 
 struct CanDriverConfig {
   std::uint8_t node_id = 0;  ///< the inverter's node id, 0..kInverterMaxNodeId
+  /// true: Read waits for the Feedback answering the last Write (a lockstep virtual inverter,
+  /// or an inverter that samples on command). false (polled, real time): Read drains what has
+  /// arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
+  bool lockstep = true;
+  /// Open() sends a sync request and waits this long for the inverter's Feedback [ns].
+  std::int64_t open_timeout_ns = 1'000'000'000;
   /// Longest wait for the Feedback answering a Write, per control period [ns]; Read waits until
   /// the earlier of its deadline and now + reply_timeout_ns.
   std::int64_t reply_timeout_ns = 1'000'000;
@@ -41,9 +48,11 @@ struct CanDriverStats {
   E2eCounters feedback_e2e{};             ///< the Feedback receiver's E2E counters
 };
 
-/// Client side of the inverter link, lockstep: Write sends one Command (enable flag from
-/// Enable/Disable, alive counter +1 per frame); Read receives until the next usable Feedback of
-/// this node and fills out (measurement.t_s from the inverter's sample time, unwrapped; the
+/// Client side of the inverter link. Open() probes the node: a sync-request Command (no
+/// set-point) must be answered by a Feedback within open_timeout_ns; that Feedback is the
+/// first Read's sample. Write sends one Command (enable flag from Enable/Disable, alive
+/// counter +1 per frame). Lockstep Read receives until the next usable Feedback of this node;
+/// polled Read takes every frame already queued and keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time, unwrapped; the
 /// applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats are noted;
 /// a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is left
 /// as it was). kTimeout at the deadline, kLinkLost when the bus is bus-off or gone (or the
@@ -53,10 +62,12 @@ struct CanDriverStats {
 /// reply timeout bounds how old an answer can be instead.
 ///
 /// Threading: Open() at start-up; everything else from the one real-time thread. All calls but
-/// Open() are noexcept and allocation-free. The bus is not owned and must outlive the driver.
+/// Open() are noexcept and allocation-free. A borrowed bus must outlive the driver.
 class CanDriver final : public Driver {
  public:
   CanDriver(CanBus& bus, CanDriverConfig config) noexcept;
+  /// The same, owning the bus (bldc-drive: the SocketCanBus lives as long as the driver).
+  CanDriver(std::unique_ptr<CanBus> bus, CanDriverConfig config) noexcept;
 
   /// Checks the node id and the bus (not bus-off, interface present) and drains frames queued
   /// before start. Throws std::runtime_error naming what failed.
@@ -78,7 +89,16 @@ class CanDriver final : public Driver {
   void OnUsableFrame(std::int64_t now_ns) noexcept;
   DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
   DriverStatus LinkLost() noexcept;
+  void NoteRoundTrip(std::int64_t now_ns) noexcept;
+  /// One received frame of this node's IDs: kOk and got_feedback when it was a usable
+  /// Feedback (into fb), kOk when it was absorbed (heartbeat, ignored, tolerated E2E failure),
+  /// otherwise the status Read must return.
+  DriverStatus Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
+                      bool& got_feedback, Feedback& out) noexcept;
+  DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
+  DriverStatus ReadPolled(Feedback& out) noexcept;
 
+  std::unique_ptr<CanBus> owned_bus_;  // null when the bus is borrowed
   CanBus& bus_;
   CanDriverConfig config_;
   E2eReceiver feedback_rx_;
@@ -89,6 +109,8 @@ class CanDriver final : public Driver {
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
   bool write_pending_ = false;        // a Write whose Feedback has not arrived yet
+  bool have_probe_sample_ = false;    // Open()'s Feedback, not yet handed to Read
+  InverterFeedback probe_sample_{};
   std::int64_t last_write_ns_ = 0;
   std::int64_t last_rx_ns_ = 0;       // newest usable frame of this node (watchdog)
   bool have_sample_time_ = false;

@@ -35,6 +35,13 @@ class FakeCanBus final : public CanBus {
   CanFaultPlan& Faults() noexcept { return faults_; }
   /// Forces the controller state (kBusOff makes Send and Receive return kBusOff).
   void SetState(CanBusState s) noexcept;
+  /// Calls fn(ctx) after the peer's Send queued frames here (nullptr: none): a node that
+  /// answers at once, such as a virtual inverter, in a single-threaded test. fn may Receive
+  /// and Send on this endpoint.
+  void SetOnFrameQueued(void (*fn)(void*), void* ctx) noexcept {
+    on_queued_ = fn;
+    on_queued_ctx_ = ctx;
+  }
 
  private:
   friend class FakeCanLink;
@@ -48,6 +55,8 @@ class FakeCanBus final : public CanBus {
   std::size_t rx_head_ = 0;
   std::size_t rx_count_ = 0;
   CanFaultPlan faults_{};
+  void (*on_queued_)(void*) = nullptr;
+  void* on_queued_ctx_ = nullptr;
   CanBusState state_ = CanBusState::kErrorActive;
   CanBusCounters counters_{};
 };

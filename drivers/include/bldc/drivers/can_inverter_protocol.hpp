@@ -9,7 +9,7 @@
 /// unique per message type and node; a frame for another node or type fails the check.
 ///
 ///   Fault     0x080+n  8 B  counter, reserved, fault_bits u32
-///   Command   0x100+n 16 B  counter, flags(b0 enable), mode u8, rsvd, u_V[3] i16 ×0.01 V, 4 rsvd
+///   Command   0x100+n 16 B  counter, flags(b0 enable, b1 sync request), mode u8, rsvd, u_V[3] i16 ×0.01 V, 4 rsvd
 ///   Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
 ///                           theta u16 ×2π/65536 rad, omega i32 ×0.001 rad/s,
 ///                           bus u16 ×0.01 V, u_V[3] i16 ×0.01 V, status u32, sample_time u32 µs
@@ -62,11 +62,17 @@ std::uint16_t E2eDataId(InverterMessage m, std::uint8_t node_id) noexcept;
 std::uint16_t E2eCrc16(std::uint16_t data_id, const std::uint8_t* bytes, std::size_t n) noexcept;
 
 inline constexpr std::uint8_t kInverterEnable = 1u << 0;
+/// Command flag: "answer with a Feedback of your newest sample; this frame is no set-point"
+/// (the drive's start-up probe, CanDriver::Open). A lockstep virtual inverter does not advance
+/// its plant for it; a real inverter, which sends a Feedback every period anyway, ignores it.
+inline constexpr std::uint8_t kInverterSyncRequest = 1u << 1;
+
 
 /// Drive → inverter, once per control period.
 struct InverterCommand {
   std::uint8_t alive_counter = 0;
   bool enable = false;
+  bool sync_request = false;  ///< kInverterSyncRequest: a probe, not a set-point
   DriveModeCode mode = DriveModeCode::kIdle;
   std::array<double, 3> u_V{0.0, 0.0, 0.0};  ///< phase voltages to hold [V], |u| ≤ 327.67
 };

@@ -29,6 +29,15 @@ const char* ToString(DriverStatus s) noexcept;
 /// to restart its SNR statistics per stage; an inverter may use it for its own checks).
 enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
 
+/// Status / fault bits a power stage reports (Feedback::peer_status; 0 = healthy): the
+/// emulator's Sample::status and the CAN inverter's Feedback status and Fault bits alike.
+inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;  ///< no command in time: off
+inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1; ///< emulator: plant stopped
+inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;       ///< unusable set-point: zero held
+inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;      ///< |ik| over the trip: off
+inline constexpr std::uint32_t kStatusFaultMask =
+    kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
+
 /// One sample from the power stage.
 struct Feedback {
   core::Measurement measurement{};  ///< t_s on the power stage's time base
@@ -41,7 +50,8 @@ struct Feedback {
   double tau_load_Nm = 0.0;
 };
 
-/// Counters of the link, for telemetry.
+/// Counters of the link, for telemetry (BLDC_LINK_STATS). The bus and E2E fields are the CAN
+/// link's; the emulator link leaves them 0.
 struct LinkHealth {
   bool connected = false;
   bool enabled = false;
@@ -51,9 +61,21 @@ struct LinkHealth {
   std::uint64_t protocol_errors = 0;
   double round_trip_last_us = 0.0;
   double round_trip_max_us = 0.0;
+  double round_trip_mean_us = 0.0;
+  std::uint64_t e2e_failures = 0;     ///< frames of this peer rejected by the E2E check
+  std::uint64_t frames_lost = 0;      ///< alive-counter gaps accepted (frames missing)
+  std::uint64_t frames_ignored = 0;   ///< frames for other nodes / messages
+  std::uint64_t peer_faults = 0;      ///< fault frames / samples with fault bits
+  std::uint64_t heartbeats = 0;       ///< usable heartbeats from the peer
+  std::uint8_t peer_state = 0;        ///< the peer's state from its newest heartbeat
+  std::uint8_t bus_state = 0;         ///< CanBusState: 0 error active .. 3 bus-off
+  std::uint64_t bus_error_frames = 0; ///< error frames the controller reported
+  std::uint64_t bus_off_events = 0;
+  std::uint8_t tx_error_count = 0;    ///< last TEC / REC an error frame reported
+  std::uint8_t rx_error_count = 0;
 };
 
-/// Implementations: EmulatorDriver (drivers/), CanDriver (issue 4). Open() runs at start-up
+/// Implementations: EmulatorDriver and CanDriver (drivers/). Open() runs at start-up
 /// (may block, allocate and throw std::runtime_error with a clear message); every other call is
 /// made by the real-time thread only and is noexcept, non-allocating and bounded in time.
 class Driver {

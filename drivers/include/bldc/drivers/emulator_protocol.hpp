@@ -41,13 +41,7 @@ enum class EmulatorTiming : std::uint8_t {
 /// plant).
 enum class WireNoiseMode : std::uint8_t { kNone = 0, kAbsolute = 1, kSnr = 2 };
 
-/// Fault bits of Sample::status (0 = healthy). They become Feedback::peer_status.
-inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;  ///< no command in time: off
-inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1; ///< CVODE failed: plant stopped
-inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;       ///< non-finite voltage: zero held
-inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;      ///< |ik| over the trip: off
-inline constexpr std::uint32_t kStatusFaultMask =
-    kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
+/// Sample::status carries the power-stage status bits of driver.hpp (kStatus*).
 
 /// Info bits of Sample::flags.
 inline constexpr std::uint8_t kSampleBridgeEnabled = 1u << 0;  ///< the last period had power on

@@ -1,0 +1,102 @@
+#pragma once
+/// bldc-plant as a virtual inverter: the PowerStage on a CAN FD bus, speaking the inverter's
+/// side of docs/inverter_protocol.md, so the drive's CanDriver can be brought up against it
+/// before any motor is wired (on a bench, or in CI on a VM's vcan0).
+///
+/// Receives only its node's Command ID; each Command is E2E-checked (CRC with the data ID,
+/// alive counter) and a rejected one is counted and never acted on. A sync request (the
+/// drive's start-up probe) starts a new E2E session and is answered with a Feedback of the
+/// newest sample; it is no set-point and does not arm the watchdog.
+///
+/// Lockstep: each set-point is applied, the plant steps exactly one period and the Feedback
+/// sampled at its end answers it. Real time: a PeriodicTimer at the period; each period takes
+/// the queued Commands (the newest set-point wins), steps, and sends one Feedback whether or
+/// not a drive is there (a cyclic inverter).
+///
+/// Protection: the PowerStage's watchdog (no valid set-point within --watchdog-ms: zero
+/// voltage, bridge off) and over-current trip. Each new fault condition sends a Fault frame
+/// with the Feedback's status bits, once; the bits stay in every Feedback while they hold.
+/// An over-current trip latches until a disabled Command arrives (the drive's fault reset).
+/// A Heartbeat (state 1 ready, 2 running, 3 fault; uptime) every --heartbeat-ms.
+///
+/// Threading: Run() or Poll() on the plant-loop thread; neither allocates, logs or throws.
+
+#include <cstdint>
+
+#include "bldc/drivers/can_bus.hpp"
+#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "plant_app_options.hpp"
+#include "power_stage.hpp"
+#include "truth_publisher.hpp"
+
+namespace bldc::plant::app {
+
+struct CanInverterSummary {
+  std::int64_t periods = 0;
+  std::uint64_t commands = 0;         ///< usable Commands (set-points and sync requests)
+  std::uint64_t sync_requests = 0;
+  std::uint64_t e2e_rejected = 0;     ///< Commands of this node rejected by the E2E check
+  std::uint64_t feedbacks_sent = 0;
+  std::uint64_t fault_frames_sent = 0;
+  std::uint64_t heartbeats_sent = 0;
+  std::uint64_t send_failures = 0;    ///< frames the bus refused (full, bus-off)
+  std::uint64_t encode_failures = 0;  ///< samples that do not fit the Feedback's fields
+  std::uint64_t bus_off_events = 0;
+  std::uint64_t watchdog_trips = 0;
+  std::uint64_t over_current_trips = 0;
+  std::uint64_t telemetry_drops = 0;
+  std::int64_t overruns = 0;
+  std::int64_t max_wake_latency_ns = 0;
+  const char* exit_reason = "running";  ///< a literal
+  int exit_code = 0;
+};
+
+class CanInverterServer {
+ public:
+  /// The bus is not owned and must outlive the server; telemetry may be null. Throws
+  /// std::invalid_argument for a bad plant configuration or node id.
+  CanInverterServer(const PlantAppOptions& options, drivers::CanBus& bus, TruthQueue* telemetry);
+
+  /// Applies --cpu / --priority, then serves until SIGINT/SIGTERM, --max-periods, the
+  /// interface going away, or an integrator failure. Returns the exit code.
+  int Run();
+  /// Acts on every frame queued on the bus now (lockstep semantics), then checks the
+  /// watchdog and the heartbeat: for single-threaded tests over FakeCanBus.
+  void Poll() noexcept;
+
+  const CanInverterSummary& Summary() const noexcept { return summary_; }
+  const PowerStage& Stage() const noexcept { return stage_; }
+  std::string SummaryLine() const;
+
+ private:
+  void RunLockstep() noexcept;
+  void RunRealtime() noexcept;
+  /// One received frame: true when it was a usable set-point (applied to the stage).
+  bool OnFrame(const drivers::CanFrame& f, std::int64_t now_ns) noexcept;
+  void OnBusStatus(drivers::CanStatus s) noexcept;
+  bool StepAndReport() noexcept;
+  void SendFeedback() noexcept;
+  void ReportFaults() noexcept;
+  void Housekeeping(std::int64_t now_ns) noexcept;
+  void SendFrame(const drivers::CanFrame& f) noexcept;
+  void Finish(const char* reason, int exit_code) noexcept;
+
+  PlantAppOptions options_;
+  drivers::CanBus& bus_;
+  PowerStage stage_;
+  std::uint8_t node_id_;
+  std::int64_t period_ns_;
+  std::int64_t heartbeat_ns_;
+  std::int64_t start_ns_;
+  std::int64_t next_heartbeat_ns_;
+  drivers::E2eReceiver command_rx_;
+  std::uint8_t feedback_counter_ = 0;
+  std::uint8_t heartbeat_counter_ = 0;
+  std::uint8_t fault_counter_ = 0;
+  std::uint32_t reported_fault_bits_ = 0;
+  bool bus_off_ = false;
+  bool done_ = false;
+  CanInverterSummary summary_{};
+};
+
+}  // namespace bldc::plant::app

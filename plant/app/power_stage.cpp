@@ -1,0 +1,126 @@
+#include "power_stage.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace bldc::plant::app {
+namespace {
+
+bool AllFinite(const core::PhaseArray& u) noexcept {
+  return std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
+}
+
+}  // namespace
+
+PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
+    : telemetry_(telemetry),
+      plant_(MakePlantConfig(options)),
+      period_s_(options.Period_s()),
+      watchdog_ns_(options.Watchdog_ns()),
+      trip_current_A_(options.trip_current_A) {
+  TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
+}
+
+void PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
+                       std::int64_t now_ns) noexcept {
+  ++counters_.setpoints;
+  last_setpoint_ns_ = now_ns;
+  watchdog_armed_ = watchdog_ns_ > 0;
+  tripped_ = false;
+  if (mode != mode_) {
+    mode_ = mode;
+    restart_noise_ = true;  // before the sample that answers this set-point
+  }
+  if (!AllFinite(u_V)) {
+    ++counters_.bad_setpoints;
+    bad_setpoint_ = true;
+    held_u_V_ = {0.0, 0.0, 0.0};
+    bridge_on_ = false;
+    return;
+  }
+  bad_setpoint_ = false;
+  const bool on = enable && !over_current_ && !integrator_failed_;
+  bridge_on_ = on;
+  held_u_V_ = on ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+}
+
+bool PowerStage::CheckWatchdog(std::int64_t now_ns) noexcept {
+  if (!watchdog_armed_ || tripped_ || now_ns - last_setpoint_ns_ <= watchdog_ns_) return false;
+  tripped_ = true;
+  watchdog_unreported_ = true;
+  ++counters_.watchdog_trips;
+  held_u_V_ = {0.0, 0.0, 0.0};
+  bridge_on_ = false;
+  return true;
+}
+
+std::int64_t PowerStage::WatchdogDeadline_ns() const noexcept {
+  if (!watchdog_armed_ || tripped_) return std::numeric_limits<std::int64_t>::max();
+  return last_setpoint_ns_ + watchdog_ns_ + 1;
+}
+
+bool PowerStage::Step() noexcept {
+  if (integrator_failed_) return false;
+  if (telemetry_ != nullptr) {
+    const core::MotorState x = plant_.TrueState();
+    const TruthRecord r{sample_.period, plant_.Time_s(), x.i_A, x.omega_rad_s, x.theta_rad,
+                        held_u_V_, plant_.LoadTorque_Nm()};
+    if (!telemetry_->TryPush(r)) ++counters_.telemetry_drops;
+  }
+  // An open bridge opens the phases in the plant too: no current, the rotor coasts.
+  if (plant_.bridge_enabled() != bridge_on_) plant_.SetBridgeEnabled(bridge_on_);
+  const plant::Status st = plant_.Step(held_u_V_, period_s_);
+  if (st != plant::Status::kOk) {
+    integrator_failed_ = true;
+    plant_status_ = st;
+    held_u_V_ = {0.0, 0.0, 0.0};
+    bridge_on_ = false;
+    return false;
+  }
+  if (restart_noise_) {
+    plant_.RestartNoiseStatistics();
+    restart_noise_ = false;
+  }
+  TakeSample();
+  if (trip_current_A_ > 0.0 && !over_current_) {
+    for (const double i : sample_.truth.i_A) {
+      if (std::abs(i) > trip_current_A_) over_current_ = true;
+    }
+    if (over_current_) ++counters_.over_current_trips;
+  }
+  if (over_current_) {
+    held_u_V_ = {0.0, 0.0, 0.0};
+    bridge_on_ = false;
+  }
+  sample_.period += 1;
+  sample_.u_V = held_u_V_;  // what was applied over the period (zero once a trip opened it)
+  sample_.bridge_on = bridge_on_;
+  return true;
+}
+
+std::uint32_t PowerStage::StatusBits() const noexcept {
+  std::uint32_t status = 0;
+  if (tripped_ || watchdog_unreported_) status |= drivers::kStatusWatchdogTripped;
+  if (integrator_failed_) status |= drivers::kStatusIntegratorFailed;
+  if (bad_setpoint_) status |= drivers::kStatusBadCommand;
+  if (over_current_) status |= drivers::kStatusOverCurrent;
+  return status;
+}
+
+void PowerStage::Reset() noexcept {
+  held_u_V_ = {0.0, 0.0, 0.0};
+  bridge_on_ = false;
+  watchdog_armed_ = false;
+  tripped_ = false;
+  over_current_ = false;
+}
+
+void PowerStage::TakeSample() noexcept {
+  const core::Measurement m = plant_.Sample();
+  sample_.measured = m;
+  sample_.truth = plant_.TrueState();
+  sample_.tau_load_Nm = plant_.LoadTorque_Nm();
+}
+
+}  // namespace bldc::plant::app
