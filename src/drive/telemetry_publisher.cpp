@@ -240,6 +240,18 @@ struct TelemetryPublisher::Impl {
     m.protocol_errors = static_cast<std::int64_t>(h.protocol_errors);
     m.round_trip_last_us = h.round_trip_last_us;
     m.round_trip_max_us = h.round_trip_max_us;
+    m.round_trip_mean_us = h.round_trip_mean_us;
+    m.e2e_failures = static_cast<std::int64_t>(h.e2e_failures);
+    m.frames_lost = static_cast<std::int64_t>(h.frames_lost);
+    m.frames_ignored = static_cast<std::int64_t>(h.frames_ignored);
+    m.peer_faults = static_cast<std::int64_t>(h.peer_faults);
+    m.heartbeats = static_cast<std::int64_t>(h.heartbeats);
+    m.peer_state = static_cast<std::int8_t>(h.peer_state);
+    m.bus_state = static_cast<std::int8_t>(h.bus_state);
+    m.bus_error_frames = static_cast<std::int64_t>(h.bus_error_frames);
+    m.bus_off_events = static_cast<std::int64_t>(h.bus_off_events);
+    m.tx_error_count = h.tx_error_count;
+    m.rx_error_count = h.rx_error_count;
     Publish(kChannelLinkStats, m);
   }
 

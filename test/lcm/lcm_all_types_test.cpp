@@ -99,6 +99,10 @@ void Fill(bldc_lcm::link_stats_t& m) {
   m.driver = "can";
   m.connected = true;
   m.round_trip_max_us = R();
+  m.round_trip_mean_us = R();
+  m.e2e_failures = 3;
+  m.bus_state = 2;
+  m.tx_error_count = 130;
 }
 void Fill(bldc_lcm::identified_params_t& m) {
   m.Rs_Ohm = R();
