@@ -252,6 +252,9 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
 LinkHealth EmulatorDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
+  h.round_trip_mean_us =
+      stats_.round_trips > 0 ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
+                             : 0.0;
   return h;
 }
 

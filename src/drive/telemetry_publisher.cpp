@@ -267,6 +267,17 @@ struct TelemetryPublisher::Impl {
     }
     l.compute_us = {compute_hist.PercentileUs(50), compute_hist.PercentileUs(99),
                     compute_hist.PercentileUs(99.9), compute_hist.MaxUs()};
+    const drivers::LinkHealth& h = last.link;
+    report::LinkSummary& k = summary.link;
+    k.driver = cfg.driver_name;
+    k.commands_sent = static_cast<std::int64_t>(h.commands_sent);
+    k.samples_received = static_cast<std::int64_t>(h.samples_received);
+    k.timeouts = static_cast<std::int64_t>(h.timeouts);
+    k.protocol_errors = static_cast<std::int64_t>(h.protocol_errors);
+    k.e2e_failures = static_cast<std::int64_t>(h.e2e_failures);
+    k.frames_lost = static_cast<std::int64_t>(h.frames_lost);
+    k.round_trip_mean_us = h.round_trip_mean_us;
+    k.round_trip_max_us = h.round_trip_max_us;
   }
 
   void PublishLoop(const rt::RealtimeReport& rt) {

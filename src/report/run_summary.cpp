@@ -104,6 +104,16 @@ nlohmann::json ToJson(const RunSummary& s) {
           {"p999", l.wake_latency_us.p999}, {"max", l.wake_latency_us.max}}},
         {"compute_us",
          {{"p50", l.compute_us.p50}, {"p99", l.compute_us.p99}, {"max", l.compute_us.max}}}}},
+      {"link",
+       {{"driver", s.link.driver},
+        {"commands_sent", s.link.commands_sent},
+        {"samples_received", s.link.samples_received},
+        {"timeouts", s.link.timeouts},
+        {"protocol_errors", s.link.protocol_errors},
+        {"e2e_failures", s.link.e2e_failures},
+        {"frames_lost", s.link.frames_lost},
+        {"round_trip_mean_us", s.link.round_trip_mean_us},
+        {"round_trip_max_us", s.link.round_trip_max_us}}},
       {"faults", faults},
   };
 }
@@ -143,6 +153,14 @@ std::string FormatSummaryTable(const RunSummary& s) {
         l.timing, l.period_us, l.cycles, l.overruns, l.wake_latency_us.p50, l.wake_latency_us.p99,
         l.wake_latency_us.p999, l.wake_latency_us.max, l.compute_us.p50, l.compute_us.p99,
         l.compute_us.max, l.telemetry_dropped);
+  }
+  if (!s.link.driver.empty()) {
+    out += fmt::format(
+        "  link: {}, {} commands, {} samples, {} timeouts, {} protocol errors, {} E2E failures, "
+        "{} frames lost, round trip mean/max {:.1f}/{:.1f} us\n",
+        s.link.driver, s.link.commands_sent, s.link.samples_received, s.link.timeouts,
+        s.link.protocol_errors, s.link.e2e_failures, s.link.frames_lost, s.link.round_trip_mean_us,
+        s.link.round_trip_max_us);
   }
   for (const FaultRecord& f : s.faults) {
     out += fmt::format("  FAULT {} at t = {:.4f} s: {} (value {})\n", f.name, f.t_s, f.reason,

@@ -27,3 +27,13 @@ add_test(NAME SocketCanInVm
                  env BLDC_REQUIRE_AF_CAN=1 $<TARGET_FILE:can_socketcan_vcan_test>)
 set_tests_properties(SocketCanInVm PROPERTIES LABELS "integration;vm" RUN_SERIAL TRUE
                      SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The paper's scenario through SocketCAN in the VM: bldc-drive --driver can against bldc-plant
+# --can-if vcan0 (a virtual inverter), compared with the emulator link's summary; candump of the
+# runs decoded with the DBC; the inverter and the drive killed mid-run; start-up errors.
+add_test(NAME PaperOverVcanInVm
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --rw ${PROJECT_BINARY_DIR} --
+                 ${CMAKE_CURRENT_SOURCE_DIR}/paper_over_vcan.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/paper_over_vcan ${BLDC_VENV_PYTHON})
+set_tests_properties(PaperOverVcanInVm PROPERTIES LABELS "integration;vm" RUN_SERIAL TRUE
+                     SKIP_RETURN_CODE 77 TIMEOUT 600
+                     ENVIRONMENT BLDC_VM_TIMEOUT=540)

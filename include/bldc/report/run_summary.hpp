@@ -65,6 +65,19 @@ struct LoopTiming {
   std::int64_t telemetry_dropped = 0;
 };
 
+/// The drive's link to its power stage at the end of the run (LinkHealth).
+struct LinkSummary {
+  std::string driver;  ///< "emulator" or "can"
+  std::int64_t commands_sent = 0;
+  std::int64_t samples_received = 0;
+  std::int64_t timeouts = 0;
+  std::int64_t protocol_errors = 0;
+  std::int64_t e2e_failures = 0;
+  std::int64_t frames_lost = 0;
+  double round_trip_mean_us = 0.0;
+  double round_trip_max_us = 0.0;
+};
+
 struct FaultRecord {
   std::string name;
   std::string reason;
@@ -83,6 +96,7 @@ struct RunSummary {
   double peak_abs_i_A = 0.0;
   double peak_abs_i_control_A = 0.0;
   LoopTiming loop{};
+  LinkSummary link{};
   std::vector<FaultRecord> faults;
 };
 
@@ -92,7 +106,8 @@ void TakeTracking(const SummaryAccumulator& acc, RunSummary& summary);
 /// The JSON of the issue: identification.{true,estimated}{Rs_Ohm,L_H,ep_Nm_A,J_kgm2},
 /// tracking[{from_s,to_s,rms_rad_s,max_abs_rad_s}], peaks{abs_u_V,abs_i_A},
 /// loop{period_us,cycles,overruns,wake_latency_us{p50,p99,p999,max},compute_us{p50,p99,max}},
-/// faults[].
+/// link{driver,commands_sent,samples_received,timeouts,protocol_errors,e2e_failures,
+/// frames_lost,round_trip_mean_us,round_trip_max_us}, faults[].
 nlohmann::json ToJson(const RunSummary& summary);
 
 /// Relative errors estimate/truth − 1 in the order Rs, L, ep, J.
