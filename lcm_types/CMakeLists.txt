@@ -47,3 +47,22 @@ add_library(bldc::lcm_types ALIAS bldc_lcm)
 add_library(bldc_lcm_runtime INTERFACE)
 target_link_libraries(bldc_lcm_runtime INTERFACE bldc_lcm lcm)
 add_library(bldc::lcm_runtime ALIAS bldc_lcm_runtime)
+
+# Java classes of the same types, packed as <build>/lcm_types/bldc_lcm_types.jar for lcm-spy
+# (scripts/spy puts it on lcm-spy's class path, which then decodes every channel) and for Java
+# tools. Compiled against the wheel's lcm.jar (the imported target lcm-java of lcmConfig.cmake).
+# Part of the default build: a types jar that only builds on request would go stale unnoticed.
+find_package(Java 11 REQUIRED COMPONENTS Development)  # javac + jar (default-jdk-headless)
+include(UseJava)
+
+set(_bldc_lcm_java_dir ${CMAKE_CURRENT_BINARY_DIR}/java)
+file(MAKE_DIRECTORY ${_bldc_lcm_java_dir})
+lcm_wrap_types(
+  JAVA_SOURCES bldc_lcm_java_sources
+  DESTINATION ${_bldc_lcm_java_dir}
+  ${BLDC_LCM_TYPES}
+)
+add_jar(bldc_lcm_types_jar
+  SOURCES ${bldc_lcm_java_sources}
+  INCLUDE_JARS lcm-java
+  OUTPUT_NAME bldc_lcm_types)

@@ -11,12 +11,15 @@ BLDC_BUILD_TYPE="RelWithDebInfo"
 
 # Debian packages the build, the tests and the tools need. liblcm is NOT here: LCM 1.5.3 comes
 # from PyPI into .venv (Debian's 1.3.1 is too old). libglib2.0-0 is what the wheel's liblcm and
-# lcm-gen link against; default-jre-headless runs lcm-spy and lcm-logplayer-gui.
+# lcm-gen link against; default-jre (with the X11 AWT) runs lcm-spy and lcm-logplayer-gui.
 BLDC_APT_PACKAGES=(
   cmake ninja-build g++
   libeigen3-dev libsundials-dev libgtest-dev libbenchmark-dev libcli11-dev libfmt-dev
   libtomlplusplus-dev nlohmann-json3-dev
   python3-venv libglib2.0-0 rt-tests default-jre-headless
+  # the Java LCM types jar (javac, jar) for lcm-spy; the spy test runs it under Xvfb, clicks it
+  # with xdotool and takes screenshots with ImageMagick's import; xvfb-run needs xauth
+  default-jdk-headless default-jre xvfb xauth xdotool imagemagick
   # scripts/vmrun (SocketCAN tests in a qemu VM; installed --no-install-recommends like the rest)
   qemu-system-x86 busybox-static cpio can-utils kmod
 )
