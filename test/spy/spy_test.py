@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import NoReturn
 
 SKIP = 77
 MIN_COLOURS = 8           # an empty Xvfb root is 1 colour; lcm-spy's empty window about 20
@@ -32,7 +33,7 @@ def log(msg: str) -> None:
     print(f"[spy_test] {msg}", flush=True)
 
 
-def fail(msg: str) -> "NoReturn":  # noqa: F821
+def fail(msg: str) -> NoReturn:
     print(f"[spy_test] FAIL: {msg}", flush=True)
     sys.exit(1)
 
