@@ -9,6 +9,8 @@
 #                      target `lcm` (liblcm.so and lcm/lcm-cpp.hpp from .venv), to publish and
 #                      subscribe. Prefer it to a bare `lcm`, which CMake would silently turn into
 #                      -llcm (possibly Debian's old liblcm) if find_package(lcm) had not run.
+#   bldc_lcm_python    (ALL): the Python classes, package bldc_lcm under
+#                      <build>/lcm_types/python, for scripts/plot (put that folder on sys.path).
 #
 # In the .lcm files each field's comment sits on the line(s) above it: lcm-gen copies a comment
 # into the generated header as the doc of the field that follows it.
@@ -47,3 +49,12 @@ add_library(bldc::lcm_types ALIAS bldc_lcm)
 add_library(bldc_lcm_runtime INTERFACE)
 target_link_libraries(bldc_lcm_runtime INTERFACE bldc_lcm lcm)
 add_library(bldc::lcm_runtime ALIAS bldc_lcm_runtime)
+
+set(_bldc_lcm_python_dir ${CMAKE_CURRENT_BINARY_DIR}/python)
+file(MAKE_DIRECTORY ${_bldc_lcm_python_dir})
+lcm_wrap_types(
+  PYTHON_SOURCES bldc_lcm_python_sources
+  DESTINATION ${_bldc_lcm_python_dir}
+  ${BLDC_LCM_TYPES}
+)
+add_custom_target(bldc_lcm_python ALL DEPENDS ${bldc_lcm_python_sources})
