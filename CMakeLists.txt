@@ -36,6 +36,7 @@ add_subdirectory(lcm_types)    # bldc_lcm message types
 add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic timer, RT set-up
 add_subdirectory(drivers)      # the hardware seam: emulator link (and CAN, later)
 add_subdirectory(src/drive)    # bldc-drive, the drive server
+add_subdirectory(src/replay)   # bldc-replay: the identifiers over a recorded log
 
 if(BLDC_BUILD_TESTS)
   enable_testing()

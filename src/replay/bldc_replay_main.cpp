@@ -1,0 +1,240 @@
+/// bldc-replay: re-runs the drive's algebraic identifiers (8)–(24) over the identification
+/// stage of a recorded LCM log, offline, with the drive's settings or others, and prints the
+/// estimates beside those the live run published and the true values (emulator runs).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "bldc/replay/identification_log.hpp"
+#include "bldc/replay/replay_identification.hpp"
+
+namespace {
+
+using bldc::core::IdentifiedParams;
+using bldc::replay::VoltageSource;
+
+int Fail(int code, const std::string& msg) {
+  std::cerr << "bldc-replay: " << msg << "\n";
+  return code;
+}
+
+/// "1", "1,3", "123", "1,2,3" → use_phase; empty string on success, else why not.
+std::string ParsePhases(const std::string& text, std::array<bool, 3>& use) {
+  use = {false, false, false};
+  for (const char c : text) {
+    if (c == ',' || c == ' ') continue;
+    if (c < '1' || c > '3') return "--phases takes phase numbers 1..3 (e.g. 1,2,3), got '" + text + "'";
+    use[static_cast<std::size_t>(c - '1')] = true;
+  }
+  if (!(use[0] || use[1] || use[2])) return "--phases names no phase";
+  return {};
+}
+
+std::string PhaseList(const std::array<bool, 3>& use) {
+  std::string s;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (use[k]) s += (s.empty() ? "" : ",") + std::to_string(k + 1);
+  }
+  return s;
+}
+
+double RelativeDiff(double a, double b) {
+  if (a == b) return 0.0;
+  return std::abs(a - b) / std::max(std::abs(a), std::abs(b));
+}
+
+nlohmann::json ToJson(const IdentifiedParams& e) {
+  return {{"Rs_Ohm", e.params.Rs_Ohm},
+          {"L_H", e.params.L_H},
+          {"ep_Nm_A", e.params.ep_Nm_A},
+          {"J_kgm2", e.params.J_kgm2},
+          {"ep_over_J", e.ep_over_J},
+          {"gram_rcond", e.gram_rcond},
+          {"electrical_conditioned", e.electrical_conditioned},
+          {"mechanical_conditioned", e.mechanical_conditioned}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "bldc-replay: re-identify Rs, L, ep, J offline from the identification stage of an LCM log"};
+  std::string log_path;
+  int stage_number = 1;
+  std::string phases = "1";
+  bool all_phases = false;
+  double window_s = 0.0;
+  double min_rcond = bldc::core::ElectricalIdentifierConfig{}.min_rcond;
+  double mechanical_min_time_s = bldc::core::MechanicalIdentifierConfig{}.min_time_s;
+  std::string voltage = "applied";
+  std::string json_path;
+  std::string trace_path;
+  app.add_option("log", log_path, "LCM log of a drive run (lcm-logger)")->required();
+  app.add_option("--stage", stage_number, "which identification stage of the log, from 1")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--phases", phases, "phase equations stacked in (18), e.g. 1 or 1,2,3 (drive: 1)");
+  app.add_flag("--all-phases", all_phases, "same as --phases 1,2,3 (bldc-drive --all-phases)");
+  app.add_option("--window-s", window_s,
+                 "use the first this many seconds of the stage (0: all that was logged)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--min-rcond", min_rcond, "conditioning threshold of the electrical Gram matrix")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--mechanical-min-time-s", mechanical_min_time_s,
+                 "data needed before ep/J counts as conditioned [s]")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--voltage", voltage,
+                 "voltage the identifier integrates: applied (power-stage report, as the drive) "
+                 "or commanded (previous sample's command)")
+      ->check(CLI::IsMember({"applied", "commanded"}));
+  app.add_option("--json", json_path, "also write the results here as JSON (full precision)");
+  app.add_option("--trace", trace_path, "write the estimate after every sample here (CSV)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  bldc::replay::ReplayConfig cfg;
+  if (all_phases) phases = "1,2,3";
+  if (const std::string why = ParsePhases(phases, cfg.electrical.use_phase); !why.empty()) {
+    return Fail(2, why);
+  }
+  cfg.electrical.min_rcond = min_rcond;
+  cfg.mechanical.min_time_s = mechanical_min_time_s;
+  cfg.window_s = window_s;
+  cfg.voltage = voltage == "commanded" ? VoltageSource::kCommanded : VoltageSource::kApplied;
+  cfg.keep_trace = !trace_path.empty();
+  if (const std::string msg = bldc::replay::ValidateReplayConfig(cfg); !msg.empty()) {
+    return Fail(2, "invalid settings: " + msg);
+  }
+
+  bldc::replay::IdentificationLog log;
+  try {
+    log = bldc::replay::ReadIdentificationLog(log_path);
+  } catch (const std::exception& e) {
+    return Fail(2, e.what());
+  }
+  if (static_cast<std::size_t>(stage_number) > log.stages.size()) {
+    return Fail(2, fmt::format("--stage {}: {} has {} identification stage(s)", stage_number,
+                               log_path, log.stages.size()));
+  }
+  const bldc::replay::LoggedStage& stage = log.stages[static_cast<std::size_t>(stage_number - 1)];
+
+  bldc::replay::ReplayResult r;
+  try {
+    r = bldc::replay::ReplayIdentification(stage.samples, cfg);
+  } catch (const std::exception& e) {
+    return Fail(2, e.what());
+  }
+
+  std::printf("%s: %lld events, %lld drive-sample messages; identification stage %d of %zu: "
+              "%zu samples over %.3f ms, period %.1f us%s\n",
+              log_path.c_str(), static_cast<long long>(log.events),
+              static_cast<long long>(log.sample_messages), stage_number, log.stages.size(),
+              stage.samples.size(), stage.samples.back().stage_time_s * 1e3, log.period_s * 1e6,
+              stage.ended_in_control ? ", then control" : " (did not reach control)");
+  if (stage.gaps > 0) {
+    std::printf("warning: %lld periods missing between the stage's samples (the drive missed "
+                "samples, or the log lost messages): the live run may have seen other data\n",
+                static_cast<long long>(stage.gaps));
+  }
+  std::printf("replay: phases %s, %d samples (window %.3f ms), voltage %s, min_rcond %g, "
+              "mechanical min time %g s\n",
+              PhaseList(cfg.electrical.use_phase).c_str(), r.samples_used,
+              r.last_stage_time_s * 1e3, voltage.c_str(), min_rcond, mechanical_min_time_s);
+  if (r.commanded_fallbacks > 0) {
+    std::printf("note: %d samples carry no applied-voltage report: their previous command was "
+                "used\n",
+                r.commanded_fallbacks);
+  }
+
+  const IdentifiedParams& e = r.estimate;
+  const std::optional<IdentifiedParams>& live = stage.live_estimate;
+  const std::optional<bldc::core::MotorParams>& truth = log.true_params;
+  using Opt = std::optional<double>;
+  struct Row {
+    const char* name;
+    double replay;
+    Opt live, truth;
+  };
+  const Row rows[] = {
+      {"Rs [Ohm]", e.params.Rs_Ohm, live ? Opt(live->params.Rs_Ohm) : Opt(),
+       truth ? Opt(truth->Rs_Ohm) : Opt()},
+      {"L [H]", e.params.L_H, live ? Opt(live->params.L_H) : Opt(), truth ? Opt(truth->L_H) : Opt()},
+      {"ep [N*m/A]", e.params.ep_Nm_A, live ? Opt(live->params.ep_Nm_A) : Opt(),
+       truth ? Opt(truth->ep_Nm_A) : Opt()},
+      {"J [kg*m^2]", e.params.J_kgm2, live ? Opt(live->params.J_kgm2) : Opt(),
+       truth ? Opt(truth->J_kgm2) : Opt()},
+      {"ep/J [rad/(s^2*A)]", e.ep_over_J, live ? Opt(live->ep_over_J) : Opt(),
+       truth ? Opt(truth->ep_Nm_A / truth->J_kgm2) : Opt()},
+  };
+  std::printf("\n%-20s %20s %20s %10s %12s %9s\n", "parameter", "replay", "live", "rel. diff",
+              "true", "error");
+  for (const Row& row : rows) {
+    const std::string live_s = row.live ? fmt::format("{:.12g}", *row.live) : "-";
+    const std::string diff_s =
+        row.live ? fmt::format("{:.1e}", RelativeDiff(row.replay, *row.live)) : "-";
+    const std::string true_s = row.truth ? fmt::format("{:.6g}", *row.truth) : "-";
+    const std::string err_s =
+        row.truth ? fmt::format("{:+.2f} %", 100.0 * (row.replay / *row.truth - 1.0)) : "-";
+    std::printf("%-20s %20.12g %20s %10s %12s %9s\n", row.name, row.replay, live_s.c_str(),
+                diff_s.c_str(), true_s.c_str(), err_s.c_str());
+  }
+  std::printf("conditioned: electrical %s (rcond %.3g), mechanical %s\n",
+              e.electrical_conditioned ? "yes" : "NO", e.gram_rcond,
+              e.mechanical_conditioned ? "yes" : "NO");
+  if (!live) std::printf("live: the log holds no BLDC_IDENTIFIED_PARAMS for this stage\n");
+
+  if (!json_path.empty()) {
+    nlohmann::json j;
+    j["log"] = log_path;
+    j["stage"] = stage_number;
+    j["stages"] = log.stages.size();
+    j["samples_in_stage"] = stage.samples.size();
+    j["samples_used"] = r.samples_used;
+    j["window_s"] = r.last_stage_time_s;
+    j["period_s"] = log.period_s;
+    j["gaps"] = stage.gaps;
+    j["settings"] = {{"phases", PhaseList(cfg.electrical.use_phase)},
+                     {"voltage", voltage},
+                     {"min_rcond", min_rcond},
+                     {"mechanical_min_time_s", mechanical_min_time_s}};
+    j["replay"] = ToJson(e);
+    j["live"] = live ? ToJson(*live) : nlohmann::json(nullptr);
+    j["true"] = truth ? nlohmann::json{{"Rs_Ohm", truth->Rs_Ohm},
+                                       {"L_H", truth->L_H},
+                                       {"ep_Nm_A", truth->ep_Nm_A},
+                                       {"J_kgm2", truth->J_kgm2}}
+                      : nlohmann::json(nullptr);
+    std::ofstream out(json_path);
+    if (!out) return Fail(2, "cannot write " + json_path);
+    out << j.dump(2) << "\n";
+    std::printf("wrote %s\n", json_path.c_str());
+  }
+  if (!trace_path.empty()) {
+    std::FILE* f = std::fopen(trace_path.c_str(), "w");
+    if (f == nullptr) return Fail(2, "cannot write " + trace_path);
+    std::fprintf(f, "stage_time_s,Rs_Ohm,L_H,ep_Nm_A,J_kgm2,ep_over_J,electrical_conditioned,"
+                    "mechanical_conditioned\n");
+    for (const auto& p : r.trace) {
+      const IdentifiedParams& q = p.estimate;
+      std::fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d\n", p.stage_time_s,
+                   q.params.Rs_Ohm, q.params.L_H, q.params.ep_Nm_A, q.params.J_kgm2, q.ep_over_J,
+                   q.electrical_conditioned ? 1 : 0, q.mechanical_conditioned ? 1 : 0);
+    }
+    const bool ok = std::fclose(f) == 0;
+    if (!ok) return Fail(2, "cannot write " + trace_path);
+    std::printf("wrote %s\n", trace_path.c_str());
+  }
+  return 0;
+}
