@@ -1,0 +1,533 @@
+#!/usr/bin/env python3
+"""Turns the LCM log of a drive run into the paper's figures as PNG files (called by
+scripts/plot and scripts/hil).
+
+  fig2_parameters.png  the four estimates vs identification time, true values dashed (Fig. 2)
+  fig3_velocity.png    omega vs omega* and the tracking error (Fig. 3)
+  fig4_currents.png    phase currents vs their references (Fig. 4)
+  fig5_voltages.png    phase voltages with the bus limit (Fig. 5)
+  loop_timing.png      wake-latency and compute-time histograms of the control loop
+
+Needs BLDC_DRIVE_SAMPLES (every control sample); uses BLDC_PLANT_PARAMS (true parameters),
+BLDC_PLANT_TRUTH (true speed and currents) and BLDC_LOOP_STATS (loop percentiles) when the log
+has them. The Python classes of bldc_lcm come from the build (build/lcm_types/python).
+Exit codes: 0 figures written, 2 bad input (missing / empty / non-LCM file, missing channel).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_TYPES = ROOT / "build" / "lcm_types" / "python"
+
+CH_SAMPLES = "BLDC_DRIVE_SAMPLES"
+CH_PLANT_PARAMS = "BLDC_PLANT_PARAMS"
+CH_TRUTH = "BLDC_PLANT_TRUTH"
+CH_LOOP = "BLDC_LOOP_STATS"
+MODE_IDENTIFY, MODE_CONTROL = 1, 2
+# Control-time windows in which the run summary scores tracking (src/report/run_summary.cpp).
+TRACKING_WINDOWS_S = ((0.15, 0.25), (0.40, 0.50), (0.60, 1.00))
+PHASE_COLORS = ("tab:blue", "tab:orange", "tab:green")
+
+
+class InputError(Exception):
+    """Bad input: the message says which file and what is wrong."""
+
+
+def fail(msg: str) -> "NoReturn":  # noqa: F821
+    print(f"[plot] error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def note(msg: str) -> None:
+    print(f"[plot] {msg}", file=sys.stderr)
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading the log
+
+
+@dataclass
+class Run:
+    """Every signal the figures need, as numpy arrays over samples."""
+
+    drive: dict
+    truth: dict | None
+    plant_params: object | None
+    loop_stats: object | None
+    channels: dict = field(default_factory=dict)
+
+
+def _concat(batches: list[dict]) -> dict:
+    import numpy as np
+
+    return {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
+
+
+def read_log(path: Path, types_dir: Path) -> Run:
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if not path.is_file():
+        raise InputError(f"{path}: not a file")
+    if path.stat().st_size == 0:
+        raise InputError(f"{path}: empty file")
+    if not (types_dir / "bldc_lcm" / "drive_samples_t.py").is_file():
+        raise InputError(
+            f"the Python classes of bldc_lcm are not in {types_dir} (run scripts/setup, which "
+            "builds them, or pass --types-dir)")
+    sys.path.insert(0, str(types_dir))
+    import lcm
+    import numpy as np
+    from bldc_lcm import drive_samples_t, loop_stats_t, plant_params_t, plant_samples_t
+
+    drive_fields = ("mode", "t_s", "stage_time_s", "i_A", "omega_rad_s", "theta_rad", "u_V",
+                    "omega_ref_rad_s", "i_ref_A", "Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2",
+                    "saturation_mask", "wake_latency_us", "compute_us")
+    truth_fields = ("t_s", "i_A", "omega_rad_s", "u_V")
+    drive_batches, truth_batches = [], []
+    plant_params = loop_stats = None
+    channels: dict[str, int] = {}
+    log = lcm.EventLog(str(path), "r")
+    for ev in log:
+        channels[ev.channel] = channels.get(ev.channel, 0) + 1
+        try:
+            if ev.channel == CH_SAMPLES:
+                m = drive_samples_t.decode(ev.data)
+                n = m.count
+                drive_batches.append({f: np.asarray(getattr(m, f))[:n] for f in drive_fields})
+            elif ev.channel == CH_TRUTH:
+                m = plant_samples_t.decode(ev.data)
+                n = m.count
+                truth_batches.append({f: np.asarray(getattr(m, f))[:n] for f in truth_fields})
+            elif ev.channel == CH_PLANT_PARAMS:
+                plant_params = plant_params_t.decode(ev.data)
+            elif ev.channel == CH_LOOP:
+                loop_stats = loop_stats_t.decode(ev.data)
+        except ValueError as e:  # lcm's decode: wrong fingerprint
+            raise InputError(f"{path}: a message on {ev.channel} does not decode with this "
+                             f"build's bldc_lcm types ({e}): a log of another version?") from e
+    log.close()
+    if not channels:
+        raise InputError(f"{path}: no LCM events (not an LCM log?)")
+    if not drive_batches:
+        have = ", ".join(f"{c} ({n})" for c, n in sorted(channels.items()))
+        raise InputError(f"{path}: no {CH_SAMPLES} messages, which every figure needs "
+                         f"(the log has: {have})")
+    for ch in (CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP):
+        if ch not in channels:
+            what = {CH_PLANT_PARAMS: "no true parameter values in Fig. 2",
+                    CH_TRUTH: "speed and currents are the measured ones",
+                    CH_LOOP: "loop percentiles computed from the samples"}[ch]
+            note(f"{path.name} has no {ch}: {what}")
+    drive = _concat(drive_batches)
+    order = np.argsort(drive["t_s"], kind="stable")
+    drive = {k: v[order] for k, v in drive.items()}
+    truth = None
+    if truth_batches:
+        truth = _concat(truth_batches)
+        order = np.argsort(truth["t_s"], kind="stable")
+        truth = {k: v[order] for k, v in truth.items()}
+    return Run(drive, truth, plant_params, loop_stats, channels)
+
+
+def align_truth(run: Run, t_s):
+    """The true signals at the drive's sample times t_s (NaN where the log has none)."""
+    import numpy as np
+
+    if run.truth is None or len(t_s) == 0:
+        return None
+    tt = run.truth["t_s"]
+    idx = np.clip(np.searchsorted(tt, t_s), 0, len(tt) - 1)
+    period = np.median(np.diff(tt)) if len(tt) > 1 else 1e-4
+    ok = np.abs(tt[idx] - t_s) < 0.25 * period
+    if not ok.any():
+        return None
+    out = {}
+    for k in ("omega_rad_s", "i_A", "u_V"):
+        v = run.truth[k][idx].astype(float)
+        v[~ok] = np.nan
+        out[k] = v
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures
+
+
+def setup_matplotlib():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({
+        "figure.dpi": 100, "savefig.dpi": 150, "font.size": 9, "axes.titlesize": 10,
+        "axes.labelsize": 9, "legend.fontsize": 8, "axes.grid": True, "grid.alpha": 0.3,
+        "lines.linewidth": 1.0, "legend.framealpha": 0.9, "axes.formatter.useoffset": False,
+    })
+    return plt
+
+
+def subtitle(run: Run) -> str:
+    p = run.plant_params
+    if p is None:
+        return "drive log (no emulator parameters recorded)"
+    noise = {"none": "no noise", "snr": f"{p.snr_db:g} dB SNR",
+             "absolute": "absolute noise"}.get(p.noise_mode, p.noise_mode)
+    return f"emulator, {p.timing}, {p.period_us:g} µs period, {noise}, seed {p.seed}"
+
+
+def shade_identification(ax, t_id_end: float | None, t_first: float) -> None:
+    if t_id_end is not None and t_first < t_id_end:
+        ax.axvspan(t_first, t_id_end, color="0.85", alpha=0.5, lw=0, zorder=0)
+
+
+def save(fig, out_dir: Path, name: str, written: list[Path]) -> None:
+    path = out_dir / name
+    fig.savefig(path, bbox_inches="tight")
+    written.append(path)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def fig_parameters(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
+    import numpy as np
+
+    d = run.drive
+    sel = d["mode"] == MODE_IDENTIFY
+    if not sel.any():
+        note(f"Fig. 2 skipped: no IDENTIFY samples in {CH_SAMPLES}")
+        return
+    # The first identification stage: up to the first sample that is not IDENTIFY.
+    first = int(np.argmax(sel))
+    last = first
+    while last + 1 < len(sel) and sel[last + 1] and d["stage_time_s"][last + 1] > 0.0:
+        last += 1
+    s = slice(first, last + 1)
+    t_ms = d["stage_time_s"][s] * 1e3
+    p = run.plant_params
+    panels = (
+        ("Rs_Ohm", "$\\hat R_s$", "Ω", 1.0, p.Rs_Ohm if p else None, "resistance $R_s$"),
+        ("L_H", "$\\hat L$", "mH", 1e3, p.L_H if p else None, "inductance $L = L_s + M$"),
+        ("ep_Nm_A", "$\\hat e_p$", "N·m/A", 1.0, p.ep_Nm_A if p else None, "torque constant $e_p$"),
+        ("J_kgm2", "$\\hat J$", "10⁻⁴ kg·m²", 1e4, p.J_kgm2 if p else None, "inertia $J$"),
+    )
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True, constrained_layout=True)
+    for ax, (key, sym, unit, scale, true, title) in zip(axes.flat, panels):
+        est = d[key][s] * scale
+        final = est[-1]
+        label = f"estimate {sym} (final {final:.4g} {unit}"
+        if true is not None:
+            label += f", {100.0 * (final / (true * scale) - 1.0):+.2f} %"
+        ax.plot(t_ms, est, color="tab:blue", label=label + ")")
+        ref = true * scale if true is not None else final
+        if true is not None:
+            ax.axhline(ref, color="k", ls="--", lw=1.2, label=f"true {ref:.4g} {unit}")
+            ax.axhspan(0.95 * ref, 1.05 * ref, color="0.5", alpha=0.15, lw=0, label="true ± 5 %")
+        # The first samples solve a nearly singular system (values far off, of either sign):
+        # the axis shows 0 to twice the true (or final) value, clipping that start.
+        hi = 2.0 * abs(ref) if np.isfinite(ref) and ref != 0.0 else 1.0
+        ax.set_ylim(min(0.0, 1.1 * final), max(hi, 1.1 * final))
+        ax.set_title(title)
+        ax.set_ylabel(f"{sym} [{unit}]")
+        ax.legend(loc="lower right")
+    for ax in axes[1]:
+        ax.set_xlabel("identification time t [ms]")
+    axes[0, 0].set_xlim(0.0, t_ms[-1])
+    fig.suptitle(f"Fig. 2 — Algebraic parameter identification ({t_ms[-1]:.1f} ms)\n"
+                 f"{subtitle(run)}", fontsize=11)
+    save(fig, out_dir, "fig2_parameters.png", written)
+
+
+@dataclass
+class Timeline:
+    """Time base of Figs. 3–5: 0 at the start of control (the paper's control time)."""
+
+    t: object            # [s] per drive sample
+    t_control0: float    # drive time of the first CONTROL sample [s]
+    id_end: float | None  # end of identification on this time base (0), None without one
+
+
+def timeline(run: Run) -> Timeline | None:
+    import numpy as np
+
+    d = run.drive
+    ctrl = d["mode"] == MODE_CONTROL
+    if not ctrl.any():
+        return None
+    t0 = float(d["t_s"][int(np.argmax(ctrl))])
+    has_id = (d["mode"] == MODE_IDENTIFY).any()
+    return Timeline(d["t_s"] - t0, t0, 0.0 if has_id else None)
+
+
+def fig_velocity(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
+    import numpy as np
+
+    d = run.drive
+    t = tl.t
+    truth = align_truth(run, d["t_s"])
+    ctrl = d["mode"] == MODE_CONTROL
+    w_meas = d["omega_rad_s"]
+    w_true = truth["omega_rad_s"] if truth is not None else None
+    w = w_true if w_true is not None else w_meas
+    w_ref = np.where(ctrl, d["omega_ref_rad_s"], np.nan)
+    err = np.where(ctrl, w - d["omega_ref_rad_s"], np.nan)
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True,
+                                   gridspec_kw={"height_ratios": [3, 2]}, constrained_layout=True)
+    shade_identification(ax1, tl.id_end, float(t[0]))
+    shade_identification(ax2, tl.id_end, float(t[0]))
+    if w_true is not None:
+        ax1.plot(t, w_meas, color="0.6", lw=0.4, alpha=0.6, label="ω measured (with noise)")
+        ax1.plot(t, w_true, color="tab:blue", lw=1.3, label="ω (emulator's true speed)")
+    else:
+        ax1.plot(t, w_meas, color="tab:blue", lw=0.8, label="ω measured")
+    ax1.plot(t, w_ref, color="k", ls="--", lw=1.2, label="reference ω*")
+    ax1.set_ylabel("speed ω [rad/s]")
+    ax1.set_title("Velocity ω and reference ω*")
+    ax1.legend(loc="upper right", ncols=3)
+    if tl.id_end is not None:
+        ax1.text(0.5 * (t[0] + tl.id_end), 0.04, "identification", transform=ax1.get_xaxis_transform(),
+                 ha="center", va="bottom", fontsize=7, color="0.3", rotation=90)
+
+    which = "true" if w_true is not None else "measured"
+    ax2.plot(t, err, color="tab:red", lw=0.9, label=f"e = ω − ω* ({which} ω)")
+    ax2.axhline(0.0, color="k", lw=0.6)
+    # The summary's windows (after each reference step has settled), shaded, with their RMS.
+    lims = []
+    for i, (a, b) in enumerate(TRACKING_WINDOWS_S):
+        win = ctrl & (t >= a) & (t < b)
+        if not win.any():
+            continue
+        e = err[win]
+        rms, peak = float(np.sqrt(np.nanmean(e ** 2))), float(np.nanmax(np.abs(e)))
+        lims.append(peak)
+        ax2.axvspan(a, b, color="tab:green", alpha=0.08, lw=0,
+                    label="scored windows" if i == 0 else None)
+        ax2.text(0.5 * (a + b), 0.97, f"[{a:.2f}, {b:.2f}) s\nRMS {rms:.3g}, max {peak:.3g}",
+                 transform=ax2.get_xaxis_transform(), ha="center", va="top", fontsize=7)
+    ax2.set_ylabel("tracking error e [rad/s]")
+    ax2.set_xlabel("control time t [s] (identification before 0)")
+    ax2.set_title("Tracking error (RMS and max in rad/s)")
+    ax2.legend(loc="lower right")
+    # The transients after the reference steps dwarf the steady error: the axis is scaled to
+    # the scored windows and the transients are clipped, with their size written down.
+    if lims:
+        lim = 2.2 * max(lims)
+        ax2.set_ylim(-lim, lim)
+        if np.nanmax(np.abs(err)) > lim:
+            ax2.text(0.005, 0.03, f"axis clipped at ±{lim:.3g} rad/s: the transients after the "
+                     f"reference steps reach {np.nanmax(np.abs(err)):.0f} rad/s",
+                     transform=ax2.transAxes, fontsize=7, color="0.3")
+    ax2.set_xlim(float(t[0]), float(t[-1]))
+    fig.suptitle(f"Fig. 3 — Velocity control\n{subtitle(run)}", fontsize=11)
+    save(fig, out_dir, "fig3_velocity.png", written)
+
+
+# Zoom of Fig. 4 in control time: the start of the sinusoidal reference, where the rotor
+# accelerates hardest (|Ip| ≈ 1 A; in the steady stretches the light load needs ~0.01 A and
+# the references are all measurement noise); one electrical period there is ~60 ms.
+ZOOM_S = (0.50, 0.56)
+
+
+def zoom_window(t, ctrl):
+    """The zoom of Figs. 4–5 in control time: ZOOM_S if the run has it, else 30 ms mid-control."""
+    tc = t[ctrl]
+    if tc.size == 0:
+        return None
+    if tc[-1] >= ZOOM_S[1]:
+        return ZOOM_S
+    mid = 0.5 * (tc[0] + tc[-1])
+    return (mid - 0.015, mid + 0.015)
+
+
+def fig_currents(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
+    import numpy as np
+
+    d = run.drive
+    t = tl.t
+    truth = align_truth(run, d["t_s"])
+    ctrl = d["mode"] == MODE_CONTROL
+    zoom = zoom_window(t, ctrl)
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharey="col", constrained_layout=True,
+                             gridspec_kw={"width_ratios": [2.2, 1]})
+    peak = float(np.max(np.abs(truth["i_A"] if truth is not None else d["i_A"])))
+    for k in range(3):
+        i_ref = np.where(ctrl, d["i_ref_A"][:, k], np.nan)
+        i_true = truth["i_A"][:, k] if truth is not None else None
+        for col, ax in enumerate(axes[k]):
+            full = col == 0
+            if full:
+                shade_identification(ax, tl.id_end, float(t[0]))
+                if zoom is not None:
+                    ax.axvspan(*zoom, color="tab:purple", alpha=0.12, lw=0)
+            ax.step(t, i_ref, where="post", color="k", lw=0.5 if full else 0.7,
+                    label="reference $i_k^*$")
+            if i_true is not None:
+                if not full:
+                    ax.plot(t, d["i_A"][:, k], ".", ms=1.5, color="0.55", label="measured (noisy)")
+                ax.plot(t, i_true, color=PHASE_COLORS[k], lw=0.8 if full else 1.2,
+                        label="true $i_k$ (emulator)")
+            else:
+                ax.plot(t, d["i_A"][:, k], color=PHASE_COLORS[k], lw=0.7, label="measured $i_k$")
+            if full:
+                ax.set_ylabel(f"$i_{k+1}$ [A]")
+                ax.set_xlim(float(t[0]), float(t[-1]))
+                ax.set_title(f"Phase {k+1}")
+            else:
+                if zoom is not None:
+                    ax.set_xlim(*zoom)
+                ax.set_title(f"Phase {k+1}, zoom")
+    lim = 1.1 * max(peak, float(np.nanmax(np.abs(d["i_ref_A"]))), 1e-3)
+    axes[0, 0].set_ylim(-lim, lim)
+    axes[2, 0].set_xlabel("control time t [s] (identification before 0)")
+    axes[2, 1].set_xlabel("control time t [s]")
+    handles, labels = axes[0, 1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels))
+    fig.suptitle("Fig. 4 — Phase currents and their references $i_k^* = I_p\\,i_S(θ_k)$ "
+                 f"(peak |i| = {peak:.2f} A)\n{subtitle(run)}", fontsize=11)
+    save(fig, out_dir, "fig4_currents.png", written)
+
+
+def fig_voltages(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
+    import numpy as np
+
+    d = run.drive
+    t = tl.t
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, sharey=True,
+                             constrained_layout=True)
+    bus = 200.0  # MotorLimits::phase_voltage_limit_V (the paper's peak voltage)
+    clamped_total = 0
+    for k, ax in enumerate(axes):
+        shade_identification(ax, tl.id_end, float(t[0]))
+        ax.step(t, d["u_V"][:, k], where="post", color=PHASE_COLORS[k], lw=0.6,
+                label="commanded $u_k$ (held one period)")
+        sat = ((d["saturation_mask"].astype(int) >> k) & 1) == 1
+        clamped_total += int(sat.sum())
+        ax.plot(t[sat], d["u_V"][sat, k], "o", ms=2.5, mfc="none", color="tab:red",
+                label="clamped at the bus limit")
+        ax.axhline(bus, color="k", ls="--", lw=0.8, label=f"bus limit ±{bus:g} V")
+        ax.axhline(-bus, color="k", ls="--", lw=0.8)
+        ax.set_ylabel(f"$u_{k+1}$ [V]")
+        ax.set_title(f"Phase {k+1}: " + (f"{int(sat.sum())} clamped sample" +
+                                          ("s" if sat.sum() != 1 else "")))
+    peak = float(np.max(np.abs(d["u_V"])))
+    axes[0].set_ylim(-1.1 * max(bus, peak), 1.1 * max(bus, peak))
+    axes[-1].set_xlabel("control time t [s] (identification before 0)" if tl.id_end is not None
+                        else "control time t [s]")
+    axes[-1].set_xlim(float(t[0]), float(t[-1]))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels))
+    fig.suptitle(f"Fig. 5 — Phase voltages (peak |u| = {peak:.1f} V)\n{subtitle(run)}",
+                 fontsize=11)
+    save(fig, out_dir, "fig5_voltages.png", written)
+
+
+def fig_loop(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
+    import numpy as np
+
+    d = run.drive
+    s = run.loop_stats
+    timing = s.timing if s is not None else (run.plant_params.timing if run.plant_params else "?")
+    period_us = s.period_us if s is not None else (
+        run.plant_params.period_us if run.plant_params else None)
+    realtime = timing == "realtime"
+    panels = [("wake", d["wake_latency_us"].astype(float),
+               "wake-up latency after the deadline [µs]", "Wake-up latency")] if realtime else []
+    panels.append(("compute", d["compute_us"].astype(float),
+                   "read → voltages written [µs]" + ("" if realtime else
+                                                     " (lockstep: includes the emulator's step)"),
+                   "Compute time per cycle"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels) + 1, 4.2),
+                             constrained_layout=True, squeeze=False)
+    styles = (("p50", 50, ":"), ("p99", 99, "--"), ("p99.9", 99.9, "-."))
+    for ax, (_, v, xlabel, title) in zip(axes[0], panels):
+        v = v[np.isfinite(v)]
+        vmax = float(v.max())
+        # A few stalls of the machine (ms) would squeeze the bulk into one bin: the axis ends
+        # past p99.9 and the period, and what lies beyond is counted in a note.
+        hi = max(1.5 * float(np.percentile(v, 99.9)), 1.2 * (period_us or 0.0), 1.0)
+        hi = min(hi, 1.05 * vmax) if vmax > 0.0 else hi
+        hi = max(hi, 1.2 * (period_us or 0.0), 1.0)
+        ax.hist(np.minimum(v, hi), bins=np.linspace(0.0, hi, 150), color="tab:blue", alpha=0.85,
+                label=f"{len(v)} logged cycles")
+        ax.set_yscale("log")
+        for label, q, ls in styles:
+            val = float(np.percentile(v, q))
+            ax.axvline(val, color="k", ls=ls, lw=1.0, label=f"{label} {val:.1f} µs")
+        if vmax <= hi:
+            ax.axvline(vmax, color="k", lw=1.0, label=f"max {vmax:.1f} µs")
+        if period_us:
+            ax.axvline(period_us, color="tab:red", lw=1.5, label=f"period {period_us:g} µs")
+        beyond = int((v > hi).sum())
+        if beyond:
+            ax.text(0.98, 0.45, f"{beyond} cycle{'s' if beyond != 1 else ''} beyond {hi:.0f} µs\n"
+                    f"(in the last bin), max {vmax:.0f} µs", transform=ax.transAxes, ha="right",
+                    fontsize=8, color="tab:red")
+        ax.set_xlim(0.0, hi)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("cycles (log scale)")
+        ax.set_title(title)
+        ax.legend(loc="upper right")
+    info = timing
+    if s is not None:
+        info += (f", {s.cycles} cycles, {s.overruns} overruns, {s.missed_slots} missed slots, "
+                 f"{s.telemetry_dropped} telemetry drops, "
+                 f"SCHED_FIFO {s.rt_priority if s.rt_priority else 'off'}, "
+                 f"CPU {s.cpu if s.cpu >= 0 else 'not pinned'}")
+        if realtime:
+            info += (f"\nover all cycles (BLDC_LOOP_STATS): wake latency p99 "
+                     f"{s.wake_latency_p99_us:.1f} µs, max {s.wake_latency_max_us:.0f} µs; "
+                     f"compute p99 {s.compute_p99_us:.1f} µs")
+    if not realtime:
+        info += "\n(no wake-up latency in lockstep: the loop runs on the emulator's replies)"
+    fig.suptitle(f"Control loop timing of the logged cycles\n{info}", fontsize=11)
+    save(fig, out_dir, "loop_timing.png", written)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="scripts/plot",
+        description="Turn the LCM log of a drive run into the paper's figures (PNG).")
+    ap.add_argument("log", type=Path, help="LCM log (scripts/hil --lcm-log FILE, lcm-logger)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="directory for the PNG files (default: beside the log)")
+    ap.add_argument("--types-dir", type=Path, default=DEFAULT_TYPES,
+                    help=f"folder holding the bldc_lcm Python package (default {DEFAULT_TYPES})")
+    args = ap.parse_args(argv)
+    out_dir = args.out if args.out is not None else args.log.resolve().parent
+    try:
+        run = read_log(args.log, args.types_dir)
+    except InputError as e:
+        fail(str(e))
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        fail(f"cannot create the output directory {out_dir}: {e}")
+    if not os.access(out_dir, os.W_OK):
+        fail(f"cannot write to {out_dir}")
+
+    plt = setup_matplotlib()
+    written: list[Path] = []
+    fig_parameters(plt, run, out_dir, written)
+    tl = timeline(run)
+    if tl is None:
+        note(f"Figs. 3-5 skipped: no CONTROL samples in {CH_SAMPLES}")
+    else:
+        fig_velocity(plt, run, tl, out_dir, written)
+        fig_currents(plt, run, tl, out_dir, written)
+        fig_voltages(plt, run, tl, out_dir, written)
+    fig_loop(plt, run, out_dir, written)
+    for p in written:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
