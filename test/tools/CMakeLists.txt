@@ -1,0 +1,30 @@
+# The log tools on a recorded run (integration): the fixture records one lockstep paper run with
+# lcm-logger on a private LCM port; scripts/plot draws it and bldc-replay re-identifies it.
+set(BLDC_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
+set(_log ${CMAKE_CURRENT_BINARY_DIR}/lockstep_run.lcmlog)
+set(_types ${PROJECT_BINARY_DIR}/lcm_types/python)
+file(GLOB _logger_bin ${PROJECT_SOURCE_DIR}/.venv/lib/python3*/site-packages/bin/lcm-logger)
+
+add_test(NAME RecordedLockstepRun
+         COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/record_lockstep_log.py
+                 --plant $<TARGET_FILE:bldc-plant> --drive $<TARGET_FILE:bldc-drive>
+                 --logger ${_logger_bin} --url "udpm://239.255.76.67:7693?ttl=0" --out ${_log})
+set_tests_properties(RecordedLockstepRun PROPERTIES LABELS integration RUN_SERIAL TRUE
+                     FIXTURES_SETUP bldc_recorded_run TIMEOUT 60)
+
+add_test(NAME PlotDrawsEveryFigureOfARecordedRun
+         COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py
+                 --log ${_log} --types-dir ${_types} --workdir ${CMAKE_CURRENT_BINARY_DIR}/plot)
+set_tests_properties(PlotDrawsEveryFigureOfARecordedRun PROPERTIES LABELS integration
+                     FIXTURES_REQUIRED bldc_recorded_run TIMEOUT 60)
+
+add_test(NAME ReplayGivesTheEstimatesTheLiveRunPublished
+         COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/replay_test.py
+                 --replay $<TARGET_FILE:bldc-replay> --log ${_log} --types-dir ${_types}
+                 --workdir ${CMAKE_CURRENT_BINARY_DIR}/replay)
+set_tests_properties(ReplayGivesTheEstimatesTheLiveRunPublished PROPERTIES LABELS integration
+                     FIXTURES_REQUIRED bldc_recorded_run TIMEOUT 60)
+
+# The replay's own bookkeeping on synthetic samples (unit).
+bldc_add_test(NAME replay_identification_test SOURCES replay_identification_test.cpp
+              LIBS bldc::replay LABELS unit)
