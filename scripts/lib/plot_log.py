@@ -127,6 +127,14 @@ def read_log(path: Path, types_dir: Path) -> Run:
     drive = _concat(drive_batches)
     order = np.argsort(drive["t_s"], kind="stable")
     drive = {k: v[order] for k, v in drive.items()}
+    steps = np.diff(drive["t_s"])
+    if steps.size:
+        period = float(np.median(steps))
+        missing = int(np.sum(np.round(steps[steps > 1.5 * period] / period) - 1))
+        if missing:
+            note(f"{path.name}: {missing} periods missing between the logged drive samples "
+                 f"(of {len(drive['t_s']) + missing}): lost by the log, or samples the drive "
+                 "missed")
     truth = None
     if truth_batches:
         truth = _concat(truth_batches)
@@ -357,7 +365,7 @@ def fig_currents(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]
     zoom = zoom_window(t, ctrl)
     fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharey="col", constrained_layout=True,
                              gridspec_kw={"width_ratios": [2.2, 1]})
-    peak = float(np.max(np.abs(truth["i_A"] if truth is not None else d["i_A"])))
+    peak = float(np.nanmax(np.abs(truth["i_A"] if truth is not None else d["i_A"])))
     for k in range(3):
         i_ref = np.where(ctrl, d["i_ref_A"][:, k], np.nan)
         i_true = truth["i_A"][:, k] if truth is not None else None
@@ -386,6 +394,13 @@ def fig_currents(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]
                 ax.set_title(f"Phase {k+1}, zoom")
     lim = 1.1 * max(peak, float(np.nanmax(np.abs(d["i_ref_A"]))), 1e-3)
     axes[0, 0].set_ylim(-lim, lim)
+    if zoom is not None:  # the zoom's own scale: the data only span the whole run's axis
+        inside = (t >= zoom[0]) & (t <= zoom[1])
+        parts = [d["i_ref_A"][inside], d["i_A"][inside]]
+        if truth is not None:
+            parts.append(truth["i_A"][inside])
+        zlim = 1.15 * max(float(np.nanmax(np.abs(np.concatenate(parts)))), 1e-3)
+        axes[0, 1].set_ylim(-zlim, zlim)
     axes[2, 0].set_xlabel("control time t [s] (identification before 0)")
     axes[2, 1].set_xlabel("control time t [s]")
     handles, labels = axes[0, 1].get_legend_handles_labels()

@@ -8,7 +8,7 @@ file(GLOB _logger_bin ${PROJECT_SOURCE_DIR}/.venv/lib/python3*/site-packages/bin
 add_test(NAME RecordedLockstepRun
          COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/record_lockstep_log.py
                  --plant $<TARGET_FILE:bldc-plant> --drive $<TARGET_FILE:bldc-drive>
-                 --logger ${_logger_bin} --url "udpm://239.255.76.67:7693?ttl=0" --out ${_log})
+                 --logger ${_logger_bin} --url "udpm://239.255.76.67:7693?ttl=0" --out ${_log} --types-dir ${_types})
 set_tests_properties(RecordedLockstepRun PROPERTIES LABELS integration RUN_SERIAL TRUE
                      FIXTURES_SETUP bldc_recorded_run TIMEOUT 60)
 
