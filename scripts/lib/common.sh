@@ -16,7 +16,7 @@ BLDC_APT_PACKAGES=(
   cmake ninja-build g++
   libeigen3-dev libsundials-dev libgtest-dev libbenchmark-dev libcli11-dev libfmt-dev
   libtomlplusplus-dev nlohmann-json3-dev
-  python3-venv libglib2.0-0 rt-tests default-jre-headless
+  python3-venv libglib2.0-0 rt-tests default-jre-headless iproute2
   # the Java LCM types jar (javac, jar) for lcm-spy; the spy test runs it under Xvfb, clicks it
   # with xdotool and takes screenshots with ImageMagick's import; xvfb-run needs xauth
   default-jdk-headless default-jre xvfb xauth xdotool imagemagick
