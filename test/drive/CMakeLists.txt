@@ -11,3 +11,7 @@ bldc_add_test(NAME drive_lcm_commands_test SOURCES lcm_commands_test.cpp ../supp
 target_compile_definitions(drive_lcm_commands_test PRIVATE
   BLDC_PLANT_BIN="$<TARGET_FILE:bldc-plant>" BLDC_DRIVE_BIN="$<TARGET_FILE:bldc-drive>")
 add_dependencies(drive_lcm_commands_test bldc-plant bldc-drive)
+# The drive server over CAN in one process (CanDriver on FakeCanLink against the virtual
+# inverter): the paper's run with the CAN counters on LCM, and each CAN fault's safe state.
+bldc_add_test(NAME drive_can_server_test SOURCES can_drive_server_test.cpp
+              LIBS bldc::drive_server bldc::plant_app bldc::lcm_runtime LABELS integration SERIAL)
