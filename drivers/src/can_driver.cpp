@@ -101,7 +101,9 @@ void CanDriver::Open() {
         OnUsableFrame(now_ns);
         NoteRoundTrip(now_ns);
         probe_sample_ = m;
-        have_probe_sample_ = true;
+        // Lockstep: the loop's first sample. Polled: only the proof the node is there; by the
+        // first Read newer Feedbacks are queued.
+        have_probe_sample_ = config_.lockstep;
         health_.connected = true;
         return;
       }

@@ -332,7 +332,7 @@ TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kOk);  // the probe's answer
+  // The probe's answer proved the node is there; polled, it is not handed out as a sample.
   EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kNoNewSample);
   inverter.Send(inverter.NextFeedback());  // 1.1 ms
   inverter.Send(inverter.NextFeedback());  // 1.2 ms

@@ -49,8 +49,9 @@ struct CanDriverStats {
 };
 
 /// Client side of the inverter link. Open() probes the node: a sync-request Command (no
-/// set-point) must be answered by a Feedback within open_timeout_ns; that Feedback is the
-/// first Read's sample. Write sends one Command (enable flag from Enable/Disable, alive
+/// set-point) must be answered by a Feedback within open_timeout_ns; in lockstep that Feedback
+/// is the first Read's sample. Polled Read takes at most 64 frames per call, so a backlog
+/// (after a stall) is caught up over a few periods rather than in one long Read. Write sends one Command (enable flag from Enable/Disable, alive
 /// counter +1 per frame). Lockstep Read receives until the next usable Feedback of this node;
 /// polled Read takes every frame already queued and keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time, unwrapped; the
 /// applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats are noted;
