@@ -73,6 +73,22 @@ expect_fail 1 "no Feedback (ID 0x183)" "${drive}" --driver can --can-if vcan0 --
   --timing lockstep --can-open-timeout-ms 300 --no-lcm
 expect_fail 1 "no CAN interface 'nope0'" "${plant}" --can-if nope0 --no-lcm --quiet
 
+# scripts/can-up: a virtual interface, and the inverter's Heartbeat found on it.
+canup="${src}/../../scripts/can-up"
+expect_fail 1 "no interface 'nope0'" "${canup}" --if nope0
+expect_fail 1 "not a CAN controller" "${canup}" --if lo --no-listen
+"${canup}" --vcan --if vcan2 >/dev/null 2>&1 || fail "can-up --vcan --if vcan2 failed"
+"${plant}" --can-if vcan2 --node-id 5 --timing lockstep --no-lcm --quiet &
+p=$!
+sleep 0.5
+if out_up="$("${canup}" --vcan --if vcan2 --node-id 5 2>&1)" && [[ ${out_up} == *"inverter node 5 is there"* ]]; then
+  say "ok: can-up found the Heartbeat of node 5 on vcan2"
+else
+  fail "can-up --node-id 5 did not find the virtual inverter: ${out_up}"
+fi
+expect_fail 1 "no Heartbeat from inverter node 6" "${canup}" --vcan --if vcan2 --node-id 6
+stop "${p}"
+
 # --- the paper's scenario, emulator link and CAN ---------------------------------------------
 common_drive=(--timing lockstep --run paper --exit-when-done --exit-on-fault --no-lcm)
 run_timeout=120  # s per run: a hung run fails here, not at the VM's timeout
