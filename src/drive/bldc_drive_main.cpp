@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
   int max_e2e_failures = 3;
   double can_watchdog_ms = 100.0;
   std::string true_params = "auto";
+  bldc::drive::CommandLimits command_limits;
 
   app.add_option("--driver", driver_kind, "power stage: emulator (local socket) or can")
       ->check(CLI::IsMember({"emulator", "can"}));
@@ -88,6 +89,19 @@ int main(int argc, char** argv) {
   app.add_option("--can-watchdog-ms", can_watchdog_ms,
                  "no usable frame from the inverter for this long: link lost [ms] (0: off)")
       ->check(CLI::Range(0.0, 60000.0));
+  app.add_option("--arm-window-s", command_limits.arm_window_s,
+                 "LCM commands that energise the motor need an ARM within this window [s] "
+                 "(0: no arming; only where the LCM bus is trusted)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--command-max-age-s", command_limits.max_age_s,
+                 "reject LCM commands whose utime is further than this from now [s] (0: off)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--command-rate-hz", command_limits.rate_limit_per_s,
+                 "LCM commands accepted per second at most (bursts of 10)")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
   app.add_option("--true-params", true_params,
                  "score estimates against: auto (the emulator's, none on CAN), paper (the "
                  "paper's motor, e.g. a virtual inverter), none")
@@ -167,6 +181,9 @@ int main(int argc, char** argv) {
   cfg.progress = progress;
   cfg.max_run_s = max_run_s;
   cfg.driver_name = driver_kind;
+  cfg.command_limits.arm_window_s = command_limits.arm_window_s;
+  cfg.command_limits.max_age_s = command_limits.max_age_s;
+  cfg.command_limits.rate_limit_per_s = command_limits.rate_limit_per_s;
   if (run == "paper") {
     bldc::core::DriveCommand start;
     start.type = bldc::core::CommandType::kStartIdentification;

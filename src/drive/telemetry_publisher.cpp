@@ -48,6 +48,8 @@ std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfi
 }
 
 namespace {
+/// Commands LCM may queue for the publisher thread before it handles them (LCM's default is 30).
+constexpr int kCommandQueueCapacity = 1000;
 constexpr int kBatch = 20;
 
 template <typename T>
@@ -64,6 +66,10 @@ struct TelemetryPublisher::Impl {
   std::unique_ptr<lcm::LCM> lcm;
   std::function<void(const core::DriveCommand&)> sink;
   std::int64_t last_accepted_seq = -1;
+  CommandGate gate{cfg.command_limits};
+  std::int64_t log_window_start_us = 0;
+  int log_lines = 0;
+  std::int64_t log_suppressed = 0;
 
   bldc_lcm::drive_samples_t batch{};
   std::int64_t decimation = 1;
@@ -110,18 +116,48 @@ struct TelemetryPublisher::Impl {
     Publish(kChannelCommandReply, r);
   }
 
+  /// A flood of bad commands must not become a flood on stderr: at most 5 lines a second, then
+  /// one line with the count of those not printed.
+  void LogRejection(std::int64_t seq, const std::string& reason, std::int64_t now_us) {
+    if (now_us - log_window_start_us >= 1'000'000) {
+      if (log_suppressed > 0) {
+        std::fprintf(stderr, "[drive] ... %lld more commands rejected in the last second\n",
+                     static_cast<long long>(log_suppressed));
+      }
+      log_window_start_us = now_us;
+      log_lines = 0;
+      log_suppressed = 0;
+    }
+    if (log_lines < 5) {
+      ++log_lines;
+      std::fprintf(stderr, "[drive] command %lld rejected: %s\n", static_cast<long long>(seq),
+                   reason.c_str());
+    } else {
+      ++log_suppressed;
+    }
+  }
+
   void HandleCommand(const lcm::ReceiveBuffer*, const std::string&,
                      const bldc_lcm::drive_command_t* msg) {
     // An LCM callback: nothing may escape it.
     try {
-      const ValidatedCommand v = ValidateCommand(*msg, cfg.command_limits, last_accepted_seq);
+      const std::int64_t now_us = rt::RealtimeNowUs();
+      ValidatedCommand v;
+      if (std::string why = gate.Admit(*msg, now_us); !why.empty()) {
+        v.reason = std::move(why);
+      } else {
+        v = gate.Gate(ValidateCommand(*msg, cfg.command_limits, last_accepted_seq), now_us);
+      }
       if (v.accepted) {
         last_accepted_seq = msg->seq;
-        if (sink) sink(v.command);
+        if (v.action == CommandAction::kArm) {
+          v.reason = fmt::format("armed for {} s", cfg.command_limits.arm_window_s);
+        } else if (sink) {
+          sink(v.command);
+        }
       }
       Reply(msg->seq, msg->command, v.accepted, v.reason);
-      if (!v.accepted) std::fprintf(stderr, "[drive] command %lld rejected: %s\n",
-                                    static_cast<long long>(msg->seq), v.reason.c_str());
+      if (!v.accepted) LogRejection(msg->seq, v.reason, now_us);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "[drive] command handling failed: %s\n", e.what());
     }
@@ -381,7 +417,10 @@ TelemetryPublisher::TelemetryPublisher(const DriveServerConfig& config,
       throw std::runtime_error("cannot open LCM at '" + config.lcm_url +
                                "' (is there a multicast route? see README)");
     }
-    impl_->lcm->subscribe(kChannelCommand, &Impl::HandleCommand, impl_.get());
+    // LCM drops messages beyond a subscription's queue (30 by default) before they are handled;
+    // a burst of commands must reach the gate, which answers every one (the rate limit says no).
+    impl_->lcm->subscribe(kChannelCommand, &Impl::HandleCommand, impl_.get())
+        ->setQueueCapacity(kCommandQueueCapacity);
   }
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -28,7 +29,8 @@ class LcmCommands : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(lcm_.good());
-    lcm_.subscribe("BLDC_DRIVE_COMMAND_REPLY", &LcmCommands::OnReply, this);
+    lcm_.subscribe("BLDC_DRIVE_COMMAND_REPLY", &LcmCommands::OnReply, this)
+        ->setQueueCapacity(1000);  // the flood's 50 replies arrive before they are handled
     lcm_.subscribe("BLDC_DRIVE_STATUS", &LcmCommands::OnStatus, this);
     const std::string sock = dir_.path() + "/plant.sock";
     plant_ = std::make_unique<test::ChildProcess>(
@@ -61,8 +63,8 @@ class LcmCommands : public ::testing::Test {
   }
 
   /// Sends a command and waits for its reply (the first reply with that seq).
-  std::optional<bldc_lcm::command_reply_t> Send(Cmd c) {
-    c.utime = 1;
+  std::optional<bldc_lcm::command_reply_t> Send(Cmd c, bool stamp_now = true) {
+    if (stamp_now) c.utime = NowUs();
     const std::size_t before = replies_.size();
     lcm_.publish("BLDC_DRIVE_COMMAND", &c);
     std::optional<bldc_lcm::command_reply_t> found;
@@ -75,6 +77,12 @@ class LcmCommands : public ::testing::Test {
         },
         5.0);
     return found;
+  }
+
+  static std::int64_t NowUs() {
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
   }
 
   static Cmd Make(std::int8_t command, std::int64_t seq) {
@@ -115,38 +123,80 @@ TEST_F(LcmCommands, BadCommandsAreRejectedWithAReasonAndGoodOnesDriveTheStateMac
   ASSERT_TRUE(r);
   EXPECT_FALSE(r->accepted);
 
+  r = Send(Make(Cmd::START_CONTROL, 4));  // not armed
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+  EXPECT_NE(r->reason.find("not armed"), std::string::npos) << r->reason;
+
+  Cmd start = Make(Cmd::START_IDENTIFICATION, 5);
+  start.identification_s = 0.05;
+  start.control_s = 0.0;
+  r = Send(start);  // not armed: energising commands are refused
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+  EXPECT_NE(r->reason.find("not armed"), std::string::npos) << r->reason;
+  EXPECT_EQ(status_->mode, 0);
+
+  r = Send(Make(Cmd::ARM, 6), /*stamp_now=*/false);  // utime 0: decades old, a replay
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->accepted);
+  EXPECT_NE(r->reason.find("expired"), std::string::npos) << r->reason;
+
+  r = Send(Make(Cmd::ARM, 7));
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->accepted) << r->reason;
   // Control before identification: valid on its face, refused by the loop, state unchanged.
-  r = Send(Make(Cmd::START_CONTROL, 4));
+  r = Send(Make(Cmd::START_CONTROL, 8));
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->accepted);
   EXPECT_TRUE(WaitFor(
       [&] {
         for (const auto& x : replies_) {
-          if (x.seq == 4 && !x.accepted) return true;
+          if (x.seq == 8 && !x.accepted) return true;
         }
         return false;
       },
       5.0));
   EXPECT_EQ(status_->mode, 0);
 
-  Cmd start = Make(Cmd::START_IDENTIFICATION, 5);
-  start.identification_s = 0.05;
-  start.control_s = 0.0;
+  start.seq = 9;
   r = Send(start);
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->accepted) << r->reason;
   EXPECT_TRUE(WaitFor([&] { return status_->mode == 2; }, 10.0)) << Log();  // CONTROL
 
-  r = Send(Make(Cmd::STOP, 5));  // replayed seq
+  r = Send(Make(Cmd::STOP, 9));  // replayed seq
   ASSERT_TRUE(r);
   EXPECT_FALSE(r->accepted);
   EXPECT_EQ(status_->mode, 2);
 
-  r = Send(Make(Cmd::STOP, 6));
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // refill the rate limit
+  r = Send(Make(Cmd::DISARM, 10));  // disarming stops the motor
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->accepted);
   EXPECT_TRUE(WaitFor([&] { return status_->mode == 0; }, 10.0));
-  EXPECT_EQ(status_->last_applied_command_seq, 6);
+  EXPECT_EQ(status_->last_applied_command_seq, 10);
+
+  // A flood: the rate limit (20/s, bursts of 10) refuses most of 50 commands sent at once.
+  int rate_limited = 0;
+  const std::size_t before = replies_.size();
+  for (int k = 0; k < 50; ++k) {
+    Cmd c = Make(Cmd::STOP, 100 + k);
+    c.utime = NowUs();
+    lcm_.publish("BLDC_DRIVE_COMMAND", &c);
+  }
+  ASSERT_TRUE(WaitFor([&] { return replies_.size() >= before + 50; }, 10.0))
+      << replies_.size() - before << " replies to 50 commands";
+  for (std::size_t k = before; k < replies_.size(); ++k) {
+    if (replies_[k].reason.find("rate limit") != std::string::npos) ++rate_limited;
+  }
+  // The bucket admits its burst (10) plus 20/s over the time the drive took to handle them.
+  const double span_s =
+      static_cast<double>(replies_.back().utime - replies_[before].utime) * 1e-6;
+  const int admitted = 50 - rate_limited;
+  EXPECT_LE(admitted, 10 + static_cast<int>(20.0 * span_s) + 1)
+      << rate_limited << " of 50 rate-limited over " << span_s << " s";
+  EXPECT_GT(rate_limited, 0);
 
   drive_->Signal(SIGTERM);
   EXPECT_EQ(drive_->WaitExit(10.0), 0) << Log();
