@@ -159,8 +159,13 @@ DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode m
     return DriverStatus::kOk;
   }
   ++stats_.send_failures;
-  if (IsLinkFailure(s)) return LinkLost();
+  if (IsLinkFailure(s)) return LinkFailure(s);
   return s == CanStatus::kTimeout ? DriverStatus::kTimeout : DriverStatus::kProtocolError;
+}
+
+DriverStatus CanDriver::LinkFailure(CanStatus s) noexcept {
+  health_.connected = false;
+  return s == CanStatus::kBusOff ? DriverStatus::kBusOff : DriverStatus::kLinkLost;
 }
 
 DriverStatus CanDriver::LinkLost() noexcept {
@@ -179,7 +184,7 @@ DriverStatus CanDriver::OnE2eFailure() noexcept {
   ++consecutive_e2e_failures_;
   if (config_.max_e2e_failures > 0 && consecutive_e2e_failures_ >= config_.max_e2e_failures) {
     consecutive_e2e_failures_ = 0;
-    return DriverStatus::kProtocolError;
+    return DriverStatus::kE2eFailure;
   }
   return DriverStatus::kOk;  // keep receiving
 }
@@ -265,7 +270,7 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
 
 DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  if (bus_.State() == CanBusState::kBusOff) return LinkLost();
+  if (bus_.State() == CanBusState::kBusOff) return LinkFailure(CanStatus::kBusOff);
   if (have_probe_sample_) {  // the answer to the start-up probe: "command 0"
     have_probe_sample_ = false;
     return Deliver(probe_sample_, out, rt::MonotonicNowNs());
@@ -280,7 +285,7 @@ DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) no
     CanFrame f{};
     const CanStatus s = bus_.Receive(f, until_ns);
     const std::int64_t now_ns = rt::MonotonicNowNs();
-    if (IsLinkFailure(s)) return LinkLost();
+    if (IsLinkFailure(s)) return LinkFailure(s);
     if (s == CanStatus::kTimeout || s == CanStatus::kInvalidFrame) {
       if (now_ns < until_ns) continue;  // a bus that does not wait (FakeCanBus): poll on
       ++health_.timeouts;
@@ -305,7 +310,7 @@ DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
     CanFrame f{};
     const CanStatus s = bus_.Receive(f, now_ns);  // deadline now: take only what is queued
     now_ns = rt::MonotonicNowNs();
-    if (IsLinkFailure(s)) return LinkLost();
+    if (IsLinkFailure(s)) return LinkFailure(s);
     if (s != CanStatus::kOk) break;
     const DriverStatus h = Handle(f, now_ns, newest, got, out);
     if (h != DriverStatus::kOk) return h;

@@ -9,6 +9,8 @@ const char* ToString(DriverStatus s) noexcept {
     case DriverStatus::kTimeout: return "kTimeout";
     case DriverStatus::kLinkLost: return "kLinkLost";
     case DriverStatus::kProtocolError: return "kProtocolError";
+    case DriverStatus::kBusOff: return "kBusOff";
+    case DriverStatus::kE2eFailure: return "kE2eFailure";
     case DriverStatus::kPeerFault: return "kPeerFault";
     case DriverStatus::kNotOpen: return "kNotOpen";
     case DriverStatus::kInvalidArgument: return "kInvalidArgument";

@@ -1,5 +1,6 @@
 #include "bldc/core/drive_controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +31,17 @@ std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   }
   if (!(std::isfinite(c.over_speed_trip_rad_s) && c.over_speed_trip_rad_s >= 0.0)) {
     return "over_speed_trip_rad_s must be >= 0, got " + std::to_string(c.over_speed_trip_rad_s);
+  }
+  if (c.stuck_samples < 0) return "stuck_samples must be >= 0, got " + std::to_string(c.stuck_samples);
+  if (!(std::isfinite(c.stuck_min_voltage_V) && c.stuck_min_voltage_V >= 0.0)) {
+    return "stuck_min_voltage_V must be >= 0, got " + std::to_string(c.stuck_min_voltage_V);
+  }
+  if (c.max_missed_slots_per_block < 0) {
+    return "max_missed_slots_per_block must be >= 0, got " +
+           std::to_string(c.max_missed_slots_per_block);
+  }
+  if (c.overrun_block_cycles < 1) {
+    return "overrun_block_cycles must be >= 1, got " + std::to_string(c.overrun_block_cycles);
   }
   return {};
 }
@@ -72,6 +84,8 @@ void DriveController::CheckSample(const CycleInput& in) noexcept {
     case SampleStatus::kLinkLost: Trip(FaultCode::kLinkLost, 0.0); return;
     case SampleStatus::kProtocolError: Trip(FaultCode::kProtocolError, 0.0); return;
     case SampleStatus::kPeerFault: Trip(FaultCode::kPeerFault, in.peer_status); return;
+    case SampleStatus::kBusOff: Trip(FaultCode::kBusOff, 0.0); return;
+    case SampleStatus::kE2eFailure: Trip(FaultCode::kE2eFailure, 0.0); return;
     case SampleStatus::kNoNew:
     case SampleStatus::kTimeout:
       if (++missed_ > config_.max_missed_samples) Trip(FaultCode::kFeedbackTimeout, missed_);
@@ -97,7 +111,34 @@ void DriveController::CheckSample(const CycleInput& in) noexcept {
   }
   if (config_.over_speed_trip_rad_s > 0.0 && std::abs(m.omega_rad_s) > config_.over_speed_trip_rad_s) {
     Trip(FaultCode::kOverSpeed, m.omega_rad_s);
+    return;
   }
+  CheckStuck(m);
+}
+
+void DriveController::CheckStuck(const Measurement& m) noexcept {
+  const bool same = have_last_fresh_ && m.i_A == last_fresh_.i_A &&
+                    m.theta_rad == last_fresh_.theta_rad &&
+                    m.omega_rad_s == last_fresh_.omega_rad_s;
+  last_fresh_ = m;
+  have_last_fresh_ = true;
+  double u_max_V = 0.0;
+  for (const double u : u_V_) u_max_V = std::max(u_max_V, std::abs(u));
+  const bool driving = (state_ == DriveState::kIdentify || state_ == DriveState::kControl) &&
+                       u_max_V > config_.stuck_min_voltage_V;
+  stuck_count_ = same && driving ? stuck_count_ + 1 : 0;
+  if (config_.stuck_samples > 0 && stuck_count_ >= config_.stuck_samples) {
+    Trip(FaultCode::kStuckMeasurement, stuck_count_);
+  }
+}
+
+void DriveController::CheckOverruns(std::int64_t missed_slots) noexcept {
+  if (config_.max_missed_slots_per_block <= 0) return;
+  block_missed_ += missed_slots;
+  if (block_missed_ > config_.max_missed_slots_per_block) {
+    Trip(FaultCode::kOverrunBurst, static_cast<double>(block_missed_));
+  }
+  if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_missed_ = 0;
 }
 
 bool DriveController::StartControl(CycleOutput& out) noexcept {
@@ -156,6 +197,7 @@ CycleOutput DriveController::Cycle(const CycleInput& input, const DriveCommand* 
                                    StepTelemetry* telemetry) noexcept {
   CycleOutput out;
   changed_ = false;
+  CheckOverruns(input.missed_slots);
   CheckSample(input);
   if (command != nullptr) out.command_result = Apply(*command, out);
 
@@ -176,14 +218,25 @@ CycleOutput DriveController::Cycle(const CycleInput& input, const DriveCommand* 
     out.sequence_done = true;
   }
 
-  const bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
+  bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
   if (!active) {
     u_V_ = {0.0, 0.0, 0.0};
   } else if (input.status == SampleStatus::kFresh) {
     u_V_ = core_.Step(input.measurement, telemetry);
     out.stepped = true;
     ++stage_count_;
+    // Defence in depth: the cascade clamps to the bus limit, so this never trips; if it does,
+    // nothing beyond the limit leaves the drive.
+    const double limit_V = config_.core.limits.phase_voltage_limit_V * (1.0 + 1e-12);
+    for (const double u : u_V_) {
+      if (!(std::abs(u) <= limit_V)) {
+        Trip(FaultCode::kVoltageCommandOutOfRange, u);
+        break;
+      }
+    }
   }  // else: no fresh sample, the previous voltages stay held
+  active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;  // a trip above
+  if (!active) u_V_ = {0.0, 0.0, 0.0};
   out.u_V = u_V_;
   out.power_enabled = active;
   out.state = state_;

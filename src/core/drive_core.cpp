@@ -12,6 +12,13 @@ std::string ValidateDriveCoreConfig(const DriveCoreConfig& c) {
   }
   if (auto m = ValidateMotorLimits(c.limits); !m.empty()) return "limits." + m;
   if (auto m = ValidateExcitation(c.excitation); !m.empty()) return m;
+  if (c.excitation.amplitude_V > c.limits.phase_voltage_limit_V) {
+    // The excitation is not clamped (the identifier needs the input it was given): an
+    // amplitude beyond the bus limit is a configuration error, not something to clip.
+    return "excitation.amplitude_V " + std::to_string(c.excitation.amplitude_V) +
+           " V exceeds limits.phase_voltage_limit_V " +
+           std::to_string(c.limits.phase_voltage_limit_V) + " V";
+  }
   if (auto m = ValidateDamping("velocity", c.velocity.zeta, c.velocity.omega_n_rad_s); !m.empty())
     return m;
   if (auto m = ValidateDamping("current", c.current.zeta, c.current.omega_n_rad_s); !m.empty())

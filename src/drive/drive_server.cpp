@@ -44,6 +44,8 @@ core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
     case drivers::DriverStatus::kTimeout: return core::SampleStatus::kTimeout;
     case drivers::DriverStatus::kProtocolError: return core::SampleStatus::kProtocolError;
     case drivers::DriverStatus::kPeerFault: return core::SampleStatus::kPeerFault;
+    case drivers::DriverStatus::kBusOff: return core::SampleStatus::kBusOff;
+    case drivers::DriverStatus::kE2eFailure: return core::SampleStatus::kE2eFailure;
     case drivers::DriverStatus::kLinkLost:
     case drivers::DriverStatus::kNotOpen:
     case drivers::DriverStatus::kInvalidArgument: return core::SampleStatus::kLinkLost;
@@ -129,6 +131,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     in.status = ToSampleStatus(status);
     in.measurement = fb.measurement;
     in.peer_status = fb.peer_status;
+    in.missed_slots = wake.missed_slots;
     const bool has_command = mailbox.TryRead(command);
     const core::CycleOutput out =
         controller.Cycle(in, has_command ? &command : nullptr, &rec.telemetry);

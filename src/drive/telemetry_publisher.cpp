@@ -39,6 +39,17 @@ std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfi
     case FaultCode::kOverSpeed:
       return fmt::format("speed {:.1f} rad/s beyond the trip level {:.1f} rad/s", f.value,
                          c.over_speed_trip_rad_s);
+    case FaultCode::kBusOff: return "the CAN controller is bus-off";
+    case FaultCode::kE2eFailure:
+      return "consecutive frames from the inverter rejected by the end-to-end check";
+    case FaultCode::kStuckMeasurement:
+      return fmt::format("measurement frozen for {} samples while driving", f.value);
+    case FaultCode::kVoltageCommandOutOfRange:
+      return fmt::format("computed phase voltage {} V beyond the bus limit {} V (not sent)",
+                         f.value, c.core.limits.phase_voltage_limit_V);
+    case FaultCode::kOverrunBurst:
+      return fmt::format("{} control periods missed within {} cycles (limit {})", f.value,
+                         c.overrun_block_cycles, c.max_missed_slots_per_block);
     case FaultCode::kIdentificationImplausible:
       return fmt::format("identification result refused: {}",
                          core::ToString(static_cast<core::PlausibilityStatus>(

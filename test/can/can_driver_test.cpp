@@ -216,7 +216,7 @@ TEST(CanDriver, CorruptedDuplicatedAndMisaddressedFramesAreNeverDeliveredAndAreC
   EXPECT_EQ(driver.Health().samples_received, 2u);
 }
 
-TEST(CanDriver, ConsecutiveE2eFailuresAreAProtocolError) {
+TEST(CanDriver, ConsecutiveE2eFailuresAreAnE2eFailure) {
   FakeCanLink link;
   CanDriverConfig c = Config();
   c.max_e2e_failures = 2;
@@ -229,7 +229,7 @@ TEST(CanDriver, ConsecutiveE2eFailuresAreAProtocolError) {
   inverter.Send(inverter.NextFeedback());
   inverter.Send(inverter.NextFeedback());
   Feedback fb;
-  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kProtocolError);
+  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kE2eFailure);
 }
 
 TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
@@ -256,15 +256,15 @@ TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
   EXPECT_EQ(driver.Stats().peer_faults, 1u);
 }
 
-TEST(CanDriver, BusOffIsALostLink) {
+TEST(CanDriver, BusOffIsReportedAsSuch) {
   FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
   link.A().SetState(CanBusState::kBusOff);
   Feedback fb;
-  EXPECT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kLinkLost);
-  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kLinkLost);
+  EXPECT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kBusOff);
+  EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kBusOff);
   EXPECT_FALSE(driver.Health().connected);
 }
 

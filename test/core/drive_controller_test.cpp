@@ -140,6 +140,83 @@ TEST(DriveController, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue)
   EXPECT_EQ(dc2.fault().value, -16.0);
 }
 
+TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
+  DriveController dc{DriveControllerConfig{}};  // 50 samples, > 1 V
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  CycleOutput out = dc.Cycle(motor.Fresh(), &start, nullptr);
+  for (int n = 0; n < 20; ++n) {
+    motor.Advance(out.u_V);
+    out = dc.Cycle(motor.Fresh(), nullptr, nullptr);
+  }
+  ASSERT_EQ(out.state, DriveState::kIdentify);
+  const CycleInput frozen = motor.Fresh();  // the ADC / encoder / link stops updating
+  int cycles = 0;
+  while (out.state != DriveState::kFault && cycles < 100) {
+    out = dc.Cycle(frozen, nullptr, nullptr);
+    ++cycles;
+  }
+  EXPECT_EQ(dc.fault().code, FaultCode::kStuckMeasurement);
+  EXPECT_EQ(cycles, 50);  // frozen at the last fresh sample: each of the 50 is a repeat
+  EXPECT_EQ(dc.fault().value, 50.0);
+  EXPECT_FALSE(out.power_enabled);
+  EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
+}
+
+TEST(DriveController, AConstantMeasurementWhileIdleIsNoFault) {
+  DriveController dc{DriveControllerConfig{}};
+  const CycleInput still = Motor{}.Fresh();  // a motor at rest, nothing applied
+  for (int n = 0; n < 500; ++n) EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
+}
+
+TEST(DriveController, MissedPeriodsBeyondTheBlockLimitAreAnOverrunBurst) {
+  DriveControllerConfig cfg;  // more than 50 missed in a block of 1000 cycles
+  DriveController dc(cfg);
+  CycleInput in = Motor{}.Fresh();
+  in.missed_slots = 40;
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
+  in.missed_slots = 0;
+  for (int n = 1; n < 1000; ++n) dc.Cycle(in, nullptr, nullptr);  // the block ends
+  in.missed_slots = 40;
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);  // a new block
+  in.missed_slots = 11;
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kOverrunBurst);
+  EXPECT_EQ(dc.fault().value, 51.0);
+}
+
+TEST(DriveController, BusOffAndE2eFailuresHaveTheirOwnFaults) {
+  DriveController a{DriveControllerConfig{}};
+  CycleInput in;
+  in.status = SampleStatus::kBusOff;
+  EXPECT_EQ(a.Cycle(in, nullptr, nullptr).state, DriveState::kFault);
+  EXPECT_EQ(a.fault().code, FaultCode::kBusOff);
+  DriveController b{DriveControllerConfig{}};
+  in.status = SampleStatus::kE2eFailure;
+  b.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(b.fault().code, FaultCode::kE2eFailure);
+}
+
+TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
+  const FaultCode all[] = {
+      FaultCode::kLinkLost,         FaultCode::kFeedbackTimeout,
+      FaultCode::kProtocolError,    FaultCode::kPeerFault,
+      FaultCode::kBusOff,           FaultCode::kE2eFailure,
+      FaultCode::kNonFiniteMeasurement, FaultCode::kOverCurrent,
+      FaultCode::kOverSpeed,        FaultCode::kStuckMeasurement,
+      FaultCode::kVoltageCommandOutOfRange, FaultCode::kIdentificationImplausible,
+      FaultCode::kOverrunBurst};
+  const auto table = FaultTable();
+  ASSERT_EQ(table.size(), std::size(all));
+  for (std::size_t k = 0; k < table.size(); ++k) {
+    EXPECT_EQ(table[k].code, all[k]);
+    EXPECT_EQ(ToString(all[k]), table[k].name);
+    EXPECT_FALSE(table[k].detection.empty());
+    EXPECT_FALSE(table[k].bound.empty());
+    if (k > 0) EXPECT_LT(static_cast<int>(table[k - 1].code), static_cast<int>(table[k].code));
+  }
+}
+
 TEST(DriveController, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
   DriveController dc{DriveControllerConfig{}};
   Motor motor;

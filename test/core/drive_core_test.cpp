@@ -126,3 +126,18 @@ TEST(ValidateDriveCoreConfig, NamesTheBadField) {
 
 }  // namespace
 }  // namespace bldc::core
+
+namespace bldc::core {
+namespace {
+
+TEST(ValidateDriveCoreConfig, RefusesAnExcitationAboveTheBusLimit) {
+  DriveCoreConfig c;
+  c.limits.phase_voltage_limit_V = 48.0;  // a low-voltage bench; the excitation's 70 V
+  const std::string m = ValidateDriveCoreConfig(c);
+  EXPECT_NE(m.find("excitation.amplitude_V"), std::string::npos) << m;
+  c.excitation.amplitude_V = 40.0;
+  EXPECT_EQ(ValidateDriveCoreConfig(c), "");
+}
+
+}  // namespace
+}  // namespace bldc::core

@@ -167,24 +167,24 @@ TEST(CanDriveServer, AnInverterFaultReportIsAPeerFault) {
 
 // The drive can no longer send: the inverter's own watchdog is what opens its bridge
 // (CanInverterServer.TheWatchdogZeroesTheVoltageAndSendsOneFaultFrame).
-TEST(CanDriveServer, BusOffIsALostLink) {
+TEST(CanDriveServer, BusOffIsABusOffFault) {
   Bench bench(InverterOptions());
   bench.inject = Bench::Inject::kBusOff;
   bench.inject_after = 1000;
   const Outcome out = RunServer(bench, ServerConfig());
   EXPECT_EQ(out.result.exit_code, 1);
-  EXPECT_EQ(out.result.fault.code, core::FaultCode::kLinkLost);
-  EXPECT_EQ(FirstFaultName(out.result), "link_lost");
+  EXPECT_EQ(out.result.fault.code, core::FaultCode::kBusOff);
+  EXPECT_EQ(FirstFaultName(out.result), "bus_off");
 }
 
-TEST(CanDriveServer, ARunOfE2eFailuresIsAProtocolError) {
+TEST(CanDriveServer, ARunOfE2eFailuresIsAnE2eFault) {
   Bench bench(InverterOptions());
   bench.inject = Bench::Inject::kE2eBurst;
   bench.inject_after = 1000;
   const Outcome out = RunServer(bench, ServerConfig());
   EXPECT_EQ(out.result.exit_code, 1);
-  EXPECT_EQ(out.result.fault.code, core::FaultCode::kProtocolError);
-  EXPECT_EQ(FirstFaultName(out.result), "protocol_error");
+  EXPECT_EQ(out.result.fault.code, core::FaultCode::kE2eFailure);
+  EXPECT_EQ(FirstFaultName(out.result), "e2e_failure");
   EXPECT_EQ(out.result.summary.link.e2e_failures, 3);
   // The drive's disable reached the inverter: zero volts, bridge open.
   EXPECT_FALSE(bench.inverter.Stage().Latest().bridge_on);

@@ -50,12 +50,15 @@ enum class SampleStatus : std::uint8_t {
   kLinkLost = 3,
   kProtocolError = 4,
   kPeerFault = 5,
+  kBusOff = 6,
+  kE2eFailure = 7,
 };
 
 struct CycleInput {
   SampleStatus status = SampleStatus::kNoNew;
   Measurement measurement{};
   std::uint32_t peer_status = 0;  ///< the peer's status bits (the value of a kPeerFault)
+  std::int64_t missed_slots = 0;  ///< real time: control periods skipped before this cycle
 };
 
 struct CycleOutput {
@@ -77,6 +80,14 @@ struct DriveControllerConfig {
   double over_current_trip_A = 15.0;
   /// FAULT when the measured |ω| exceeds this [rad/s]; 0 disables.
   double over_speed_trip_rad_s = 1000.0;
+  /// FAULT when this many consecutive fresh samples are bit-identical (currents, θ, ω) while
+  /// IDENTIFY or CONTROL holds more than stuck_min_voltage_V; 0 disables.
+  int stuck_samples = 50;
+  double stuck_min_voltage_V = 1.0;
+  /// FAULT when more than max_missed_slots_per_block control periods are missed within a block
+  /// of overrun_block_cycles cycles (real time); 0 disables.
+  int max_missed_slots_per_block = 50;
+  int overrun_block_cycles = 1000;
 };
 
 /// Empty when valid, otherwise names the first bad field.
@@ -107,6 +118,8 @@ class DriveController {
   CommandResult Apply(const DriveCommand& cmd, CycleOutput& out) noexcept;
   bool StartControl(CycleOutput& out) noexcept;
   void CheckSample(const CycleInput& in) noexcept;
+  void CheckStuck(const Measurement& m) noexcept;
+  void CheckOverruns(std::int64_t missed_slots) noexcept;
 
   DriveControllerConfig config_;
   DriveCore core_;
@@ -121,6 +134,11 @@ class DriveController {
   std::int64_t stage_count_ = 0;      // samples stepped in the current stage
   std::int64_t last_applied_seq_ = -1;
   PhaseArray u_V_{0.0, 0.0, 0.0};
+  Measurement last_fresh_{};        // the previous fresh sample (stuck detection)
+  bool have_last_fresh_ = false;
+  int stuck_count_ = 0;
+  std::int64_t block_cycles_ = 0;   // overrun block
+  std::int64_t block_missed_ = 0;
 };
 
 }  // namespace bldc::core

@@ -26,7 +26,7 @@ struct CanDriverConfig {
   /// How long Write waits for room in the transmit queue [ns].
   std::int64_t send_timeout_ns = 100'000;
   /// This many E2E failures in a row (corrupted, repeated, out of sequence, misaddressed
-  /// frames of this node) make Read return kProtocolError; a usable frame resets the run.
+  /// frames of this node) make Read return kE2eFailure; a usable frame resets the run.
   std::uint32_t max_e2e_failures = 3;
   /// Largest alive-counter jump still accepted (frames lost in between).
   std::uint8_t e2e_max_delta = 2;
@@ -56,8 +56,9 @@ struct CanDriverStats {
 /// polled Read takes every frame already queued and keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time, unwrapped; the
 /// applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats are noted;
 /// a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is left
-/// as it was). kTimeout at the deadline, kLinkLost when the bus is bus-off or gone (or the
-/// watchdog expired), kProtocolError after max_e2e_failures consecutive E2E failures.
+/// as it was). kTimeout at the deadline, kBusOff when the controller is bus-off, kLinkLost when
+/// the interface is gone (or the watchdog expired), kE2eFailure after max_e2e_failures
+/// consecutive E2E failures.
 ///
 /// The E2E check does not test frame age: bus time stamps are on the bus's own clock; the
 /// reply timeout bounds how old an answer can be instead.
@@ -90,6 +91,8 @@ class CanDriver final : public Driver {
   void OnUsableFrame(std::int64_t now_ns) noexcept;
   DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
   DriverStatus LinkLost() noexcept;
+  /// kBusOff for a bus-off bus, kLinkLost for an interface that is gone or failing.
+  DriverStatus LinkFailure(CanStatus s) noexcept;
   void NoteRoundTrip(std::int64_t now_ns) noexcept;
   /// One received frame of this node's IDs: kOk and got_feedback when it was a usable
   /// Feedback (into fb), kOk when it was absorbed (heartbeat, ignored, tolerated E2E failure),

@@ -18,6 +18,8 @@ enum class DriverStatus : std::uint8_t {
   kTimeout = 20,        ///< no sample by the deadline
   kLinkLost = 21,       ///< peer closed, socket or bus error
   kProtocolError = 22,  ///< malformed, unexpected or out-of-sequence frame
+  kBusOff = 23,         ///< the CAN controller is bus-off
+  kE2eFailure = 24,     ///< consecutive frames rejected by the end-to-end check
   kPeerFault = 30,      ///< the power stage (emulator / inverter) reports a fault
   kNotOpen = 40,        ///< Open() not called or failed
   kInvalidArgument = 41,///< non-finite voltage or similar
