@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)  # CMAKE_INSTALL_BINDIR, ..._DATADIR, ...: used by packaging/
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
@@ -37,6 +38,7 @@ add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic
 add_subdirectory(drivers)      # the hardware seam: emulator link (and CAN, later)
 add_subdirectory(src/drive)    # bldc-drive, the drive server
 add_subdirectory(src/replay)   # bldc-replay: the identifiers over a recorded log
+add_subdirectory(packaging)    # cmake --install: programs, files, bldcConfig.cmake, systemd unit
 
 if(BLDC_BUILD_TESTS)
   enable_testing()

@@ -43,7 +43,8 @@ lcm_wrap_types(
 lcm_add_library(bldc_lcm CPP ${bldc_lcm_cpp_headers})
 # SYSTEM: generated code is not ours to fix, so it must not trip -Werror in the consumers.
 target_include_directories(bldc_lcm SYSTEM INTERFACE
-  $<BUILD_INTERFACE:${_bldc_lcm_include_dir}>)
+  $<BUILD_INTERFACE:${_bldc_lcm_include_dir}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)  # packaging/ installs the headers there
 add_library(bldc::lcm_types ALIAS bldc_lcm)
 
 add_library(bldc_lcm_runtime INTERFACE)

@@ -20,5 +20,6 @@ add_library(bldc::core ALIAS bldc_core)
 target_include_directories(bldc_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(bldc_core PUBLIC Eigen3::Eigen PRIVATE bldc_warnings)
+# BUILD_INTERFACE: a static library's private links are exported too; the warning flags are ours.
+target_link_libraries(bldc_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:bldc_warnings>)
 target_compile_features(bldc_core PUBLIC cxx_std_20)
