@@ -45,6 +45,10 @@ lcm_add_library(bldc_lcm CPP ${bldc_lcm_cpp_headers})
 target_include_directories(bldc_lcm SYSTEM INTERFACE
   $<BUILD_INTERFACE:${_bldc_lcm_include_dir}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)  # packaging/ installs the headers there
+# LCM's lcm_coretypes.h encodes and decodes doubles through an int64_t* cast of the double*:
+# with strict aliasing (-O2) GCC may then read a decoded field as the value it held before
+# decode() (test/install/consumer saw zeros). Every user of the types gets the flag.
+target_compile_options(bldc_lcm INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-strict-aliasing>)
 add_library(bldc::lcm_types ALIAS bldc_lcm)
 
 add_library(bldc_lcm_runtime INTERFACE)
