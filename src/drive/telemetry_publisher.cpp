@@ -78,6 +78,7 @@ struct TelemetryPublisher::Impl {
   std::function<void(const core::DriveCommand&)> sink;
   std::int64_t last_accepted_seq = -1;
   CommandGate gate{cfg.command_limits};
+  std::int64_t samples_published = 0;
   std::int64_t log_window_start_us = 0;
   int log_lines = 0;
   std::int64_t log_suppressed = 0;
@@ -182,6 +183,7 @@ struct TelemetryPublisher::Impl {
   }
 
   void AddToBatch(const CycleRecord& r) {
+    ++samples_published;
     const int n = batch.count;
     if (n == 0) {
       batch.first_sample_utime = r.sample_utime;
@@ -310,6 +312,7 @@ struct TelemetryPublisher::Impl {
     l.overruns = overruns;
     l.missed_slots = missed;
     l.telemetry_dropped = dropped;
+    l.samples_published = samples_published;
     if (cfg.timing == Timing::kRealtime) {
       l.wake_latency_us = {wake_hist.PercentileUs(50), wake_hist.PercentileUs(99),
                            wake_hist.PercentileUs(99.9), wake_hist.MaxUs()};

@@ -99,6 +99,7 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"overruns", l.overruns},
         {"missed_slots", l.missed_slots},
         {"telemetry_dropped", l.telemetry_dropped},
+        {"samples_published", l.samples_published},
         {"wake_latency_us",
          {{"p50", l.wake_latency_us.p50}, {"p99", l.wake_latency_us.p99},
           {"p999", l.wake_latency_us.p999}, {"max", l.wake_latency_us.max}}},

@@ -63,6 +63,7 @@ struct LoopTiming {
   Percentiles wake_latency_us{};
   Percentiles compute_us{};
   std::int64_t telemetry_dropped = 0;
+  std::int64_t samples_published = 0;  ///< drive samples put into BLDC_DRIVE_SAMPLES batches
 };
 
 /// The drive's link to its power stage at the end of the run (LinkHealth).
