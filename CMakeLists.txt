@@ -26,9 +26,11 @@ find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode arkode nvecserial sunlinsolden
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)  # bldc::config
 find_package(lcm 1.5 REQUIRED)  # from the project's .venv (pip install lcm==1.5.3)
 
 add_subdirectory(src/core)     # pure core: Eigen + std only
+add_subdirectory(src/config)   # the bench configuration file (TOML), for bldc-drive and bldc-plant
 add_subdirectory(plant)        # SUNDIALS plant, depends on core
 add_subdirectory(src/report)   # run summaries (JSON, tables) shared by bldc-sim and bldc-drive
 add_subdirectory(src/sim)      # in-process closed-loop scenario + the bldc-sim program

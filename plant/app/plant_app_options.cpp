@@ -4,16 +4,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 
-// GCC 12 reports a false -Wnull-dereference inside libstdc++ when it inlines CLI11's string
-// splitting into this file; CLI11 is not ours to fix.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wnull-dereference"
-#include <CLI/CLI.hpp>
-#pragma GCC diagnostic pop
 #include <fmt/core.h>
 
+#include "bldc/config/cli_overrides.hpp"
 #include "bldc/rt/realtime_setup.hpp"
 
 namespace bldc::plant::app {
@@ -73,83 +69,134 @@ std::int64_t PlantAppOptions::Watchdog_ns() const noexcept {
   return static_cast<std::int64_t>(std::llround(watchdog_ms * 1e6));
 }
 
+config::BenchConfig PlantDefaults() {
+  config::BenchConfig c;  // the plant's own defaults where they differ from the drive's
+  return c;
+}
+
+PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
+  PlantAppOptions o;
+  o.socket_path = c.driver.socket;
+  o.can_interface = c.driver.kind == "can" ? c.driver.can.interface : std::string();
+  o.node_id = static_cast<int>(c.driver.can.node_id);
+  o.heartbeat_ms = c.plant.heartbeat_ms;
+  o.bus_V = c.plant.bus_V;
+  o.timing = c.loop.timing.value_or("lockstep") == "realtime" ? drivers::EmulatorTiming::kRealtime
+                                                              : drivers::EmulatorTiming::kLockstep;
+  o.period_us = c.loop.period_us;
+  o.noise = c.scenario.noise;
+  o.snr_db = c.scenario.snr_db;
+  o.seed = static_cast<std::uint64_t>(c.scenario.seed);
+  o.load_Nm = c.scenario.load_Nm;
+  o.load_steps.clear();
+  for (const config::LoadStep& s : c.scenario.load_steps) o.load_steps.push_back({s.t_s, s.tau_Nm});
+  std::stable_sort(
+      o.load_steps.begin(), o.load_steps.end(),
+      [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
+  o.params = c.motor;
+  o.watchdog_ms = c.plant.watchdog_ms.value_or(
+      o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0);
+  o.trip_current_A = c.plant.trip_current_A;
+  o.lcm_url = c.lcm_url;
+  o.cpu = static_cast<int>(c.loop.plant.cpu);
+  o.priority = static_cast<int>(c.loop.plant.priority);
+  o.require_rt = c.loop.plant.require_rt;
+  o.spin_us = c.loop.plant.spin_us;
+  o.integrator = plant::ParseIntegratorKind(c.plant.integrator).value_or(o.integrator);
+  return o;
+}
+
 ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   ParseOutcome r;
-  PlantAppOptions& o = r.options;
+  const auto fail = [&r](const std::string& msg) {
+    r.exit_code = 2;
+    r.message = "bldc-plant: " + msg;
+    return r;
+  };
+  // defaults < --config FILE < flags: the file's values are the flags' defaults.
+  config::LoadedConfig loaded;
+  try {
+    loaded = config::LoadOrDefaults(config::FindConfigPath(argc, argv), PlantDefaults());
+  } catch (const config::ConfigError& e) {
+    return fail(e.what());
+  }
+  config::BenchConfig& c = loaded.config;
   CLI::App app{
       "bldc-plant: the SUNDIALS motor emulator behind the drive (AF_UNIX socket, or a virtual "
       "CAN FD inverter with --can-if)"};
-  std::string timing = "lockstep";
+  config::CliOverrides flags(app, loaded);
+  flags.AddConfigFlags();
+  std::string timing = c.loop.timing.value_or("lockstep");
   std::vector<std::string> load_steps;
-  bool no_noise = false;
   bool no_lcm = false;
-  app.add_option("--socket", o.socket_path, "socket path to listen on")->capture_default_str();
-  auto* can_if = app.add_option("--can-if", o.can_interface,
-                                "be a virtual inverter on this CAN FD interface (e.g. vcan0) "
-                                "instead of serving the socket");
-  app.add_option("--node-id", o.node_id, "the virtual inverter's CAN node id")
-      ->check(CLI::Range(0, 15))
-      ->needs(can_if)
-      ->capture_default_str();
-  app.add_option("--heartbeat-ms", o.heartbeat_ms, "CAN Heartbeat period [ms]")
-      ->check(CLI::Range(1.0, 10000.0))
-      ->needs(can_if)
-      ->capture_default_str();
-  app.add_option("--timing", timing, "lockstep: one period per command; realtime: wall clock")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
-  app.add_option("--period-us", o.period_us, "plant period [us]")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
-  app.add_option("--snr-db", o.snr_db, "measurement SNR [dB] (NOTES.md definition)")
-      ->check(CLI::Range(-60.0, 200.0))
-      ->capture_default_str();
-  app.add_flag("--no-noise", no_noise, "noise-free measurements");
-  app.add_option("--seed", o.seed, "noise seed")->capture_default_str();
-  std::string integrator = plant::ToString(o.integrator);
-  app.add_option("--integrator", integrator,
-                 "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
-      ->check(CLI::IsMember({"arkode-erk", "cvode"}))
-      ->capture_default_str();
-  app.add_option("--load-Nm", o.load_Nm, "constant load torque [N*m]")
-      ->check(CLI::Range(-100.0, 100.0))
-      ->capture_default_str();
-  app.add_option("--load-step", load_steps, "load step T_S:TAU_NM (repeatable)");
-  app.add_option("--Rs-Ohm", o.params.Rs_Ohm, "phase resistance [Ohm]")
-      ->check(PositiveFinite())
-      ->capture_default_str();
-  app.add_option("--L-H", o.params.L_H, "lumped inductance Ls + M [H]")
-      ->check(PositiveFinite())
-      ->capture_default_str();
-  app.add_option("--ep-Nm-A", o.params.ep_Nm_A, "back-EMF / torque constant [N*m/A]")
-      ->check(PositiveFinite())
-      ->capture_default_str();
-  app.add_option("--J-kgm2", o.params.J_kgm2, "rotor + load inertia [kg*m^2]")
-      ->check(PositiveFinite())
-      ->capture_default_str();
-  app.add_option("--trip-current-A", o.trip_current_A,
-                 "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
-      ->check(CLI::Range(0.0, 1e4))
-      ->capture_default_str();
-  auto* watchdog = app.add_option(
-      "--watchdog-ms", o.watchdog_ms,
+  // Unset: 5 ms in real time, 500 ms in lockstep (the timing may come from a flag).
+  double watchdog_ms = c.plant.watchdog_ms.value_or(0.0);
+  PlantAppOptions& session = r.options;  // the flags that are no configuration
+  flags.Option("--socket", "driver.socket", c.driver.socket, "socket path to listen on");
+  auto* can_if = flags.Option("--can-if", "driver.can.interface", c.driver.can.interface,
+                              "be a virtual inverter on this CAN FD interface (e.g. vcan0) "
+                              "instead of serving the socket (driver.kind = \"can\")");
+  flags.Track(can_if, {"driver.kind"});
+  flags.Option("--node-id", "driver.can.node_id", c.driver.can.node_id,
+               "the virtual inverter's CAN node id")
+      ->check(CLI::Range(0, 15));
+  flags.Option("--heartbeat-ms", "plant.heartbeat_ms", c.plant.heartbeat_ms,
+               "CAN Heartbeat period [ms]")
+      ->check(CLI::Range(1.0, 10000.0));
+  flags.Option("--timing", "loop.timing", timing,
+               "lockstep: one period per command; realtime: wall clock")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  flags.Option("--period-us", "loop.period_us", c.loop.period_us, "plant period [us]")
+      ->check(CLI::Range(1.0, 1e6));
+  flags.Option("--snr-db", "scenario.snr_db", c.scenario.snr_db,
+               "measurement SNR [dB] (NOTES.md definition)")
+      ->check(CLI::Range(-60.0, 200.0));
+  flags.Flag("--no-noise", {"scenario.noise"}, [&c] { c.scenario.noise = false; },
+             "noise-free measurements");
+  flags.Option("--seed", "scenario.seed", c.scenario.seed, "noise seed")
+      ->check(CLI::Range(std::int64_t{0}, std::numeric_limits<std::int64_t>::max()));
+  flags.Option("--integrator", "plant.integrator", c.plant.integrator,
+               "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
+      ->check(CLI::IsMember({"arkode-erk", "cvode"}));
+  flags.Option("--load-Nm", "scenario.load_Nm", c.scenario.load_Nm, "constant load torque [N*m]")
+      ->check(CLI::Range(-100.0, 100.0));
+  flags.Track(app.add_option("--load-step", load_steps,
+                             "load step T_S:TAU_NM (repeatable; replaces the file's list)"),
+              {"scenario.load_steps"});
+  flags.Option("--Rs-Ohm", "motor.Rs_Ohm", c.motor.Rs_Ohm, "phase resistance [Ohm]")
+      ->check(PositiveFinite());
+  flags.Option("--L-H", "motor.L_H", c.motor.L_H, "lumped inductance Ls + M [H]")
+      ->check(PositiveFinite());
+  flags.Option("--ep-Nm-A", "motor.ep_Nm_A", c.motor.ep_Nm_A,
+               "back-EMF / torque constant [N*m/A]")
+      ->check(PositiveFinite());
+  flags.Option("--J-kgm2", "motor.J_kgm2", c.motor.J_kgm2, "rotor + load inertia [kg*m^2]")
+      ->check(PositiveFinite());
+  flags.Option("--trip-current-A", "plant.trip_current_A", c.plant.trip_current_A,
+               "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
+      ->check(CLI::Range(0.0, 1e4));
+  auto* watchdog = flags.Option(
+      "--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
       "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 5 in "
       "realtime, 500 in lockstep)")
       ->check(CLI::Range(0.0, 60000.0));
-  app.add_option("--lcm-url", o.lcm_url, "LCM provider for the truth telemetry")
-      ->capture_default_str();
+  flags.Option("--lcm-url", "lcm.url", c.lcm_url, "LCM provider for the truth telemetry");
   app.add_flag("--no-lcm", no_lcm, "publish no telemetry");
-  app.add_option("--cpu", o.cpu, "pin the plant loop to this CPU")->check(CLI::Range(0, 4095));
-  app.add_option("--priority", o.priority, "SCHED_FIFO priority of the loop (realtime timing)")
-      ->check(CLI::Range(1, 99));
-  app.add_flag("--require-rt", o.require_rt, "exit if --cpu / --priority are not granted");
-  app.add_option("--spin-us", o.spin_us,
-                 "lockstep: busy-poll this long for the next command before sleeping [us] "
-                 "(faster across CPUs, burns one)")
+  flags.Option("--cpu", "loop.plant.cpu", c.loop.plant.cpu,
+               "pin the plant loop to this CPU (-1: no pinning)")
+      ->check(CLI::Range(-1, 4095));
+  flags.Option("--priority", "loop.plant.priority", c.loop.plant.priority,
+               "SCHED_FIFO priority of the loop (realtime timing; 0: none)")
+      ->check(CLI::Range(0, 99));
+  flags.Flag("--require-rt", {"loop.plant.require_rt"}, [&c] { c.loop.plant.require_rt = true; },
+             "exit if --cpu / --priority are not granted");
+  flags.Option("--spin-us", "loop.plant.spin_us", c.loop.plant.spin_us,
+               "lockstep: busy-poll this long for the next command before sleeping [us] "
+               "(faster across CPUs, burns one)")
       ->check(CLI::Range(0.0, 1e6));
-  app.add_option("--max-periods", o.max_periods, "exit after this many periods (tests)")
+  app.add_option("--max-periods", session.max_periods, "exit after this many periods (tests)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
-  app.add_flag("--quiet", o.quiet, "no start banner and exit summary");
+  app.add_flag("--quiet", session.quiet, "no start banner and exit summary");
 
   try {
     app.parse(argc, argv);
@@ -158,33 +205,48 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
     r.message = app.help();
     return r;
   } catch (const CLI::ParseError& e) {
-    r.exit_code = 2;
-    r.message = std::string("bldc-plant: ") + e.what() + "\nRun with --help for the flags.";
-    return r;
+    return fail(std::string(e.what()) + "\nRun with --help for the flags.");
   }
-  o.timing = timing == "realtime" ? drivers::EmulatorTiming::kRealtime
-                                  : drivers::EmulatorTiming::kLockstep;
-  o.noise = !no_noise;
-  o.lcm = !no_lcm;
-  if (watchdog->count() == 0) {
-    o.watchdog_ms = o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0;
-  }
-  o.integrator = *plant::ParseIntegratorKind(integrator);  // checked by IsMember above
-  for (const std::string& text : load_steps) {
-    plant::LoadStep step;
-    if (std::string msg = ParseLoadStep(text, step); !msg.empty()) {
-      r.exit_code = 2;
-      r.message = "bldc-plant: " + msg;
-      return r;
+  c.loop.timing = timing;
+  if (can_if->count() > 0) c.driver.kind = "can";
+  const bool watchdog_set = watchdog->count() > 0 || c.plant.watchdog_ms.has_value();
+  c.plant.watchdog_ms = watchdog_set ? watchdog_ms : timing == "realtime" ? 5.0 : 500.0;
+  if (!load_steps.empty()) {
+    c.scenario.load_steps.clear();
+    for (const std::string& text : load_steps) {
+      plant::LoadStep step;
+      if (std::string msg = ParseLoadStep(text, step); !msg.empty()) return fail(msg);
+      c.scenario.load_steps.push_back({step.t_s, step.tau_Nm});
     }
-    o.load_steps.push_back(step);
   }
-  std::stable_sort(
-      o.load_steps.begin(), o.load_steps.end(),
-      [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
-  if (std::string msg = ValidatePlantAppOptions(o); !msg.empty()) {
-    r.exit_code = 2;
-    r.message = "bldc-plant: " + msg;
+  try {
+    flags.Finish();
+    config::ValidateBench(loaded);
+  } catch (const config::ConfigError& e) {
+    return fail(e.what());
+  }
+  if (c.driver.kind == "can" && c.driver.can.interface.empty()) {
+    return fail(loaded.origins.Error("driver.can.interface",
+                                     "driver.kind = \"can\" needs the CAN interface (--can-if, "
+                                     "e.g. vcan0)"));
+  }
+  const std::int64_t max_periods = session.max_periods;
+  const bool quiet = session.quiet;
+  r.options = MakePlantAppOptions(c);
+  r.options.max_periods = max_periods;
+  r.options.quiet = quiet;
+  r.options.lcm = !no_lcm;
+  if (std::string msg = ValidatePlantAppOptions(r.options); !msg.empty()) {
+    return fail(flags.NameFlagKey(msg, "scenario"));
+  }
+  if (flags.print_config()) {
+    r.exit_code = 0;
+    r.message = config::ToToml(
+        c, "bldc-plant --print-config: the effective configuration (defaults < --config FILE < "
+           "flags).\nbldc-drive's keys ([limits], [identification], [gains], [loop.drive], the "
+           "CAN timeouts,\nthe scenario's run and reference) are the file's: the file "
+           "configures both.");
+    r.message.pop_back();  // main adds the final newline
   }
   return r;
 }

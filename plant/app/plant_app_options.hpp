@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "bldc/config/bench_config.hpp"
 #include "bldc/core/motor_params.hpp"
 #include "bldc/drivers/emulator_protocol.hpp"
 #include "bldc/plant/load_profile.hpp"
@@ -60,16 +61,24 @@ struct PlantAppOptions {
 };
 
 /// Result of parsing: exit_code < 0 means run with options; otherwise exit with exit_code
-/// (0 after --help, 2 for a bad flag or value) after printing message (stdout for help,
-/// stderr otherwise).
+/// (0 after --help or --print-config, 2 for a bad flag, file or value) after printing message
+/// (stdout for exit code 0, stderr otherwise).
 struct ParseOutcome {
   PlantAppOptions options;
   int exit_code = -1;
   std::string message;
 };
 
-/// Parses and validates argv. Never throws; may allocate (start-up only).
+/// Parses and validates argv: defaults < --config FILE (the bench configuration) < flags.
+/// Never throws; may allocate (start-up only).
 ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv);
+
+/// bldc-plant's defaults as a bench configuration (loop.timing unset: lockstep).
+config::BenchConfig PlantDefaults();
+
+/// The options a bench configuration describes (session flags — max_periods, quiet, lcm — at
+/// their defaults). CAN mode (a non-empty can_interface) when driver.kind is "can".
+PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c);
 
 /// Checks ranges the parser cannot (motor parameters, load steps, RT request). Empty when
 /// valid, else a message naming the flag and the value.

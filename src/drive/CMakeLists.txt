@@ -12,5 +12,5 @@ target_link_libraries(bldc_drive_server
   PRIVATE fmt::fmt bldc_warnings)
 
 add_executable(bldc-drive bldc_drive_main.cpp)
-target_link_libraries(bldc-drive PRIVATE bldc::drive_server CLI11::CLI11 fmt::fmt
+target_link_libraries(bldc-drive PRIVATE bldc::drive_server bldc::config CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json bldc_warnings)

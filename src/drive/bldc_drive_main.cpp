@@ -9,10 +9,10 @@
 #include <optional>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "bldc/config/cli_overrides.hpp"
 #include "bldc/drive/drive_server.hpp"
 #include "bldc/drivers/can_driver.hpp"
 #include "bldc/drivers/can_inverter_protocol.hpp"
@@ -34,101 +34,114 @@ int Fail(int code, const std::string& msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"bldc-drive: BLDC drive server (algebraic identification + GPI cascade)"};
-  std::string driver_kind = "emulator";
-  std::string socket_path = "/tmp/bldc-plant.sock";
-  std::string timing = "realtime";
-  double period_us = 100.0;
-  int priority = 80;
-  int cpu = -1;
-  bool no_mlock = false;
-  bool allow_deep_idle = false;
-  bool require_rt = false;
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  using bldc::config::ConfigError;
+  // defaults < --config FILE < flags: the file is read first, its values are the flags' defaults.
+  bldc::config::LoadedConfig loaded;
+  try {
+    loaded = bldc::config::LoadOrDefaults(bldc::config::FindConfigPath(argc, argv), {});
+  } catch (const ConfigError& e) {
+    return Fail(2, e.what());
+  }
+  bldc::config::BenchConfig& bench = loaded.config;
+  std::string timing = bench.loop.timing.value_or("realtime");
   bool no_lcm = false;
-  std::string run = "none";
-  double identification_s = 0.05;
-  double control_s = 1.0;
   bool exit_when_done = false;
   bool exit_on_fault = false;
   std::string summary_path;
   bool progress = false;
-  int max_missed = 50;
-  double over_current_trip_A = 15.0;
-  bool paper_excitation = false;
-  bool all_phases = false;
-  double emf_advance = 0.5;
-  double lockstep_timeout_ms = 200.0;  // wall clock: a loaded CI machine stalls for ms
-  double connect_timeout_s = 5.0;
   double max_run_s = 0.0;
-  std::string can_if;
-  int node_id = 0;
-  double can_reply_timeout_us = 0.0;  // 0: the period (real time) / the lockstep timeout
-  double can_open_timeout_ms = 1000.0;
-  int max_e2e_failures = 3;
-  double can_watchdog_ms = 100.0;
-  std::string true_params = "auto";
 
-  app.add_option("--driver", driver_kind, "power stage: emulator (local socket) or can")
+  CLI::App app{"bldc-drive: BLDC drive server (algebraic identification + GPI cascade)"};
+  bldc::config::CliOverrides flags(app, loaded);
+  flags.AddConfigFlags();
+  flags.Option("--driver", "driver.kind", bench.driver.kind,
+               "power stage: emulator (local socket) or can")
       ->check(CLI::IsMember({"emulator", "can"}));
-  app.add_option("--socket", socket_path, "emulator socket path");
-  app.add_option("--can-if", can_if, "CAN FD interface of the inverter (--driver can), e.g. can0");
+  flags.Option("--socket", "driver.socket", bench.driver.socket, "emulator socket path");
+  auto* can_if_option = flags.Option("--can-if", "driver.can.interface", bench.driver.can.interface,
+                                     "CAN FD interface of the inverter (--driver can), e.g. can0");
   auto* node_id_option =
-      app.add_option("--node-id", node_id, "the inverter's CAN node id (--driver can)")
+      flags.Option("--node-id", "driver.can.node_id", bench.driver.can.node_id,
+                   "the inverter's CAN node id (--driver can)")
           ->check(CLI::Range(0, 15));
-  app.add_option("--can-open-timeout-ms", can_open_timeout_ms,
-                 "wait this long for the inverter's answer to the start-up probe [ms]")
+  flags.Option("--can-open-timeout-ms", "driver.can.open_timeout_ms",
+               bench.driver.can.open_timeout_ms,
+               "wait this long for the inverter's answer to the start-up probe [ms]")
       ->check(CLI::Range(1.0, 60000.0));
-  app.add_option("--can-reply-timeout-us", can_reply_timeout_us,
-                 "lockstep: longest wait for a Feedback per period [us] (0: --lockstep-timeout-ms)")
+  flags.Option("--can-reply-timeout-us", "driver.can.reply_timeout_us",
+               bench.driver.can.reply_timeout_us,
+               "lockstep: longest wait for a Feedback per period [us] (0: --lockstep-timeout-ms)")
       ->check(CLI::Range(0.0, 1e7));
-  app.add_option("--max-e2e-failures", max_e2e_failures,
-                 "FAULT after this many consecutive E2E-rejected frames (0: never)")
+  flags.Option("--max-e2e-failures", "driver.can.max_e2e_failures",
+               bench.driver.can.max_e2e_failures,
+               "FAULT after this many consecutive E2E-rejected frames (0: never)")
       ->check(CLI::Range(0, 1000000));
-  app.add_option("--can-watchdog-ms", can_watchdog_ms,
-                 "no usable frame from the inverter for this long: link lost [ms] (0: off)")
+  flags.Option("--can-watchdog-ms", "driver.can.watchdog_ms", bench.driver.can.watchdog_ms,
+               "no usable frame from the inverter for this long: link lost [ms] (0: off)")
       ->check(CLI::Range(0.0, 60000.0));
-  app.add_option("--true-params", true_params,
-                 "score estimates against: auto (the emulator's, none on CAN), paper (the "
-                 "paper's motor, e.g. a virtual inverter), none")
-      ->check(CLI::IsMember({"auto", "paper", "none"}));
-  app.add_option("--timing", timing,
-                 "realtime (sleep to deadlines) or lockstep (wait for each reply: an emulator or "
-                 "a lockstep virtual inverter)")
+  flags.Option("--true-params", "scenario.true_params", bench.scenario.true_params,
+               "score estimates against: auto (the emulator's, none on CAN), paper (the "
+               "paper's motor, e.g. a virtual inverter), motor (the config's [motor]), none")
+      ->check(CLI::IsMember({"auto", "paper", "motor", "none"}));
+  flags.Option("--timing", "loop.timing", timing,
+               "realtime (sleep to deadlines) or lockstep (wait for each reply: an emulator or "
+               "a lockstep virtual inverter)")
       ->check(CLI::IsMember({"realtime", "lockstep"}));
-  app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(10.0, 10000.0));
-  app.add_option("--priority", priority, "SCHED_FIFO priority of the control thread (0: none)")
+  flags.Option("--period-us", "loop.period_us", bench.loop.period_us, "control period [us]")
+      ->check(CLI::Range(10.0, 10000.0));
+  flags.Option("--priority", "loop.drive.priority", bench.loop.drive.priority,
+               "SCHED_FIFO priority of the control thread (0: none)")
       ->check(CLI::Range(0, 99));
-  app.add_option("--cpu", cpu, "pin the control thread to this CPU (-1: no pinning)")
+  flags.Option("--cpu", "loop.drive.cpu", bench.loop.drive.cpu,
+               "pin the control thread to this CPU (-1: no pinning)")
       ->check(CLI::Range(-1, 1023));
-  app.add_flag("--no-mlock", no_mlock, "do not lock memory");
-  app.add_flag("--require-rt", require_rt, "refused real-time set-up is an error");
-  app.add_flag("--allow-deep-idle", allow_deep_idle,
-               "do not hold the CPUs out of deep idle states (/dev/cpu_dma_latency) in real time");
-  app.add_option("--lcm-url", lcm_url, "LCM URL (default stays on this host: ttl=0)");
+  flags.Flag("--no-mlock", {"loop.drive.lock_memory"},
+             [&bench] { bench.loop.drive.lock_memory = false; }, "do not lock memory");
+  flags.Flag("--require-rt", {"loop.drive.require_rt"},
+             [&bench] { bench.loop.drive.require_rt = true; },
+             "refused real-time set-up is an error");
+  flags.Flag("--allow-deep-idle", {"loop.drive.allow_deep_idle"},
+             [&bench] { bench.loop.drive.allow_deep_idle = true; },
+             "do not hold the CPUs out of deep idle states (/dev/cpu_dma_latency) in real time");
+  flags.Option("--lcm-url", "lcm.url", bench.lcm_url,
+               "LCM URL (default stays on this host: ttl=0)");
   app.add_flag("--no-lcm", no_lcm, "publish nothing (tests)");
-  app.add_option("--run", run, "start a sequence at once: none (wait for LCM commands) or paper")
+  flags.Option("--run", "scenario.run", bench.scenario.run,
+               "start a sequence at once: none (wait for LCM commands) or paper")
       ->check(CLI::IsMember({"none", "paper"}));
-  app.add_option("--identification-s", identification_s, "identification time of --run paper [s]")
+  flags.Option("--identification-s", "identification.duration_s",
+               bench.identification.duration_s, "identification time of --run paper [s]")
       ->check(CLI::Range(0.001, 1.0));
-  app.add_option("--control-s", control_s, "control time of --run paper [s]")
+  flags.Option("--control-s", "scenario.control_s", bench.scenario.control_s,
+               "control time of --run paper [s]")
       ->check(CLI::Range(0.0, 3600.0));
   app.add_flag("--exit-when-done", exit_when_done, "exit when the sequence ends");
   app.add_flag("--exit-on-fault", exit_on_fault, "exit (code 1) once a fault is latched");
   app.add_option("--summary", summary_path, "write the run's JSON summary here at exit");
   app.add_flag("--progress", progress, "print progress lines to stderr");
-  app.add_option("--max-missed", max_missed, "FAULT after this many periods without a sample")
+  flags.Option("--max-missed", "loop.drive.max_missed", bench.loop.drive.max_missed,
+               "FAULT after this many periods without a sample")
       ->check(CLI::Range(0, 100000));
-  app.add_option("--over-current-trip-A", over_current_trip_A, "over-current trip (0: off) [A]")
+  flags.Option("--over-current-trip-A", "limits.over_current_trip_A",
+               bench.limits.over_current_trip_A, "over-current trip (0: off) [A]")
       ->check(CLI::NonNegativeNumber);
-  app.add_flag("--paper-excitation", paper_excitation,
-               "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)");
-  app.add_flag("--all-phases", all_phases, "stack all three phase equations in (18)");
-  app.add_option("--emf-advance", emf_advance, "back-EMF cancellation advance [periods]")
+  flags.Flag("--paper-excitation", {"identification.excitation", "limits.over_current_trip_A"},
+             [&] {
+               bench.identification.excitation = "paper";
+               bench.limits.over_current_trip_A = 0.0;
+             },
+             "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)");
+  flags.Flag("--all-phases", {"identification.phases"},
+             [&bench] { bench.identification.phases = {1, 2, 3}; },
+             "stack all three phase equations in (18)");
+  flags.Option("--emf-advance", "gains.emf_advance_periods", bench.gains.emf_advance_periods,
+               "back-EMF cancellation advance [periods]")
       ->check(CLI::Range(0.0, 2.0));
-  app.add_option("--lockstep-timeout-ms", lockstep_timeout_ms, "lockstep reply timeout [ms]")
+  flags.Option("--lockstep-timeout-ms", "loop.drive.lockstep_timeout_ms",
+               bench.loop.drive.lockstep_timeout_ms, "lockstep reply timeout [ms]")
       ->check(CLI::PositiveNumber);
-  app.add_option("--connect-timeout-s", connect_timeout_s, "wait this long for the emulator [s]")
+  flags.Option("--connect-timeout-s", "driver.connect_timeout_s", bench.driver.connect_timeout_s,
+               "wait this long for the emulator [s]")
       ->check(CLI::PositiveNumber);
   app.add_option("--max-run-s", max_run_s, "stop after this much sample time (0: no limit) [s]")
       ->check(CLI::NonNegativeNumber);
@@ -138,28 +151,38 @@ int main(int argc, char** argv) {
     // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
     return app.exit(e) == 0 ? 0 : 2;
   }
+  bench.loop.timing = timing;
+  try {
+    flags.Finish();
+    bldc::config::ValidateBench(loaded);
+  } catch (const ConfigError& e) {
+    return Fail(2, e.what());
+  }
+  if (bench.identification.excitation == "paper" && !flags.print_config()) {
+    std::cerr << "bldc-drive: warning: the paper's excitation drives the paper's motor to ~66 A "
+                 "(rating 10 A)"
+              << (bench.limits.over_current_trip_A > 0.0 ? "; the over-current trip is on"
+                                                          : "; over-current trip off")
+              << ". Emulator use only.\n";
+  }
+  const std::string& driver_kind = bench.driver.kind;
+  const std::string& can_if = bench.driver.can.interface;
+  const int node_id = static_cast<int>(bench.driver.can.node_id);
+  const double period_us = bench.loop.period_us;
+  const std::string& lcm_url = bench.lcm_url;
+  const bool require_rt = bench.loop.drive.require_rt;
 
   DriveServerConfig cfg;
   cfg.timing = timing == "lockstep" ? Timing::kLockstep : Timing::kRealtime;
-  auto& core = cfg.controller.core;
-  core.period_s = period_us / 1e6;  // division: 100 / 1e6 is exactly the double 1e-4
-  core.emf_advance_periods = emf_advance;
-  if (all_phases) core.electrical.use_phase = {true, true, true};
-  cfg.controller.max_missed_samples = cfg.timing == Timing::kLockstep ? 0 : max_missed;
-  cfg.controller.over_current_trip_A = over_current_trip_A;
-  if (paper_excitation) {
-    core.excitation.mode = bldc::core::ExcitationMode::kPaperOpenLoop;
-    cfg.controller.over_current_trip_A = 0.0;
-    std::cerr << "bldc-drive: warning: --paper-excitation drives the paper's motor to ~66 A "
-                 "(rating 10 A); over-current trip off. Emulator use only.\n";
-  }
-  cfg.realtime.cpu = cpu;  // pinning helps lockstep too: on one CPU a round trip is ~6 us
+  cfg.controller = bldc::config::MakeDriveControllerConfig(bench);
+  const auto& core = cfg.controller.core;
+  cfg.realtime.cpu = static_cast<int>(bench.loop.drive.cpu);  // pinning helps lockstep too
   if (cfg.timing == Timing::kRealtime) {
-    cfg.realtime.priority = priority;
-    cfg.realtime.lock_memory = !no_mlock;
+    cfg.realtime.priority = static_cast<int>(bench.loop.drive.priority);
+    cfg.realtime.lock_memory = bench.loop.drive.lock_memory;
   }
   cfg.require_rt = require_rt;
-  cfg.lockstep_timeout_s = lockstep_timeout_ms * 1e-3;
+  cfg.lockstep_timeout_s = bench.loop.drive.lockstep_timeout_ms * 1e-3;
   cfg.lcm_url = lcm_url;
   cfg.lcm_enabled = !no_lcm;
   cfg.exit_when_done = exit_when_done;
@@ -167,22 +190,42 @@ int main(int argc, char** argv) {
   cfg.progress = progress;
   cfg.max_run_s = max_run_s;
   cfg.driver_name = driver_kind;
-  if (run == "paper") {
+  if (bench.scenario.run == "paper") {
     bldc::core::DriveCommand start;
     start.type = bldc::core::CommandType::kStartIdentification;
     start.seq = 0;
-    start.identification_s = identification_s;
-    start.control_s = control_s;
+    start.identification_s = bench.identification.duration_s;
+    start.control_s = bench.scenario.control_s;
     cfg.initial_command = start;
   }
   if (const std::string msg = bldc::drive::ValidateDriveServerConfig(cfg); !msg.empty()) {
-    return Fail(2, "invalid configuration: " + msg);
+    return Fail(2, bldc::config::NameKey(loaded.origins, msg,
+                                         {{"SCHED_FIFO priority", "loop.drive.priority"},
+                                          {"cpu", "loop.drive.cpu"},
+                                          {"lockstep_timeout_s", "loop.drive.lockstep_timeout_ms"}},
+                                         "loop.drive"));
+  }
+  if (driver_kind == "can" && can_if.empty()) {
+    return Fail(2, loaded.origins.Error("driver.can.interface",
+                                        "driver.kind = \"can\" needs the CAN interface (--can-if, "
+                                        "e.g. can0; see scripts/can-up)"));
+  }
+  if (driver_kind != "can" && (can_if_option->count() > 0 || node_id_option->count() > 0)) {
+    return Fail(2, "--can-if / --node-id need --driver can");
+  }
+  if (flags.print_config()) {
+    std::cout << bldc::config::ToToml(
+        bench, "bldc-drive --print-config: the effective configuration (defaults < --config "
+               "FILE < flags).\nbldc-plant's keys ([motor] unless true_params = \"motor\", "
+               "[loop.plant], [plant], the\nscenario's load and noise) are the file's, checked "
+               "for type only: the file configures both.");
+    return 0;
   }
 
   bldc::rt::InstallStopSignalHandlers();
   // Deep C-state exits add tens of µs to every wake-up; cyclictest avoids them the same way.
   std::optional<bldc::rt::CpuLatencyGuard> latency_guard;
-  if (cfg.timing == Timing::kRealtime && !allow_deep_idle) {
+  if (cfg.timing == Timing::kRealtime && !bench.loop.drive.allow_deep_idle) {
     latency_guard.emplace(0);
     if (!latency_guard->active()) {
       if (require_rt) return Fail(1, "--require-rt: " + latency_guard->error());
@@ -191,12 +234,6 @@ int main(int argc, char** argv) {
     }
   }
   const bool lockstep = cfg.timing == Timing::kLockstep;
-  if (driver_kind == "can" && can_if.empty()) {
-    return Fail(2, "--driver can needs --can-if (e.g. --can-if can0; see scripts/can-up)");
-  }
-  if (driver_kind != "can" && (!can_if.empty() || node_id_option->count() > 0)) {
-    return Fail(2, "--can-if / --node-id need --driver can");
-  }
   try {
     std::unique_ptr<bldc::drivers::Driver> driver;
     std::optional<bldc::core::MotorParams> truth;
@@ -217,20 +254,22 @@ int main(int argc, char** argv) {
       bldc::drivers::CanDriverConfig ccfg;
       ccfg.node_id = node;
       ccfg.lockstep = lockstep;
-      ccfg.open_timeout_ns = static_cast<std::int64_t>(can_open_timeout_ms * 1e6);
+      const bldc::config::CanSection& can_cfg = bench.driver.can;
+      ccfg.open_timeout_ns = static_cast<std::int64_t>(can_cfg.open_timeout_ms * 1e6);
       ccfg.reply_timeout_ns = static_cast<std::int64_t>(
-          can_reply_timeout_us > 0.0 ? can_reply_timeout_us * 1e3 : lockstep_timeout_ms * 1e6);
-      ccfg.max_e2e_failures = static_cast<std::uint32_t>(max_e2e_failures);
-      ccfg.watchdog_ns = static_cast<std::int64_t>(can_watchdog_ms * 1e6);
+          can_cfg.reply_timeout_us > 0.0 ? can_cfg.reply_timeout_us * 1e3
+                                         : bench.loop.drive.lockstep_timeout_ms * 1e6);
+      ccfg.max_e2e_failures = static_cast<std::uint32_t>(can_cfg.max_e2e_failures);
+      ccfg.watchdog_ns = static_cast<std::int64_t>(can_cfg.watchdog_ms * 1e6);
       auto can = std::make_unique<bldc::drivers::CanDriver>(std::move(bus), ccfg);
       can->Open();  // probes the node: throws naming it when nothing answers
       driver = std::move(can);
       link = fmt::format("CAN {} node {}", can_if, node_id);
     } else {
       bldc::drivers::EmulatorDriverConfig ecfg;
-      ecfg.socket_path = socket_path;
+      ecfg.socket_path = bench.driver.socket;
       ecfg.lockstep = lockstep;
-      ecfg.connect_timeout_ns = static_cast<std::int64_t>(connect_timeout_s * 1e9);
+      ecfg.connect_timeout_ns = static_cast<std::int64_t>(bench.driver.connect_timeout_s * 1e9);
       auto emulator = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
       emulator->Open();
       const auto& hello = emulator->Hello();
@@ -240,9 +279,11 @@ int main(int argc, char** argv) {
       }
       truth = hello.params;
       driver = std::move(emulator);
-      link = "emulator via " + socket_path;
+      link = "emulator via " + bench.driver.socket;
     }
+    const std::string& true_params = bench.scenario.true_params;
     if (true_params == "paper") truth = bldc::core::PaperMotor();
+    if (true_params == "motor") truth = bench.motor;
     if (true_params == "none") truth.reset();
     std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", link, timing,
                              period_us, no_lcm ? "off" : lcm_url);
