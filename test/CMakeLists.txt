@@ -11,6 +11,7 @@ function(bldc_add_test)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(config)
 add_subdirectory(plant)
 add_subdirectory(sim)
 add_subdirectory(lcm)
