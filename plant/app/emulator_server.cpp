@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+
+#include <time.h>
 
 #include <fmt/core.h>
 
@@ -96,10 +99,10 @@ std::string EmulatorServer::SummaryLine() const {
   return fmt::format(
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {} connections, {} commands, "
       "{} watchdog trips, {} telemetry drops, {} send drops, {} protocol errors, "
-      "{} bad commands, {} overruns, max wake latency {:.1f} us",
+      "{} bad commands, {} injected faults, {} overruns, max wake latency {:.1f} us",
       summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), summary_.connections,
       summary_.commands, summary_.watchdog_trips, summary_.telemetry_drops, summary_.send_drops,
-      summary_.protocol_errors, summary_.bad_commands, summary_.overruns,
+      summary_.protocol_errors, summary_.bad_commands, summary_.injected, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 
@@ -166,6 +169,38 @@ bool EmulatorServer::StepPeriod() noexcept {
   return ok;
 }
 
+void EmulatorServer::InjectIntoSample() noexcept {
+  const auto period = static_cast<std::int64_t>(sample_.sequence);
+  for (const Injection& in : options_.injections) {
+    if (in.kind == Injection::Kind::kStuck && period == in.period && !stuck_) {
+      stuck_ = true;
+      stuck_measured_ = sample_.measured;
+      ++summary_.injected;
+    }
+    if (period != in.period) continue;
+    if (in.kind == Injection::Kind::kNan) {
+      sample_.measured.i_A[0] = std::numeric_limits<double>::quiet_NaN();
+      ++summary_.injected;
+    } else if (in.kind == Injection::Kind::kSpike) {
+      sample_.measured.i_A[0] += in.value;
+      ++summary_.injected;
+    }
+  }
+  if (stuck_) sample_.measured = stuck_measured_;
+}
+
+const Injection* EmulatorServer::FrameInjection() const noexcept {
+  const auto period = static_cast<std::int64_t>(sample_.sequence);
+  for (const Injection& in : options_.injections) {
+    if (in.period != period) continue;
+    if (in.kind == Injection::Kind::kDrop || in.kind == Injection::Kind::kDuplicate ||
+        in.kind == Injection::Kind::kDelay || in.kind == Injection::Kind::kCorrupt) {
+      return &in;
+    }
+  }
+  return nullptr;
+}
+
 SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait) noexcept {
   const StageSample& x = stage_.Latest();
   sample_.sequence = static_cast<std::uint64_t>(x.period);
@@ -175,13 +210,35 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   sample_.u_V = x.u_V;
   sample_.flags = x.bridge_on ? drivers::kSampleBridgeEnabled : std::uint8_t{0};
   sample_.status = stage_.StatusBits();
+  if (!options_.injections.empty()) InjectIntoSample();
   sample_.overruns = static_cast<std::uint64_t>(overruns_);
   sample_.command_sequence = last_command_seq_;  // the command held over the period (0: none)
   const std::int64_t now_ns = rt::MonotonicNowNs();
   sample_.service_ns = now_ns - service_start_ns;
   drivers::Encode(sample_, sample_tx_);
-  const SocketStatus s =
-      wait ? drive_.Send(sample_tx_, now_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
+  const Injection* inject = options_.injections.empty() ? nullptr : FrameInjection();
+  int copies = 1;
+  if (inject != nullptr) {
+    ++summary_.injected;
+    switch (inject->kind) {
+      case Injection::Kind::kDrop: return SocketStatus::kOk;  // "sent", never arrives
+      case Injection::Kind::kDuplicate: copies = 2; break;
+      case Injection::Kind::kCorrupt: sample_tx_[0] ^= std::byte{0xFF}; break;  // bad magic
+      case Injection::Kind::kDelay: {
+        const auto ns = static_cast<std::int64_t>(inject->value * 1e6);
+        const timespec pause{static_cast<time_t>(ns / rt::kNsPerS),
+                             static_cast<long>(ns % rt::kNsPerS)};
+        nanosleep(&pause, nullptr);
+        break;
+      }
+      default: break;
+    }
+  }
+  SocketStatus s = SocketStatus::kOk;
+  for (int k = 0; k < copies && s == SocketStatus::kOk; ++k) {
+    const std::int64_t t_ns = rt::MonotonicNowNs();
+    s = wait ? drive_.Send(sample_tx_, t_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
+  }
   if (s == SocketStatus::kOk) {
     stage_.Reported();
   } else if (s == SocketStatus::kWouldBlock || s == SocketStatus::kTimeout) {

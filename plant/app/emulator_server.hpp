@@ -44,6 +44,7 @@ struct ServerSummary {
   std::uint64_t send_drops = 0;         ///< Samples not sent (socket full / send timeout)
   std::uint64_t protocol_errors = 0;    ///< malformed or unexpected frames received
   std::uint64_t bad_commands = 0;       ///< non-finite voltages (zero held instead)
+  std::uint64_t injected = 0;           ///< --inject faults applied
   std::int64_t overruns = 0;            ///< real time: periods that started ≥ 1 period late
   std::int64_t max_wake_latency_ns = 0; ///< real time: worst timer wake-up latency
   Status plant_status = Status::kOk;    ///< the integrator failure, if any
@@ -78,6 +79,9 @@ class EmulatorServer {
   void Disconnect() noexcept;
   drivers::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
   void Finish(const char* reason, int exit_code) noexcept;
+  /// --inject: measurement faults into sample_ (before encoding), the frame fault to apply.
+  void InjectIntoSample() noexcept;
+  const Injection* FrameInjection() const noexcept;
 
   PlantAppOptions options_;
   PowerStage stage_;
@@ -90,6 +94,8 @@ class EmulatorServer {
   std::int64_t spin_ns_;
   std::uint64_t last_command_seq_ = 0;  // newest Command of this connection
   std::int64_t overruns_ = 0;
+  bool stuck_ = false;                  // --inject stuck: reporting stuck_measured_ from now on
+  core::Measurement stuck_measured_{};
 
   drivers::SampleFrame sample_{};  // the newest Sample as sent
   drivers::SampleBuffer sample_tx_{};

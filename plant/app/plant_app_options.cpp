@@ -39,6 +39,55 @@ std::string ParseLoadStep(const std::string& text, plant::LoadStep& out) {
 
 std::string Number(double v) { return fmt::format("{}", v); }
 
+/// Parses "KIND@PERIOD[:VALUE]". Returns an empty string on success.
+std::string ParseInjection(const std::string& text, Injection& out) {
+  const std::string bad = "--inject '" + text +
+                          "': expected KIND@PERIOD[:VALUE], KIND one of drop, duplicate, "
+                          "delay (VALUE ms), corrupt, nan, spike (VALUE A), stuck";
+  const auto at = text.find('@');
+  if (at == std::string::npos) return bad;
+  const std::string kind = text.substr(0, at);
+  std::string rest = text.substr(at + 1);
+  std::string value_text;
+  if (const auto colon = rest.find(':'); colon != std::string::npos) {
+    value_text = rest.substr(colon + 1);
+    rest = rest.substr(0, colon);
+  }
+  using K = Injection::Kind;
+  const std::pair<const char*, K> kinds[] = {{"drop", K::kDrop},   {"duplicate", K::kDuplicate},
+                                             {"delay", K::kDelay}, {"corrupt", K::kCorrupt},
+                                             {"nan", K::kNan},     {"spike", K::kSpike},
+                                             {"stuck", K::kStuck}};
+  bool found = false;
+  for (const auto& [name, k] : kinds) {
+    if (kind == name) {
+      out.kind = k;
+      found = true;
+    }
+  }
+  if (!found) return bad + " (unknown KIND '" + kind + "')";
+  char* end = nullptr;
+  errno = 0;
+  const long long period = std::strtoll(rest.c_str(), &end, 10);
+  if (rest.empty() || errno != 0 || *end != '\0' || period < 1) {
+    return bad + " (PERIOD must be an integer >= 1)";
+  }
+  out.period = period;
+  const bool needs_value = out.kind == K::kDelay || out.kind == K::kSpike;
+  if (needs_value != !value_text.empty()) {
+    return bad + (needs_value ? " (this KIND needs :VALUE)" : " (this KIND takes no VALUE)");
+  }
+  if (needs_value) {
+    errno = 0;
+    out.value = std::strtod(value_text.c_str(), &end);
+    if (errno != 0 || *end != '\0' || !std::isfinite(out.value) ||
+        (out.kind == K::kDelay && !(out.value > 0.0 && out.value <= 10000.0))) {
+      return bad + " (VALUE must be a finite number; delay in (0, 10000] ms)";
+    }
+  }
+  return {};
+}
+
 /// CLI11's PositiveNumber prints DBL_MAX in its message; this one says what it means.
 CLI::Validator PositiveFinite() {
   return CLI::Validator(
@@ -197,6 +246,10 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   app.add_option("--max-periods", session.max_periods, "exit after this many periods (tests)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
   app.add_flag("--quiet", session.quiet, "no start banner and exit summary");
+  std::vector<std::string> injections;
+  app.add_option("--inject", injections,
+                 "inject a fault to test the drive: KIND@PERIOD[:VALUE], KIND drop, duplicate, "
+                 "delay (ms), corrupt, nan, spike (A), stuck (repeatable; socket transport only)");
 
   try {
     app.parse(argc, argv);
@@ -236,6 +289,15 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   r.options.max_periods = max_periods;
   r.options.quiet = quiet;
   r.options.lcm = !no_lcm;
+  for (const std::string& text : injections) {
+    Injection in;
+    if (std::string msg = ParseInjection(text, in); !msg.empty()) return fail(msg);
+    r.options.injections.push_back(in);
+  }
+  if (!r.options.injections.empty() && !r.options.can_interface.empty()) {
+    return fail("--inject works on the socket transport only (CAN faults are injected with "
+                "FakeCanLink in the tests)");
+  }
   if (std::string msg = ValidatePlantAppOptions(r.options); !msg.empty()) {
     return fail(flags.NameFlagKey(msg, "scenario"));
   }

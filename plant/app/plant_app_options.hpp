@@ -14,6 +14,24 @@
 
 namespace bldc::plant::app {
 
+/// A fault the emulator injects at one period (bldc-plant --inject KIND@PERIOD[:VALUE]), for
+/// testing the drive's reactions. Measurement kinds change what the Sample reports (the plant
+/// itself is unaffected); frame kinds change what is sent.
+struct Injection {
+  enum class Kind : std::uint8_t {
+    kDrop,       ///< the Sample answering period PERIOD is not sent
+    kDuplicate,  ///< ... is sent twice
+    kDelay,      ///< ... is sent VALUE ms late
+    kCorrupt,    ///< ... is sent with a broken header (bad magic)
+    kNan,        ///< its phase-1 current is NaN
+    kSpike,      ///< VALUE A added to its phase-1 current
+    kStuck,      ///< from PERIOD on, every Sample repeats that period's measurement
+  };
+  Kind kind = Kind::kDrop;
+  std::int64_t period = 0;
+  double value = 0.0;
+};
+
 struct PlantAppOptions {
   std::string socket_path = "/tmp/bldc-plant.sock";
   /// Non-empty: be a virtual inverter on this CAN interface (docs/inverter_protocol.md)
@@ -51,6 +69,7 @@ struct PlantAppOptions {
   /// a tight CVODE reference to ~1e-8 of RMS (test/plant/motor_plant_erk_test.cpp); CVODE, the
   /// reference integrator, with --integrator cvode.
   plant::IntegratorKind integrator = plant::IntegratorKind::kArkodeErk;
+  std::vector<Injection> injections;    ///< --inject (socket transport only)
 
   /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs
   /// is exactly the 1e-4 the in-process scenario uses).

@@ -35,9 +35,10 @@ constexpr std::array<FaultInfo, 13> kTable{{
     {FaultCode::kOverSpeed, "over_speed", "the measured |ω| above 1000 rad/s",
      "the sample it is in", true},
     {FaultCode::kStuckMeasurement, "stuck_measurement",
-     "all three currents, θ and ω bit-identical for 50 consecutive fresh samples while "
-     "IDENTIFY or CONTROL holds more than 1 V (a frozen ADC, encoder or link)",
-     "50 samples", true},
+     "all three currents, θ and ω bit-identical for 10 consecutive fresh samples while "
+     "IDENTIFY or CONTROL holds more than 1 V (a frozen ADC, encoder or link; a loop on frozen "
+     "data runs the current away in a few ms)",
+     "10 samples", true},
     {FaultCode::kVoltageCommandOutOfRange, "voltage_command_out_of_range",
      "a computed phase voltage not finite or beyond the bus limit (200 V). A guard against a "
      "defect: the cascade clamps to the limit and an excitation above it is refused at start "

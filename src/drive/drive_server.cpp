@@ -148,6 +148,7 @@ void DriveServer::Impl::ControlThread() noexcept {
 
     rec.sequence = sequence;
     rec.sample_utime = fb.sample_utime;
+    rec.sample_t_s = fb.measurement.t_s;
     rec.state = out.state;
     rec.state_changed = out.state_changed;
     rec.stepped = out.stepped;

@@ -378,8 +378,10 @@ struct TelemetryPublisher::Impl {
       if (r.state == core::DriveState::kFault && first_fault.code == core::FaultCode::kNone) {
         first_fault = r.fault;
         const std::string why = DescribeFault(r.fault, cfg.controller);
+        // The time of the newest sample when it tripped (the telemetry of a cycle that trips
+        // is not stepped, so its measurement is empty).
         summary.faults.push_back({std::string(core::ToString(r.fault.code)), why, r.fault.value,
-                                  r.telemetry.measurement.t_s});
+                                  r.sample_t_s});
         std::fprintf(stderr, "[drive] FAULT %s: %s\n",
                      std::string(core::ToString(r.fault.code)).c_str(), why.c_str());
       }

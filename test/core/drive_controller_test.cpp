@@ -141,7 +141,7 @@ TEST(DriveController, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue)
 }
 
 TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
-  DriveController dc{DriveControllerConfig{}};  // 50 samples, > 1 V
+  DriveController dc{DriveControllerConfig{}};  // 10 samples, > 1 V
   Motor motor;
   const DriveCommand start = Identify(0.0, 0.0);
   CycleOutput out = dc.Cycle(motor.Fresh(), &start, nullptr);
@@ -157,8 +157,8 @@ TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
     ++cycles;
   }
   EXPECT_EQ(dc.fault().code, FaultCode::kStuckMeasurement);
-  EXPECT_EQ(cycles, 50);  // frozen at the last fresh sample: each of the 50 is a repeat
-  EXPECT_EQ(dc.fault().value, 50.0);
+  EXPECT_EQ(cycles, 10);  // frozen at the last fresh sample: each of the 10 is a repeat
+  EXPECT_EQ(dc.fault().value, 10.0);
   EXPECT_FALSE(out.power_enabled);
   EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
 }
@@ -229,7 +229,9 @@ TEST(DriveController, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
 }
 
 TEST(DriveController, ATimedIdentificationThatCannotConditionEndsInFault) {
-  DriveController dc{DriveControllerConfig{}};
+  DriveControllerConfig cfg;
+  cfg.stuck_samples = 0;  // the constant fake measurement would be a stuck fault first
+  DriveController dc{cfg};
   const DriveCommand start = Identify(0.001, 0.0);  // 10 samples at rest: nothing to identify
   CycleInput in{SampleStatus::kFresh, Measurement{}, 0};
   for (int n = 0; n < 20; ++n) {

@@ -21,3 +21,13 @@ add_test(NAME FaultTableDocIsCurrent
          COMMAND sh -c "\"$1\" --fault-table | diff -u \"$2\" -" sh $<TARGET_FILE:bldc-drive>
                  ${PROJECT_SOURCE_DIR}/docs/faults.md)
 set_tests_properties(FaultTableDocIsCurrent PROPERTIES LABELS unit)
+# Fault injection through the processes (bldc-plant --inject): each fault's safe state, reason
+# and bound; the log of a faulted run (lcm-logger from .venv) holds every sample up to it.
+file(GLOB _bldc_lcm_logger "${PROJECT_SOURCE_DIR}/.venv/lib/python3*/site-packages/bin/lcm-logger")
+bldc_add_test(NAME drive_fault_injection_test SOURCES fault_injection_test.cpp
+              ../support/child_process.cpp
+              LIBS bldc::lcm_runtime nlohmann_json::nlohmann_json LABELS integration SERIAL)
+target_compile_definitions(drive_fault_injection_test PRIVATE
+  BLDC_PLANT_BIN="$<TARGET_FILE:bldc-plant>" BLDC_DRIVE_BIN="$<TARGET_FILE:bldc-drive>"
+  BLDC_LCM_LOGGER="${_bldc_lcm_logger}")
+add_dependencies(drive_fault_injection_test bldc-plant bldc-drive)

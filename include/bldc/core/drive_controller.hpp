@@ -82,7 +82,7 @@ struct DriveControllerConfig {
   double over_speed_trip_rad_s = 1000.0;
   /// FAULT when this many consecutive fresh samples are bit-identical (currents, θ, ω) while
   /// IDENTIFY or CONTROL holds more than stuck_min_voltage_V; 0 disables.
-  int stuck_samples = 50;
+  int stuck_samples = 10;
   double stuck_min_voltage_V = 1.0;
   /// FAULT when more than max_missed_slots_per_block control periods are missed within a block
   /// of overrun_block_cycles cycles (real time); 0 disables.

@@ -13,6 +13,7 @@ namespace bldc::drive {
 struct CycleRecord {
   std::int64_t sequence = 0;        ///< drive cycle counter
   std::int64_t sample_utime = 0;    ///< host time of the sample [µs since epoch]
+  double sample_t_s = 0.0;          ///< the newest sample's time on the power stage's clock [s]
   core::DriveState state = core::DriveState::kIdle;
   bool state_changed = false;
   bool stepped = false;             ///< a fresh sample went through the algorithm
