@@ -13,6 +13,7 @@ endif()
 option(BLDC_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(BLDC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BLDC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(BLDC_FUZZ "Build the libFuzzer targets of test/fuzz (clang; the fuzz preset)" OFF)
 
 # Warnings live on an interface target that every project target links PRIVATE, so
 # they never leak to consumers and there is no global add_compile_options.

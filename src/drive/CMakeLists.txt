@@ -1,6 +1,15 @@
-# bldc-drive, the drive server: the control thread, the publisher thread, command validation.
+# Command validation on its own (core types, LCM message types, no LCM runtime): the drive
+# server's publisher thread uses it, and the fuzz target test/fuzz/drive_command_fuzz links it
+# without the rest of the server.
+add_library(bldc_command_validation command_validation.cpp)
+add_library(bldc::command_validation ALIAS bldc_command_validation)
+target_include_directories(bldc_command_validation PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(bldc_command_validation
+  PUBLIC bldc::core bldc::lcm_types PRIVATE fmt::fmt bldc_warnings)
+
+# bldc-drive, the drive server: the control thread, the publisher thread.
 add_library(bldc_drive_server
-  command_validation.cpp
   drive_server.cpp
   telemetry_publisher.cpp
 )
@@ -8,7 +17,8 @@ add_library(bldc::drive_server ALIAS bldc_drive_server)
 target_include_directories(bldc_drive_server PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(bldc_drive_server
-  PUBLIC bldc::core bldc::drivers bldc::rt bldc::report bldc::lcm_runtime
+  PUBLIC bldc::core bldc::command_validation bldc::drivers bldc::rt bldc::report
+         bldc::lcm_runtime
   PRIVATE fmt::fmt bldc_warnings)
 
 add_executable(bldc-drive bldc_drive_main.cpp)
