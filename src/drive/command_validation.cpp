@@ -119,7 +119,9 @@ std::string CommandGate::Admit(const bldc_lcm::drive_command_t& m, std::int64_t 
   }
   tokens_ -= 1.0;
   if (limits_.max_age_s > 0.0) {
-    const double age_s = static_cast<double>(now_us - m.utime) * 1e-6;
+    // In double: utime comes off the wire, and now − utime overflows int64 for one near
+    // either end of its range (found by test/fuzz/drive_command_fuzz).
+    const double age_s = (static_cast<double>(now_us) - static_cast<double>(m.utime)) * 1e-6;
     if (!(std::abs(age_s) <= limits_.max_age_s)) {
       return fmt::format("expired: utime is {:.3f} s from now (limit ±{} s; a replay or a clock "
                          "off by that much)",

@@ -1,6 +1,7 @@
 #include "bldc/drive/command_validation.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -134,6 +135,17 @@ TEST(CommandGate, ExpiredAndFutureCommandsAreRejected) {
             std::string::npos);
   EXPECT_NE(gate.Admit(Stamped(Msg::STOP, 3, kT0 + 5'000'000), kT0).find("expired"),
             std::string::npos);
+}
+
+// Found by test/fuzz/drive_command_fuzz (UBSan): now − utime overflowed int64 for a utime
+// near either end of its range.
+TEST(CommandGate, AUtimeAtEitherEndOfItsRangeIsExpiredNotAnOverflow) {
+  CommandGate gate{CommandLimits{}};
+  constexpr auto kMin = std::numeric_limits<std::int64_t>::min();
+  constexpr auto kMax = std::numeric_limits<std::int64_t>::max();
+  EXPECT_NE(gate.Admit(Stamped(Msg::STOP, 1, kMin), kT0).find("expired"), std::string::npos);
+  EXPECT_NE(gate.Admit(Stamped(Msg::STOP, 2, kMax), kT0).find("expired"), std::string::npos);
+  EXPECT_NE(gate.Admit(Stamped(Msg::STOP, 3, kMax), -kT0).find("expired"), std::string::npos);
 }
 
 TEST(CommandGate, TheRateLimitAllowsABurstThenTheRate) {
