@@ -121,10 +121,10 @@ std::uint16_t E2eDataId(InverterMessage m, std::uint8_t node_id) noexcept {
 std::uint16_t E2eCrc16(std::uint16_t data_id, const std::uint8_t* bytes, std::size_t n) noexcept {
   std::uint16_t crc = 0xFFFF;
   const auto step = [&crc](std::uint8_t b) {
-    crc = static_cast<std::uint16_t>(crc ^ (b << 8));
+    crc = static_cast<std::uint16_t>(crc ^ (static_cast<unsigned>(b) << 8u));
     for (int k = 0; k < 8; ++k) {
-      crc = (crc & 0x8000u) != 0 ? static_cast<std::uint16_t>((crc << 1) ^ 0x1021u)
-                                 : static_cast<std::uint16_t>(crc << 1);
+      const unsigned shifted = static_cast<unsigned>(crc) << 1u;
+      crc = static_cast<std::uint16_t>((crc & 0x8000u) != 0 ? shifted ^ 0x1021u : shifted);
     }
   };
   step(static_cast<std::uint8_t>(data_id & 0xFFu));
