@@ -13,6 +13,7 @@
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
+#include <system_error>
 #include <vector>
 
 namespace bldc::drivers {
@@ -33,7 +34,7 @@ int PollTimeoutMs(std::int64_t deadline_ns) noexcept {
 }
 
 [[noreturn]] void ThrowErrno(const std::string& what, int err) {
-  throw std::runtime_error(what + ": " + std::strerror(err));
+  throw std::runtime_error(what + ": " + std::generic_category().message(err));
 }
 
 }  // namespace
@@ -50,7 +51,7 @@ SocketCanBus::SocketCanBus(const std::string& interface,
     const int err = errno;
     if (err == EAFNOSUPPORT || err == EPROTONOSUPPORT) {
       throw std::runtime_error("this kernel has no SocketCAN (AF_CAN): socket(PF_CAN) failed: " +
-                               std::string(std::strerror(err)) +
+                               std::generic_category().message(err) +
                                " (load the can and can_raw modules)");
     }
     ThrowErrno("socket(PF_CAN, SOCK_RAW, CAN_RAW)", err);

@@ -12,13 +12,14 @@
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
+#include <system_error>
 
 #include "bldc/rt/clock.hpp"
 
 namespace bldc::drivers {
 namespace {
 
-std::string ErrnoText(int err) { return std::string(std::strerror(err)); }
+std::string ErrnoText(int err) { return std::generic_category().message(err); }
 
 [[noreturn]] void ThrowErrno(const std::string& what, const std::string& path, int err) {
   throw std::runtime_error(what + " " + path + ": " + ErrnoText(err));

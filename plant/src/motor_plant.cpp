@@ -3,14 +3,34 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
+#include <variant>
 
 namespace bldc::plant {
+
+namespace {
+/// std::visit over the integrator variant without std::visit's bad_variant_access path (which
+/// clang-tidy's bugprone-exception-escape sees in the noexcept callers): the variant is set in
+/// the constructor and never reassigned, so it always holds one of the two; an empty one is a
+/// bug and aborts.
+template <typename Variant, typename F>
+decltype(auto) VisitIntegrator(Variant& v, F&& f) noexcept {
+  if (auto* cvode = std::get_if<CvodeIntegrator>(&v)) return f(*cvode);
+  auto* erk = std::get_if<ArkodeErkIntegrator>(&v);
+  if (erk == nullptr) {
+    std::fprintf(stderr, "%s:%d: MotorPlant has no integrator\n", __FILE__, __LINE__);
+    std::abort();
+  }
+  return f(*erk);
+}
+}  // namespace
 namespace {
 
 constexpr int kOmega = 3;
@@ -206,8 +226,7 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
 
   const double t_end_s = t_s_ + period_s;
   const double resolution_s = kStepTimeResolution * period_s;
-  // The same segment loop for either integrator (std::visit never throws here: the variant
-  // is never valueless, its alternatives' moves are noexcept).
+  // The same segment loop for either integrator.
   const auto integrate = [&](auto& integrator) noexcept -> Status {
     double t_s = t_s_;
     for (;;) {
@@ -230,7 +249,7 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
       t_s = t_seg_end_s;
     }
   };
-  if (const Status s = std::visit(integrate, integrator_); s != Status::kOk) return s;
+  if (const Status s = VisitIntegrator(integrator_, integrate); s != Status::kOk) return s;
   x_ = x;
   turns_ = turns;
   t_s_ = t_end_s;
@@ -248,13 +267,13 @@ core::Measurement MotorPlant::Sample() noexcept { return noise_.Apply(t_s_, True
 void MotorPlant::RestartNoiseStatistics() noexcept { noise_.RestartStatistics(); }
 
 IntegratorCounters MotorPlant::Counters() const noexcept {
-  return std::visit([](const auto& integrator) noexcept { return integrator.Counters(); },
-                    integrator_);
+  return VisitIntegrator(integrator_,
+                         [](const auto& integrator) noexcept { return integrator.Counters(); });
 }
 
 int MotorPlant::LastIntegratorFlag() const noexcept {
-  return std::visit([](const auto& integrator) noexcept { return integrator.LastFlag(); },
-                    integrator_);
+  return VisitIntegrator(integrator_,
+                         [](const auto& integrator) noexcept { return integrator.LastFlag(); });
 }
 
 std::optional<EnergyLedger> MotorPlant::Energy() const noexcept {

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -64,9 +65,7 @@ nlohmann::json ToJson(const IdentifiedParams& e) {
           {"mechanical_conditioned", e.mechanical_conditioned}};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{
       "bldc-replay: re-identify Rs, L, ep, J offline from the identification stage of an LCM log"};
   std::string log_path;
@@ -237,4 +236,15 @@ int main(int argc, char** argv) {
     std::printf("wrote %s\n", trace_path.c_str());
   }
   return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Nothing may escape main: a failure is a message and exit code 1, not std::terminate.
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bldc-replay: %s\n", e.what());
+    return 1;
+  }
 }

@@ -157,7 +157,8 @@ std::string AvoidCpuForThisThread(int cpu) {
     if (c != cpu) CPU_SET(static_cast<std::size_t>(c), &set);
   }
   const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
-  return rc == 0 ? std::string() : std::string("pthread_setaffinity_np: ") + std::strerror(rc);
+  return rc == 0 ? std::string()
+                 : std::string("pthread_setaffinity_np: ") + std::generic_category().message(rc);
 }
 
 }  // namespace bldc::rt

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -17,9 +18,8 @@
 namespace {
 using bldc::sim::ScenarioConfig;
 using bldc::sim::ScenarioResult;
-}  // namespace
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{"bldc-sim: the paper's identification + GPI control experiment, in one process"};
   double period_us = 100.0;
   double snr_db = 20.0;
@@ -128,4 +128,16 @@ int main(int argc, char** argv) {
     fmt::print("  summary written to {}\n", summary_path);
   }
   return exit_code;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Nothing may escape main: a failure (SUNDIALS set-up, the summary file) is a message and
+  // exit code 1, not std::terminate.
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bldc-sim: %s\n", e.what());
+    return 1;
+  }
 }
