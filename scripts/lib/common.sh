@@ -22,6 +22,9 @@ BLDC_APT_PACKAGES=(
   default-jdk-headless default-jre xvfb xauth xdotool imagemagick
   # scripts/vmrun (SocketCAN tests in a qemu VM; installed --no-install-recommends like the rest)
   qemu-system-x86 busybox-static cpio can-utils kmod
+  # scripts/lint (clang-format, clang-tidy) and scripts/fuzz (clang with libFuzzer and the
+  # sanitizer runtimes; libomp-dev because SUNDIALS' CMake config wants OpenMP for clang too)
+  clang clang-format clang-tidy libclang-rt-14-dev libomp-dev
 )
 
 bldc_log() { printf '[%s] %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2; }
