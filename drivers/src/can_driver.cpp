@@ -1,12 +1,12 @@
 #include "bldc/drivers/can_driver.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "bldc/rt/clock.hpp"
 
@@ -45,8 +45,9 @@ void CanDriver::Open() {
                              std::to_string(kInverterMaxNodeId) + ")");
   }
   if (bus_.State() == CanBusState::kBusOff) {
-    throw std::runtime_error(node + ": the CAN controller is bus-off (restart it: "
-                                    "ip link set <if> type can restart, or set restart-ms)");
+    throw std::runtime_error(node +
+                             ": the CAN controller is bus-off (restart it: "
+                             "ip link set <if> type can restart, or set restart-ms)");
   }
   // Drain what was queued before start; this also probes that the interface is there.
   for (int k = 0; k < kMaxDrainOnOpen; ++k) {
@@ -92,8 +93,8 @@ void CanDriver::Open() {
     const std::int64_t now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) {
       open_ = false;
-      throw std::runtime_error(node + ": CAN bus unusable while waiting for the inverter: " +
-                               ToString(s));
+      throw std::runtime_error(node +
+                               ": CAN bus unusable while waiting for the inverter: " + ToString(s));
     }
     if (s == CanStatus::kOk && !f.error_frame && !f.extended && f.id == feedback_id) {
       InverterFeedback m;
@@ -228,7 +229,7 @@ void CanDriver::NoteRoundTrip(std::int64_t now_ns) noexcept {
 }
 
 DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
-                              bool& got_feedback, Feedback& out) noexcept {
+                               bool& got_feedback, Feedback& out) noexcept {
   const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
   const std::uint32_t heartbeat_id = InverterCanId(InverterMessage::kHeartbeat, config_.node_id);
   const std::uint32_t fault_id = InverterCanId(InverterMessage::kFault, config_.node_id);
@@ -323,8 +324,8 @@ DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
 LinkHealth CanDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
-  h.round_trip_mean_us =
-      stats_.round_trips > 0 ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
+  h.round_trip_mean_us = stats_.round_trips > 0
+                             ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
                              : 0.0;
   h.e2e_failures = stats_.e2e_failures;
   h.frames_lost = feedback_rx_.Counters().lost_frames;

@@ -61,8 +61,8 @@ CanCodecStatus Check(const CanFrame& f, InverterMessage m, std::uint8_t node_id,
     return CanCodecStatus::kWrongId;
   }
   if (f.len != len) return CanCodecStatus::kBadLength;
-  const std::uint16_t crc = E2eCrc16(E2eDataId(m, node_id), f.data.data() + 2,
-                                     static_cast<std::size_t>(len) - 2);
+  const std::uint16_t crc =
+      E2eCrc16(E2eDataId(m, node_id), f.data.data() + 2, static_cast<std::size_t>(len) - 2);
   if (crc != GetU16(f, 0)) return CanCodecStatus::kCrcError;
   return CanCodecStatus::kOk;
 }
@@ -78,27 +78,42 @@ bool ZeroFrom(const CanFrame& f, std::size_t from, std::size_t to) noexcept {
 
 const char* ToString(CanCodecStatus s) noexcept {
   switch (s) {
-    case CanCodecStatus::kOk: return "ok";
-    case CanCodecStatus::kBadNodeId: return "bad node id";
-    case CanCodecStatus::kOutOfRange: return "value out of range";
-    case CanCodecStatus::kWrongId: return "wrong CAN id";
-    case CanCodecStatus::kBadLength: return "bad length";
-    case CanCodecStatus::kCrcError: return "CRC error";
-    case CanCodecStatus::kBadField: return "bad field";
+    case CanCodecStatus::kOk:
+      return "ok";
+    case CanCodecStatus::kBadNodeId:
+      return "bad node id";
+    case CanCodecStatus::kOutOfRange:
+      return "value out of range";
+    case CanCodecStatus::kWrongId:
+      return "wrong CAN id";
+    case CanCodecStatus::kBadLength:
+      return "bad length";
+    case CanCodecStatus::kCrcError:
+      return "CRC error";
+    case CanCodecStatus::kBadField:
+      return "bad field";
   }
   return "unknown";
 }
 
 const char* ToString(E2eStatus s) noexcept {
   switch (s) {
-    case E2eStatus::kOk: return "ok";
-    case E2eStatus::kOkSomeLost: return "ok, frames lost";
-    case E2eStatus::kRepeated: return "repeated";
-    case E2eStatus::kWrongSequence: return "wrong sequence";
-    case E2eStatus::kCrcError: return "CRC error";
-    case E2eStatus::kWrongDataId: return "wrong data id";
-    case E2eStatus::kStale: return "stale";
-    case E2eStatus::kBadNodeId: return "bad node id";
+    case E2eStatus::kOk:
+      return "ok";
+    case E2eStatus::kOkSomeLost:
+      return "ok, frames lost";
+    case E2eStatus::kRepeated:
+      return "repeated";
+    case E2eStatus::kWrongSequence:
+      return "wrong sequence";
+    case E2eStatus::kCrcError:
+      return "CRC error";
+    case E2eStatus::kWrongDataId:
+      return "wrong data id";
+    case E2eStatus::kStale:
+      return "stale";
+    case E2eStatus::kBadNodeId:
+      return "bad node id";
   }
   return "unknown";
 }
@@ -106,10 +121,14 @@ const char* ToString(E2eStatus s) noexcept {
 std::uint32_t InverterCanId(InverterMessage m, std::uint8_t node_id) noexcept {
   if (node_id > kInverterMaxNodeId) return 0;
   switch (m) {
-    case InverterMessage::kFault: return kFaultBaseId + node_id;
-    case InverterMessage::kCommand: return kCommandBaseId + node_id;
-    case InverterMessage::kFeedback: return kFeedbackBaseId + node_id;
-    case InverterMessage::kHeartbeat: return kHeartbeatBaseId + node_id;
+    case InverterMessage::kFault:
+      return kFaultBaseId + node_id;
+    case InverterMessage::kCommand:
+      return kCommandBaseId + node_id;
+    case InverterMessage::kFeedback:
+      return kFeedbackBaseId + node_id;
+    case InverterMessage::kHeartbeat:
+      return kHeartbeatBaseId + node_id;
   }
   return 0;
 }
@@ -153,8 +172,8 @@ CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& 
 CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterCommand& out) noexcept {
   const CanCodecStatus s = Check(f, InverterMessage::kCommand, node_id, kCommandFrameBytesCan);
   if (s != CanCodecStatus::kOk) return s;
-  if ((f.data[3] & ~(kInverterEnable | kInverterSyncRequest)) != 0 || f.data[4] > 3 || f.data[5] != 0 ||
-      !ZeroFrom(f, 12, 16)) {
+  if ((f.data[3] & ~(kInverterEnable | kInverterSyncRequest)) != 0 || f.data[4] > 3 ||
+      f.data[5] != 0 || !ZeroFrom(f, 12, 16)) {
     return CanCodecStatus::kBadField;
   }
   out.alive_counter = f.data[2];
@@ -258,11 +277,13 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFault& ou
 E2eStatus E2eReceiver::Check(CanCodecStatus decoded, std::uint8_t counter,
                              std::int64_t rx_timestamp_ns, std::int64_t now_ns) noexcept {
   switch (decoded) {
-    case CanCodecStatus::kOk: break;
+    case CanCodecStatus::kOk:
+      break;
     case CanCodecStatus::kWrongId:
       ++counters_.wrong_data_id;
       return E2eStatus::kWrongDataId;
-    case CanCodecStatus::kBadNodeId: return E2eStatus::kBadNodeId;
+    case CanCodecStatus::kBadNodeId:
+      return E2eStatus::kBadNodeId;
     default:  // length, CRC, reserved bits: the frame is corrupted
       ++counters_.crc_errors;
       return E2eStatus::kCrcError;

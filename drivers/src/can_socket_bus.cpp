@@ -43,8 +43,7 @@ CanSocket::~CanSocket() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-SocketCanBus::SocketCanBus(const std::string& interface,
-                           std::span<const std::uint32_t> accept_ids)
+SocketCanBus::SocketCanBus(const std::string& interface, std::span<const std::uint32_t> accept_ids)
     : socket_(::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW)) {
   const int fd = socket_.Fd();
   if (fd < 0) {
@@ -64,10 +63,13 @@ SocketCanBus::SocketCanBus(const std::string& interface,
 
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, interface.c_str(), interface.size() + 1);
-  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) ThrowErrno("SIOCGIFFLAGS on '" + interface + "'", errno);
+  if (::ioctl(fd, SIOCGIFFLAGS, &ifr) != 0)
+    ThrowErrno("SIOCGIFFLAGS on '" + interface + "'", errno);
   if ((ifr.ifr_flags & IFF_UP) == 0) {
-    throw std::runtime_error("CAN interface '" + interface + "' is down (bring it up: "
-                             "ip link set " + interface +
+    throw std::runtime_error("CAN interface '" + interface +
+                             "' is down (bring it up: "
+                             "ip link set " +
+                             interface +
                              " up type can bitrate 1000000 dbitrate 5000000 fd on restart-ms "
                              "100; see scripts/can-up)");
   }
@@ -76,8 +78,8 @@ SocketCanBus::SocketCanBus(const std::string& interface,
 
   // FD frames when the interface carries them (MTU 72); classic only otherwise.
   const int enable = 1;
-  fd_enabled_ = fd_mtu &&
-                ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &enable, sizeof(enable)) == 0;
+  fd_enabled_ =
+      fd_mtu && ::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &enable, sizeof(enable)) == 0;
 
   std::vector<can_filter> filters;
   filters.reserve(accept_ids.size());
@@ -112,8 +114,8 @@ CanStatus SocketCanBus::Send(const CanFrame& frame, std::int64_t deadline_ns) no
     return CanStatus::kInvalidFrame;
   }
   canfd_frame raw{};
-  raw.can_id = frame.extended ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG)
-                              : (frame.id & CAN_SFF_MASK);
+  raw.can_id =
+      frame.extended ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
   raw.len = frame.len;
   raw.flags = static_cast<std::uint8_t>(frame.fd && frame.brs ? CANFD_BRS : 0);
   std::memcpy(raw.data, frame.data.data(), frame.len);

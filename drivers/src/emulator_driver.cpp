@@ -37,11 +37,11 @@ void EmulatorDriver::Open() {
   const DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
   if (d != DecodeStatus::kOk) {
     socket_.Close();
-    throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" +
-                             ToString(d) + ", " + std::to_string(n) + " bytes)");
+    throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" + ToString(d) +
+                             ", " + std::to_string(n) + " bytes)");
   }
-  const EmulatorTiming want = config_.lockstep ? EmulatorTiming::kLockstep
-                                               : EmulatorTiming::kRealtime;
+  const EmulatorTiming want =
+      config_.lockstep ? EmulatorTiming::kLockstep : EmulatorTiming::kRealtime;
   if (hello.timing != want) {
     socket_.Close();
     throw std::runtime_error(std::string("emulator at ") + config_.socket_path + " runs " +
@@ -252,8 +252,8 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
 LinkHealth EmulatorDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
-  h.round_trip_mean_us =
-      stats_.round_trips > 0 ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
+  h.round_trip_mean_us = stats_.round_trips > 0
+                             ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
                              : 0.0;
   return h;
 }

@@ -1,8 +1,8 @@
 #include "bldc/drivers/emulator_protocol.hpp"
 
 #include <bit>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 
 namespace bldc::drivers {
 namespace {
@@ -73,9 +73,12 @@ class Reader {
 
 std::size_t FrameBytes(FrameType t) noexcept {
   switch (t) {
-    case FrameType::kHello: return kHelloFrameBytes;
-    case FrameType::kCommand: return kCommandFrameBytes;
-    case FrameType::kSample: return kSampleFrameBytes;
+    case FrameType::kHello:
+      return kHelloFrameBytes;
+    case FrameType::kCommand:
+      return kCommandFrameBytes;
+    case FrameType::kSample:
+      return kSampleFrameBytes;
   }
   return 0;
 }
@@ -117,20 +120,28 @@ DecodeStatus DecodeAs(std::span<const std::byte> bytes, FrameType want, FrameHea
 
 const char* ToString(DecodeStatus s) noexcept {
   switch (s) {
-    case DecodeStatus::kOk: return "kOk";
-    case DecodeStatus::kBadMagic: return "kBadMagic";
-    case DecodeStatus::kBadVersion: return "kBadVersion";
-    case DecodeStatus::kBadLength: return "kBadLength";
-    case DecodeStatus::kBadType: return "kBadType";
-    case DecodeStatus::kBadField: return "kBadField";
+    case DecodeStatus::kOk:
+      return "kOk";
+    case DecodeStatus::kBadMagic:
+      return "kBadMagic";
+    case DecodeStatus::kBadVersion:
+      return "kBadVersion";
+    case DecodeStatus::kBadLength:
+      return "kBadLength";
+    case DecodeStatus::kBadType:
+      return "kBadType";
+    case DecodeStatus::kBadField:
+      return "kBadField";
   }
   return "unknown DecodeStatus";
 }
 
 const char* ToString(EmulatorTiming t) noexcept {
   switch (t) {
-    case EmulatorTiming::kLockstep: return "lockstep";
-    case EmulatorTiming::kRealtime: return "realtime";
+    case EmulatorTiming::kLockstep:
+      return "lockstep";
+    case EmulatorTiming::kRealtime:
+      return "realtime";
   }
   return "unknown timing";
 }

@@ -78,13 +78,20 @@ int PollUntil(int fd, short events, std::int64_t deadline_ns) noexcept {
 
 const char* ToString(SocketStatus s) noexcept {
   switch (s) {
-    case SocketStatus::kOk: return "kOk";
-    case SocketStatus::kWouldBlock: return "kWouldBlock";
-    case SocketStatus::kTimeout: return "kTimeout";
-    case SocketStatus::kClosed: return "kClosed";
-    case SocketStatus::kTruncated: return "kTruncated";
-    case SocketStatus::kError: return "kError";
-    case SocketStatus::kNotOpen: return "kNotOpen";
+    case SocketStatus::kOk:
+      return "kOk";
+    case SocketStatus::kWouldBlock:
+      return "kWouldBlock";
+    case SocketStatus::kTimeout:
+      return "kTimeout";
+    case SocketStatus::kClosed:
+      return "kClosed";
+    case SocketStatus::kTruncated:
+      return "kTruncated";
+    case SocketStatus::kError:
+      return "kError";
+    case SocketStatus::kNotOpen:
+      return "kNotOpen";
   }
   return "unknown SocketStatus";
 }
@@ -248,7 +255,7 @@ SocketStatus SeqpacketSocket::Receive(std::span<std::byte> buffer, std::size_t& 
 
 SeqpacketListener::SeqpacketListener(std::string path, int backlog) : path_(std::move(path)) {
   const sockaddr_un addr = AddressOf(path_);
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path_.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode)) {
       throw std::runtime_error("socket path " + path_ +
@@ -289,7 +296,7 @@ SeqpacketListener::SeqpacketListener(std::string path, int backlog) : path_(std:
 
 SeqpacketListener::~SeqpacketListener() {
   if (fd_ >= 0) ::close(fd_);
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path_.c_str(), &st) == 0 && S_ISSOCK(st.st_mode) &&
       static_cast<unsigned long long>(st.st_ino) == inode_ &&
       static_cast<unsigned long long>(st.st_dev) == device_) {

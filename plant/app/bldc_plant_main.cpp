@@ -3,13 +3,13 @@
 /// real time, with its true state published on LCM. Thin: parsing, wiring and reporting; the
 /// loops live in EmulatorServer and CanInverterServer.
 
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <span>
 #include <stdexcept>
-
-#include <fmt/core.h>
 
 #include "bldc/drivers/can_inverter_protocol.hpp"
 #include "bldc/drivers/can_socket_bus.hpp"

@@ -1,14 +1,13 @@
 #include "can_inverter_server.hpp"
 
+#include <fmt/core.h>
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <time.h>
-
-#include <fmt/core.h>
 
 #include "bldc/rt/clock.hpp"
 #include "bldc/rt/periodic_timer.hpp"
@@ -103,8 +102,8 @@ std::string CanInverterServer::SummaryLine() const {
       "requests), {} rejected by E2E, {} feedbacks, {} fault frames, {} heartbeats sent, {} send "
       "failures, {} encode failures, {} bus-off events, {} watchdog trips, {} over-current trips, "
       "{} telemetry drops, {} overruns, max wake latency {:.1f} us",
-      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), node_id_,
-      summary_.commands, summary_.sync_requests, summary_.e2e_rejected, summary_.feedbacks_sent,
+      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), node_id_, summary_.commands,
+      summary_.sync_requests, summary_.e2e_rejected, summary_.feedbacks_sent,
       summary_.fault_frames_sent, summary_.heartbeats_sent, summary_.send_failures,
       summary_.encode_failures, summary_.bus_off_events, summary_.watchdog_trips,
       summary_.over_current_trips, summary_.telemetry_drops, summary_.overruns,
@@ -238,8 +237,8 @@ void CanInverterServer::Poll() noexcept {
 void CanInverterServer::RunLockstep() noexcept {
   while (!done_ && !rt::StopRequested()) {
     const std::int64_t now_ns = rt::MonotonicNowNs();
-    const std::int64_t deadline_ns = std::min(
-        {now_ns + kStopPollNs, stage_.WatchdogDeadline_ns(), next_heartbeat_ns_});
+    const std::int64_t deadline_ns =
+        std::min({now_ns + kStopPollNs, stage_.WatchdogDeadline_ns(), next_heartbeat_ns_});
     CanFrame f{};
     const CanStatus s = bus_.Receive(f, deadline_ns);
     const std::int64_t received_ns = rt::MonotonicNowNs();

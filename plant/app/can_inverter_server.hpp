@@ -33,9 +33,9 @@ namespace bldc::plant::app {
 
 struct CanInverterSummary {
   std::int64_t periods = 0;
-  std::uint64_t commands = 0;         ///< usable Commands (set-points and sync requests)
+  std::uint64_t commands = 0;  ///< usable Commands (set-points and sync requests)
   std::uint64_t sync_requests = 0;
-  std::uint64_t e2e_rejected = 0;     ///< Commands of this node rejected by the E2E check
+  std::uint64_t e2e_rejected = 0;  ///< Commands of this node rejected by the E2E check
   std::uint64_t feedbacks_sent = 0;
   std::uint64_t fault_frames_sent = 0;
   std::uint64_t heartbeats_sent = 0;

@@ -1,13 +1,12 @@
 #include "emulator_server.hpp"
 
+#include <fmt/core.h>
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-
-#include <time.h>
-
-#include <fmt/core.h>
 
 #include "bldc/rt/clock.hpp"
 #include "bldc/rt/periodic_timer.hpp"
@@ -28,9 +27,12 @@ constexpr int kMaxCommandsPerPeriod = 64;
 
 drivers::WireNoiseMode WireNoise(NoiseMode m) noexcept {
   switch (m) {
-    case NoiseMode::kNone: return drivers::WireNoiseMode::kNone;
-    case NoiseMode::kAbsolute: return drivers::WireNoiseMode::kAbsolute;
-    case NoiseMode::kSnr: return drivers::WireNoiseMode::kSnr;
+    case NoiseMode::kNone:
+      return drivers::WireNoiseMode::kNone;
+    case NoiseMode::kAbsolute:
+      return drivers::WireNoiseMode::kAbsolute;
+    case NoiseMode::kSnr:
+      return drivers::WireNoiseMode::kSnr;
   }
   return drivers::WireNoiseMode::kNone;
 }
@@ -221,9 +223,14 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   if (inject != nullptr) {
     ++summary_.injected;
     switch (inject->kind) {
-      case Injection::Kind::kDrop: return SocketStatus::kOk;  // "sent", never arrives
-      case Injection::Kind::kDuplicate: copies = 2; break;
-      case Injection::Kind::kCorrupt: sample_tx_[0] ^= std::byte{0xFF}; break;  // bad magic
+      case Injection::Kind::kDrop:
+        return SocketStatus::kOk;  // "sent", never arrives
+      case Injection::Kind::kDuplicate:
+        copies = 2;
+        break;
+      case Injection::Kind::kCorrupt:
+        sample_tx_[0] ^= std::byte{0xFF};
+        break;  // bad magic
       case Injection::Kind::kDelay: {
         const auto ns = static_cast<std::int64_t>(inject->value * 1e6);
         const timespec pause{static_cast<time_t>(ns / rt::kNsPerS),
@@ -231,7 +238,8 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
         nanosleep(&pause, nullptr);
         break;
       }
-      default: break;
+      default:
+        break;
     }
   }
   SocketStatus s = SocketStatus::kOk;

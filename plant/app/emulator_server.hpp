@@ -36,19 +36,19 @@ namespace bldc::plant::app {
 
 /// What a run did, for the exit summary.
 struct ServerSummary {
-  std::int64_t periods = 0;             ///< periods stepped
+  std::int64_t periods = 0;  ///< periods stepped
   std::uint64_t connections = 0;
-  std::uint64_t commands = 0;           ///< valid Commands received
+  std::uint64_t commands = 0;  ///< valid Commands received
   std::uint64_t watchdog_trips = 0;
-  std::uint64_t telemetry_drops = 0;    ///< TruthQueue full
-  std::uint64_t send_drops = 0;         ///< Samples not sent (socket full / send timeout)
-  std::uint64_t protocol_errors = 0;    ///< malformed or unexpected frames received
-  std::uint64_t bad_commands = 0;       ///< non-finite voltages (zero held instead)
-  std::uint64_t injected = 0;           ///< --inject faults applied
-  std::int64_t overruns = 0;            ///< real time: periods that started ≥ 1 period late
-  std::int64_t max_wake_latency_ns = 0; ///< real time: worst timer wake-up latency
-  Status plant_status = Status::kOk;    ///< the integrator failure, if any
-  const char* exit_reason = "running"; ///< a literal: set on the loop, so no std::string
+  std::uint64_t telemetry_drops = 0;     ///< TruthQueue full
+  std::uint64_t send_drops = 0;          ///< Samples not sent (socket full / send timeout)
+  std::uint64_t protocol_errors = 0;     ///< malformed or unexpected frames received
+  std::uint64_t bad_commands = 0;        ///< non-finite voltages (zero held instead)
+  std::uint64_t injected = 0;            ///< --inject faults applied
+  std::int64_t overruns = 0;             ///< real time: periods that started ≥ 1 period late
+  std::int64_t max_wake_latency_ns = 0;  ///< real time: worst timer wake-up latency
+  Status plant_status = Status::kOk;     ///< the integrator failure, if any
+  const char* exit_reason = "running";   ///< a literal: set on the loop, so no std::string
   int exit_code = 0;
 };
 
@@ -94,7 +94,7 @@ class EmulatorServer {
   std::int64_t spin_ns_;
   std::uint64_t last_command_seq_ = 0;  // newest Command of this connection
   std::int64_t overruns_ = 0;
-  bool stuck_ = false;                  // --inject stuck: reporting stuck_measured_ from now on
+  bool stuck_ = false;  // --inject stuck: reporting stuck_measured_ from now on
   core::Measurement stuck_measured_{};
 
   drivers::SampleFrame sample_{};  // the newest Sample as sent

@@ -1,13 +1,13 @@
 #include "plant_app_options.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
-
-#include <fmt/core.h>
 
 #include "bldc/config/cli_overrides.hpp"
 #include "bldc/rt/realtime_setup.hpp"
@@ -143,8 +143,8 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
   o.params = c.motor;
-  o.watchdog_ms = c.plant.watchdog_ms.value_or(
-      o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0);
+  o.watchdog_ms =
+      c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0);
   o.trip_current_A = c.plant.trip_current_A;
   o.lcm_url = c.lcm_url;
   o.cpu = static_cast<int>(c.loop.plant.cpu);
@@ -186,26 +186,32 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
                               "be a virtual inverter on this CAN FD interface (e.g. vcan0) "
                               "instead of serving the socket (driver.kind = \"can\")");
   flags.Track(can_if, {"driver.kind"});
-  flags.Option("--node-id", "driver.can.node_id", c.driver.can.node_id,
-               "the virtual inverter's CAN node id")
+  flags
+      .Option("--node-id", "driver.can.node_id", c.driver.can.node_id,
+              "the virtual inverter's CAN node id")
       ->check(CLI::Range(0, 15));
-  flags.Option("--heartbeat-ms", "plant.heartbeat_ms", c.plant.heartbeat_ms,
-               "CAN Heartbeat period [ms]")
+  flags
+      .Option("--heartbeat-ms", "plant.heartbeat_ms", c.plant.heartbeat_ms,
+              "CAN Heartbeat period [ms]")
       ->check(CLI::Range(1.0, 10000.0));
-  flags.Option("--timing", "loop.timing", timing,
-               "lockstep: one period per command; realtime: wall clock")
+  flags
+      .Option("--timing", "loop.timing", timing,
+              "lockstep: one period per command; realtime: wall clock")
       ->check(CLI::IsMember({"lockstep", "realtime"}));
   flags.Option("--period-us", "loop.period_us", c.loop.period_us, "plant period [us]")
       ->check(CLI::Range(1.0, 1e6));
-  flags.Option("--snr-db", "scenario.snr_db", c.scenario.snr_db,
-               "measurement SNR [dB] (NOTES.md definition)")
+  flags
+      .Option("--snr-db", "scenario.snr_db", c.scenario.snr_db,
+              "measurement SNR [dB] (NOTES.md definition)")
       ->check(CLI::Range(-60.0, 200.0));
-  flags.Flag("--no-noise", {"scenario.noise"}, [&c] { c.scenario.noise = false; },
-             "noise-free measurements");
+  flags.Flag(
+      "--no-noise", {"scenario.noise"}, [&c] { c.scenario.noise = false; },
+      "noise-free measurements");
   flags.Option("--seed", "scenario.seed", c.scenario.seed, "noise seed")
       ->check(CLI::Range(std::int64_t{0}, std::numeric_limits<std::int64_t>::max()));
-  flags.Option("--integrator", "plant.integrator", c.plant.integrator,
-               "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
+  flags
+      .Option("--integrator", "plant.integrator", c.plant.integrator,
+              "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
       ->check(CLI::IsMember({"arkode-erk", "cvode"}));
   flags.Option("--load-Nm", "scenario.load_Nm", c.scenario.load_Nm, "constant load torque [N*m]")
       ->check(CLI::Range(-100.0, 100.0));
@@ -216,32 +222,37 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
       ->check(PositiveFinite());
   flags.Option("--L-H", "motor.L_H", c.motor.L_H, "lumped inductance Ls + M [H]")
       ->check(PositiveFinite());
-  flags.Option("--ep-Nm-A", "motor.ep_Nm_A", c.motor.ep_Nm_A,
-               "back-EMF / torque constant [N*m/A]")
+  flags.Option("--ep-Nm-A", "motor.ep_Nm_A", c.motor.ep_Nm_A, "back-EMF / torque constant [N*m/A]")
       ->check(PositiveFinite());
   flags.Option("--J-kgm2", "motor.J_kgm2", c.motor.J_kgm2, "rotor + load inertia [kg*m^2]")
       ->check(PositiveFinite());
-  flags.Option("--trip-current-A", "plant.trip_current_A", c.plant.trip_current_A,
-               "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
+  flags
+      .Option("--trip-current-A", "plant.trip_current_A", c.plant.trip_current_A,
+              "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
       ->check(CLI::Range(0.0, 1e4));
-  auto* watchdog = flags.Option(
-      "--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
-      "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 5 in "
-      "realtime, 500 in lockstep)")
-      ->check(CLI::Range(0.0, 60000.0));
+  auto* watchdog =
+      flags
+          .Option("--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
+                  "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 5 in "
+                  "realtime, 500 in lockstep)")
+          ->check(CLI::Range(0.0, 60000.0));
   flags.Option("--lcm-url", "lcm.url", c.lcm_url, "LCM provider for the truth telemetry");
   app.add_flag("--no-lcm", no_lcm, "publish no telemetry");
-  flags.Option("--cpu", "loop.plant.cpu", c.loop.plant.cpu,
-               "pin the plant loop to this CPU (-1: no pinning)")
+  flags
+      .Option("--cpu", "loop.plant.cpu", c.loop.plant.cpu,
+              "pin the plant loop to this CPU (-1: no pinning)")
       ->check(CLI::Range(-1, 4095));
-  flags.Option("--priority", "loop.plant.priority", c.loop.plant.priority,
-               "SCHED_FIFO priority of the loop (realtime timing; 0: none)")
+  flags
+      .Option("--priority", "loop.plant.priority", c.loop.plant.priority,
+              "SCHED_FIFO priority of the loop (realtime timing; 0: none)")
       ->check(CLI::Range(0, 99));
-  flags.Flag("--require-rt", {"loop.plant.require_rt"}, [&c] { c.loop.plant.require_rt = true; },
-             "exit if --cpu / --priority are not granted");
-  flags.Option("--spin-us", "loop.plant.spin_us", c.loop.plant.spin_us,
-               "lockstep: busy-poll this long for the next command before sleeping [us] "
-               "(faster across CPUs, burns one)")
+  flags.Flag(
+      "--require-rt", {"loop.plant.require_rt"}, [&c] { c.loop.plant.require_rt = true; },
+      "exit if --cpu / --priority are not granted");
+  flags
+      .Option("--spin-us", "loop.plant.spin_us", c.loop.plant.spin_us,
+              "lockstep: busy-poll this long for the next command before sleeping [us] "
+              "(faster across CPUs, burns one)")
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--max-periods", session.max_periods, "exit after this many periods (tests)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
@@ -295,8 +306,9 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
     r.options.injections.push_back(in);
   }
   if (!r.options.injections.empty() && !r.options.can_interface.empty()) {
-    return fail("--inject works on the socket transport only (CAN faults are injected with "
-                "FakeCanLink in the tests)");
+    return fail(
+        "--inject works on the socket transport only (CAN faults are injected with "
+        "FakeCanLink in the tests)");
   }
   if (std::string msg = ValidatePlantAppOptions(r.options); !msg.empty()) {
     return fail(flags.NameFlagKey(msg, "scenario"));
@@ -304,10 +316,11 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   if (flags.print_config()) {
     r.exit_code = 0;
     r.message = config::ToToml(
-        c, "bldc-plant --print-config: the effective configuration (defaults < --config FILE < "
-           "flags).\nbldc-drive's keys ([limits], [identification], [gains], [loop.drive], the "
-           "CAN timeouts,\nthe scenario's run and reference) are the file's: the file "
-           "configures both.");
+        c,
+        "bldc-plant --print-config: the effective configuration (defaults < --config FILE < "
+        "flags).\nbldc-drive's keys ([limits], [identification], [gains], [loop.drive], the "
+        "CAN timeouts,\nthe scenario's run and reference) are the file's: the file "
+        "configures both.");
     r.message.pop_back();  // main adds the final newline
   }
   return r;

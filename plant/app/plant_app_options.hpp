@@ -37,15 +37,15 @@ struct PlantAppOptions {
   /// Non-empty: be a virtual inverter on this CAN interface (docs/inverter_protocol.md)
   /// instead of serving the emulator socket.
   std::string can_interface;
-  int node_id = 0;                      ///< the virtual inverter's CAN node id, 0..15
-  double heartbeat_ms = 100.0;          ///< CAN Heartbeat period [ms]
-  double bus_V = 200.0;                 ///< the DC bus voltage the Feedback reports [V]
+  int node_id = 0;              ///< the virtual inverter's CAN node id, 0..15
+  double heartbeat_ms = 100.0;  ///< CAN Heartbeat period [ms]
+  double bus_V = 200.0;         ///< the DC bus voltage the Feedback reports [V]
   drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;
-  double period_us = 100.0;             ///< plant period [µs]
-  bool noise = true;                    ///< false: --no-noise
-  double snr_db = 20.0;                 ///< the paper's 20 dB (NOTES.md definition) [dB]
-  std::uint64_t seed = 1;               ///< noise seed
-  double load_Nm = 0.01;                ///< constant load torque [N·m] (the paper's)
+  double period_us = 100.0;                 ///< plant period [µs]
+  bool noise = true;                        ///< false: --no-noise
+  double snr_db = 20.0;                     ///< the paper's 20 dB (NOTES.md definition) [dB]
+  std::uint64_t seed = 1;                   ///< noise seed
+  double load_Nm = 0.01;                    ///< constant load torque [N·m] (the paper's)
   std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
   core::MotorParams params = core::PaperMotor();
   /// No command for this long: bridge off [ms]; 0 = off. Unless given: 5 ms in real time
@@ -58,18 +58,18 @@ struct PlantAppOptions {
   /// 0 = off. Held voltages on a spinning motor run away within milliseconds.
   double trip_current_A = 20.0;
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  bool lcm = true;                      ///< false: --no-lcm
-  int cpu = -1;                         ///< pin the loop thread; -1 = no
-  int priority = 0;                     ///< SCHED_FIFO priority of the loop (real time); 0 = no
-  bool require_rt = false;              ///< refuse to run if cpu / priority are not granted
-  double spin_us = 0.0;                 ///< lockstep: busy-poll for a command this long [µs]
-  std::int64_t max_periods = 0;         ///< exit after this many periods; 0 = never
-  bool quiet = false;                   ///< no banner, no exit summary
+  bool lcm = true;               ///< false: --no-lcm
+  int cpu = -1;                  ///< pin the loop thread; -1 = no
+  int priority = 0;              ///< SCHED_FIFO priority of the loop (real time); 0 = no
+  bool require_rt = false;       ///< refuse to run if cpu / priority are not granted
+  double spin_us = 0.0;          ///< lockstep: busy-poll for a command this long [µs]
+  std::int64_t max_periods = 0;  ///< exit after this many periods; 0 = never
+  bool quiet = false;            ///< no banner, no exit summary
   /// ARKODE's explicit ERK by default: ~2 µs a period against CVODE BDF's ~35 µs, agreeing with
   /// a tight CVODE reference to ~1e-8 of RMS (test/plant/motor_plant_erk_test.cpp); CVODE, the
   /// reference integrator, with --integrator cvode.
   plant::IntegratorKind integrator = plant::IntegratorKind::kArkodeErk;
-  std::vector<Injection> injections;    ///< --inject (socket transport only)
+  std::vector<Injection> injections;  ///< --inject (socket transport only)
 
   /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs
   /// is exactly the 1e-4 the in-process scenario uses).

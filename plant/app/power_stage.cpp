@@ -64,8 +64,8 @@ bool PowerStage::Step() noexcept {
   if (integrator_failed_) return false;
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
-    const TruthRecord r{sample_.period, plant_.Time_s(), x.i_A, x.omega_rad_s, x.theta_rad,
-                        held_u_V_, plant_.LoadTorque_Nm()};
+    const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
+                        held_u_V_,      plant_.LoadTorque_Nm()};
     if (!telemetry_->TryPush(r)) ++counters_.telemetry_drops;
   }
   // An open bridge opens the phases in the plant too: no current, the rotor coasts.

@@ -39,8 +39,8 @@ struct StageSample {
 };
 
 struct StageCounters {
-  std::uint64_t setpoints = 0;        ///< set-points applied
-  std::uint64_t bad_setpoints = 0;    ///< non-finite voltages (zero held instead)
+  std::uint64_t setpoints = 0;      ///< set-points applied
+  std::uint64_t bad_setpoints = 0;  ///< non-finite voltages (zero held instead)
   std::uint64_t watchdog_trips = 0;
   std::uint64_t over_current_trips = 0;
   std::uint64_t telemetry_drops = 0;  ///< TruthQueue full

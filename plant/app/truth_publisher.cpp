@@ -1,10 +1,9 @@
 #include "truth_publisher.hpp"
 
 #include <chrono>
+#include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
 #include <utility>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc/rt/clock.hpp"
 #include "bldc_lcm/plant_params_t.hpp"
@@ -13,9 +12,9 @@
 namespace bldc::plant::app {
 namespace {
 
-constexpr int kBatchSize = 20;                                  // plant_samples_t's arrays
-constexpr std::int64_t kMaxBatchAgeNs = 50 * rt::kNsPerMs;      // a slow lockstep drive
-constexpr std::int64_t kParamsPeriodNs = rt::kNsPerS;           // 1 Hz
+constexpr int kBatchSize = 20;                              // plant_samples_t's arrays
+constexpr std::int64_t kMaxBatchAgeNs = 50 * rt::kNsPerMs;  // a slow lockstep drive
+constexpr std::int64_t kParamsPeriodNs = rt::kNsPerS;       // 1 Hz
 constexpr auto kIdleSleep = std::chrono::milliseconds(1);
 
 }  // namespace
@@ -34,7 +33,7 @@ struct TruthPublisher::Impl {
 };
 
 std::unique_ptr<TruthPublisher::Impl> TruthPublisher::MakeOwning(const std::string& url,
-                                                                PlantParamsInfo info) {
+                                                                 PlantParamsInfo info) {
   auto owned = std::make_unique<lcm::LCM>(url);
   lcm::LCM& ref = *owned;
   return std::make_unique<Impl>(std::move(owned), ref, std::move(info));

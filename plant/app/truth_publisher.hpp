@@ -25,12 +25,12 @@ inline constexpr const char* kParamsChannel = "BLDC_PLANT_PARAMS";
 
 /// The true state at the start of period `sequence` and the voltage held over it.
 struct TruthRecord {
-  std::int64_t sequence = 0;             ///< period index n (state at t = n·period)
-  double t_s = 0.0;                      ///< plant time [s]
-  core::PhaseArray i_A{0.0, 0.0, 0.0};   ///< true phase currents [A]
+  std::int64_t sequence = 0;            ///< period index n (state at t = n·period)
+  double t_s = 0.0;                     ///< plant time [s]
+  core::PhaseArray i_A{0.0, 0.0, 0.0};  ///< true phase currents [A]
   double omega_rad_s = 0.0;
-  double theta_rad = 0.0;                ///< unwrapped [rad]
-  core::PhaseArray u_V{0.0, 0.0, 0.0};   ///< applied over [t_s, t_s + period) [V]
+  double theta_rad = 0.0;               ///< unwrapped [rad]
+  core::PhaseArray u_V{0.0, 0.0, 0.0};  ///< applied over [t_s, t_s + period) [V]
   double tau_load_Nm = 0.0;
 };
 

@@ -1,7 +1,5 @@
 #include "bldc/plant/arkode_integrator.hpp"
 
-#include "integrator_checks.hpp"
-
 #include <arkode/arkode.h>
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
@@ -16,6 +14,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "integrator_checks.hpp"
+
 namespace bldc::plant {
 namespace {
 
@@ -25,25 +25,35 @@ using detail::kRecoverable;
 Status StatusFromFlag(int flag) noexcept {
   switch (flag) {
     case ARK_SUCCESS:
-    case ARK_TSTOP_RETURN: return Status::kOk;
-    case ARK_TOO_MUCH_WORK: return Status::kTooMuchWork;
-    case ARK_TOO_MUCH_ACC: return Status::kTooMuchAccuracy;
-    case ARK_ERR_FAILURE: return Status::kErrorTestFailure;
+    case ARK_TSTOP_RETURN:
+      return Status::kOk;
+    case ARK_TOO_MUCH_WORK:
+      return Status::kTooMuchWork;
+    case ARK_TOO_MUCH_ACC:
+      return Status::kTooMuchAccuracy;
+    case ARK_ERR_FAILURE:
+      return Status::kErrorTestFailure;
     case ARK_RHSFUNC_FAIL:
     case ARK_FIRST_RHSFUNC_ERR:
     case ARK_REPTD_RHSFUNC_ERR:
-    case ARK_UNREC_RHSFUNC_ERR: return Status::kRhsFailure;
+    case ARK_UNREC_RHSFUNC_ERR:
+      return Status::kRhsFailure;
     case ARK_BAD_T:
-    case ARK_TOO_CLOSE: return Status::kInvalidTime;
-    default: return Status::kIntegratorFailure;
+    case ARK_TOO_CLOSE:
+      return Status::kInvalidTime;
+    default:
+      return Status::kIntegratorFailure;
   }
 }
 
 ARKODE_ERKTableID TableOf(ErkMethod m) noexcept {
   switch (m) {
-    case ErkMethod::kDormandPrince45: return ARKODE_DORMAND_PRINCE_7_4_5;
-    case ErkMethod::kCashKarp45: return ARKODE_CASH_KARP_6_4_5;
-    case ErkMethod::kZonneveld34: return ARKODE_ZONNEVELD_5_3_4;
+    case ErkMethod::kDormandPrince45:
+      return ARKODE_DORMAND_PRINCE_7_4_5;
+    case ErkMethod::kCashKarp45:
+      return ARKODE_CASH_KARP_6_4_5;
+    case ErkMethod::kZonneveld34:
+      return ARKODE_ZONNEVELD_5_3_4;
   }
   return ARKODE_ERK_NONE;
 }
@@ -93,8 +103,7 @@ struct ArkodeErkIntegrator::Impl {
   void Check(int flag, const char* call) const {
     if (flag >= 0) return;
     std::ostringstream os;
-    os << "ArkodeErkIntegrator: " << call << " failed: " << FlagName(flag) << " (" << flag
-       << ")";
+    os << "ArkodeErkIntegrator: " << call << " failed: " << FlagName(flag) << " (" << flag << ")";
     if (last_message[0] != '\0') os << ": " << last_message.data();
     throw std::runtime_error(os.str());
   }
@@ -138,8 +147,7 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(OdeSystem& system, std::span<const doub
     bad(why);
   }
   if (TableOf(options.method) == ARKODE_ERK_NONE) {
-    bad("method is not an ErkMethod, got " +
-        std::to_string(static_cast<int>(options.method)));
+    bad("method is not an ErkMethod, got " + std::to_string(static_cast<int>(options.method)));
   }
   if (options.max_steps_per_call <= 0) {
     bad("max_steps_per_call must be > 0, got " + std::to_string(options.max_steps_per_call));

@@ -1,7 +1,5 @@
 #include "bldc/plant/cvode_integrator.hpp"
 
-#include "integrator_checks.hpp"
-
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
@@ -18,20 +16,32 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "integrator_checks.hpp"
+
 namespace bldc::plant {
 
 const char* ToString(Status s) noexcept {
   switch (s) {
-    case Status::kOk: return "kOk";
-    case Status::kInvalidInput: return "kInvalidInput";
-    case Status::kInvalidTime: return "kInvalidTime";
-    case Status::kTooMuchWork: return "kTooMuchWork";
-    case Status::kTooMuchAccuracy: return "kTooMuchAccuracy";
-    case Status::kErrorTestFailure: return "kErrorTestFailure";
-    case Status::kConvergenceFailure: return "kConvergenceFailure";
-    case Status::kLinearSolverFailure: return "kLinearSolverFailure";
-    case Status::kRhsFailure: return "kRhsFailure";
-    case Status::kIntegratorFailure: return "kIntegratorFailure";
+    case Status::kOk:
+      return "kOk";
+    case Status::kInvalidInput:
+      return "kInvalidInput";
+    case Status::kInvalidTime:
+      return "kInvalidTime";
+    case Status::kTooMuchWork:
+      return "kTooMuchWork";
+    case Status::kTooMuchAccuracy:
+      return "kTooMuchAccuracy";
+    case Status::kErrorTestFailure:
+      return "kErrorTestFailure";
+    case Status::kConvergenceFailure:
+      return "kConvergenceFailure";
+    case Status::kLinearSolverFailure:
+      return "kLinearSolverFailure";
+    case Status::kRhsFailure:
+      return "kRhsFailure";
+    case Status::kIntegratorFailure:
+      return "kIntegratorFailure";
   }
   return "kUnknown";
 }
@@ -44,22 +54,31 @@ using detail::kRecoverable;
 Status StatusFromFlag(int flag) noexcept {
   switch (flag) {
     case CV_SUCCESS:
-    case CV_TSTOP_RETURN: return Status::kOk;
-    case CV_TOO_MUCH_WORK: return Status::kTooMuchWork;
-    case CV_TOO_MUCH_ACC: return Status::kTooMuchAccuracy;
-    case CV_ERR_FAILURE: return Status::kErrorTestFailure;
+    case CV_TSTOP_RETURN:
+      return Status::kOk;
+    case CV_TOO_MUCH_WORK:
+      return Status::kTooMuchWork;
+    case CV_TOO_MUCH_ACC:
+      return Status::kTooMuchAccuracy;
+    case CV_ERR_FAILURE:
+      return Status::kErrorTestFailure;
     case CV_CONV_FAILURE:
-    case CV_NLS_FAIL: return Status::kConvergenceFailure;
+    case CV_NLS_FAIL:
+      return Status::kConvergenceFailure;
     case CV_LINIT_FAIL:
     case CV_LSETUP_FAIL:
-    case CV_LSOLVE_FAIL: return Status::kLinearSolverFailure;
+    case CV_LSOLVE_FAIL:
+      return Status::kLinearSolverFailure;
     case CV_RHSFUNC_FAIL:
     case CV_FIRST_RHSFUNC_ERR:
     case CV_REPTD_RHSFUNC_ERR:
-    case CV_UNREC_RHSFUNC_ERR: return Status::kRhsFailure;
+    case CV_UNREC_RHSFUNC_ERR:
+      return Status::kRhsFailure;
     case CV_BAD_T:
-    case CV_TOO_CLOSE: return Status::kInvalidTime;
-    default: return Status::kIntegratorFailure;
+    case CV_TOO_CLOSE:
+      return Status::kInvalidTime;
+    default:
+      return Status::kIntegratorFailure;
   }
 }
 

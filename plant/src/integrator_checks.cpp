@@ -20,8 +20,8 @@ bool WithinRoundOff(double t_target_s, double t_now_s) noexcept {
   return t_target_s - t_now_s <= resolution;
 }
 
-std::string CheckIntegratorInputs(int n, std::span<const double> x0,
-                                  const Tolerances& tolerances, double t0_s) {
+std::string CheckIntegratorInputs(int n, std::span<const double> x0, const Tolerances& tolerances,
+                                  double t0_s) {
   if (n <= 0) return "system Size() must be > 0, got " + std::to_string(n);
   if (x0.size() != static_cast<std::size_t>(n)) {
     return "x0 has " + std::to_string(x0.size()) + " entries, system Size() is " +

@@ -24,8 +24,8 @@ bool WithinRoundOff(double t_target_s, double t_now_s) noexcept;
 
 /// Empty when an n-state system may start from x0 at t0_s with these tolerances; otherwise
 /// what is wrong, naming the field and its value (start-up only: allocates).
-std::string CheckIntegratorInputs(int n, std::span<const double> x0,
-                                  const Tolerances& tolerances, double t0_s);
+std::string CheckIntegratorInputs(int n, std::span<const double> x0, const Tolerances& tolerances,
+                                  double t0_s);
 
 /// The body of a SUNDIALS error handler: keeps a failure's flag (warnings, > 0, are not
 /// failures) and copies the message into a fixed buffer. noexcept, no allocation.

@@ -18,9 +18,7 @@ void MotorOde::SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexce
   tau_load_Nm_ = tau_load_Nm;
 }
 
-int MotorOde::Size() const noexcept {
-  return track_energy_ ? kMaxSize : core::kMotorStateSize;
-}
+int MotorOde::Size() const noexcept { return track_energy_ ? kMaxSize : core::kMotorStateSize; }
 
 int MotorOde::Derivatives(double /*t_s*/, const double* x, double* dxdt) noexcept {
   const core::MotorStateVector d =

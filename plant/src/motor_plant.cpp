@@ -155,8 +155,10 @@ std::optional<IntegratorKind> ParseIntegratorKind(std::string_view name) noexcep
 
 const char* ToString(IntegratorKind kind) noexcept {
   switch (kind) {
-    case IntegratorKind::kCvodeBdf: return "cvode";
-    case IntegratorKind::kArkodeErk: return "arkode-erk";
+    case IntegratorKind::kCvodeBdf:
+      return "cvode";
+    case IntegratorKind::kArkodeErk:
+      return "arkode-erk";
   }
   return "unknown";
 }
@@ -166,10 +168,11 @@ std::string ValidatePlantConfig(const PlantConfig& c) {
   if (auto msg = core::ValidateMotorParams(c.params); !msg.empty()) return "params." + msg;
   if (auto msg = ValidateLoadProfile(c.load); !msg.empty()) return msg;
   if (auto msg = ValidateNoiseConfig(c.noise); !msg.empty()) return msg;
-  const std::pair<const char*, double> initial[] = {
-      {"initial.i_A[0]", c.initial.i_A[0]},          {"initial.i_A[1]", c.initial.i_A[1]},
-      {"initial.i_A[2]", c.initial.i_A[2]},          {"initial.omega_rad_s", c.initial.omega_rad_s},
-      {"initial.theta_rad", c.initial.theta_rad}};
+  const std::pair<const char*, double> initial[] = {{"initial.i_A[0]", c.initial.i_A[0]},
+                                                    {"initial.i_A[1]", c.initial.i_A[1]},
+                                                    {"initial.i_A[2]", c.initial.i_A[2]},
+                                                    {"initial.omega_rad_s", c.initial.omega_rad_s},
+                                                    {"initial.theta_rad", c.initial.theta_rad}};
   for (const auto& [name, v] : initial) {
     if (!std::isfinite(v)) {
       os << name << " must be finite, got " << v;
@@ -233,8 +236,7 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
       // Torque on [t_s, segment end): steps within the resolution after t_s count as at t_s.
       const double t_probe_s = t_s + resolution_s;
       const double t_next_step_s = config_.load.NextStepAfter(t_probe_s);
-      const double t_seg_end_s =
-          t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
+      const double t_seg_end_s = t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
       ode_->SetInputs(u_V, config_.load.TorqueAt(t_probe_s));
       if (const Status s = integrator.Reinit(t_s, xs); s != Status::kOk) return s;
       if constexpr (std::is_same_v<std::decay_t<decltype(integrator)>, ArkodeErkIntegrator>) {
@@ -257,9 +259,8 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
 }
 
 core::MotorState MotorPlant::TrueState() const noexcept {
-  return core::MotorState{{x_[0], x_[1], x_[2]},
-                          x_[3],
-                          static_cast<double>(turns_) * kTwoPi + x_[kTheta]};
+  return core::MotorState{
+      {x_[0], x_[1], x_[2]}, x_[3], static_cast<double>(turns_) * kTwoPi + x_[kTheta]};
 }
 
 core::Measurement MotorPlant::Sample() noexcept { return noise_.Apply(t_s_, TrueState()); }

@@ -18,7 +18,8 @@ std::string ValidateNoiseConfig(const NoiseConfig& c) {
   switch (c.mode) {
     case NoiseMode::kNone:
     case NoiseMode::kAbsolute:
-    case NoiseMode::kSnr: break;
+    case NoiseMode::kSnr:
+      break;
     default: {
       std::ostringstream os;
       os << "noise.mode must be kNone, kAbsolute or kSnr, got " << static_cast<int>(c.mode);

@@ -34,8 +34,9 @@ core::DriveControllerConfig MakeDriveControllerConfig(const BenchConfig& c) {
   core.reference.constant_rad_s = ref.constant_rad_s;
   core.reference.paper = ref.paper;
   // Lockstep cannot miss a sample: each cycle waits for its reply (or times out: a fault).
-  cc.max_missed_samples =
-      c.loop.timing.value_or("realtime") == "lockstep" ? 0 : static_cast<int>(c.loop.drive.max_missed);
+  cc.max_missed_samples = c.loop.timing.value_or("realtime") == "lockstep"
+                              ? 0
+                              : static_cast<int>(c.loop.drive.max_missed);
   cc.over_current_trip_A = c.limits.over_current_trip_A;
   cc.over_speed_trip_rad_s = c.limits.over_speed_trip_rad_s;
   return cc;

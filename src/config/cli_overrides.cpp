@@ -1,8 +1,8 @@
 #include "bldc/config/cli_overrides.hpp"
 
-#include <cstring>
-
 #include <fmt/core.h>
+
+#include <cstring>
 
 namespace bldc::config {
 

@@ -1,5 +1,8 @@
 #include "bldc/config/config_file.hpp"
 
+#include <fmt/core.h>
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -8,9 +11,6 @@
 #include <sstream>
 #include <tuple>
 #include <type_traits>
-
-#include <fmt/core.h>
-#include <toml++/toml.h>
 
 #include "fields.hpp"
 
@@ -37,16 +37,24 @@ std::string_view Parent(std::string_view path) {
 
 std::string TypeName(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
     case toml::node_type::date:
     case toml::node_type::time:
-    case toml::node_type::date_time: return "a date/time";
-    default: return "nothing";
+    case toml::node_type::date_time:
+      return "a date/time";
+    default:
+      return "nothing";
   }
 }
 
@@ -120,8 +128,8 @@ class Reader {
     return fmt::format("{}:{}:{}", source_, n.source().begin.line, n.source().begin.column);
   }
   void Add(const toml::node& n, std::string text) {
-    problems_.push_back({n.source().begin.line, n.source().begin.column,
-                         Where(n) + ": " + std::move(text)});
+    problems_.push_back(
+        {n.source().begin.line, n.source().begin.column, Where(n) + ": " + std::move(text)});
   }
 
  private:
@@ -225,15 +233,15 @@ class Reader {
 void CheckUnknown(const toml::table& table, const std::string& prefix, Reader& reader,
                   const std::set<std::string>& keys, const std::set<std::string>& sections) {
   for (const auto& [name, node] : table) {
-    const std::string path = prefix.empty() ? std::string(name.str())
-                                            : prefix + "." + std::string(name.str());
+    const std::string path =
+        prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
     if (keys.count(path) != 0) continue;  // the reader checked its type
     if (sections.count(path) != 0) {
       if (const toml::table* sub = node.as_table()) {
         CheckUnknown(*sub, path, reader, keys, sections);
       } else {
-        reader.Add(node, fmt::format("{}: expected a table [{}], got {}", path, path,
-                                     TypeName(node)));
+        reader.Add(node,
+                   fmt::format("{}: expected a table [{}], got {}", path, path, TypeName(node)));
       }
       continue;
     }
@@ -245,8 +253,7 @@ void CheckUnknown(const toml::table& table, const std::string& prefix, Reader& r
       if (Parent(s) == prefix) known += (known.empty() ? "[" : ", [") + s + "]";
     }
     reader.Add(node, fmt::format("unknown key '{}' ({}: {})", path,
-                                 prefix.empty() ? "sections" : "known in [" + prefix + "]",
-                                 known));
+                                 prefix.empty() ? "sections" : "known in [" + prefix + "]", known));
   }
 }
 
@@ -399,15 +406,16 @@ void ValidateBench(const LoadedConfig& loaded) {
                               "motor"));
   }
   if (c.scenario.seed < 0) {
-    throw ConfigError(o.Error("scenario.seed", fmt::format("must be >= 0, got {}", c.scenario.seed)));
+    throw ConfigError(
+        o.Error("scenario.seed", fmt::format("must be >= 0, got {}", c.scenario.seed)));
   }
   for (std::size_t k = 0; k < c.scenario.load_steps.size(); ++k) {
     const LoadStep& s = c.scenario.load_steps[k];
     if (!(std::isfinite(s.t_s) && s.t_s >= 0.0 && std::isfinite(s.tau_Nm))) {
-      throw ConfigError(o.Error("scenario.load_steps",
-                                fmt::format("step {} needs a finite t_s >= 0 and a finite "
-                                            "tau_Nm, got t_s = {}, tau_Nm = {}",
-                                            k, s.t_s, s.tau_Nm)));
+      throw ConfigError(
+          o.Error("scenario.load_steps", fmt::format("step {} needs a finite t_s >= 0 and a finite "
+                                                     "tau_Nm, got t_s = {}, tau_Nm = {}",
+                                                     k, s.t_s, s.tau_Nm)));
     }
   }
   const auto& phases = c.identification.phases;
@@ -421,33 +429,32 @@ void ValidateBench(const LoadedConfig& loaded) {
   }
   if (const std::string m = core::ValidateDriveControllerConfig(MakeDriveControllerConfig(c));
       !m.empty()) {
-    throw ConfigError(NameKey(
-        o, m,
-        {{"period_s", "loop.period_us"},
-         {"limits.phase_voltage_limit_V", "limits.phase_voltage_limit_V"},
-         {"limits.current_limit_A", "limits.current_limit_A"},
-         {"excitation.amplitude_V", "identification.amplitude_V"},
-         {"excitation.omega_ref_rad_s", "identification.omega_ref_rad_s"},
-         {"excitation.current_limit_A", "limits.current_limit_A"},
-         {"excitation.foldback_fraction", "identification.foldback_fraction"},
-         {"excitation.recovery_per_s", "identification.recovery_per_s"},
-         {"excitation.min_gain", "identification.min_gain"},
-         {"excitation.initial_gain", "identification.initial_gain"},
-         {"velocity.zeta", "gains.velocity.zeta"},
-         {"velocity.omega_n_rad_s", "gains.velocity.omega_n_rad_s"},
-         {"current.zeta", "gains.current.zeta"},
-         {"current.omega_n_rad_s", "gains.current.omega_n_rad_s"},
-         {"reference.constant_rad_s", "scenario.reference.constant_rad_s"},
-         {"reference.paper: need 0 < t1_s < t2_s", "scenario.reference.t2_s"},
-         {"reference.paper", "scenario.reference"},
-         {"electrical.use_phase", "identification.phases"},
-         {"electrical.min_rcond", "identification.min_rcond"},
-         {"mechanical.min_time_s", "identification.mechanical_min_time_s"},
-         {"emf_advance_periods", "gains.emf_advance_periods"},
-         {"max_missed_samples", "loop.drive.max_missed"},
-         {"over_current_trip_A", "limits.over_current_trip_A"},
-         {"over_speed_trip_rad_s", "limits.over_speed_trip_rad_s"}},
-        "limits"));
+    throw ConfigError(NameKey(o, m,
+                              {{"period_s", "loop.period_us"},
+                               {"limits.phase_voltage_limit_V", "limits.phase_voltage_limit_V"},
+                               {"limits.current_limit_A", "limits.current_limit_A"},
+                               {"excitation.amplitude_V", "identification.amplitude_V"},
+                               {"excitation.omega_ref_rad_s", "identification.omega_ref_rad_s"},
+                               {"excitation.current_limit_A", "limits.current_limit_A"},
+                               {"excitation.foldback_fraction", "identification.foldback_fraction"},
+                               {"excitation.recovery_per_s", "identification.recovery_per_s"},
+                               {"excitation.min_gain", "identification.min_gain"},
+                               {"excitation.initial_gain", "identification.initial_gain"},
+                               {"velocity.zeta", "gains.velocity.zeta"},
+                               {"velocity.omega_n_rad_s", "gains.velocity.omega_n_rad_s"},
+                               {"current.zeta", "gains.current.zeta"},
+                               {"current.omega_n_rad_s", "gains.current.omega_n_rad_s"},
+                               {"reference.constant_rad_s", "scenario.reference.constant_rad_s"},
+                               {"reference.paper: need 0 < t1_s < t2_s", "scenario.reference.t2_s"},
+                               {"reference.paper", "scenario.reference"},
+                               {"electrical.use_phase", "identification.phases"},
+                               {"electrical.min_rcond", "identification.min_rcond"},
+                               {"mechanical.min_time_s", "identification.mechanical_min_time_s"},
+                               {"emf_advance_periods", "gains.emf_advance_periods"},
+                               {"max_missed_samples", "loop.drive.max_missed"},
+                               {"over_current_trip_A", "limits.over_current_trip_A"},
+                               {"over_speed_trip_rad_s", "limits.over_speed_trip_rad_s"}},
+                              "limits"));
   }
 }
 

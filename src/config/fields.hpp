@@ -10,8 +10,8 @@
 namespace bldc::config::detail {
 
 struct Key {
-  std::string_view path;  ///< "motor.Rs_Ohm"
-  std::string_view doc;   ///< what and unit, for the written file's comment
+  std::string_view path;                       ///< "motor.Rs_Ohm"
+  std::string_view doc;                        ///< what and unit, for the written file's comment
   std::vector<std::string_view> choices = {};  ///< strings: the accepted values
 };
 
@@ -34,8 +34,9 @@ void VisitFields(C& c, V& v) {
     c.limits.motor.current_limit_A);
   v(Key{"limits.over_current_trip_A", "FAULT when a measured |ik| exceeds this; 0 = off [A]"},
     c.limits.over_current_trip_A);
-  v(Key{"limits.over_speed_trip_rad_s", "FAULT when the measured |w| exceeds this; 0 = off "
-                                        "[rad/s]"},
+  v(Key{"limits.over_speed_trip_rad_s",
+        "FAULT when the measured |w| exceeds this; 0 = off "
+        "[rad/s]"},
     c.limits.over_speed_trip_rad_s);
 
   v.Section("identification", "The algebraic identification (8)-(24) and its input (38).");
@@ -75,8 +76,7 @@ void VisitFields(C& c, V& v) {
     c.gains.velocity.omega_n_rad_s);
   v.Section("gains.current", "Inner current loops (33)-(36); the paper: zeta 4, wn 300.");
   v(Key{"gains.current.zeta", "damping ratio"}, c.gains.current.zeta);
-  v(Key{"gains.current.omega_n_rad_s", "natural frequency [rad/s]"},
-    c.gains.current.omega_n_rad_s);
+  v(Key{"gains.current.omega_n_rad_s", "natural frequency [rad/s]"}, c.gains.current.omega_n_rad_s);
 
   v.Section("loop", "The sampled loop, the same for the drive and the emulator.");
   v(Key{"loop.period_us", "control period = emulator period [us]"}, c.loop.period_us);
@@ -90,8 +90,7 @@ void VisitFields(C& c, V& v) {
     c.loop.drive.priority);
   v(Key{"loop.drive.cpu", "pin to this CPU; -1 = no pinning"}, c.loop.drive.cpu);
   v(Key{"loop.drive.lock_memory", "mlockall in real time"}, c.loop.drive.lock_memory);
-  v(Key{"loop.drive.require_rt", "refused real-time set-up is an error"},
-    c.loop.drive.require_rt);
+  v(Key{"loop.drive.require_rt", "refused real-time set-up is an error"}, c.loop.drive.require_rt);
   v(Key{"loop.drive.allow_deep_idle", "let the CPUs enter deep idle states in real time"},
     c.loop.drive.allow_deep_idle);
   v(Key{"loop.drive.max_missed", "real time: FAULT after this many periods without a sample"},
@@ -107,12 +106,14 @@ void VisitFields(C& c, V& v) {
   v(Key{"loop.plant.spin_us", "lockstep: busy-poll for the next command this long [us]"},
     c.loop.plant.spin_us);
 
-  v.Section("driver", "The power stage: the emulator over a local socket, or an inverter on CAN FD.");
+  v.Section("driver",
+            "The power stage: the emulator over a local socket, or an inverter on CAN FD.");
   v(Key{"driver.kind", "emulator or can", {"emulator", "can"}}, c.driver.kind);
   v(Key{"driver.socket", "emulator socket path"}, c.driver.socket);
   v(Key{"driver.connect_timeout_s", "the drive waits this long for the emulator [s]"},
     c.driver.connect_timeout_s);
-  v.Section("driver.can", "CAN FD inverter (docs/inverter_protocol.md); bldc-plant: the virtual one.");
+  v.Section("driver.can",
+            "CAN FD inverter (docs/inverter_protocol.md); bldc-plant: the virtual one.");
   v(Key{"driver.can.interface", "SocketCAN interface, e.g. can0 / vcan0"}, c.driver.can.interface);
   v(Key{"driver.can.node_id", "the inverter's node id, 0..15"}, c.driver.can.node_id);
   v(Key{"driver.can.open_timeout_ms", "wait for the answer to the start-up probe [ms]"},
@@ -120,29 +121,33 @@ void VisitFields(C& c, V& v) {
   v(Key{"driver.can.reply_timeout_us",
         "lockstep: longest wait for a Feedback [us]; 0 = loop.drive.lockstep_timeout_ms"},
     c.driver.can.reply_timeout_us);
-  v(Key{"driver.can.max_e2e_failures", "FAULT after this many E2E-rejected frames in a row; 0 = "
-                                       "never"},
+  v(Key{"driver.can.max_e2e_failures",
+        "FAULT after this many E2E-rejected frames in a row; 0 = "
+        "never"},
     c.driver.can.max_e2e_failures);
   v(Key{"driver.can.watchdog_ms", "no usable frame for this long: link lost [ms]; 0 = off"},
     c.driver.can.watchdog_ms);
 
   v.Section("plant", "bldc-plant, the emulator / virtual inverter.");
-  v(Key{"plant.integrator", "arkode-erk (explicit, fast) or cvode (BDF, the reference)",
+  v(Key{"plant.integrator",
+        "arkode-erk (explicit, fast) or cvode (BDF, the reference)",
         {"arkode-erk", "cvode"}},
     c.plant.integrator);
   v(Key{"plant.trip_current_A", "the inverter's own over-current trip [A]; 0 = off"},
     c.plant.trip_current_A);
-  v(Key{"plant.watchdog_ms", "no command for this long: bridge off [ms]; 0 = off; unset: 5 in "
-                             "realtime, 500 in lockstep"},
+  v(Key{"plant.watchdog_ms",
+        "no command for this long: bridge off [ms]; 0 = off; unset: 5 in "
+        "realtime, 500 in lockstep"},
     c.plant.watchdog_ms);
-  v(Key{"plant.heartbeat_ms", "virtual inverter: CAN Heartbeat period [ms]"},
-    c.plant.heartbeat_ms);
+  v(Key{"plant.heartbeat_ms", "virtual inverter: CAN Heartbeat period [ms]"}, c.plant.heartbeat_ms);
   v(Key{"plant.bus_V", "virtual inverter: the DC bus voltage its Feedback reports [V]"},
     c.plant.bus_V);
 
-  v.Section("scenario", "The experiment: the drive's sequence and reference, the emulator's load "
-                        "and noise.");
-  v(Key{"scenario.run", "none (wait for LCM commands) or paper (identify, then control)",
+  v.Section("scenario",
+            "The experiment: the drive's sequence and reference, the emulator's load "
+            "and noise.");
+  v(Key{"scenario.run",
+        "none (wait for LCM commands) or paper (identify, then control)",
         {"none", "paper"}},
     c.scenario.run);
   v(Key{"scenario.control_s", "control time of run = \"paper\" [s]"}, c.scenario.control_s);
@@ -156,9 +161,10 @@ void VisitFields(C& c, V& v) {
   v(Key{"scenario.noise", "measurement noise on"}, c.scenario.noise);
   v(Key{"scenario.snr_db", "measurement SNR (NOTES.md definition) [dB]"}, c.scenario.snr_db);
   v(Key{"scenario.seed", "noise seed, >= 0"}, c.scenario.seed);
-  v.Section("scenario.reference", "Velocity reference w*(t), from the start of control: paper = "
-                                  "step1, step2 at t1, then step2 + amplitude*sin(frequency*(t - "
-                                  "t2)) from t2.");
+  v.Section("scenario.reference",
+            "Velocity reference w*(t), from the start of control: paper = "
+            "step1, step2 at t1, then step2 + amplitude*sin(frequency*(t - "
+            "t2)) from t2.");
   v(Key{"scenario.reference.kind", "paper or constant", {"paper", "constant"}},
     c.scenario.reference.kind);
   v(Key{"scenario.reference.constant_rad_s", "constant: w* [rad/s]"},

@@ -27,8 +27,7 @@ CurrentLoopOutput CurrentGpi::Step(const PhaseArray& i_ref_A, const PhaseArray& 
     out.error_A[k] = err;
     out.integral_As[k] = integral_As_[k];
     // uk falls as the integral grows: freeze only when integrating would deepen saturation.
-    const bool winds_up =
-        (u_unclamped > limit && err < 0.0) || (u_unclamped < -limit && err > 0.0);
+    const bool winds_up = (u_unclamped > limit && err < 0.0) || (u_unclamped < -limit && err > 0.0);
     if (!winds_up) integral_As_[k] += err * dt_s;
   }
   return out;

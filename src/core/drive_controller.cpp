@@ -9,10 +9,14 @@ namespace bldc::core {
 
 std::string_view ToString(DriveState s) noexcept {
   switch (s) {
-    case DriveState::kIdle: return "IDLE";
-    case DriveState::kIdentify: return "IDENTIFY";
-    case DriveState::kControl: return "CONTROL";
-    case DriveState::kFault: return "FAULT";
+    case DriveState::kIdle:
+      return "IDLE";
+    case DriveState::kIdentify:
+      return "IDENTIFY";
+    case DriveState::kControl:
+      return "CONTROL";
+    case DriveState::kFault:
+      return "FAULT";
   }
   return "UNKNOWN";
 }
@@ -32,7 +36,8 @@ std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   if (!(std::isfinite(c.over_speed_trip_rad_s) && c.over_speed_trip_rad_s >= 0.0)) {
     return "over_speed_trip_rad_s must be >= 0, got " + std::to_string(c.over_speed_trip_rad_s);
   }
-  if (c.stuck_samples < 0) return "stuck_samples must be >= 0, got " + std::to_string(c.stuck_samples);
+  if (c.stuck_samples < 0)
+    return "stuck_samples must be >= 0, got " + std::to_string(c.stuck_samples);
   if (!(std::isfinite(c.stuck_min_voltage_V) && c.stuck_min_voltage_V >= 0.0)) {
     return "stuck_min_voltage_V must be >= 0, got " + std::to_string(c.stuck_min_voltage_V);
   }
@@ -49,8 +54,8 @@ std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
 namespace {
 const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
   if (const std::string msg = ValidateDriveControllerConfig(c); !msg.empty()) {
-    std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__,
-                 __LINE__, msg.c_str());
+    std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__, __LINE__,
+                 msg.c_str());
     std::abort();
   }
   return c;
@@ -81,16 +86,27 @@ void DriveController::Trip(FaultCode code, double value) noexcept {
 
 void DriveController::CheckSample(const CycleInput& in) noexcept {
   switch (in.status) {
-    case SampleStatus::kLinkLost: Trip(FaultCode::kLinkLost, 0.0); return;
-    case SampleStatus::kProtocolError: Trip(FaultCode::kProtocolError, 0.0); return;
-    case SampleStatus::kPeerFault: Trip(FaultCode::kPeerFault, in.peer_status); return;
-    case SampleStatus::kBusOff: Trip(FaultCode::kBusOff, 0.0); return;
-    case SampleStatus::kE2eFailure: Trip(FaultCode::kE2eFailure, 0.0); return;
+    case SampleStatus::kLinkLost:
+      Trip(FaultCode::kLinkLost, 0.0);
+      return;
+    case SampleStatus::kProtocolError:
+      Trip(FaultCode::kProtocolError, 0.0);
+      return;
+    case SampleStatus::kPeerFault:
+      Trip(FaultCode::kPeerFault, in.peer_status);
+      return;
+    case SampleStatus::kBusOff:
+      Trip(FaultCode::kBusOff, 0.0);
+      return;
+    case SampleStatus::kE2eFailure:
+      Trip(FaultCode::kE2eFailure, 0.0);
+      return;
     case SampleStatus::kNoNew:
     case SampleStatus::kTimeout:
       if (++missed_ > config_.max_missed_samples) Trip(FaultCode::kFeedbackTimeout, missed_);
       return;
-    case SampleStatus::kFresh: break;
+    case SampleStatus::kFresh:
+      break;
   }
   missed_ = 0;
   const Measurement& m = in.measurement;
@@ -109,7 +125,8 @@ void DriveController::CheckSample(const CycleInput& in) noexcept {
       }
     }
   }
-  if (config_.over_speed_trip_rad_s > 0.0 && std::abs(m.omega_rad_s) > config_.over_speed_trip_rad_s) {
+  if (config_.over_speed_trip_rad_s > 0.0 &&
+      std::abs(m.omega_rad_s) > config_.over_speed_trip_rad_s) {
     Trip(FaultCode::kOverSpeed, m.omega_rad_s);
     return;
   }
@@ -157,7 +174,8 @@ CommandResult DriveController::Apply(const DriveCommand& cmd, CycleOutput& out) 
     return CommandResult::kRefusedInFault;
   }
   switch (cmd.type) {
-    case CommandType::kNone: return CommandResult::kNone;
+    case CommandType::kNone:
+      return CommandResult::kNone;
     case CommandType::kStartIdentification:
       core_.StartIdentification();
       identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);

@@ -197,9 +197,12 @@ void DriveCore::StepControl(const Measurement& m, double t, double dt,
 
 std::string_view ToString(DriveMode m) noexcept {
   switch (m) {
-    case DriveMode::kIdle: return "IDLE";
-    case DriveMode::kIdentify: return "IDENTIFY";
-    case DriveMode::kControl: return "CONTROL";
+    case DriveMode::kIdle:
+      return "IDLE";
+    case DriveMode::kIdentify:
+      return "IDENTIFY";
+    case DriveMode::kControl:
+      return "CONTROL";
   }
   return "UNKNOWN";
 }

@@ -1,9 +1,8 @@
 #include "bldc/core/electrical_identifier.hpp"
 
-#include <cmath>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <cmath>
 
 namespace bldc::core {
 

@@ -7,8 +7,8 @@
 namespace bldc::core {
 
 IdentificationExcitation::IdentificationExcitation(const ExcitationConfig& config) noexcept
-    : config_(config), gain_(config.mode == ExcitationMode::kCurrentLimited ? config.initial_gain
-                                                                            : 1.0) {}
+    : config_(config),
+      gain_(config.mode == ExcitationMode::kCurrentLimited ? config.initial_gain : 1.0) {}
 
 void IdentificationExcitation::Reset() noexcept {
   gain_ = config_.mode == ExcitationMode::kCurrentLimited ? config_.initial_gain : 1.0;
@@ -17,8 +17,8 @@ void IdentificationExcitation::Reset() noexcept {
 PhaseArray IdentificationExcitation::Step(double t_s, const PhaseArray& i_meas_A,
                                           double dt_s) noexcept {
   if (config_.mode == ExcitationMode::kCurrentLimited) {
-    const double peak = std::max({std::abs(i_meas_A[0]), std::abs(i_meas_A[1]),
-                                  std::abs(i_meas_A[2])});
+    const double peak =
+        std::max({std::abs(i_meas_A[0]), std::abs(i_meas_A[1]), std::abs(i_meas_A[2])});
     const double threshold = config_.foldback_fraction * config_.current_limit_A;
     if (peak > threshold) {
       gain_ *= threshold / peak;  // proportional fold-back

@@ -34,11 +34,16 @@ PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const Plausibility
 
 std::string_view ToString(PlausibilityStatus s) noexcept {
   switch (s) {
-    case PlausibilityStatus::kOk: return "ok";
-    case PlausibilityStatus::kNotConditioned: return "identification not conditioned";
-    case PlausibilityStatus::kNotFinite: return "identified value not finite";
-    case PlausibilityStatus::kNonPositive: return "identified value not positive";
-    case PlausibilityStatus::kOutOfBounds: return "identified value out of bounds";
+    case PlausibilityStatus::kOk:
+      return "ok";
+    case PlausibilityStatus::kNotConditioned:
+      return "identification not conditioned";
+    case PlausibilityStatus::kNotFinite:
+      return "identified value not finite";
+    case PlausibilityStatus::kNonPositive:
+      return "identified value not positive";
+    case PlausibilityStatus::kOutOfBounds:
+      return "identified value out of bounds";
   }
   return "unknown";
 }

@@ -40,12 +40,14 @@ double CurrentShape(double theta_rad) noexcept {
 }
 
 PhaseArray BackEmfShapes(double theta_rad) noexcept {
-  return {BackEmfShape(theta_rad - kPhaseShift_rad[0]), BackEmfShape(theta_rad - kPhaseShift_rad[1]),
+  return {BackEmfShape(theta_rad - kPhaseShift_rad[0]),
+          BackEmfShape(theta_rad - kPhaseShift_rad[1]),
           BackEmfShape(theta_rad - kPhaseShift_rad[2])};
 }
 
 PhaseArray CurrentShapes(double theta_rad) noexcept {
-  return {CurrentShape(theta_rad - kPhaseShift_rad[0]), CurrentShape(theta_rad - kPhaseShift_rad[1]),
+  return {CurrentShape(theta_rad - kPhaseShift_rad[0]),
+          CurrentShape(theta_rad - kPhaseShift_rad[1]),
           CurrentShape(theta_rad - kPhaseShift_rad[2])};
 }
 

@@ -9,8 +9,8 @@ VelocityGpi::VelocityGpi(const VelocityLoopConfig& config) noexcept
 
 void VelocityGpi::Reset() noexcept { integral_rad_ = 0.0; }
 
-VelocityLoopOutput VelocityGpi::Step(const ReferenceSample& ref, double omega_rad_s,
-                                     double tau_u_A, double dt_s) noexcept {
+VelocityLoopOutput VelocityGpi::Step(const ReferenceSample& ref, double omega_rad_s, double tau_u_A,
+                                     double dt_s) noexcept {
   VelocityLoopOutput out;
   const double k1 = gains_.c1;
   const double k0 = gains_.c0;

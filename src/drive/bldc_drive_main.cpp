@@ -2,15 +2,15 @@
 /// SCHED_FIFO control thread behind a Driver (the emulator over a local socket, or an inverter
 /// on a CAN FD bus), with every signal on LCM.
 
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include "bldc/config/cli_overrides.hpp"
 #include "bldc/drive/drive_server.hpp"
@@ -78,30 +78,35 @@ int main(int argc, char** argv) {
   CLI::App app{"bldc-drive: BLDC drive server (algebraic identification + GPI cascade)"};
   bldc::config::CliOverrides flags(app, loaded);
   flags.AddConfigFlags();
-  flags.Option("--driver", "driver.kind", bench.driver.kind,
-               "power stage: emulator (local socket) or can")
+  flags
+      .Option("--driver", "driver.kind", bench.driver.kind,
+              "power stage: emulator (local socket) or can")
       ->check(CLI::IsMember({"emulator", "can"}));
   flags.Option("--socket", "driver.socket", bench.driver.socket, "emulator socket path");
   auto* can_if_option = flags.Option("--can-if", "driver.can.interface", bench.driver.can.interface,
                                      "CAN FD interface of the inverter (--driver can), e.g. can0");
-  auto* node_id_option =
-      flags.Option("--node-id", "driver.can.node_id", bench.driver.can.node_id,
-                   "the inverter's CAN node id (--driver can)")
-          ->check(CLI::Range(0, 15));
-  flags.Option("--can-open-timeout-ms", "driver.can.open_timeout_ms",
-               bench.driver.can.open_timeout_ms,
-               "wait this long for the inverter's answer to the start-up probe [ms]")
+  auto* node_id_option = flags
+                             .Option("--node-id", "driver.can.node_id", bench.driver.can.node_id,
+                                     "the inverter's CAN node id (--driver can)")
+                             ->check(CLI::Range(0, 15));
+  flags
+      .Option("--can-open-timeout-ms", "driver.can.open_timeout_ms",
+              bench.driver.can.open_timeout_ms,
+              "wait this long for the inverter's answer to the start-up probe [ms]")
       ->check(CLI::Range(1.0, 60000.0));
-  flags.Option("--can-reply-timeout-us", "driver.can.reply_timeout_us",
-               bench.driver.can.reply_timeout_us,
-               "lockstep: longest wait for a Feedback per period [us] (0: --lockstep-timeout-ms)")
+  flags
+      .Option("--can-reply-timeout-us", "driver.can.reply_timeout_us",
+              bench.driver.can.reply_timeout_us,
+              "lockstep: longest wait for a Feedback per period [us] (0: --lockstep-timeout-ms)")
       ->check(CLI::Range(0.0, 1e7));
-  flags.Option("--max-e2e-failures", "driver.can.max_e2e_failures",
-               bench.driver.can.max_e2e_failures,
-               "FAULT after this many consecutive E2E-rejected frames (0: never)")
+  flags
+      .Option("--max-e2e-failures", "driver.can.max_e2e_failures",
+              bench.driver.can.max_e2e_failures,
+              "FAULT after this many consecutive E2E-rejected frames (0: never)")
       ->check(CLI::Range(0, 1000000));
-  flags.Option("--can-watchdog-ms", "driver.can.watchdog_ms", bench.driver.can.watchdog_ms,
-               "no usable frame from the inverter for this long: link lost [ms] (0: off)")
+  flags
+      .Option("--can-watchdog-ms", "driver.can.watchdog_ms", bench.driver.can.watchdog_ms,
+              "no usable frame from the inverter for this long: link lost [ms] (0: off)")
       ->check(CLI::Range(0.0, 60000.0));
   app.add_option("--arm-window-s", command_limits.arm_window_s,
                  "LCM commands that energise the motor need an ARM within this window [s] "
@@ -116,74 +121,92 @@ int main(int argc, char** argv) {
                  "LCM commands accepted per second at most (bursts of 10)")
       ->check(CLI::Range(0.1, 10000.0))
       ->capture_default_str();
-  flags.Option("--true-params", "scenario.true_params", bench.scenario.true_params,
-               "score estimates against: auto (the emulator's, none on CAN), paper (the "
-               "paper's motor, e.g. a virtual inverter), motor (the config's [motor]), none")
+  flags
+      .Option("--true-params", "scenario.true_params", bench.scenario.true_params,
+              "score estimates against: auto (the emulator's, none on CAN), paper (the "
+              "paper's motor, e.g. a virtual inverter), motor (the config's [motor]), none")
       ->check(CLI::IsMember({"auto", "paper", "motor", "none"}));
-  flags.Option("--timing", "loop.timing", timing,
-               "realtime (sleep to deadlines) or lockstep (wait for each reply: an emulator or "
-               "a lockstep virtual inverter)")
+  flags
+      .Option("--timing", "loop.timing", timing,
+              "realtime (sleep to deadlines) or lockstep (wait for each reply: an emulator or "
+              "a lockstep virtual inverter)")
       ->check(CLI::IsMember({"realtime", "lockstep"}));
   flags.Option("--period-us", "loop.period_us", bench.loop.period_us, "control period [us]")
       ->check(CLI::Range(10.0, 10000.0));
-  flags.Option("--priority", "loop.drive.priority", bench.loop.drive.priority,
-               "SCHED_FIFO priority of the control thread (0: none)")
+  flags
+      .Option("--priority", "loop.drive.priority", bench.loop.drive.priority,
+              "SCHED_FIFO priority of the control thread (0: none)")
       ->check(CLI::Range(0, 99));
-  flags.Option("--cpu", "loop.drive.cpu", bench.loop.drive.cpu,
-               "pin the control thread to this CPU (-1: no pinning)")
+  flags
+      .Option("--cpu", "loop.drive.cpu", bench.loop.drive.cpu,
+              "pin the control thread to this CPU (-1: no pinning)")
       ->check(CLI::Range(-1, 1023));
-  flags.Flag("--no-mlock", {"loop.drive.lock_memory"},
-             [&bench] { bench.loop.drive.lock_memory = false; }, "do not lock memory");
-  flags.Flag("--require-rt", {"loop.drive.require_rt"},
-             [&bench] { bench.loop.drive.require_rt = true; },
-             "refused real-time set-up is an error");
-  flags.Flag("--allow-deep-idle", {"loop.drive.allow_deep_idle"},
-             [&bench] { bench.loop.drive.allow_deep_idle = true; },
-             "do not hold the CPUs out of deep idle states (/dev/cpu_dma_latency) in real time");
+  flags.Flag(
+      "--no-mlock", {"loop.drive.lock_memory"}, [&bench] { bench.loop.drive.lock_memory = false; },
+      "do not lock memory");
+  flags.Flag(
+      "--require-rt", {"loop.drive.require_rt"}, [&bench] { bench.loop.drive.require_rt = true; },
+      "refused real-time set-up is an error");
+  flags.Flag(
+      "--allow-deep-idle", {"loop.drive.allow_deep_idle"},
+      [&bench] { bench.loop.drive.allow_deep_idle = true; },
+      "do not hold the CPUs out of deep idle states (/dev/cpu_dma_latency) in real time");
   flags.Option("--lcm-url", "lcm.url", bench.lcm_url,
                "LCM URL (default stays on this host: ttl=0)");
   app.add_flag("--no-lcm", no_lcm, "publish nothing (tests)");
-  flags.Option("--run", "scenario.run", bench.scenario.run,
-               "start a sequence at once: none (wait for LCM commands) or paper")
+  flags
+      .Option("--run", "scenario.run", bench.scenario.run,
+              "start a sequence at once: none (wait for LCM commands) or paper")
       ->check(CLI::IsMember({"none", "paper"}));
-  flags.Option("--identification-s", "identification.duration_s",
-               bench.identification.duration_s, "identification time of --run paper [s]")
+  flags
+      .Option("--identification-s", "identification.duration_s", bench.identification.duration_s,
+              "identification time of --run paper [s]")
       ->check(CLI::Range(0.001, 1.0));
-  flags.Option("--control-s", "scenario.control_s", bench.scenario.control_s,
-               "control time of --run paper [s]")
+  flags
+      .Option("--control-s", "scenario.control_s", bench.scenario.control_s,
+              "control time of --run paper [s]")
       ->check(CLI::Range(0.0, 3600.0));
   app.add_flag("--exit-when-done", exit_when_done, "exit when the sequence ends");
   app.add_flag("--exit-on-fault", exit_on_fault, "exit (code 1) once a fault is latched");
   app.add_option("--summary", summary_path, "write the run's JSON summary here at exit");
   app.add_flag("--progress", progress, "print progress lines to stderr");
-  flags.Option("--max-missed", "loop.drive.max_missed", bench.loop.drive.max_missed,
-               "FAULT after this many periods without a sample")
+  flags
+      .Option("--max-missed", "loop.drive.max_missed", bench.loop.drive.max_missed,
+              "FAULT after this many periods without a sample")
       ->check(CLI::Range(0, 100000));
   app.add_option("--max-missed-per-block", max_missed_per_block,
                  "real time: FAULT (overrun_burst) when more control periods than this are missed "
                  "within 1000 cycles (0: off)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
-  flags.Option("--over-current-trip-A", "limits.over_current_trip_A",
-               bench.limits.over_current_trip_A, "over-current trip (0: off) [A]")
+  flags
+      .Option("--over-current-trip-A", "limits.over_current_trip_A",
+              bench.limits.over_current_trip_A, "over-current trip (0: off) [A]")
       ->check(CLI::NonNegativeNumber);
-  flags.Flag("--paper-excitation", {"identification.excitation", "limits.over_current_trip_A"},
-             [&] {
-               bench.identification.excitation = "paper";
-               bench.limits.over_current_trip_A = 0.0;
-             },
-             "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)");
-  flags.Flag("--all-phases", {"identification.phases"},
-             [&bench] { bench.identification.phases = {1, 2, 3}; },
-             "stack all three phase equations in (18)");
-  flags.Option("--emf-advance", "gains.emf_advance_periods", bench.gains.emf_advance_periods,
-               "back-EMF cancellation advance [periods]")
+  flags.Flag(
+      "--paper-excitation", {"identification.excitation", "limits.over_current_trip_A"},
+      [&] {
+        bench.identification.excitation = "paper";
+        bench.limits.over_current_trip_A = 0.0;
+      },
+      "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)");
+  flags.Flag(
+      "--all-phases", {"identification.phases"},
+      [&bench] {
+        bench.identification.phases = {1, 2, 3};
+      },
+      "stack all three phase equations in (18)");
+  flags
+      .Option("--emf-advance", "gains.emf_advance_periods", bench.gains.emf_advance_periods,
+              "back-EMF cancellation advance [periods]")
       ->check(CLI::Range(0.0, 2.0));
-  flags.Option("--lockstep-timeout-ms", "loop.drive.lockstep_timeout_ms",
-               bench.loop.drive.lockstep_timeout_ms, "lockstep reply timeout [ms]")
+  flags
+      .Option("--lockstep-timeout-ms", "loop.drive.lockstep_timeout_ms",
+              bench.loop.drive.lockstep_timeout_ms, "lockstep reply timeout [ms]")
       ->check(CLI::PositiveNumber);
-  flags.Option("--connect-timeout-s", "driver.connect_timeout_s", bench.driver.connect_timeout_s,
-               "wait this long for the emulator [s]")
+  flags
+      .Option("--connect-timeout-s", "driver.connect_timeout_s", bench.driver.connect_timeout_s,
+              "wait this long for the emulator [s]")
       ->check(CLI::PositiveNumber);
   app.add_option("--max-run-s", max_run_s, "stop after this much sample time (0: no limit) [s]")
       ->check(CLI::NonNegativeNumber);
@@ -207,7 +230,7 @@ int main(int argc, char** argv) {
     std::cerr << "bldc-drive: warning: the paper's excitation drives the paper's motor to ~66 A "
                  "(rating 10 A)"
               << (bench.limits.over_current_trip_A > 0.0 ? "; the over-current trip is on"
-                                                          : "; over-current trip off")
+                                                         : "; over-current trip off")
               << ". Emulator use only.\n";
   }
   const std::string& driver_kind = bench.driver.kind;
@@ -269,10 +292,11 @@ int main(int argc, char** argv) {
   }
   if (flags.print_config()) {
     std::cout << bldc::config::ToToml(
-        bench, "bldc-drive --print-config: the effective configuration (defaults < --config "
-               "FILE < flags).\nbldc-plant's keys ([motor] unless true_params = \"motor\", "
-               "[loop.plant], [plant], the\nscenario's load and noise) are the file's, checked "
-               "for type only: the file configures both.");
+        bench,
+        "bldc-drive --print-config: the effective configuration (defaults < --config "
+        "FILE < flags).\nbldc-plant's keys ([motor] unless true_params = \"motor\", "
+        "[loop.plant], [plant], the\nscenario's load and noise) are the file's, checked "
+        "for type only: the file configures both.");
     return 0;
   }
 
@@ -339,8 +363,8 @@ int main(int argc, char** argv) {
     if (true_params == "paper") truth = bldc::core::PaperMotor();
     if (true_params == "motor") truth = bench.motor;
     if (true_params == "none") truth.reset();
-    std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", link, timing,
-                             period_us, no_lcm ? "off" : lcm_url);
+    std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", link, timing, period_us,
+                             no_lcm ? "off" : lcm_url);
     bldc::drive::DriveServer server(cfg, std::move(driver), truth);
     const bldc::drive::DriveRunResult result = server.Run();
     std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);

@@ -1,14 +1,16 @@
 #include "bldc/drive/command_validation.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/core.h>
 
 namespace bldc::drive {
 
 namespace {
-ValidatedCommand Reject(std::string reason) { return ValidatedCommand{false, std::move(reason), {}}; }
+ValidatedCommand Reject(std::string reason) {
+  return ValidatedCommand{false, std::move(reason), {}};
+}
 
 bool ParseReference(const bldc_lcm::drive_command_t& m, const CommandLimits& limits,
                     core::DriveCommand& out, std::string& reason) {
@@ -54,13 +56,19 @@ ValidatedCommand ValidateCommand(const bldc_lcm::drive_command_t& m, const Comma
       }
       cmd.identification_s = m.identification_s;
       break;
-    case T::START_CONTROL: cmd.type = core::CommandType::kStartControl; break;
+    case T::START_CONTROL:
+      cmd.type = core::CommandType::kStartControl;
+      break;
     case T::SET_REFERENCE:
       cmd.type = core::CommandType::kSetReference;
       if (m.reference_kind == 0) return Reject("SET_REFERENCE needs a reference_kind");
       break;
-    case T::STOP: cmd.type = core::CommandType::kStop; break;
-    case T::CLEAR_FAULT: cmd.type = core::CommandType::kClearFault; break;
+    case T::STOP:
+      cmd.type = core::CommandType::kStop;
+      break;
+    case T::CLEAR_FAULT:
+      cmd.type = core::CommandType::kClearFault;
+      break;
     case T::ARM: {
       ValidatedCommand v{true, {}, cmd, CommandAction::kArm};
       return v;
@@ -70,13 +78,14 @@ ValidatedCommand ValidateCommand(const bldc_lcm::drive_command_t& m, const Comma
       ValidatedCommand v{true, {}, cmd, CommandAction::kDisarm};
       return v;
     }
-    default: return Reject(fmt::format("unknown command {}", m.command));
+    default:
+      return Reject(fmt::format("unknown command {}", m.command));
   }
   if (cmd.type == core::CommandType::kStartIdentification ||
       cmd.type == core::CommandType::kStartControl) {
     if (!std::isfinite(m.control_s) || m.control_s < 0.0 || m.control_s > limits.max_control_s) {
-      return Reject(fmt::format("control_s must be in [0, {}] s, got {}", limits.max_control_s,
-                                m.control_s));
+      return Reject(
+          fmt::format("control_s must be in [0, {}] s, got {}", limits.max_control_s, m.control_s));
     }
     cmd.control_s = m.control_s;
   }
@@ -108,9 +117,9 @@ CommandGate::CommandGate(const CommandLimits& limits)
 
 std::string CommandGate::Admit(const bldc_lcm::drive_command_t& m, std::int64_t now_us) {
   if (last_refill_us_ != 0 && now_us > last_refill_us_) {
-    tokens_ = std::min(static_cast<double>(limits_.burst),
-                       tokens_ + limits_.rate_limit_per_s *
-                                     static_cast<double>(now_us - last_refill_us_) * 1e-6);
+    tokens_ = std::min(
+        static_cast<double>(limits_.burst),
+        tokens_ + limits_.rate_limit_per_s * static_cast<double>(now_us - last_refill_us_) * 1e-6);
   }
   last_refill_us_ = now_us;
   if (tokens_ < 1.0) {
@@ -123,9 +132,10 @@ std::string CommandGate::Admit(const bldc_lcm::drive_command_t& m, std::int64_t 
     // either end of its range (found by test/fuzz/drive_command_fuzz).
     const double age_s = (static_cast<double>(now_us) - static_cast<double>(m.utime)) * 1e-6;
     if (!(std::abs(age_s) <= limits_.max_age_s)) {
-      return fmt::format("expired: utime is {:.3f} s from now (limit ±{} s; a replay or a clock "
-                         "off by that much)",
-                         -age_s, limits_.max_age_s);
+      return fmt::format(
+          "expired: utime is {:.3f} s from now (limit ±{} s; a replay or a clock "
+          "off by that much)",
+          -age_s, limits_.max_age_s);
     }
   }
   return {};
@@ -148,11 +158,11 @@ ValidatedCommand CommandGate::Gate(ValidatedCommand v, std::int64_t now_us) {
       break;
   }
   if (Energises(v.command.type) && !Armed(now_us)) {
-    return ValidatedCommand{false,
-                            fmt::format("not armed: send ARM first (it arms the drive for {} s)",
-                                        limits_.arm_window_s),
-                            {},
-                            CommandAction::kForward};
+    return ValidatedCommand{
+        false,
+        fmt::format("not armed: send ARM first (it arms the drive for {} s)", limits_.arm_window_s),
+        {},
+        CommandAction::kForward};
   }
   return v;
 }

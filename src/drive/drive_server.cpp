@@ -1,13 +1,13 @@
 #include "bldc/drive/drive_server.hpp"
 
+#include <fmt/core.h>
+
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
 #include <thread>
-
-#include <fmt/core.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc/drive/cycle_record.hpp"
 #include "bldc/drive/telemetry_publisher.hpp"
@@ -39,26 +39,38 @@ namespace {
 
 core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
   switch (s) {
-    case drivers::DriverStatus::kOk: return core::SampleStatus::kFresh;
-    case drivers::DriverStatus::kNoNewSample: return core::SampleStatus::kNoNew;
-    case drivers::DriverStatus::kTimeout: return core::SampleStatus::kTimeout;
-    case drivers::DriverStatus::kProtocolError: return core::SampleStatus::kProtocolError;
-    case drivers::DriverStatus::kPeerFault: return core::SampleStatus::kPeerFault;
-    case drivers::DriverStatus::kBusOff: return core::SampleStatus::kBusOff;
-    case drivers::DriverStatus::kE2eFailure: return core::SampleStatus::kE2eFailure;
+    case drivers::DriverStatus::kOk:
+      return core::SampleStatus::kFresh;
+    case drivers::DriverStatus::kNoNewSample:
+      return core::SampleStatus::kNoNew;
+    case drivers::DriverStatus::kTimeout:
+      return core::SampleStatus::kTimeout;
+    case drivers::DriverStatus::kProtocolError:
+      return core::SampleStatus::kProtocolError;
+    case drivers::DriverStatus::kPeerFault:
+      return core::SampleStatus::kPeerFault;
+    case drivers::DriverStatus::kBusOff:
+      return core::SampleStatus::kBusOff;
+    case drivers::DriverStatus::kE2eFailure:
+      return core::SampleStatus::kE2eFailure;
     case drivers::DriverStatus::kLinkLost:
     case drivers::DriverStatus::kNotOpen:
-    case drivers::DriverStatus::kInvalidArgument: return core::SampleStatus::kLinkLost;
+    case drivers::DriverStatus::kInvalidArgument:
+      return core::SampleStatus::kLinkLost;
   }
   return core::SampleStatus::kLinkLost;
 }
 
 drivers::DriveModeCode ToModeCode(core::DriveState s) noexcept {
   switch (s) {
-    case core::DriveState::kIdle: return drivers::DriveModeCode::kIdle;
-    case core::DriveState::kIdentify: return drivers::DriveModeCode::kIdentify;
-    case core::DriveState::kControl: return drivers::DriveModeCode::kControl;
-    case core::DriveState::kFault: return drivers::DriveModeCode::kFault;
+    case core::DriveState::kIdle:
+      return drivers::DriveModeCode::kIdle;
+    case core::DriveState::kIdentify:
+      return drivers::DriveModeCode::kIdentify;
+    case core::DriveState::kControl:
+      return drivers::DriveModeCode::kControl;
+    case core::DriveState::kFault:
+      return drivers::DriveModeCode::kFault;
   }
   return drivers::DriveModeCode::kFault;
 }
@@ -91,7 +103,8 @@ struct DriveServer::Impl {
 // The real-time thread. After the set-up at its top nothing here allocates, locks, logs or
 // throws: telemetry leaves through `queue`, commands arrive through `mailbox`.
 void DriveServer::Impl::ControlThread() noexcept {
-  const bool wants_rt = cfg.realtime.priority > 0 || cfg.realtime.cpu >= 0 || cfg.realtime.lock_memory;
+  const bool wants_rt =
+      cfg.realtime.priority > 0 || cfg.realtime.cpu >= 0 || cfg.realtime.lock_memory;
   if (wants_rt) {
     try {
       rt_report = rt::ApplyRealtimeToThisThread(cfg.realtime);
@@ -110,7 +123,8 @@ void DriveServer::Impl::ControlThread() noexcept {
   }
   const double period_s = cfg.controller.core.period_s;
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
-  const auto lockstep_timeout_ns = static_cast<std::int64_t>(std::llround(cfg.lockstep_timeout_s * 1e9));
+  const auto lockstep_timeout_ns =
+      static_cast<std::int64_t>(std::llround(cfg.lockstep_timeout_s * 1e9));
   const bool realtime = cfg.timing == Timing::kRealtime;
   rt::PeriodicTimer timer(period_ns);
   timer.Start(rt::MonotonicNowNs() + period_ns);
@@ -164,7 +178,8 @@ void DriveServer::Impl::ControlThread() noexcept {
     rec.has_truth = fb.has_truth && status == drivers::DriverStatus::kOk;
     rec.truth = fb.truth;
     rec.tau_load_Nm = fb.tau_load_Nm;
-    rec.wake_latency_us = realtime ? static_cast<float>(static_cast<double>(wake.latency_ns) * 1e-3) : 0.0F;
+    rec.wake_latency_us =
+        realtime ? static_cast<float>(static_cast<double>(wake.latency_ns) * 1e-3) : 0.0F;
     rec.compute_us = static_cast<float>(static_cast<double>(t1_ns - t0_ns) * 1e-3);
     rec.missed_slots = wake.missed_slots;
     rec.link = driver->Health();

@@ -1,13 +1,13 @@
 #include "bldc/drive/telemetry_publisher.hpp"
 
+#include <fmt/core.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
 #include <thread>
-
-#include <fmt/core.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc/rt/clock.hpp"
 #include "bldc_lcm/command_reply_t.hpp"
@@ -24,22 +24,28 @@ namespace bldc::drive {
 std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfig& c) {
   using core::FaultCode;
   switch (f.code) {
-    case FaultCode::kNone: return "no fault";
-    case FaultCode::kLinkLost: return "link to the power stage lost (peer closed or link error)";
+    case FaultCode::kNone:
+      return "no fault";
+    case FaultCode::kLinkLost:
+      return "link to the power stage lost (peer closed or link error)";
     case FaultCode::kFeedbackTimeout:
-      return fmt::format("no fresh sample for {} periods (limit {})", f.value, c.max_missed_samples);
-    case FaultCode::kProtocolError: return "malformed or out-of-sequence frame from the power stage";
+      return fmt::format("no fresh sample for {} periods (limit {})", f.value,
+                         c.max_missed_samples);
+    case FaultCode::kProtocolError:
+      return "malformed or out-of-sequence frame from the power stage";
     case FaultCode::kPeerFault:
       return fmt::format("the power stage reports a fault (status bits 0x{:x})",
                          static_cast<unsigned>(f.value));
-    case FaultCode::kNonFiniteMeasurement: return fmt::format("non-finite measurement ({})", f.value);
+    case FaultCode::kNonFiniteMeasurement:
+      return fmt::format("non-finite measurement ({})", f.value);
     case FaultCode::kOverCurrent:
       return fmt::format("phase current {:.3f} A beyond the trip level {:.3f} A", f.value,
                          c.over_current_trip_A);
     case FaultCode::kOverSpeed:
       return fmt::format("speed {:.1f} rad/s beyond the trip level {:.1f} rad/s", f.value,
                          c.over_speed_trip_rad_s);
-    case FaultCode::kBusOff: return "the CAN controller is bus-off";
+    case FaultCode::kBusOff:
+      return "the CAN controller is bus-off";
     case FaultCode::kE2eFailure:
       return "consecutive frames from the inverter rejected by the end-to-end check";
     case FaultCode::kStuckMeasurement:
@@ -51,9 +57,9 @@ std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfi
       return fmt::format("{} control periods missed within {} cycles (limit {})", f.value,
                          c.overrun_block_cycles, c.max_missed_slots_per_block);
     case FaultCode::kIdentificationImplausible:
-      return fmt::format("identification result refused: {}",
-                         core::ToString(static_cast<core::PlausibilityStatus>(
-                             static_cast<int>(f.value))));
+      return fmt::format(
+          "identification result refused: {}",
+          core::ToString(static_cast<core::PlausibilityStatus>(static_cast<int>(f.value))));
   }
   return "unknown fault";
 }
@@ -380,8 +386,8 @@ struct TelemetryPublisher::Impl {
         const std::string why = DescribeFault(r.fault, cfg.controller);
         // The time of the newest sample when it tripped (the telemetry of a cycle that trips
         // is not stepped, so its measurement is empty).
-        summary.faults.push_back({std::string(core::ToString(r.fault.code)), why, r.fault.value,
-                                  r.sample_t_s});
+        summary.faults.push_back(
+            {std::string(core::ToString(r.fault.code)), why, r.fault.value, r.sample_t_s});
         std::fprintf(stderr, "[drive] FAULT %s: %s\n",
                      std::string(core::ToString(r.fault.code)).c_str(), why.c_str());
       }
@@ -403,7 +409,8 @@ struct TelemetryPublisher::Impl {
     AddToBatch(r);
     if (r.sequence % decimation == 0) PublishState(r);
     const bool control = r.state == core::DriveState::kControl;
-    if (r.state == core::DriveState::kIdentify && r.sequence % decimation == 0) PublishIdentified(r);
+    if (r.state == core::DriveState::kIdentify && r.sequence % decimation == 0)
+      PublishIdentified(r);
     if (control && !control_seen) {
       control_seen = true;
       summary.estimate = t.estimate;
@@ -492,10 +499,10 @@ void TelemetryPublisher::Finish(std::int64_t overruns, std::int64_t missed_slots
   s.PublishLoop(rt);
   report::TakeTracking(s.acc, s.summary);
   if (dropped > 0) {
-    s.summary.faults.push_back({"telemetry_dropped",
-                                fmt::format("{} cycle records lost: the publisher fell behind",
-                                            dropped),
-                                static_cast<double>(dropped), 0.0});
+    s.summary.faults.push_back(
+        {"telemetry_dropped",
+         fmt::format("{} cycle records lost: the publisher fell behind", dropped),
+         static_cast<double>(dropped), 0.0});
   }
 }
 

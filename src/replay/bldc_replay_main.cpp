@@ -2,6 +2,9 @@
 /// stage of a recorded LCM log, offline, with the drive's settings or others, and prints the
 /// estimates beside those the live run published and the true values (emulator runs).
 
+#include <fmt/core.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -9,12 +12,9 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <CLI/CLI.hpp>
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include "bldc/replay/identification_log.hpp"
 #include "bldc/replay/replay_identification.hpp"
@@ -34,7 +34,8 @@ std::string ParsePhases(const std::string& text, std::array<bool, 3>& use) {
   use = {false, false, false};
   for (const char c : text) {
     if (c == ',' || c == ' ') continue;
-    if (c < '1' || c > '3') return "--phases takes phase numbers 1..3 (e.g. 1,2,3), got '" + text + "'";
+    if (c < '1' || c > '3')
+      return "--phases takes phase numbers 1..3 (e.g. 1,2,3), got '" + text + "'";
     use[static_cast<std::size_t>(c - '1')] = true;
   }
   if (!(use[0] || use[1] || use[2])) return "--phases names no phase";
@@ -136,25 +137,29 @@ int Run(int argc, char** argv) {
     return Fail(2, e.what());
   }
 
-  std::printf("%s: %lld events, %lld drive-sample messages; identification stage %d of %zu: "
-              "%zu samples over %.3f ms, period %.1f us%s\n",
-              log_path.c_str(), static_cast<long long>(log.events),
-              static_cast<long long>(log.sample_messages), stage_number, log.stages.size(),
-              stage.samples.size(), stage.samples.back().stage_time_s * 1e3, log.period_s * 1e6,
-              stage.ended_in_control ? ", then control" : " (did not reach control)");
+  std::printf(
+      "%s: %lld events, %lld drive-sample messages; identification stage %d of %zu: "
+      "%zu samples over %.3f ms, period %.1f us%s\n",
+      log_path.c_str(), static_cast<long long>(log.events),
+      static_cast<long long>(log.sample_messages), stage_number, log.stages.size(),
+      stage.samples.size(), stage.samples.back().stage_time_s * 1e3, log.period_s * 1e6,
+      stage.ended_in_control ? ", then control" : " (did not reach control)");
   if (stage.gaps > 0) {
-    std::printf("warning: %lld periods missing between the stage's samples (the drive missed "
-                "samples, or the log lost messages): the live run may have seen other data\n",
-                static_cast<long long>(stage.gaps));
+    std::printf(
+        "warning: %lld periods missing between the stage's samples (the drive missed "
+        "samples, or the log lost messages): the live run may have seen other data\n",
+        static_cast<long long>(stage.gaps));
   }
-  std::printf("replay: phases %s, %d samples (window %.3f ms), voltage %s, min_rcond %g, "
-              "mechanical min time %g s\n",
-              PhaseList(cfg.electrical.use_phase).c_str(), r.samples_used,
-              r.last_stage_time_s * 1e3, voltage.c_str(), min_rcond, mechanical_min_time_s);
+  std::printf(
+      "replay: phases %s, %d samples (window %.3f ms), voltage %s, min_rcond %g, "
+      "mechanical min time %g s\n",
+      PhaseList(cfg.electrical.use_phase).c_str(), r.samples_used, r.last_stage_time_s * 1e3,
+      voltage.c_str(), min_rcond, mechanical_min_time_s);
   if (r.commanded_fallbacks > 0) {
-    std::printf("note: %d samples carry no applied-voltage report: their previous command was "
-                "used\n",
-                r.commanded_fallbacks);
+    std::printf(
+        "note: %d samples carry no applied-voltage report: their previous command was "
+        "used\n",
+        r.commanded_fallbacks);
   }
 
   const IdentifiedParams& e = r.estimate;
@@ -169,7 +174,8 @@ int Run(int argc, char** argv) {
   const Row rows[] = {
       {"Rs [Ohm]", e.params.Rs_Ohm, live ? Opt(live->params.Rs_Ohm) : Opt(),
        truth ? Opt(truth->Rs_Ohm) : Opt()},
-      {"L [H]", e.params.L_H, live ? Opt(live->params.L_H) : Opt(), truth ? Opt(truth->L_H) : Opt()},
+      {"L [H]", e.params.L_H, live ? Opt(live->params.L_H) : Opt(),
+       truth ? Opt(truth->L_H) : Opt()},
       {"ep [N*m/A]", e.params.ep_Nm_A, live ? Opt(live->params.ep_Nm_A) : Opt(),
        truth ? Opt(truth->ep_Nm_A) : Opt()},
       {"J [kg*m^2]", e.params.J_kgm2, live ? Opt(live->params.J_kgm2) : Opt(),
@@ -223,8 +229,9 @@ int Run(int argc, char** argv) {
   if (!trace_path.empty()) {
     std::FILE* f = std::fopen(trace_path.c_str(), "w");
     if (f == nullptr) return Fail(2, "cannot write " + trace_path);
-    std::fprintf(f, "stage_time_s,Rs_Ohm,L_H,ep_Nm_A,J_kgm2,ep_over_J,electrical_conditioned,"
-                    "mechanical_conditioned\n");
+    std::fprintf(f,
+                 "stage_time_s,Rs_Ohm,L_H,ep_Nm_A,J_kgm2,ep_over_J,electrical_conditioned,"
+                 "mechanical_conditioned\n");
     for (const auto& p : r.trace) {
       const IdentifiedParams& q = p.estimate;
       std::fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%d\n", p.stage_time_s,

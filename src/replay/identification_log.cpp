@@ -1,13 +1,13 @@
 #include "bldc/replay/identification_log.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <stdexcept>
-
-#include <fmt/core.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/identified_params_t.hpp"
@@ -28,8 +28,8 @@ M Decode(const lcm::LogEvent& ev, const std::string& path, const char* type) {
   M msg;
   if (msg.decode(ev.data, 0, ev.datalen) < 0) {
     throw std::runtime_error(fmt::format(
-        "{}: event {} on {} does not decode as bldc_lcm::{} (a log of other message types?)",
-        path, ev.eventnum, ev.channel, type));
+        "{}: event {} on {} does not decode as bldc_lcm::{} (a log of other message types?)", path,
+        ev.eventnum, ev.channel, type));
   }
   return msg;
 }
@@ -111,19 +111,19 @@ IdentificationLog ReadIdentificationLog(const std::string& path) {
     for (const auto& [name, count] : channels) {
       have += fmt::format("{}{} ({})", have.empty() ? "" : ", ", name, count);
     }
-    throw std::runtime_error(fmt::format(
-        "{}: no {} messages, which replay needs (the log has: {})", path, kSamples, have));
+    throw std::runtime_error(fmt::format("{}: no {} messages, which replay needs (the log has: {})",
+                                         path, kSamples, have));
   }
   if (out.stages.empty()) {
     throw std::runtime_error(fmt::format(
-        "{}: {} holds no IDENTIFY sample (was the recording started after identification?)",
-        path, kSamples));
+        "{}: {} holds no IDENTIFY sample (was the recording started after identification?)", path,
+        kSamples));
   }
 
   // Each estimate belongs to the stage whose first sample it follows; the stage keeps the last.
   for (const OwnedEstimate& e : estimates) {
-    const auto it = std::upper_bound(stage_start_utime.begin(), stage_start_utime.end(),
-                                     e.sample_utime);
+    const auto it =
+        std::upper_bound(stage_start_utime.begin(), stage_start_utime.end(), e.sample_utime);
     if (it == stage_start_utime.begin()) continue;
     const auto stage = static_cast<std::size_t>(it - stage_start_utime.begin() - 1);
     out.stages[stage].live_estimate = e.estimate;
@@ -137,8 +137,8 @@ IdentificationLog ReadIdentificationLog(const std::string& path) {
   }
   if (!steps.empty()) {
     std::vector<double> sorted = steps;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                     sorted.end());
+    std::nth_element(sorted.begin(),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
     out.period_s = sorted[sorted.size() / 2];
   }
   if (out.period_s > 0.0) {

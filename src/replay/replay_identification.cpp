@@ -1,10 +1,10 @@
 #include "bldc/replay/replay_identification.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <fmt/core.h>
 
 namespace bldc::replay {
 

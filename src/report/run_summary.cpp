@@ -1,9 +1,9 @@
 #include "bldc/report/run_summary.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
 namespace bldc::report {
@@ -76,8 +76,11 @@ nlohmann::json ToJson(const RunSummary& s) {
   ident["true"] = s.true_params ? ParamsJson(*s.true_params) : nlohmann::json(nullptr);
   nlohmann::json tracking = nlohmann::json::array();
   for (const TrackingWindow& w : s.tracking) {
-    tracking.push_back({{"from_s", w.from_s}, {"to_s", w.to_s}, {"rms_rad_s", w.rms_rad_s},
-                        {"max_abs_rad_s", w.max_abs_rad_s}, {"samples", w.samples}});
+    tracking.push_back({{"from_s", w.from_s},
+                        {"to_s", w.to_s},
+                        {"rms_rad_s", w.rms_rad_s},
+                        {"max_abs_rad_s", w.max_abs_rad_s},
+                        {"samples", w.samples}});
   }
   nlohmann::json faults = nlohmann::json::array();
   for (const FaultRecord& f : s.faults) {
@@ -90,7 +93,8 @@ nlohmann::json ToJson(const RunSummary& s) {
       {"tracking", tracking},
       {"tracking_on_true_speed", s.tracking_on_true_speed},
       {"peaks",
-       {{"abs_u_V", s.peak_abs_u_V}, {"abs_i_A", s.peak_abs_i_A},
+       {{"abs_u_V", s.peak_abs_u_V},
+        {"abs_i_A", s.peak_abs_i_A},
         {"abs_i_control_A", s.peak_abs_i_control_A}}},
       {"loop",
        {{"period_us", l.period_us},
@@ -101,8 +105,10 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"telemetry_dropped", l.telemetry_dropped},
         {"samples_published", l.samples_published},
         {"wake_latency_us",
-         {{"p50", l.wake_latency_us.p50}, {"p99", l.wake_latency_us.p99},
-          {"p999", l.wake_latency_us.p999}, {"max", l.wake_latency_us.max}}},
+         {{"p50", l.wake_latency_us.p50},
+          {"p99", l.wake_latency_us.p99},
+          {"p999", l.wake_latency_us.p999},
+          {"max", l.wake_latency_us.max}}},
         {"compute_us",
          {{"p50", l.compute_us.p50}, {"p99", l.compute_us.p99}, {"max", l.compute_us.max}}}}},
       {"link",
@@ -140,8 +146,8 @@ std::string FormatSummaryTable(const RunSummary& s) {
   out += fmt::format("\n  control window [s]    rms |w - w*| [rad/s]   max [rad/s]   ({} speed)\n",
                      s.tracking_on_true_speed ? "true" : "measured");
   for (const TrackingWindow& w : s.tracking) {
-    out += fmt::format("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", w.from_s, w.to_s,
-                       w.rms_rad_s, w.max_abs_rad_s);
+    out += fmt::format("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", w.from_s,
+                       w.to_s, w.rms_rad_s, w.max_abs_rad_s);
   }
   out += fmt::format("\n  peak |u| = {:.2f} V, peak |i| = {:.2f} A (control stage {:.2f} A)\n",
                      s.peak_abs_u_V, s.peak_abs_i_A, s.peak_abs_i_control_A);

@@ -39,17 +39,15 @@ double LatencyHistogram::PercentileUs(double p) const noexcept {
     if (cumulative < rank) continue;
     const std::int64_t index = static_cast<std::int64_t>(bin);
     const std::int64_t upper_ns =
-        bin < kFineBins ? (index + 1) * kFineBinNs
-                        : kFineLimitNs + (index + 1 - static_cast<std::int64_t>(kFineBins)) *
-                                             kCoarseBinNs;
+        bin < kFineBins
+            ? (index + 1) * kFineBinNs
+            : kFineLimitNs + (index + 1 - static_cast<std::int64_t>(kFineBins)) * kCoarseBinNs;
     return NsToUs(std::min(upper_ns, max_ns_));
   }
   return MaxUs();  // the rank is in the overflow bin
 }
 
-double LatencyHistogram::MaxUs() const noexcept {
-  return NsToUs(max_ns_);
-}
+double LatencyHistogram::MaxUs() const noexcept { return NsToUs(max_ns_); }
 
 double LatencyHistogram::MeanUs() const noexcept {
   if (count_ == 0) return 0.0;

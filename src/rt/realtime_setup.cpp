@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <system_error>
 
@@ -104,9 +104,9 @@ RealtimeReport ApplyRealtimeToThisThread(const RealtimeRequest& req) {
       report.memory_locked = true;
     } else {
       const int error = errno;
-      AddProblem(report.problems, "mlockall(MCL_CURRENT | MCL_FUTURE) refused: " +
-                                      ErrorText(error) +
-                                      " (needs CAP_IPC_LOCK or a larger RLIMIT_MEMLOCK)");
+      AddProblem(report.problems,
+                 "mlockall(MCL_CURRENT | MCL_FUTURE) refused: " + ErrorText(error) +
+                     " (needs CAP_IPC_LOCK or a larger RLIMIT_MEMLOCK)");
     }
   }
 
@@ -117,12 +117,11 @@ RealtimeReport ApplyRealtimeToThisThread(const RealtimeRequest& req) {
     std::size_t bytes = req.prefault_stack_bytes;
     if (bytes > limit_bytes) {
       bytes = limit_bytes;
-      AddProblem(report.problems, "prefault_stack_bytes " +
-                                      std::to_string(req.prefault_stack_bytes) +
-                                      " exceeds the limit (half of this thread's " +
-                                      std::to_string(stack_bytes) + "-byte stack, at most " +
-                                      std::to_string(kMaxPrefaultBytes) + "); prefaulted " +
-                                      std::to_string(bytes));
+      AddProblem(report.problems,
+                 "prefault_stack_bytes " + std::to_string(req.prefault_stack_bytes) +
+                     " exceeds the limit (half of this thread's " + std::to_string(stack_bytes) +
+                     "-byte stack, at most " + std::to_string(kMaxPrefaultBytes) +
+                     "); prefaulted " + std::to_string(bytes));
     }
     PrefaultStack(bytes);
     report.stack_prefaulted_bytes = bytes;

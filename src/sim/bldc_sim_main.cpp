@@ -1,17 +1,17 @@
 /// bldc-sim: the paper's experiment in one process (DriveCore against the SUNDIALS plant).
 /// Prints the identified parameters and tracking errors; optionally writes a JSON summary.
 
+#include <fmt/core.h>
+
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include "bldc/sim/scenario.hpp"
 
@@ -33,7 +33,8 @@ int Run(int argc, char** argv) {
   double control_s = 1.0;
   std::string summary_path;
   std::string integrator = "cvode";
-  app.add_option("--integrator", integrator, "plant integrator: cvode (BDF, reference) or arkode-erk")
+  app.add_option("--integrator", integrator,
+                 "plant integrator: cvode (BDF, reference) or arkode-erk")
       ->check(CLI::IsMember({"cvode", "arkode-erk"}));
   app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(1.0, 10000.0));
   app.add_option("--snr-db", snr_db, "measurement SNR [dB] (NOTES.md definition)");
@@ -85,11 +86,12 @@ int Run(int argc, char** argv) {
     const ScenarioResult& r = results.back();
     if (seeds > 1) {
       const auto err = bldc::report::RelativeErrors(r.estimate.params, r.true_params);
-      fmt::print("  seed {:4d}: Rs {:+7.3f} %  L {:+7.3f} %  ep {:+7.3f} %  J {:+7.3f} %  "
-                 "rms {:.3f} / {:.3f} / {:.3f} rad/s\n",
-                 cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3],
-                 r.summary.tracking[0].rms_rad_s, r.summary.tracking[1].rms_rad_s,
-                 r.summary.tracking[2].rms_rad_s);
+      fmt::print(
+          "  seed {:4d}: Rs {:+7.3f} %  L {:+7.3f} %  ep {:+7.3f} %  J {:+7.3f} %  "
+          "rms {:.3f} / {:.3f} / {:.3f} rad/s\n",
+          cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3],
+          r.summary.tracking[0].rms_rad_s, r.summary.tracking[1].rms_rad_s,
+          r.summary.tracking[2].rms_rad_s);
     }
   }
   int exit_code = 0;
@@ -112,8 +114,9 @@ int Run(int argc, char** argv) {
         worst[k] = std::max(worst[k], std::abs(err[k]));
       }
     }
-    fmt::print("\n  |error| over {} seeds:  mean  Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
-               seeds, 100 * mean[0], 100 * mean[1], 100 * mean[2], 100 * mean[3]);
+    fmt::print(
+        "\n  |error| over {} seeds:  mean  Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
+        seeds, 100 * mean[0], 100 * mean[1], 100 * mean[2], 100 * mean[3]);
     fmt::print("                          max   Rs {:.3f} %  L {:.3f} %  ep {:.3f} %  J {:.3f} %\n",
                100 * worst[0], 100 * worst[1], 100 * worst[2], 100 * worst[3]);
   }

@@ -86,8 +86,8 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
                                 config.identification_s});
     }
     if (result.plant_status != plant::Status::kOk) {
-      summary.faults.push_back({"plant_failure", plant::ToString(result.plant_status), 0.0,
-                                motor.Time_s()});
+      summary.faults.push_back(
+          {"plant_failure", plant::ToString(result.plant_status), 0.0, motor.Time_s()});
     }
     return result;
   };

@@ -2,12 +2,12 @@
 // 3×3 solve) and the GPI cascade. Inputs are a pre-recorded noise-free trajectory so the plant's
 // cost is not measured.
 
-#include <vector>
-
 #include <benchmark/benchmark.h>
 
-#include "bldc/core/drive_core.hpp"
+#include <vector>
+
 #include "../support/rk4_motor.hpp"
+#include "bldc/core/drive_core.hpp"
 
 namespace {
 

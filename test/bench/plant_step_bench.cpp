@@ -5,11 +5,11 @@
 // the end, so every iteration integrates a period of the recorded trajectory.
 // Counters: RHS evaluations and internal steps per period.
 
+#include <benchmark/benchmark.h>
+
 #include <cstddef>
 #include <memory>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "bldc/core/drive_core.hpp"
 #include "bldc/core/phase_profiles.hpp"

@@ -53,10 +53,12 @@ int main(int argc, char** argv) {
     InverterCommand d{};
     if (Decode(f, node, d) != CanCodecStatus::kOk) return 1;
     std::snprintf(buf, sizeof(buf),
-                  "\"Cmd_Counter\": %u, \"Cmd_Enable\": %d, \"Cmd_SyncRequest\": %d, \"Cmd_Mode\": %u, \"Cmd_Ua\": %.6f, "
+                  "\"Cmd_Counter\": %u, \"Cmd_Enable\": %d, \"Cmd_SyncRequest\": %d, \"Cmd_Mode\": "
+                  "%u, \"Cmd_Ua\": %.6f, "
                   "\"Cmd_Ub\": %.6f, \"Cmd_Uc\": %.6f, \"Cmd_Crc\": %u",
-                  d.alive_counter, d.enable ? 1 : 0, d.sync_request ? 1 : 0, static_cast<unsigned>(d.mode), d.u_V[0],
-                  d.u_V[1], d.u_V[2], static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
+                  d.alive_counter, d.enable ? 1 : 0, d.sync_request ? 1 : 0,
+                  static_cast<unsigned>(d.mode), d.u_V[0], d.u_V[1], d.u_V[2],
+                  static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
     emit(f, buf);
 
     InverterFeedback m{};
@@ -72,24 +74,24 @@ int main(int argc, char** argv) {
     if (Encode(m, node, f) != CanCodecStatus::kOk) return 1;
     InverterFeedback e{};
     if (Decode(f, node, e) != CanCodecStatus::kOk) return 1;
-    std::snprintf(buf, sizeof(buf),
-                  "\"Fb_Counter\": %u, \"Fb_BridgeEnabled\": %d, \"Fb_Ia\": %.6f, \"Fb_Ib\": %.6f, "
-                  "\"Fb_Ic\": %.6f, \"Fb_Theta\": %.9f, \"Fb_Omega\": %.6f, \"Fb_BusVoltage\": %.6f, "
-                  "\"Fb_Ua\": %.6f, \"Fb_Ub\": %.6f, \"Fb_Uc\": %.6f, \"Fb_Status\": %u, "
-                  "\"Fb_SampleTime\": %u, \"Fb_Crc\": %u",
-                  e.alive_counter, e.bridge_enabled ? 1 : 0, e.i_A[0], e.i_A[1], e.i_A[2],
-                  e.theta_rad, e.omega_rad_s, e.bus_V, e.u_V[0], e.u_V[1], e.u_V[2], e.status,
-                  e.sample_time_us, static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
+    std::snprintf(
+        buf, sizeof(buf),
+        "\"Fb_Counter\": %u, \"Fb_BridgeEnabled\": %d, \"Fb_Ia\": %.6f, \"Fb_Ib\": %.6f, "
+        "\"Fb_Ic\": %.6f, \"Fb_Theta\": %.9f, \"Fb_Omega\": %.6f, \"Fb_BusVoltage\": %.6f, "
+        "\"Fb_Ua\": %.6f, \"Fb_Ub\": %.6f, \"Fb_Uc\": %.6f, \"Fb_Status\": %u, "
+        "\"Fb_SampleTime\": %u, \"Fb_Crc\": %u",
+        e.alive_counter, e.bridge_enabled ? 1 : 0, e.i_A[0], e.i_A[1], e.i_A[2], e.theta_rad,
+        e.omega_rad_s, e.bus_V, e.u_V[0], e.u_V[1], e.u_V[2], e.status, e.sample_time_us,
+        static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
     emit(f, buf);
 
-    if (Encode(InverterHeartbeat{static_cast<std::uint8_t>(node + 1), 2, 86'400'000u + node},
-               node, f) != CanCodecStatus::kOk) {
+    if (Encode(InverterHeartbeat{static_cast<std::uint8_t>(node + 1), 2, 86'400'000u + node}, node,
+               f) != CanCodecStatus::kOk) {
       return 1;
     }
-    std::snprintf(buf, sizeof(buf),
-                  "\"Hb_Counter\": %u, \"Hb_State\": 2, \"Hb_Uptime\": %u, \"Hb_Crc\": %u",
-                  node + 1u, 86'400'000u + node,
-                  static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
+    std::snprintf(
+        buf, sizeof(buf), "\"Hb_Counter\": %u, \"Hb_State\": 2, \"Hb_Uptime\": %u, \"Hb_Crc\": %u",
+        node + 1u, 86'400'000u + node, static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
     emit(f, buf);
 
     if (Encode(InverterFault{static_cast<std::uint8_t>(node + 2), 0x00C0FFEEu + node}, node, f) !=

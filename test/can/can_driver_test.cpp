@@ -1,3 +1,5 @@
+#include "bldc/drivers/can_driver.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <string>
 
 #include "../support/alloc_counter.hpp"
-#include "bldc/drivers/can_driver.hpp"
 #include "bldc/drivers/can_fake_bus.hpp"
 #include "bldc/rt/clock.hpp"
 

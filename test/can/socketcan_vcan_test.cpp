@@ -53,13 +53,13 @@ bool Required() {
   return v != nullptr && std::string(v) == "1";
 }
 
-#define BLDC_REQUIRE_VCAN()                                                      \
-  do {                                                                           \
-    const std::string why = WhyNoVcan();                                         \
-    if (!why.empty()) {                                                          \
-      if (Required()) FAIL() << "BLDC_REQUIRE_AF_CAN=1 but " << why;             \
+#define BLDC_REQUIRE_VCAN()                                                        \
+  do {                                                                             \
+    const std::string why = WhyNoVcan();                                           \
+    if (!why.empty()) {                                                            \
+      if (Required()) FAIL() << "BLDC_REQUIRE_AF_CAN=1 but " << why;               \
       GTEST_SKIP() << why << " (run under scripts/vmrun: ctest -R SocketCanInVm)"; \
-    }                                                                            \
+    }                                                                              \
   } while (0)
 
 /// ifreq ioctl on vcan0 through an AF_CAN socket; false with errno on failure.

@@ -42,7 +42,8 @@ TEST(BenchConfig, TheShippedPaperFileGivesExactlyTheDefaults) {
 }
 
 TEST(BenchConfig, ThePaperFileGivesTheDrivesControllerDefaults) {
-  const core::DriveControllerConfig c = MakeDriveControllerConfig(LoadConfigFile(kPaper, {}).config);
+  const core::DriveControllerConfig c =
+      MakeDriveControllerConfig(LoadConfigFile(kPaper, {}).config);
   const core::DriveControllerConfig d{};
   EXPECT_EQ(c.core.period_s, 1e-4) << "exactly the in-process scenario's period";
   EXPECT_EQ(c.core.limits.phase_voltage_limit_V, d.core.limits.phase_voltage_limit_V);
@@ -136,35 +137,51 @@ TEST(BenchConfig, PrintedTomlReadsBackToTheSameValues) {
 }
 
 TEST(BenchConfig, AnUnknownKeyIsAnErrorNamingTheKeyTheFileAndTheLine) {
-  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = 0.7\nRs = 0.7\n"), "bench.toml:3:6: unknown key 'motor.Rs' (known in [motor]: ");
+  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = 0.7\nRs = 0.7\n"),
+               "bench.toml:3:6: unknown key 'motor.Rs' (known in [motor]: ");
   EXPECT_PRED2(Contains, ErrorOf("[motr]\nRs_Ohm = 0.7\n"), "bench.toml:1:1: unknown key 'motr'");
   EXPECT_PRED2(Contains, ErrorOf("period_us = 100\n"), "unknown key 'period_us' (sections:");
-  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nload_steps = [{ t_s = 0.6, tau = 0.02 }]\n"), "bench.toml:2:");
-  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nload_steps = [{ t_s = 0.6, tau = 0.02 }]\n"), "scenario.load_steps[0]: unknown key 'tau'");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nload_steps = [{ t_s = 0.6, tau = 0.02 }]\n"),
+               "bench.toml:2:");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nload_steps = [{ t_s = 0.6, tau = 0.02 }]\n"),
+               "scenario.load_steps[0]: unknown key 'tau'");
 }
 
 TEST(BenchConfig, AWrongTypeIsAnErrorNamingTheKeyTheFileAndTheLine) {
-  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = \"0.7\"\n"), "bench.toml:2:10: motor.Rs_Ohm: expected a number, got a string");
-  EXPECT_PRED2(Contains, ErrorOf("[loop.drive]\n\ncpu = 1.0\n"), "bench.toml:3:7: loop.drive.cpu: expected an integer, got a float");
-  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nnoise = 1\n"), "scenario.noise: expected true or false, got an integer");
+  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = \"0.7\"\n"),
+               "bench.toml:2:10: motor.Rs_Ohm: expected a number, got a string");
+  EXPECT_PRED2(Contains, ErrorOf("[loop.drive]\n\ncpu = 1.0\n"),
+               "bench.toml:3:7: loop.drive.cpu: expected an integer, got a float");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nnoise = 1\n"),
+               "scenario.noise: expected true or false, got an integer");
   EXPECT_PRED2(Contains, ErrorOf("gains = 3\n"), "bench.toml:1:9: gains: expected a table");
-  EXPECT_PRED2(Contains, ErrorOf("[motor.Rs_Ohm]\n"), "motor.Rs_Ohm: expected a number, got a table");
-  EXPECT_PRED2(Contains, ErrorOf("[driver]\nkind = \"cna\"\n"), "bench.toml:2:8: driver.kind: must be \"emulator\" or \"can\", got \"cna\"");
-  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = [1, \"2\"]\n"), "identification.phases: expected an array of integers");
+  EXPECT_PRED2(Contains, ErrorOf("[motor.Rs_Ohm]\n"),
+               "motor.Rs_Ohm: expected a number, got a table");
+  EXPECT_PRED2(Contains, ErrorOf("[driver]\nkind = \"cna\"\n"),
+               "bench.toml:2:8: driver.kind: must be \"emulator\" or \"can\", got \"cna\"");
+  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = [1, \"2\"]\n"),
+               "identification.phases: expected an array of integers");
 }
 
 TEST(BenchConfig, AnOutOfRangeValueIsAnErrorNamingTheKeyTheFileAndTheLine) {
-  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = -0.7\n"), "bench.toml:2:10: motor.Rs_Ohm: must be finite and > 0, got -0.7");
-  EXPECT_PRED2(Contains, ErrorOf("[gains.current]\nomega_n_rad_s = 0\n"), "bench.toml:2:17: gains.current.omega_n_rad_s: must be > 0, got 0");
-  EXPECT_PRED2(Contains, ErrorOf("[identification]\nfoldback_fraction = 1.5\n"), "bench.toml:2:21: identification.foldback_fraction: must be in (0, 1]");
-  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = [1, 4]\n"), "bench.toml:2:10: identification.phases: ");
-  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = []\n"), "identification.phases: at least one phase must be used");
+  EXPECT_PRED2(Contains, ErrorOf("[motor]\nRs_Ohm = -0.7\n"),
+               "bench.toml:2:10: motor.Rs_Ohm: must be finite and > 0, got -0.7");
+  EXPECT_PRED2(Contains, ErrorOf("[gains.current]\nomega_n_rad_s = 0\n"),
+               "bench.toml:2:17: gains.current.omega_n_rad_s: must be > 0, got 0");
+  EXPECT_PRED2(Contains, ErrorOf("[identification]\nfoldback_fraction = 1.5\n"),
+               "bench.toml:2:21: identification.foldback_fraction: must be in (0, 1]");
+  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = [1, 4]\n"),
+               "bench.toml:2:10: identification.phases: ");
+  EXPECT_PRED2(Contains, ErrorOf("[identification]\nphases = []\n"),
+               "identification.phases: at least one phase must be used");
   EXPECT_PRED2(Contains, ErrorOf("[loop]\nperiod_us = 0.0\n"), "bench.toml:2:13: loop.period_us:");
-  EXPECT_PRED2(Contains, ErrorOf("[scenario.reference]\nt1_s = 0.6\n"), "scenario.reference.t2_s: need 0 < t1_s < t2_s");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario.reference]\nt1_s = 0.6\n"),
+               "scenario.reference.t2_s: need 0 < t1_s < t2_s");
   EXPECT_PRED2(Contains, ErrorOf("[scenario]\nseed = -1\n"), "bench.toml:2:8: scenario.seed: ");
   // A value left at its default can be the bad one against the file's: the file is named too.
-  EXPECT_PRED2(Contains, ErrorOf("[limits]\ncurrent_limit_A = 20.0\n"), "bench.toml (default value): limits.over_current_trip_A: must be 0 (off) "
-                        "or >= limits.current_limit_A");
+  EXPECT_PRED2(Contains, ErrorOf("[limits]\ncurrent_limit_A = 20.0\n"),
+               "bench.toml (default value): limits.over_current_trip_A: must be 0 (off) "
+               "or >= limits.current_limit_A");
 }
 
 TEST(BenchConfig, EveryProblemOfAFileIsListedInFileOrder) {
@@ -197,8 +214,12 @@ struct Cli {
         ->check(CLI::Range(10.0, 10000.0));
     flags.Option("--priority", "loop.drive.priority", loaded.config.loop.drive.priority, "")
         ->check(CLI::Range(0, 99));
-    flags.Flag("--all-phases", {"identification.phases"},
-               [this] { loaded.config.identification.phases = {1, 2, 3}; }, "");
+    flags.Flag(
+        "--all-phases", {"identification.phases"},
+        [this] {
+          loaded.config.identification.phases = {1, 2, 3};
+        },
+        "");
     std::vector<const char*> argv{"prog"};
     for (const std::string& a : args) argv.push_back(a.c_str());
     try {
@@ -228,7 +249,8 @@ TEST(CliOverrides, AFlagOverridesTheFilesValueAndBecomesItsOrigin) {
 }
 
 TEST(CliOverrides, TheFlagsRangeAppliesToTheFilesValueNamingKeyFileAndLine) {
-  EXPECT_PRED2(Contains, Cli("[loop]\nperiod_us = 5.0\n").Run({}), "bench.toml:2:13: loop.period_us: Value 5 not in range 10");
+  EXPECT_PRED2(Contains, Cli("[loop]\nperiod_us = 5.0\n").Run({}),
+               "bench.toml:2:13: loop.period_us: Value 5 not in range 10");
   EXPECT_PRED2(Contains, Cli("[loop]\nperiod_us = 5.0\n").Run({}), "(the range of --period-us)");
   EXPECT_EQ(Cli("[loop]\nperiod_us = 5.0\n").Run({"--period-us", "100"}), "")
       << "a flag that overrides a bad file value makes the file's value irrelevant";
@@ -236,7 +258,8 @@ TEST(CliOverrides, TheFlagsRangeAppliesToTheFilesValueNamingKeyFileAndLine) {
 }
 
 TEST(CliOverrides, AnErrorInAFlagsValueNamesTheFlag) {
-  EXPECT_PRED2(Contains, Cli("[limits]\ncurrent_limit_A = 10.0\n").Run({"--period-us", "200000"}), "--period-us");
+  EXPECT_PRED2(Contains, Cli("[limits]\ncurrent_limit_A = 10.0\n").Run({"--period-us", "200000"}),
+               "--period-us");
 }
 
 TEST(CliOverrides, TheConfigPathIsFoundInEitherSpelling) {
@@ -266,8 +289,8 @@ TEST(PlantConfig, ThePlantReadsTheFileAndItsFlagsOverrideIt) {
 }
 
 TEST(PlantConfig, PrintConfigExitsZeroWithTomlThatReadsBackToTheSameOptions) {
-  const auto r = ParsePlant({"--config", kPaper, "--load-step", "0.6:0.02", "--timing", "realtime",
-                             "--print-config"});
+  const auto r = ParsePlant(
+      {"--config", kPaper, "--load-step", "0.6:0.02", "--timing", "realtime", "--print-config"});
   ASSERT_EQ(r.exit_code, 0) << r.message;
   const LoadedConfig back = ParseConfigText(r.message, "printed.toml", plant::app::PlantDefaults());
   EXPECT_EQ(back.config.loop.timing, "realtime");

@@ -1,8 +1,8 @@
 #include "bldc/core/drive_controller.hpp"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "../support/alloc_counter.hpp"
 #include "../support/rk4_motor.hpp"
@@ -118,7 +118,8 @@ TEST(DriveController, FaultsAfterMoreThanTheAllowedMissedSamples) {
   dc.Cycle(motor.Fresh(), &start, nullptr);
   CycleInput none;
   none.status = SampleStatus::kNoNew;
-  for (int n = 0; n < 3; ++n) EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kIdentify);
+  for (int n = 0; n < 3; ++n)
+    EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kIdentify);
   EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kFault);
   EXPECT_EQ(dc.fault().code, FaultCode::kFeedbackTimeout);
   EXPECT_EQ(dc.fault().value, 4.0);
@@ -166,7 +167,8 @@ TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
 TEST(DriveController, AConstantMeasurementWhileIdleIsNoFault) {
   DriveController dc{DriveControllerConfig{}};
   const CycleInput still = Motor{}.Fresh();  // a motor at rest, nothing applied
-  for (int n = 0; n < 500; ++n) EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
+  for (int n = 0; n < 500; ++n)
+    EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
 }
 
 TEST(DriveController, MissedPeriodsBeyondTheBlockLimitAreAnOverrunBurst) {
@@ -198,14 +200,19 @@ TEST(DriveController, BusOffAndE2eFailuresHaveTheirOwnFaults) {
 }
 
 TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
-  const FaultCode all[] = {
-      FaultCode::kLinkLost,         FaultCode::kFeedbackTimeout,
-      FaultCode::kProtocolError,    FaultCode::kPeerFault,
-      FaultCode::kBusOff,           FaultCode::kE2eFailure,
-      FaultCode::kNonFiniteMeasurement, FaultCode::kOverCurrent,
-      FaultCode::kOverSpeed,        FaultCode::kStuckMeasurement,
-      FaultCode::kVoltageCommandOutOfRange, FaultCode::kIdentificationImplausible,
-      FaultCode::kOverrunBurst};
+  const FaultCode all[] = {FaultCode::kLinkLost,
+                           FaultCode::kFeedbackTimeout,
+                           FaultCode::kProtocolError,
+                           FaultCode::kPeerFault,
+                           FaultCode::kBusOff,
+                           FaultCode::kE2eFailure,
+                           FaultCode::kNonFiniteMeasurement,
+                           FaultCode::kOverCurrent,
+                           FaultCode::kOverSpeed,
+                           FaultCode::kStuckMeasurement,
+                           FaultCode::kVoltageCommandOutOfRange,
+                           FaultCode::kIdentificationImplausible,
+                           FaultCode::kOverrunBurst};
   const auto table = FaultTable();
   ASSERT_EQ(table.size(), std::size(all));
   for (std::size_t k = 0; k < table.size(); ++k) {

@@ -1,8 +1,8 @@
 #include "bldc/core/drive_core.hpp"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "../support/alloc_counter.hpp"
 #include "../support/rk4_motor.hpp"

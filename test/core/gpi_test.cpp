@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <complex>
-
-#include <gtest/gtest.h>
 
 #include "bldc/core/current_gpi.hpp"
 #include "bldc/core/excitation.hpp"
@@ -52,7 +52,8 @@ TEST_P(VelocityErrorDynamics, FollowTheDesignedCharacteristicPolynomialWithExact
   double worst = 0.0;
   for (int n = 0; n < 60000; ++n) {
     const double t = n * dt;
-    worst = std::max(worst, std::abs((omega - ref.omega_rad_s) - SecondOrderResponse(loop.gains(), e0, de0, t)));
+    worst = std::max(
+        worst, std::abs((omega - ref.omega_rad_s) - SecondOrderResponse(loop.gains(), e0, de0, t)));
     const VelocityLoopOutput out = loop.Step(ref, omega, 0.0, dt);
     ASSERT_FALSE(out.saturated);
     omega += dt * (2.0 * ep * out.ip_A - tau_load) / J;
@@ -129,7 +130,8 @@ TEST_P(CurrentErrorDynamics, FollowTheDesignedCharacteristicPolynomialWithExactP
     for (std::size_t k = 0; k < 3; ++k) {
       const double e0 = -i_ref[k];
       const double de0 = -loop.gains().c1 * e0;
-      worst = std::max(worst, std::abs((i[k] - i_ref[k]) - SecondOrderResponse(loop.gains(), e0, de0, t)));
+      worst = std::max(worst,
+                       std::abs((i[k] - i_ref[k]) - SecondOrderResponse(loop.gains(), e0, de0, t)));
     }
     const CurrentLoopOutput out = loop.Step(i_ref, {0.0, 0.0, 0.0}, i, omega, e, dt);
     for (std::size_t k = 0; k < 3; ++k) {
@@ -149,8 +151,8 @@ TEST(CurrentGpi, ClampsEachPhaseVoltageAtTheBusLimitAndFreezesItsIntegrator) {
   loop.SetParams(PaperMotor());
   CurrentLoopOutput out;
   for (int n = 0; n < 100; ++n) {
-    out = loop.Step({100.0, -100.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.0,
-                    {0.0, 0.0, 0.0}, 1e-4);
+    out = loop.Step({100.0, -100.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, 0.0, {0.0, 0.0, 0.0},
+                    1e-4);
     EXPECT_DOUBLE_EQ(out.u_V[0], 200.0);
     EXPECT_DOUBLE_EQ(out.u_V[1], -200.0);
     EXPECT_TRUE(out.saturated[0]);

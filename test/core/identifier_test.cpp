@@ -1,13 +1,13 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
 
-#include <gtest/gtest.h>
-
+#include "../support/rk4_motor.hpp"
 #include "bldc/core/electrical_identifier.hpp"
 #include "bldc/core/excitation.hpp"
 #include "bldc/core/mechanical_identifier.hpp"
 #include "bldc/core/motor_model.hpp"
-#include "../support/rk4_motor.hpp"
 
 namespace bldc::core {
 namespace {

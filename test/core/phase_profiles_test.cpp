@@ -1,9 +1,9 @@
 #include "bldc/core/phase_profiles.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 namespace bldc::core {
 namespace {

@@ -9,11 +9,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
 #include <thread>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/drive/drive_server.hpp"

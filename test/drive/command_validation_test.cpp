@@ -1,10 +1,10 @@
 #include "bldc/drive/command_validation.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace bldc::drive {
 namespace {
@@ -47,7 +47,8 @@ TEST(ValidateCommand, RejectsAReplayedOrStaleSequenceNumber) {
 TEST(ValidateCommand, RejectsOutOfRangeAndNonFiniteValues) {
   Msg m = Make(Msg::START_IDENTIFICATION, 1);
   m.identification_s = 5.0;
-  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("identification_s"), std::string::npos);
+  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("identification_s"),
+            std::string::npos);
   m.identification_s = NAN;
   EXPECT_FALSE(ValidateCommand(m, CommandLimits{}, -1).accepted);
   m = Make(Msg::START_CONTROL, 1);
@@ -56,12 +57,14 @@ TEST(ValidateCommand, RejectsOutOfRangeAndNonFiniteValues) {
   m = Make(Msg::SET_REFERENCE, 1);
   m.reference_kind = Msg::REFERENCE_CONSTANT;
   m.omega_ref_rad_s = 1e4;
-  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("omega_ref_rad_s"), std::string::npos);
+  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("omega_ref_rad_s"),
+            std::string::npos);
   m.omega_ref_rad_s = INFINITY;
   EXPECT_FALSE(ValidateCommand(m, CommandLimits{}, -1).accepted);
   m.reference_kind = 9;
   m.omega_ref_rad_s = 10.0;
-  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("reference_kind 9"), std::string::npos);
+  EXPECT_NE(ValidateCommand(m, CommandLimits{}, -1).reason.find("reference_kind 9"),
+            std::string::npos);
   m.reference_kind = 0;
   EXPECT_FALSE(ValidateCommand(m, CommandLimits{}, -1).accepted);
 }

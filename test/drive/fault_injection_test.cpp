@@ -10,18 +10,17 @@
 //   drop, delay > 200 ms: the 200 ms reply timeout (wall clock; asserted < 2 s);
 //   stuck:               10 samples (the sample time is frozen too: counted in cycles).
 
+#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <chrono>
 #include <cmath>
+#include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
-#include <nlohmann/json.hpp>
 
 #include "../support/child_process.hpp"
 #include "bldc_lcm/drive_samples_t.hpp"
@@ -32,8 +31,8 @@ namespace {
 
 using test::ChildProcess;
 constexpr std::int64_t kPeriod = 3000;
-constexpr double kT = 0.3;      // time of the injected sample [s]
-constexpr double kTs = 1e-4;    // period [s]
+constexpr double kT = 0.3;    // time of the injected sample [s]
+constexpr double kTs = 1e-4;  // period [s]
 
 struct Outcome {
   std::optional<int> exit;
@@ -54,14 +53,22 @@ class FaultInjection : public ::testing::Test {
 
   Outcome Run(const std::string& inject, std::vector<std::string> drive_extra = {"--no-lcm"},
               std::vector<std::string> plant_extra = {"--no-lcm"}) {
-    std::vector<std::string> pa = {BLDC_PLANT_BIN, "--socket", Socket(), "--quiet", "--timing",
-                                   "lockstep", "--no-noise", "--inject", inject};
+    std::vector<std::string> pa = {BLDC_PLANT_BIN, "--socket",   Socket(),   "--quiet", "--timing",
+                                   "lockstep",     "--no-noise", "--inject", inject};
     pa.insert(pa.end(), plant_extra.begin(), plant_extra.end());
     ChildProcess plant(pa, dir_.path() + "/plant.log");
     EXPECT_TRUE(test::WaitForPath(Socket(), 10.0));
-    std::vector<std::string> da = {BLDC_DRIVE_BIN, "--socket", Socket(), "--timing", "lockstep",
-                                   "--run", "paper", "--exit-when-done", "--exit-on-fault",
-                                   "--summary", dir_.path() + "/summary.json"};
+    std::vector<std::string> da = {BLDC_DRIVE_BIN,
+                                   "--socket",
+                                   Socket(),
+                                   "--timing",
+                                   "lockstep",
+                                   "--run",
+                                   "paper",
+                                   "--exit-when-done",
+                                   "--exit-on-fault",
+                                   "--summary",
+                                   dir_.path() + "/summary.json"};
     da.insert(da.end(), drive_extra.begin(), drive_extra.end());
     const auto t0 = std::chrono::steady_clock::now();
     ChildProcess drive(da, dir_.path() + "/drive.log");

@@ -1,16 +1,15 @@
 // Commands over LCM to a running bldc-drive (lockstep against bldc-plant): every bad command is
 // rejected with a published reason and never acted on; good ones move the state machine.
 
+#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <chrono>
 #include <cmath>
+#include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "../support/child_process.hpp"
 #include "bldc_lcm/command_reply_t.hpp"
@@ -171,7 +170,7 @@ TEST_F(LcmCommands, BadCommandsAreRejectedWithAReasonAndGoodOnesDriveTheStateMac
   EXPECT_EQ(status_->mode, 2);
 
   std::this_thread::sleep_for(std::chrono::milliseconds(600));  // refill the rate limit
-  r = Send(Make(Cmd::DISARM, 10));  // disarming stops the motor
+  r = Send(Make(Cmd::DISARM, 10));                              // disarming stops the motor
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->accepted);
   EXPECT_TRUE(WaitFor([&] { return status_->mode == 0; }, 10.0));
@@ -191,8 +190,7 @@ TEST_F(LcmCommands, BadCommandsAreRejectedWithAReasonAndGoodOnesDriveTheStateMac
     if (replies_[k].reason.find("rate limit") != std::string::npos) ++rate_limited;
   }
   // The bucket admits its burst (10) plus 20/s over the time the drive took to handle them.
-  const double span_s =
-      static_cast<double>(replies_.back().utime - replies_[before].utime) * 1e-6;
+  const double span_s = static_cast<double>(replies_.back().utime - replies_[before].utime) * 1e-6;
   const int admitted = 50 - rate_limited;
   EXPECT_LE(admitted, 10 + static_cast<int>(20.0 * span_s) + 1)
       << rate_limited << " of 50 rate-limited over " << span_s << " s";

@@ -1,15 +1,14 @@
 // bldc-plant and bldc-drive as processes, through the real socket boundary.
 
+#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <chrono>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "../support/child_process.hpp"
 #include "bldc/report/run_summary.hpp"
@@ -44,7 +43,7 @@ class Processes : public ::testing::Test {
 
   std::unique_ptr<ChildProcess> StartDrive(std::vector<std::string> extra) {
     // --exit-on-fault: a faulted run ends (and fails the test) instead of hanging in FAULT.
-    std::vector<std::string> argv = {BLDC_DRIVE_BIN, "--socket", Socket(), "--no-lcm",
+    std::vector<std::string> argv = {BLDC_DRIVE_BIN,    "--socket",  Socket(),     "--no-lcm",
                                      "--exit-on-fault", "--summary", SummaryPath()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<ChildProcess>(argv, DriveLog());
@@ -90,7 +89,8 @@ TEST_F(Processes, LockstepPaperRunGivesExactlyTheNumbersOfTheInProcessSimulation
   ASSERT_EQ(s.at("tracking").size(), 3u);
   for (std::size_t w = 0; w < 3; ++w) {
     EXPECT_EQ(s["tracking"][w]["rms_rad_s"].get<double>(), ref.summary.tracking[w].rms_rad_s) << w;
-    EXPECT_EQ(s["tracking"][w]["max_abs_rad_s"].get<double>(), ref.summary.tracking[w].max_abs_rad_s);
+    EXPECT_EQ(s["tracking"][w]["max_abs_rad_s"].get<double>(),
+              ref.summary.tracking[w].max_abs_rad_s);
   }
   EXPECT_EQ(s["peaks"]["abs_u_V"].get<double>(), ref.summary.peak_abs_u_V);
   EXPECT_EQ(s["peaks"]["abs_i_A"].get<double>(), ref.summary.peak_abs_i_A);
@@ -105,8 +105,9 @@ TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndResp
   const PairRun run = Finish(*drive, 120.0);
   ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
   for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
-    EXPECT_LT(std::abs(Param(run.summary, "estimated", name) / Param(run.summary, "true", name) - 1.0),
-              1.5e-3)
+    EXPECT_LT(
+        std::abs(Param(run.summary, "estimated", name) / Param(run.summary, "true", name) - 1.0),
+        1.5e-3)
         << name;
   }
   EXPECT_LE(run.summary["peaks"]["abs_u_V"].get<double>(), 200.0);

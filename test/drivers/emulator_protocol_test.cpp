@@ -145,13 +145,26 @@ TEST(EmulatorProtocol, TheHeaderIsLittleEndianWithMagicVersionTypeLengthAndSeque
   CommandFrame c = SomeCommand();
   c.sequence = 0x0102030405060708ull;
   Encode(c, buf);
-  const std::uint8_t expected[kFrameHeaderBytes] = {
-      0x42, 0x4C, 0x44, 0x45,                          // "BLDE"
-      0x01, 0x00,                                      // version 1
-      0x02,                                            // kCommand
-      0x00,                                            // flags
-      static_cast<std::uint8_t>(kCommandFrameBytes), 0x00, 0x00, 0x00,
-      0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01};  // sequence
+  const std::uint8_t expected[kFrameHeaderBytes] = {0x42,
+                                                    0x4C,
+                                                    0x44,
+                                                    0x45,  // "BLDE"
+                                                    0x01,
+                                                    0x00,  // version 1
+                                                    0x02,  // kCommand
+                                                    0x00,  // flags
+                                                    static_cast<std::uint8_t>(kCommandFrameBytes),
+                                                    0x00,
+                                                    0x00,
+                                                    0x00,
+                                                    0x08,
+                                                    0x07,
+                                                    0x06,
+                                                    0x05,
+                                                    0x04,
+                                                    0x03,
+                                                    0x02,
+                                                    0x01};  // sequence
   for (std::size_t k = 0; k < kFrameHeaderBytes; ++k) {
     EXPECT_EQ(std::to_integer<std::uint8_t>(buf[k]), expected[k]) << "byte " << k;
   }

@@ -29,7 +29,7 @@ std::string TempSocketPath(const char* tag) {
 }
 
 bool PathExists(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return ::lstat(p.c_str(), &st) == 0;
 }
 
@@ -88,7 +88,7 @@ TEST(UnixSeqpacket, APeerThatClosedIsReportedAsClosedOnReceiveAndSendWithoutSigp
 
 TEST(UnixSeqpacket, MessagesSentBeforeAResettingCloseAreStillDeliveredBeforeClosed) {
   auto [a, b] = SeqpacketSocket::Pair();
-  ASSERT_EQ(b.TrySend(Msg(1)), SocketStatus::kOk);  // a never reads this: its close resets b
+  ASSERT_EQ(b.TrySend(Msg(1)), SocketStatus::kOk);   // a never reads this: its close resets b
   ASSERT_EQ(a.TrySend(Msg(42)), SocketStatus::kOk);  // e.g. a shutdown command
   a.Close();
   std::array<std::byte, 16> buf{};
@@ -185,7 +185,10 @@ TEST(UnixSeqpacket, ConnectGivesUpAfterItsTimeoutNamingThePath) {
 
 TEST(UnixSeqpacket, TheListenerRemovesItsSocketFileWhenDestroyed) {
   const std::string path = TempSocketPath("cleanup");
-  { SeqpacketListener listener(path); EXPECT_TRUE(PathExists(path)); }
+  {
+    SeqpacketListener listener(path);
+    EXPECT_TRUE(PathExists(path));
+  }
   EXPECT_FALSE(PathExists(path));
 }
 

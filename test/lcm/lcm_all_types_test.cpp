@@ -1,13 +1,13 @@
 // Every bldc_lcm type survives a publish/subscribe round trip through an in-process LCM
 // (memq://) unchanged: the received message re-encodes to the very bytes that were sent.
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "bldc_lcm/command_reply_t.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
@@ -120,12 +120,11 @@ std::vector<std::uint8_t> Encode(const T& m) {
 template <typename T>
 class LcmAllTypes : public ::testing::Test {};
 
-using AllTypes = ::testing::Types<bldc_lcm::drive_samples_t, bldc_lcm::drive_state_t,
-                                  bldc_lcm::drive_status_t, bldc_lcm::loop_stats_t,
-                                  bldc_lcm::drive_command_t, bldc_lcm::command_reply_t,
-                                  bldc_lcm::plant_samples_t, bldc_lcm::plant_params_t,
-                                  bldc_lcm::link_stats_t, bldc_lcm::identified_params_t,
-                                  bldc_lcm::motor_true_state_t>;
+using AllTypes =
+    ::testing::Types<bldc_lcm::drive_samples_t, bldc_lcm::drive_state_t, bldc_lcm::drive_status_t,
+                     bldc_lcm::loop_stats_t, bldc_lcm::drive_command_t, bldc_lcm::command_reply_t,
+                     bldc_lcm::plant_samples_t, bldc_lcm::plant_params_t, bldc_lcm::link_stats_t,
+                     bldc_lcm::identified_params_t, bldc_lcm::motor_true_state_t>;
 TYPED_TEST_SUITE(LcmAllTypes, AllTypes);
 
 TYPED_TEST(LcmAllTypes, ARoundTripThroughMemqGivesBackTheSameBytes) {
@@ -136,11 +135,11 @@ TYPED_TEST(LcmAllTypes, ARoundTripThroughMemqGivesBackTheSameBytes) {
   Fill(sent);
   int received = 0;
   TypeParam got{};
-  lcm.subscribe<TypeParam>("CH", [&](const lcm::ReceiveBuffer*, const std::string&,
-                                     const TypeParam* msg) {
-    ++received;
-    got = *msg;
-  });
+  lcm.subscribe<TypeParam>(
+      "CH", [&](const lcm::ReceiveBuffer*, const std::string&, const TypeParam* msg) {
+        ++received;
+        got = *msg;
+      });
   ASSERT_EQ(lcm.publish("CH", &sent), 0);
   ASSERT_GT(lcm.handleTimeout(1000), 0);
   ASSERT_EQ(received, 1);

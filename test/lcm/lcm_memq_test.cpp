@@ -106,10 +106,9 @@ TEST(LcmMemq, AHandlerSeesOnlyItsOwnChannel) {
 
   std::vector<std::string> channels_seen;
   lcm.subscribe<bldc_lcm::motor_true_state_t>(
-      "BLDC_TRUE_STATE", [&](const lcm::ReceiveBuffer*, const std::string& channel,
-                             const bldc_lcm::motor_true_state_t*) {
-        channels_seen.push_back(channel);
-      });
+      "BLDC_TRUE_STATE",
+      [&](const lcm::ReceiveBuffer*, const std::string& channel,
+          const bldc_lcm::motor_true_state_t*) { channels_seen.push_back(channel); });
 
   const bldc_lcm::identified_params_t other{};
   const bldc_lcm::motor_true_state_t mine{};

@@ -25,7 +25,7 @@ Message EncodeThenDecode(const Message& in) {
 
 bldc_lcm::identified_params_t SampleIdentifiedParams() {
   bldc_lcm::identified_params_t m{};
-  m.utime = 1'734'000'000'123'457;         // beyond 2^53: must not pass through a double
+  m.utime = 1'734'000'000'123'457;  // beyond 2^53: must not pass through a double
   m.sample_utime = 1'734'000'000'120'001;
   m.Rs_Ohm = 0.7031;
   m.L_H = 2.87e-3;

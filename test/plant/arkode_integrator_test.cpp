@@ -90,9 +90,12 @@ INSTANTIATE_TEST_SUITE_P(Methods, EachMethod,
                                            ErkMethod::kZonneveld34),
                          [](const auto& p) {
                            switch (p.param) {
-                             case ErkMethod::kCashKarp45: return "CashKarp45";
-                             case ErkMethod::kDormandPrince45: return "DormandPrince45";
-                             case ErkMethod::kZonneveld34: return "Zonneveld34";
+                             case ErkMethod::kCashKarp45:
+                               return "CashKarp45";
+                             case ErkMethod::kDormandPrince45:
+                               return "DormandPrince45";
+                             case ErkMethod::kZonneveld34:
+                               return "Zonneveld34";
                            }
                            return "Unknown";
                          });
@@ -225,8 +228,9 @@ TEST(ArkodeErkIntegrator, RejectsBadTolerancesAndOptionsWithAMessageNamingTheFie
                 .find("initial_step_s"),
             std::string::npos);
   EXPECT_NE(message(Tight(2), with([](ErkOptions& o) {
-              o.max_step_s = std::numeric_limits<double>::quiet_NaN();
-            })).find("max_step_s"),
+                      o.max_step_s = std::numeric_limits<double>::quiet_NaN();
+                    }))
+                .find("max_step_s"),
             std::string::npos);
   EXPECT_NE(message(Tight(2), with([](ErkOptions& o) { o.method = static_cast<ErkMethod>(9); }))
                 .find("method"),

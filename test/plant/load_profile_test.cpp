@@ -29,9 +29,9 @@ TEST(LoadProfile, FindsTheNextStepStrictlyAfterATime) {
 
 TEST(LoadProfile, ValidationNamesTheBadField) {
   EXPECT_EQ(ValidateLoadProfile(LoadProfile{0.01, {{0.1, 0.01}, {0.1, 0.02}}}), "");
-  EXPECT_NE(ValidateLoadProfile(LoadProfile{0.0, {{0.3, 0.01}, {0.1, 0.02}}})
-                .find("load.steps[1].t_s"),
-            std::string::npos);
+  EXPECT_NE(
+      ValidateLoadProfile(LoadProfile{0.0, {{0.3, 0.01}, {0.1, 0.02}}}).find("load.steps[1].t_s"),
+      std::string::npos);
   EXPECT_NE(ValidateLoadProfile(LoadProfile{0.0, {{0.3, std::numeric_limits<double>::infinity()}}})
                 .find("load.steps[0].tau_Nm"),
             std::string::npos);

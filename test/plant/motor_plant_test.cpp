@@ -190,21 +190,19 @@ TEST(MotorPlant, RejectsABadConfigWithAMessageNamingTheField) {
   EXPECT_PRED2(contains, with([](PlantConfig& c) { c.params.J_kgm2 = -1.0; }), "params.J_kgm2");
   EXPECT_PRED2(contains, with([](PlantConfig& c) { c.rtol = 0.0; }), "rtol");
   EXPECT_PRED2(contains, with([](PlantConfig& c) { c.atol = -1e-9; }), "atol");
-  EXPECT_PRED2(contains, with([](PlantConfig& c) {
-                 c.initial.omega_rad_s = kNaN;
-               }),
+  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.initial.omega_rad_s = kNaN; }),
                "initial.omega_rad_s");
-  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.initial.i_A[2] = kInf; }),
-               "initial.i_A[2]");
+  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.initial.i_A[2] = kInf; }), "initial.i_A[2]");
   EXPECT_PRED2(contains, with([](PlantConfig& c) {
                  c.lock_rotor = true;
                  c.initial.omega_rad_s = 10.0;
                }),
                "initial.omega_rad_s must be 0 with lock_rotor");
-  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.noise.sigma_i_A = -0.1; }),
-               "noise.sigma_i_A");
+  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.noise.sigma_i_A = -0.1; }), "noise.sigma_i_A");
   EXPECT_PRED2(contains, with([](PlantConfig& c) { c.noise.snr_db = kNaN; }), "noise.snr_db");
-  EXPECT_PRED2(contains, with([](PlantConfig& c) { c.load.steps = {{0.2, 0.01}, {0.1, 0.01}}; }),
+  EXPECT_PRED2(contains, with([](PlantConfig& c) {
+                 c.load.steps = {{0.2, 0.01}, {0.1, 0.01}};
+               }),
                "load.steps[1].t_s");
   EXPECT_PRED2(contains, with([](PlantConfig& c) { c.load.constant_Nm = kNaN; }),
                "load.constant_Nm");

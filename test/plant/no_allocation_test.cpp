@@ -97,7 +97,7 @@ TEST(MotorPlant, ErkStepAndSampleDoNotAllocate) {
   c.load.steps = {{0.0042, 0.02}};  // exercises the split period too
   c.noise.mode = NoiseMode::kSnr;
   c.track_energy = true;
-  c.initial.omega_rad_s = 300.0;    // and the step boundaries at the corners of e(θ)
+  c.initial.omega_rad_s = 300.0;  // and the step boundaries at the corners of e(θ)
   MotorPlant plant(c);
   ExpectStepAndSampleDoNotAllocate(plant);
   EXPECT_EQ(plant.Counters().jac_evals, 0);

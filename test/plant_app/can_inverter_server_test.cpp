@@ -86,7 +86,7 @@ TEST(CanInverterServer, AProbeIsAnsweredWithoutSteppingAndEachSetPointStepsOnePe
   EXPECT_EQ(drive.feedbacks, 1);
   EXPECT_EQ(drive.feedback.sample_time_us, 0u);
   EXPECT_EQ(inverter.Stage().Latest().period, 0);
-  EXPECT_GE(drive.heartbeats, 1);  // the first one at start
+  EXPECT_GE(drive.heartbeats, 1);       // the first one at start
   EXPECT_EQ(drive.heartbeat.state, 1);  // ready
 
   drive.Command({10.0, -10.0, 0.0}, true);
@@ -183,7 +183,7 @@ TEST(CanInverterServer, AnOverCurrentTripLatchesUntilADisabledCommand) {
   drive.Collect();
   EXPECT_FALSE(drive.feedback.bridge_enabled);
   EXPECT_NE(drive.feedback.status & drivers::kStatusOverCurrent, 0u);
-  EXPECT_EQ(drive.faults, 1);  // a Fault frame per new condition, not per period
+  EXPECT_EQ(drive.faults, 1);             // a Fault frame per new condition, not per period
   drive.Command({0.0, 0.0, 0.0}, false);  // the fault reset
   inverter.Poll();
   drive.Collect();
@@ -234,8 +234,8 @@ CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) 
   for (int k = 0; k < 200'000; ++k) {
     const DriverStatus status = driver.Read(fb, rt::MonotonicNowNs());
     core::CycleInput in;
-    in.status = status == DriverStatus::kOk ? core::SampleStatus::kFresh
-                                            : core::SampleStatus::kLinkLost;
+    in.status =
+        status == DriverStatus::kOk ? core::SampleStatus::kFresh : core::SampleStatus::kLinkLost;
     in.measurement = fb.measurement;
     in.peer_status = fb.peer_status;
     const core::CycleOutput out = controller.Cycle(in, first ? &start : nullptr, &telemetry);
@@ -256,9 +256,9 @@ CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) 
     }
     ++run.cycles;
     if (out.sequence_done || out.state == core::DriveState::kFault) break;
-    driver.Write(out.u_V, out.state == core::DriveState::kIdentify ? DriveModeCode::kIdentify
+    driver.Write(out.u_V, out.state == core::DriveState::kIdentify  ? DriveModeCode::kIdentify
                           : out.state == core::DriveState::kControl ? DriveModeCode::kControl
-                                                                      : DriveModeCode::kIdle);
+                                                                    : DriveModeCode::kIdle);
   }
   run.allocations_in_control = scope.allocations();
   run.summary.tracking = acc.Windows();
@@ -275,12 +275,12 @@ void ExpectSameRun(const sim::ScenarioResult& ref, const CanRun& can, double est
   const core::MotorParams& b = can.estimate.params;
   const auto ea = report::RelativeErrors(a, ref.true_params);
   const auto eb = report::RelativeErrors(b, ref.true_params);
-  std::printf("estimate errors [%%] Rs L ep J: simulation %+.4f %+.4f %+.4f %+.4f, CAN %+.4f "
-              "%+.4f %+.4f %+.4f\n",
-              100 * ea[0], 100 * ea[1], 100 * ea[2], 100 * ea[3], 100 * eb[0], 100 * eb[1],
-              100 * eb[2], 100 * eb[3]);
-  for (std::size_t w = 0; w < can.summary.tracking.size() && w < ref.summary.tracking.size();
-       ++w) {
+  std::printf(
+      "estimate errors [%%] Rs L ep J: simulation %+.4f %+.4f %+.4f %+.4f, CAN %+.4f "
+      "%+.4f %+.4f %+.4f\n",
+      100 * ea[0], 100 * ea[1], 100 * ea[2], 100 * ea[3], 100 * eb[0], 100 * eb[1], 100 * eb[2],
+      100 * eb[3]);
+  for (std::size_t w = 0; w < can.summary.tracking.size() && w < ref.summary.tracking.size(); ++w) {
     std::printf("window %zu RMS speed error: simulation %.4f rad/s, CAN %.4f rad/s\n", w,
                 ref.summary.tracking[w].rms_rad_s, can.summary.tracking[w].rms_rad_s);
   }
@@ -292,8 +292,7 @@ void ExpectSameRun(const sim::ScenarioResult& ref, const CanRun& can, double est
   EXPECT_NEAR(b.J_kgm2 / a.J_kgm2, 1.0, estimate_tol);
   ASSERT_EQ(ref.summary.tracking.size(), can.summary.tracking.size());
   for (std::size_t w = 0; w < can.summary.tracking.size(); ++w) {
-    EXPECT_NEAR(can.summary.tracking[w].rms_rad_s, ref.summary.tracking[w].rms_rad_s,
-                rms_tol_rad_s)
+    EXPECT_NEAR(can.summary.tracking[w].rms_rad_s, ref.summary.tracking[w].rms_rad_s, rms_tol_rad_s)
         << "window " << w;
   }
   EXPECT_NEAR(can.summary.peak_abs_i_A, ref.summary.peak_abs_i_A, 0.05);

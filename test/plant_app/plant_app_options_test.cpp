@@ -54,11 +54,14 @@ TEST(PlantAppOptions, TheWatchdogDefaultsToFiveMillisecondsInRealTimeUnlessGiven
 
 TEST(PlantAppOptions, EveryFlagIsParsedIntoItsField) {
   const ParseOutcome r =
-      Parse({"--socket", "/tmp/x.sock", "--timing", "realtime", "--period-us", "50", "--snr-db",
-             "30", "--seed", "99", "--load-Nm", "0.02", "--load-step", "0.2:0.05", "--load-step",
-             "0.1:-0.01", "--Rs-Ohm", "1.1", "--L-H", "0.004", "--ep-Nm-A", "0.4", "--J-kgm2",
-             "0.001", "--watchdog-ms", "5", "--lcm-url", "memq://", "--cpu", "0", "--priority",
-             "80", "--require-rt", "--max-periods", "10", "--quiet"});
+      Parse({"--socket",   "/tmp/x.sock", "--timing",     "realtime",      "--period-us",
+             "50",         "--snr-db",    "30",           "--seed",        "99",
+             "--load-Nm",  "0.02",        "--load-step",  "0.2:0.05",      "--load-step",
+             "0.1:-0.01",  "--Rs-Ohm",    "1.1",          "--L-H",         "0.004",
+             "--ep-Nm-A",  "0.4",         "--J-kgm2",     "0.001",         "--watchdog-ms",
+             "5",          "--lcm-url",   "memq://",      "--cpu",         "0",
+             "--priority", "80",          "--require-rt", "--max-periods", "10",
+             "--quiet"});
   ASSERT_LT(r.exit_code, 0) << r.message;
   const PlantAppOptions& o = r.options;
   EXPECT_EQ(o.socket_path, "/tmp/x.sock");

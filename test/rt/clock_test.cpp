@@ -1,10 +1,10 @@
+#include "bldc/rt/clock.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdint>
 #include <thread>
-
-#include "bldc/rt/clock.hpp"
 
 namespace bldc::rt {
 namespace {

@@ -1,3 +1,5 @@
+#include "bldc/rt/latency_histogram.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -6,8 +8,6 @@
 #include <memory>
 #include <random>
 #include <vector>
-
-#include "bldc/rt/latency_histogram.hpp"
 
 namespace bldc::rt {
 namespace {
@@ -43,7 +43,7 @@ TEST(LatencyHistogram, GivesTheUpperBinEdgeOfTheRankForUniformData) {
   EXPECT_NEAR(histogram->PercentileUs(50.0), 50.1, 1e-9);  // rank 50: 50.05 µs, bin [50.0, 50.1)
   EXPECT_NEAR(histogram->PercentileUs(99.0), 99.1, 1e-9);
   EXPECT_NEAR(histogram->PercentileUs(1.0), 1.1, 1e-9);
-  EXPECT_NEAR(histogram->PercentileUs(0.0), 1.1, 1e-9);  // rank at least 1
+  EXPECT_NEAR(histogram->PercentileUs(0.0), 1.1, 1e-9);       // rank at least 1
   EXPECT_NEAR(histogram->PercentileUs(100.0), 100.05, 1e-9);  // capped at the maximum
   EXPECT_NEAR(histogram->MaxUs(), 100.05, 1e-9);
   EXPECT_NEAR(histogram->MeanUs(), 50.55, 1e-9);
@@ -78,11 +78,11 @@ TEST(LatencyHistogram, CountsNegativeValuesAsZero) {
 
 TEST(LatencyHistogram, PutsValuesBeyondHundredMillisecondsInTheOverflowBinAndReportsTheMax) {
   const auto histogram = MakeHistogram();
-  for (int i = 0; i < 98; ++i) histogram->Add(2'000);       // 2 µs
-  histogram->Add(50 * 1'000'000 + 5'000);                   // 50.005 ms: a 10 µs bin
-  histogram->Add(250 * 1'000'000);                          // 250 ms: overflow
+  for (int i = 0; i < 98; ++i) histogram->Add(2'000);  // 2 µs
+  histogram->Add(50 * 1'000'000 + 5'000);              // 50.005 ms: a 10 µs bin
+  histogram->Add(250 * 1'000'000);                     // 250 ms: overflow
   EXPECT_EQ(histogram->OverflowCount(), 1);
-  EXPECT_DOUBLE_EQ(histogram->PercentileUs(50.0), 2.1);  // upper edge of [2.0, 2.1) µs
+  EXPECT_DOUBLE_EQ(histogram->PercentileUs(50.0), 2.1);       // upper edge of [2.0, 2.1) µs
   EXPECT_DOUBLE_EQ(histogram->PercentileUs(99.0), 50'010.0);  // upper edge of [50.0, 50.01) ms
   EXPECT_DOUBLE_EQ(histogram->PercentileUs(100.0), 250'000.0);
   EXPECT_DOUBLE_EQ(histogram->MaxUs(), 250'000.0);

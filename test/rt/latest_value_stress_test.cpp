@@ -33,9 +33,8 @@ TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
       Stamp stamp{};
       stamp.fields.fill(counter);
       mailbox.Write(stamp);
-    } while (counter < kMinWrites ||
-             (reads_taken.load(std::memory_order_relaxed) < kMinReads &&
-              std::chrono::steady_clock::now() < give_up));
+    } while (counter < kMinWrites || (reads_taken.load(std::memory_order_relaxed) < kMinReads &&
+                                      std::chrono::steady_clock::now() < give_up));
     last_written.store(counter, std::memory_order_release);
   });
   std::int64_t last = 0, reads = 0, torn = 0, not_newer = 0;

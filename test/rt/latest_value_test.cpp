@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "bldc/rt/latest_value.hpp"
+
+#include <gtest/gtest.h>
 
 namespace bldc::rt {
 namespace {

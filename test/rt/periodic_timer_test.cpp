@@ -1,6 +1,8 @@
 // Timing tests on the real CLOCK_MONOTONIC at ordinary (not real-time) priority, so the bounds
 // on latency are loose (a period); what they pin down is the grid and the skip-not-burst rule.
 
+#include "bldc/rt/periodic_timer.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <ctime>
 
 #include "bldc/rt/clock.hpp"
-#include "bldc/rt/periodic_timer.hpp"
 
 namespace bldc::rt {
 namespace {

@@ -3,7 +3,6 @@
 // either outcome is correct as long as it is reported truthfully.
 
 #include <gtest/gtest.h>
-
 #include <pthread.h>
 #include <sched.h>
 

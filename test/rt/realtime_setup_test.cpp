@@ -1,9 +1,9 @@
+#include "bldc/rt/realtime_setup.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <string>
-
-#include "bldc/rt/realtime_setup.hpp"
 
 namespace bldc::rt {
 namespace {

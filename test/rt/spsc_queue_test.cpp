@@ -1,8 +1,8 @@
+#include "bldc/rt/spsc_queue.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdint>
-
-#include "bldc/rt/spsc_queue.hpp"
 
 namespace bldc::rt {
 namespace {

@@ -1,8 +1,8 @@
+#include "bldc/rt/stop_flag.hpp"
+
 #include <gtest/gtest.h>
 
 #include <csignal>
-
-#include "bldc/rt/stop_flag.hpp"
 
 namespace bldc::rt {
 namespace {

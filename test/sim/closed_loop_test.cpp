@@ -2,10 +2,10 @@
 // (identification 50 ms, then the reference to t = 1 s of control time). The bounds are what the
 // method was measured to achieve (see the closing note), with a margin.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <ostream>
-
-#include <gtest/gtest.h>
 
 #include "bldc/sim/scenario.hpp"
 
@@ -27,7 +27,7 @@ ScenarioConfig AtPeriod(double period_s) {
 
 struct NoiseFreeBounds {
   double period_s;
-  double max_rel_err;                 // each of Rs, L, ep, J
+  double max_rel_err;                   // each of Rs, L, ep, J
   std::array<double, 3> max_rms_rad_s;  // per tracking window
 };
 
@@ -52,11 +52,12 @@ TEST_P(NoiseFree, IdentifiesWithinAFractionOfAPercentAndTracksTheReference) {
   EXPECT_LT(r.summary.peak_abs_i_A, 10.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Periods, NoiseFree,
-    ::testing::Values(NoiseFreeBounds{100e-6, 1.5e-3, {0.1, 0.05, 0.3}},
-                      NoiseFreeBounds{50e-6, 5e-4, {0.03, 0.03, 0.2}}),
-    [](const auto& p) { return p.param.period_s > 75e-6 ? "At100us" : "At50us"; });
+INSTANTIATE_TEST_SUITE_P(Periods, NoiseFree,
+                         ::testing::Values(NoiseFreeBounds{100e-6, 1.5e-3, {0.1, 0.05, 0.3}},
+                                           NoiseFreeBounds{50e-6, 5e-4, {0.03, 0.03, 0.2}}),
+                         [](const auto& p) {
+                           return p.param.period_s > 75e-6 ? "At100us" : "At50us";
+                         });
 
 TEST(PaperExcitation, ReproducesThePapersIdentificationExactlyButOverloadsTheMotor) {
   ScenarioConfig c = PaperScenario();
@@ -65,7 +66,8 @@ TEST(PaperExcitation, ReproducesThePapersIdentificationExactlyButOverloadsTheMot
   ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk);
   const auto err = report::RelativeErrors(r.estimate.params, r.true_params);
   for (double e : err) EXPECT_LT(std::abs(e), 2e-3);
-  EXPECT_GT(r.summary.peak_abs_i_A, 50.0);  // the paper's 70 V input: ~66 A, far over the 10 A rating
+  EXPECT_GT(r.summary.peak_abs_i_A,
+            50.0);  // the paper's 70 V input: ~66 A, far over the 10 A rating
   EXPECT_LE(r.summary.peak_abs_u_V, 200.0 + 1e-9);
 }
 
@@ -73,7 +75,7 @@ struct NoisyBounds {
   double period_s;
   std::array<double, 4> max_mean_abs_err;  // Rs, L, ep, J over the seeds
   std::array<double, 4> max_abs_err;
-  double max_rms_rad_s;                    // any window, any seed
+  double max_rms_rad_s;  // any window, any seed
 };
 
 void PrintTo(const NoisyBounds& b, std::ostream* os) { *os << b.period_s * 1e6 << " us"; }
@@ -85,7 +87,8 @@ TEST_P(TwentyDecibels, EstimatesScatterBySeveralPercentAndTrackingStaysBounded) 
   constexpr int kSeeds = 10;
   std::array<double, 4> mean{}, worst{};
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    const ScenarioResult r = RunScenario(Noisy(AtPeriod(b.period_s), static_cast<std::uint64_t>(seed)));
+    const ScenarioResult r =
+        RunScenario(Noisy(AtPeriod(b.period_s), static_cast<std::uint64_t>(seed)));
     ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk) << "seed " << seed;
     const auto err = report::RelativeErrors(r.estimate.params, r.true_params);
     for (std::size_t k = 0; k < 4; ++k) {
@@ -109,8 +112,9 @@ TEST_P(TwentyDecibels, EstimatesScatterBySeveralPercentAndTrackingStaysBounded) 
 
 INSTANTIATE_TEST_SUITE_P(
     Periods, TwentyDecibels,
-    ::testing::Values(NoisyBounds{100e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0},
-                      NoisyBounds{50e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0}),
+    ::testing::Values(
+        NoisyBounds{100e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0},
+        NoisyBounds{50e-6, {0.025, 0.04, 0.06, 0.07}, {0.05, 0.06, 0.15, 0.15}, 20.0}),
     [](const auto& p) { return p.param.period_s > 75e-6 ? "At100us" : "At50us"; });
 
 TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFold) {
@@ -123,7 +127,8 @@ TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFol
   const ScenarioResult a = RunScenario(paper);
   const ScenarioResult b = RunScenario(mid);
   for (std::size_t s = 0; s < 3; ++s) {
-    EXPECT_LT(3.0 * b.summary.tracking[s].rms_rad_s, a.summary.tracking[s].rms_rad_s) << "window " << s;
+    EXPECT_LT(3.0 * b.summary.tracking[s].rms_rad_s, a.summary.tracking[s].rms_rad_s)
+        << "window " << s;
   }
 }
 

@@ -15,7 +15,8 @@ inline void Rk4Advance(const core::MotorParams& p, core::MotorStateVector& x,
     const auto f = [&](const core::MotorStateVector& y) {
       return core::MotorDerivatives(p, y, u_V, tau_load_Nm);
     };
-    const auto axpy = [](const core::MotorStateVector& a, double s, const core::MotorStateVector& b) {
+    const auto axpy = [](const core::MotorStateVector& a, double s,
+                         const core::MotorStateVector& b) {
       core::MotorStateVector r{};
       for (std::size_t i = 0; i < r.size(); ++i) r[i] = a[i] + s * b[i];
       return r;
@@ -24,7 +25,8 @@ inline void Rk4Advance(const core::MotorParams& p, core::MotorStateVector& x,
     const auto k2 = f(axpy(x, h / 2, k1));
     const auto k3 = f(axpy(x, h / 2, k2));
     const auto k4 = f(axpy(x, h, k3));
-    for (std::size_t i = 0; i < x.size(); ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   }
 }
 

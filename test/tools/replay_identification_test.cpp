@@ -2,11 +2,11 @@
 
 #include "bldc/replay/replay_identification.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace bldc::replay {
 namespace {

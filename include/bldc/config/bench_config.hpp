@@ -30,7 +30,7 @@ struct LimitsSection {
 
 struct IdentificationSection {
   std::string excitation = "current-limited";  ///< "current-limited" or "paper" (38) exactly
-  double duration_s = 0.05;                     ///< identification time of run = "paper" [s]
+  double duration_s = 0.05;                    ///< identification time of run = "paper" [s]
   double amplitude_V = core::ExcitationConfig{}.amplitude_V;
   double omega_ref_rad_s = core::ExcitationConfig{}.omega_ref_rad_s;
   double foldback_fraction = core::ExcitationConfig{}.foldback_fraction;
@@ -97,7 +97,7 @@ struct DriverSection {
 
 struct PlantSection {
   std::string integrator = "arkode-erk";  ///< or "cvode"
-  double trip_current_A = 20.0;            ///< the inverter's own over-current trip (0: off)
+  double trip_current_A = 20.0;           ///< the inverter's own over-current trip (0: off)
   /// No command for this long: bridge off [ms]; 0 = off. Unset: 5 in real time, 500 lockstep.
   std::optional<double> watchdog_ms;
   double heartbeat_ms = 100.0;  ///< virtual inverter's CAN Heartbeat period

@@ -21,7 +21,7 @@ class ConfigError : public std::runtime_error {
 /// Where each key's value came from: "FILE:LINE:COL" or "--flag"; keys left at their default
 /// are absent.
 struct Origins {
-  std::string file;                         ///< the --config file, empty when none
+  std::string file;                          ///< the --config file, empty when none
   std::map<std::string, std::string> where;  ///< key ("motor.Rs_Ohm") → origin
 
   /// "paper.toml:4:10" / "--Rs-Ohm", or for a default "FILE (default value)" / "default".

@@ -36,17 +36,17 @@ struct DriveCommand {
 };
 
 enum class CommandResult : std::uint8_t {
-  kNone = 0,          ///< no command this cycle
+  kNone = 0,  ///< no command this cycle
   kApplied = 1,
-  kRefusedInFault = 2,     ///< only kClearFault and kStop act in FAULT
-  kRefusedImplausible = 3, ///< kStartControl without a plausible estimate
+  kRefusedInFault = 2,      ///< only kClearFault and kStop act in FAULT
+  kRefusedImplausible = 3,  ///< kStartControl without a plausible estimate
 };
 
 /// What the driver said this cycle.
 enum class SampleStatus : std::uint8_t {
-  kFresh = 0,     ///< a new sample in `measurement`
-  kNoNew = 1,     ///< nothing newer (polled link): counts as a missed sample
-  kTimeout = 2,   ///< deadline passed: counts as a missed sample
+  kFresh = 0,    ///< a new sample in `measurement`
+  kNoNew = 1,    ///< nothing newer (polled link): counts as a missed sample
+  kTimeout = 2,  ///< deadline passed: counts as a missed sample
   kLinkLost = 3,
   kProtocolError = 4,
   kPeerFault = 5,
@@ -66,8 +66,8 @@ struct CycleOutput {
   bool power_enabled = false;     ///< the power stage should be on
   DriveState state = DriveState::kIdle;
   bool state_changed = false;
-  bool stepped = false;           ///< DriveCore ran on a fresh sample this cycle
-  bool sequence_done = false;     ///< a timed control stage ended this cycle (now IDLE)
+  bool stepped = false;        ///< DriveCore ran on a fresh sample this cycle
+  bool sequence_done = false;  ///< a timed control stage ended this cycle (now IDLE)
   CommandResult command_result = CommandResult::kNone;
   PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
 };
@@ -131,13 +131,13 @@ class DriveController {
   std::int64_t identify_target_ = 0;  // samples; 0 = manual
   std::int64_t control_target_ = 0;
   std::int64_t control_after_identify_ = 0;
-  std::int64_t stage_count_ = 0;      // samples stepped in the current stage
+  std::int64_t stage_count_ = 0;  // samples stepped in the current stage
   std::int64_t last_applied_seq_ = -1;
   PhaseArray u_V_{0.0, 0.0, 0.0};
-  Measurement last_fresh_{};        // the previous fresh sample (stuck detection)
+  Measurement last_fresh_{};  // the previous fresh sample (stuck detection)
   bool have_last_fresh_ = false;
   int stuck_count_ = 0;
-  std::int64_t block_cycles_ = 0;   // overrun block
+  std::int64_t block_cycles_ = 0;  // overrun block
   std::int64_t block_missed_ = 0;
 };
 

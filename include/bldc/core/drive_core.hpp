@@ -42,19 +42,19 @@ std::string ValidateDriveCoreConfig(const DriveCoreConfig& config);
 /// Everything one step computed, for telemetry (filled in place; no allocation).
 struct StepTelemetry {
   DriveMode mode = DriveMode::kIdle;
-  double stage_time_s = 0.0;          ///< time since the current stage's first sample
+  double stage_time_s = 0.0;  ///< time since the current stage's first sample
   Measurement measurement{};
-  PhaseArray u_V{0.0, 0.0, 0.0};      ///< voltages to hold over the next period
-  ReferenceSample reference{};        ///< ω* and derivatives (control)
-  double ip_A = 0.0;                  ///< DC-equivalent current Ip (control)
+  PhaseArray u_V{0.0, 0.0, 0.0};  ///< voltages to hold over the next period
+  ReferenceSample reference{};    ///< ω* and derivatives (control)
+  double ip_A = 0.0;              ///< DC-equivalent current Ip (control)
   double dip_dt_A_s = 0.0;
   PhaseArray i_ref_A{0.0, 0.0, 0.0};  ///< ik* = Ip·iS(θk)
   double tau_u_A = 0.0;               ///< Σ e(θk)·ik from the measurement
   double velocity_integral_rad = 0.0;
   PhaseArray current_integral_As{0.0, 0.0, 0.0};
-  double excitation_gain = 0.0;       ///< fold-back gain of the excitation (identify)
-  std::uint8_t saturation_mask = 0;   ///< bit k: phase k voltage clamped; bit 3: Ip clamped
-  IdentifiedParams estimate{};        ///< latest estimate (identify) or the one in use (control)
+  double excitation_gain = 0.0;      ///< fold-back gain of the excitation (identify)
+  std::uint8_t saturation_mask = 0;  ///< bit k: phase k voltage clamped; bit 3: Ip clamped
+  IdentifiedParams estimate{};       ///< latest estimate (identify) or the one in use (control)
 };
 
 /// Owns the identifiers, the excitation and the cascade. Stage changes are requested between

@@ -1,9 +1,8 @@
 #pragma once
 /// Algebraic on-line identifier of the electrical parameters, equations (8)–(18).
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "bldc/core/phase_profiles.hpp"
 
@@ -57,10 +56,10 @@ class ElectricalIdentifier {
 
  private:
   struct PhaseSums {
-    double int_i = 0.0;      // ∫ik
-    double int_t_i = 0.0;    // ∫t·ik
-    double int_t_we = 0.0;   // ∫t·ω·e(θk)
-    double int_t_u = 0.0;    // ∫t·uk
+    double int_i = 0.0;     // ∫ik
+    double int_t_i = 0.0;   // ∫t·ik
+    double int_t_we = 0.0;  // ∫t·ω·e(θk)
+    double int_t_u = 0.0;   // ∫t·uk
     double prev_i = 0.0, prev_we = 0.0;
     Eigen::Vector3d prev_p = Eigen::Vector3d::Zero();
     double prev_q = 0.0;

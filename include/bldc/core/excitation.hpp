@@ -20,14 +20,14 @@ enum class ExcitationMode {
 
 struct ExcitationConfig {
   ExcitationMode mode = ExcitationMode::kCurrentLimited;
-  double amplitude_V = 70.0;        ///< A of (38)
-  double omega_ref_rad_s = 600.0;   ///< ωref of (38), the artificial field speed
-  double current_limit_A = 10.0;    ///< the motor's rating (kCurrentLimited)
-  double foldback_fraction = 0.6;   ///< fold back above this fraction of the limit
-  double recovery_per_s = 20.0;     ///< g regains at most this much per second
-  double min_gain = 0.02;           ///< g never falls below this (keeps the input rich)
-  double initial_gain = 0.1;        ///< g at the start: a soft start, since the first samples
-                                    ///< see no current yet and cannot fold back in time
+  double amplitude_V = 70.0;       ///< A of (38)
+  double omega_ref_rad_s = 600.0;  ///< ωref of (38), the artificial field speed
+  double current_limit_A = 10.0;   ///< the motor's rating (kCurrentLimited)
+  double foldback_fraction = 0.6;  ///< fold back above this fraction of the limit
+  double recovery_per_s = 20.0;    ///< g regains at most this much per second
+  double min_gain = 0.02;          ///< g never falls below this (keeps the input rich)
+  double initial_gain = 0.1;       ///< g at the start: a soft start, since the first samples
+                                   ///< see no current yet and cannot fold back in time
 };
 
 /// Generates the identification voltages, one call per sample. Single-threaded, noexcept.

@@ -10,11 +10,11 @@ namespace bldc::core {
 /// Rs, L, ep from the electrical identifier (18); ep/J from (24); J = êp / (ep/J)^.
 struct IdentifiedParams {
   MotorParams params{0.0, 0.0, 0.0, 0.0};
-  double ep_over_J = 0.0;          ///< [rad/(s²·A)]
-  double gram_rcond = 0.0;         ///< electrical Gram matrix, scaled reciprocal condition
+  double ep_over_J = 0.0;   ///< [rad/(s²·A)]
+  double gram_rcond = 0.0;  ///< electrical Gram matrix, scaled reciprocal condition
   bool electrical_conditioned = false;
   bool mechanical_conditioned = false;
-  double elapsed_s = 0.0;          ///< identification time the estimate is based on
+  double elapsed_s = 0.0;  ///< identification time the estimate is based on
 };
 
 /// Range a plausible identified parameter must lie in (each bound inclusive).

@@ -8,10 +8,10 @@ namespace bldc::core {
 /// One sampled measurement. The sample is taken at t_s; the drive's command computed from it is
 /// held (zero-order hold) over the next control period.
 struct Measurement {
-  double t_s = 0.0;                  ///< sample time [s] on the drive's time base
-  PhaseArray i_A{0.0, 0.0, 0.0};     ///< measured phase currents [A]
-  double omega_rad_s = 0.0;          ///< measured speed ω [rad/s]
-  double theta_rad = 0.0;            ///< measured angle θ [rad] (encoder; noise-free by default)
+  double t_s = 0.0;               ///< sample time [s] on the drive's time base
+  PhaseArray i_A{0.0, 0.0, 0.0};  ///< measured phase currents [A]
+  double omega_rad_s = 0.0;       ///< measured speed ω [rad/s]
+  double theta_rad = 0.0;         ///< measured angle θ [rad] (encoder; noise-free by default)
   /// The voltages the power stage reports it applied over the period that ends at this sample
   /// [V], when it reports them (u_applied_valid). The identifier integrates these rather than
   /// the drive's own last command: over a real link the command takes effect a period late.

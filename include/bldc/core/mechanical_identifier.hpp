@@ -38,10 +38,10 @@ class MechanicalIdentifier {
   double t0_s_ = 0.0, t_prev_s_ = 0.0;
   int samples_ = 0;
   double prev_w_ = 0.0, prev_tau_ = 0.0;
-  double int_w_ = 0.0, int2_w_ = 0.0, int_t_w_ = 0.0;            // ∫ω, ∫∫ω, ∫t·ω
+  double int_w_ = 0.0, int2_w_ = 0.0, int_t_w_ = 0.0;             // ∫ω, ∫∫ω, ∫t·ω
   double int_t2_tau_ = 0.0, int_t_tau_ = 0.0, int2_t_tau_ = 0.0;  // ∫t²τu, ∫tτu, ∫∫tτu
   double prev_n_ = 0.0, prev_d_ = 0.0;
-  double sum_nd_ = 0.0, sum_dd_ = 0.0;                            // ∫N·D, ∫D²
+  double sum_nd_ = 0.0, sum_dd_ = 0.0;  // ∫N·D, ∫D²
 };
 
 }  // namespace bldc::core

@@ -7,10 +7,10 @@ namespace bldc::core {
 
 /// The four lumped parameters the algebraic method identifies.
 struct MotorParams {
-  double Rs_Ohm = 0.7;       ///< stator phase resistance RS [Ω]
-  double L_H = 2.87e-3;      ///< lumped inductance LS + M [H]
-  double ep_Nm_A = 0.5128;   ///< back-EMF / torque constant ep [N·m/A] = [V·s/rad]
-  double J_kgm2 = 2.0e-4;    ///< rotor + load inertia J [kg·m²]
+  double Rs_Ohm = 0.7;      ///< stator phase resistance RS [Ω]
+  double L_H = 2.87e-3;     ///< lumped inductance LS + M [H]
+  double ep_Nm_A = 0.5128;  ///< back-EMF / torque constant ep [N·m/A] = [V·s/rad]
+  double J_kgm2 = 2.0e-4;   ///< rotor + load inertia J [kg·m²]
 };
 
 /// Ratings a drive protects; the paper gives 200 V peak voltage and 10 A peak current.

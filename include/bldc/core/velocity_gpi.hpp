@@ -16,7 +16,7 @@ struct VelocityLoopOutput {
   double ip_A = 0.0;         ///< Ip, clamped
   double dip_dt_A_s = 0.0;   ///< dIp/dt for the feed-forward (35), from the model, not a difference
   double error_rad_s = 0.0;  ///< eω = ω − ω*
-  double integral_rad = 0.0; ///< ∫eω (the GPI integrator state)
+  double integral_rad = 0.0;  ///< ∫eω (the GPI integrator state)
   bool saturated = false;
 };
 

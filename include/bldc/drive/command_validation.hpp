@@ -12,9 +12,9 @@
 namespace bldc::drive {
 
 struct CommandLimits {
-  double max_speed_rad_s = 380.0;      ///< |ω*| of a constant reference
-  double max_identification_s = 1.0;   ///< longest timed identification
-  double max_control_s = 3600.0;       ///< longest timed control stage
+  double max_speed_rad_s = 380.0;     ///< |ω*| of a constant reference
+  double max_identification_s = 1.0;  ///< longest timed identification
+  double max_control_s = 3600.0;      ///< longest timed control stage
   /// ARM opens a window this long in which energising commands are accepted [s]; 0: no arming
   /// needed (a bench where LCM is trusted: documented as unsafe on a shared network).
   double arm_window_s = 30.0;

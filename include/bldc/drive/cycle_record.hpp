@@ -11,16 +11,16 @@
 namespace bldc::drive {
 
 struct CycleRecord {
-  std::int64_t sequence = 0;        ///< drive cycle counter
-  std::int64_t sample_utime = 0;    ///< host time of the sample [µs since epoch]
-  double sample_t_s = 0.0;          ///< the newest sample's time on the power stage's clock [s]
+  std::int64_t sequence = 0;      ///< drive cycle counter
+  std::int64_t sample_utime = 0;  ///< host time of the sample [µs since epoch]
+  double sample_t_s = 0.0;        ///< the newest sample's time on the power stage's clock [s]
   core::DriveState state = core::DriveState::kIdle;
   bool state_changed = false;
-  bool stepped = false;             ///< a fresh sample went through the algorithm
+  bool stepped = false;  ///< a fresh sample went through the algorithm
   bool sequence_done = false;
   bool power_enabled = false;
   core::CommandResult command_result = core::CommandResult::kNone;
-  std::int64_t command_seq = -1;    ///< seq of the command seen this cycle (-1 none)
+  std::int64_t command_seq = -1;  ///< seq of the command seen this cycle (-1 none)
   std::int64_t last_applied_command_seq = -1;
   core::PlausibilityStatus plausibility = core::PlausibilityStatus::kOk;
   core::Fault fault{};
@@ -32,7 +32,7 @@ struct CycleRecord {
   double tau_load_Nm = 0.0;
   float wake_latency_us = 0.0F;
   float compute_us = 0.0F;
-  std::int64_t missed_slots = 0;    ///< slots skipped before this cycle (overrun)
+  std::int64_t missed_slots = 0;  ///< slots skipped before this cycle (overrun)
   drivers::LinkHealth link{};
 };
 

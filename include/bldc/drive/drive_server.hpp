@@ -24,19 +24,19 @@ enum class Timing {
 struct DriveServerConfig {
   core::DriveControllerConfig controller{};
   Timing timing = Timing::kRealtime;
-  rt::RealtimeRequest realtime{};   ///< for the control thread
-  bool require_rt = false;          ///< refused real-time set-up is an error, not a warning
-  double lockstep_timeout_s = 0.05; ///< a lockstep reply later than this is a fault
+  rt::RealtimeRequest realtime{};    ///< for the control thread
+  bool require_rt = false;           ///< refused real-time set-up is an error, not a warning
+  double lockstep_timeout_s = 0.05;  ///< a lockstep reply later than this is a fault
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   bool lcm_enabled = true;
-  double state_rate_Hz = 100.0;     ///< decimated drive_state_t for lcm-spy
+  double state_rate_Hz = 100.0;  ///< decimated drive_state_t for lcm-spy
   CommandLimits command_limits{};
   /// Start this sequence at once (as if the command had arrived before the first sample).
   std::optional<core::DriveCommand> initial_command;
-  bool exit_when_done = false;      ///< stop after a timed sequence ends
-  bool exit_on_fault = false;       ///< stop (exit code 1) once a fault is latched and published
-  double max_run_s = 0.0;           ///< stop after this much sample time (0: no limit)
-  bool progress = false;            ///< print progress lines to stderr every 0.1 s of samples
+  bool exit_when_done = false;  ///< stop after a timed sequence ends
+  bool exit_on_fault = false;   ///< stop (exit code 1) once a fault is latched and published
+  double max_run_s = 0.0;       ///< stop after this much sample time (0: no limit)
+  bool progress = false;        ///< print progress lines to stderr every 0.1 s of samples
   std::string driver_name = "emulator";
 };
 

@@ -38,9 +38,9 @@ struct ReplayPoint {
 struct ReplayResult {
   core::IdentifiedParams estimate{};  ///< after the last sample used (as at control start)
   int samples_used = 0;
-  double last_stage_time_s = 0.0;     ///< stage time of the last sample used [s]
-  int commanded_fallbacks = 0;        ///< samples without an applied-voltage report
-  std::vector<ReplayPoint> trace;     ///< filled when keep_trace
+  double last_stage_time_s = 0.0;  ///< stage time of the last sample used [s]
+  int commanded_fallbacks = 0;     ///< samples without an applied-voltage report
+  std::vector<ReplayPoint> trace;  ///< filled when keep_trace
 };
 
 /// Feeds samples (one identification stage, in order, the first being the stage's origin) to

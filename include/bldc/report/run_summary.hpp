@@ -5,11 +5,10 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json_fwd.hpp>
 
 #include "bldc/core/identified_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
@@ -87,7 +86,7 @@ struct FaultRecord {
 };
 
 struct RunSummary {
-  std::string mode;                           ///< "in-process", "emulator", "can"
+  std::string mode;                              ///< "in-process", "emulator", "can"
   std::optional<core::MotorParams> true_params;  ///< when the emulator provides them
   core::IdentifiedParams estimate{};
   double identification_s = 0.0;

@@ -10,8 +10,8 @@ namespace bldc::rt {
 
 /// What a thread asks for. The defaults ask for nothing except a prefaulted stack.
 struct RealtimeRequest {
-  int priority = 0;     ///< SCHED_FIFO priority 1..99; 0 = leave the scheduling policy alone
-  int cpu = -1;         ///< pin this thread to this CPU (0 .. online CPUs − 1); -1 = no pinning
+  int priority = 0;  ///< SCHED_FIFO priority 1..99; 0 = leave the scheduling policy alone
+  int cpu = -1;      ///< pin this thread to this CPU (0 .. online CPUs − 1); -1 = no pinning
   bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE): process-wide
   std::size_t prefault_stack_bytes = 256 * 1024;  ///< stack touched now [bytes]; 0 = none
 };

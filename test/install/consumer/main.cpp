@@ -22,7 +22,8 @@ namespace {
 void Rk4(const core::MotorParams& p, core::MotorStateVector& x, const core::PhaseArray& u_V,
          double dt_s, int substeps) {
   const double h = dt_s / substeps;
-  const auto step = [&](const core::MotorStateVector& y, double s, const core::MotorStateVector& k) {
+  const auto step = [&](const core::MotorStateVector& y, double s,
+                        const core::MotorStateVector& k) {
     core::MotorStateVector r{};
     for (std::size_t i = 0; i < r.size(); ++i) r[i] = y[i] + s * k[i];
     return core::MotorDerivatives(p, r, u_V, 0.0);
@@ -33,7 +34,8 @@ void Rk4(const core::MotorParams& p, core::MotorStateVector& x, const core::Phas
     const auto k2 = step(x, h / 2, k1);
     const auto k3 = step(x, h / 2, k2);
     const auto k4 = step(x, h, k3);
-    for (std::size_t i = 0; i < x.size(); ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   }
 }
 
@@ -52,8 +54,8 @@ int main() {
   double worst = 0.0;
   for (int n = 0; n < 360; ++n) {
     const double theta_rad = (n + 0.5) * 2.0 * 3.141592653589793 / 360.0;
-    const double sum = core::TorqueCurrent(core::BackEmfShapes(theta_rad),
-                                           core::CurrentShapes(theta_rad));
+    const double sum =
+        core::TorqueCurrent(core::BackEmfShapes(theta_rad), core::CurrentShapes(theta_rad));
     worst = std::fmax(worst, std::fabs(sum + 2.0));
   }
   std::printf("phase profiles: max |sum e*iS + 2| over 360 angles = %.3g\n", worst);
@@ -77,11 +79,14 @@ int main() {
   const double err_Rs = est.Rs_Ohm / motor.Rs_Ohm - 1.0;
   const double err_L = est.L_H / motor.L_H - 1.0;
   const double err_ep = est.ep_Nm_A / motor.ep_Nm_A - 1.0;
-  std::printf("identified from %d samples: Rs %.6f Ohm (%+.3f %%), L %.6e H (%+.3f %%), "
-              "ep %.6f N*m/A (%+.3f %%)\n", identifier.samples(), est.Rs_Ohm, 100 * err_Rs,
-              est.L_H, 100 * err_L, est.ep_Nm_A, 100 * err_ep);
+  std::printf(
+      "identified from %d samples: Rs %.6f Ohm (%+.3f %%), L %.6e H (%+.3f %%), "
+      "ep %.6f N*m/A (%+.3f %%)\n",
+      identifier.samples(), est.Rs_Ohm, 100 * err_Rs, est.L_H, 100 * err_L, est.ep_Nm_A,
+      100 * err_ep);
   ok &= Check(est.conditioned && std::fabs(err_Rs) < 0.01 && std::fabs(err_L) < 0.01 &&
-                  std::fabs(err_ep) < 0.01, "electrical identifier within 1 %");
+                  std::fabs(err_ep) < 0.01,
+              "electrical identifier within 1 %");
 
   // The estimate as the drive publishes it on BLDC_IDENTIFIED_PARAMS, encoded and decoded.
   bldc_lcm::identified_params_t msg{};
@@ -97,8 +102,8 @@ int main() {
   bldc_lcm::identified_params_t back{};
   const int decoded = back.decode(buf.data(), 0, static_cast<int>(buf.size()));
   std::printf("bldc_lcm::identified_params_t: %d bytes encoded, %d decoded, hash 0x%016llx\n",
-              encoded, decoded, static_cast<unsigned long long>(
-                                    bldc_lcm::identified_params_t::getHash()));
+              encoded, decoded,
+              static_cast<unsigned long long>(bldc_lcm::identified_params_t::getHash()));
   ok &= Check(encoded == static_cast<int>(buf.size()) && decoded == encoded &&
                   back.Rs_Ohm == msg.Rs_Ohm && back.L_H == msg.L_H && back.ep_Nm_A == msg.ep_Nm_A &&
                   back.electrical_conditioned == msg.electrical_conditioned,

@@ -36,9 +36,9 @@ const char* ToString(CanBusState s) noexcept;
 struct CanBusCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t rx_frames = 0;
-  std::uint64_t error_frames = 0;   ///< error frames received (any class)
+  std::uint64_t error_frames = 0;  ///< error frames received (any class)
   std::uint64_t bus_off_events = 0;
-  std::uint64_t restarts = 0;       ///< controller restarted after bus-off
+  std::uint64_t restarts = 0;  ///< controller restarted after bus-off
   std::uint64_t tx_timeouts = 0;
   std::uint64_t rx_timeouts = 0;
   std::uint8_t tx_error_count = 0;  ///< last TEC reported by an error frame

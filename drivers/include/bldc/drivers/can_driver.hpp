@@ -51,13 +51,14 @@ struct CanDriverStats {
 /// Client side of the inverter link. Open() probes the node: a sync-request Command (no
 /// set-point) must be answered by a Feedback within open_timeout_ns; in lockstep that Feedback
 /// is the first Read's sample. Polled Read takes at most 64 frames per call, so a backlog
-/// (after a stall) is caught up over a few periods rather than in one long Read. Write sends one Command (enable flag from Enable/Disable, alive
-/// counter +1 per frame). Lockstep Read receives until the next usable Feedback of this node;
-/// polled Read takes every frame already queued and keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time, unwrapped; the
-/// applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats are noted;
-/// a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is left
-/// as it was). kTimeout at the deadline, kBusOff when the controller is bus-off, kLinkLost when
-/// the interface is gone (or the watchdog expired), kE2eFailure after max_e2e_failures
+/// (after a stall) is caught up over a few periods rather than in one long Read. Write sends one
+/// Command (enable flag from Enable/Disable, alive counter +1 per frame). Lockstep Read receives
+/// until the next usable Feedback of this node; polled Read takes every frame already queued and
+/// keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time,
+/// unwrapped; the applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats
+/// are noted; a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is
+/// left as it was). kTimeout at the deadline, kBusOff when the controller is bus-off, kLinkLost
+/// when the interface is gone (or the watchdog expired), kE2eFailure after max_e2e_failures
 /// consecutive E2E failures.
 ///
 /// The E2E check does not test frame age: bus time stamps are on the bus's own clock; the
@@ -112,11 +113,11 @@ class CanDriver final : public Driver {
   bool enabled_ = false;
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
-  bool write_pending_ = false;        // a Write whose Feedback has not arrived yet
-  bool have_probe_sample_ = false;    // Open()'s Feedback, not yet handed to Read
+  bool write_pending_ = false;      // a Write whose Feedback has not arrived yet
+  bool have_probe_sample_ = false;  // Open()'s Feedback, not yet handed to Read
   InverterFeedback probe_sample_{};
   std::int64_t last_write_ns_ = 0;
-  std::int64_t last_rx_ns_ = 0;       // newest usable frame of this node (watchdog)
+  std::int64_t last_rx_ns_ = 0;  // newest usable frame of this node (watchdog)
   bool have_sample_time_ = false;
   std::uint32_t last_sample_time_us_ = 0;
   std::int64_t sample_time_wraps_ = 0;

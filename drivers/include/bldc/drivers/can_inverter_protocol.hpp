@@ -9,8 +9,8 @@
 /// unique per message type and node; a frame for another node or type fails the check.
 ///
 ///   Fault     0x080+n  8 B  counter, reserved, fault_bits u32
-///   Command   0x100+n 16 B  counter, flags(b0 enable, b1 sync request), mode u8, rsvd, u_V[3] i16 ×0.01 V, 4 rsvd
-///   Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
+///   Command   0x100+n 16 B  counter, flags(b0 enable, b1 sync request), mode u8, rsvd, u_V[3] i16
+///   ×0.01 V, 4 rsvd Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
 ///                           theta u16 ×2π/65536 rad, omega i32 ×0.001 rad/s,
 ///                           bus u16 ×0.01 V, u_V[3] i16 ×0.01 V, status u32, sample_time u32 µs
 ///   Heartbeat 0x700+n  8 B  counter, state u8, uptime u32 ms, 1 rsvd
@@ -44,12 +44,12 @@ enum class InverterMessage : std::uint8_t { kFault, kCommand, kFeedback, kHeartb
 /// Encode / decode results. Bands: 0 ok; 1x bad input to Encode; 2x frame rejected by Decode.
 enum class CanCodecStatus : std::uint8_t {
   kOk = 0,
-  kBadNodeId = 10,    ///< node_id above kInverterMaxNodeId
-  kOutOfRange = 11,   ///< a value is non-finite or does not fit its field
-  kWrongId = 20,      ///< another message type, node, extended ID, or not an FD data frame
-  kBadLength = 21,    ///< len is not the message's size
-  kCrcError = 22,     ///< E2E CRC mismatch (corrupted)
-  kBadField = 23,     ///< reserved bits set or an enumerated field out of range
+  kBadNodeId = 10,   ///< node_id above kInverterMaxNodeId
+  kOutOfRange = 11,  ///< a value is non-finite or does not fit its field
+  kWrongId = 20,     ///< another message type, node, extended ID, or not an FD data frame
+  kBadLength = 21,   ///< len is not the message's size
+  kCrcError = 22,    ///< E2E CRC mismatch (corrupted)
+  kBadField = 23,    ///< reserved bits set or an enumerated field out of range
 };
 
 const char* ToString(CanCodecStatus s) noexcept;
@@ -66,7 +66,6 @@ inline constexpr std::uint8_t kInverterEnable = 1u << 0;
 /// (the drive's start-up probe, CanDriver::Open). A lockstep virtual inverter does not advance
 /// its plant for it; a real inverter, which sends a Feedback every period anyway, ignores it.
 inline constexpr std::uint8_t kInverterSyncRequest = 1u << 1;
-
 
 /// Drive → inverter, once per control period.
 struct InverterCommand {
@@ -92,7 +91,7 @@ struct InverterFeedback {
 
 struct InverterHeartbeat {
   std::uint8_t alive_counter = 0;
-  std::uint8_t state = 0;         ///< inverter state machine (0 init, 1 ready, 2 running, 3 fault)
+  std::uint8_t state = 0;  ///< inverter state machine (0 init, 1 ready, 2 running, 3 fault)
   std::uint32_t uptime_ms = 0;
 };
 

@@ -14,15 +14,15 @@ namespace bldc::drivers {
 /// 3x faults the power stage reports; 4x bad calls.
 enum class DriverStatus : std::uint8_t {
   kOk = 0,
-  kNoNewSample = 1,     ///< nothing newer than the last Read (polled real-time mode)
-  kTimeout = 20,        ///< no sample by the deadline
-  kLinkLost = 21,       ///< peer closed, socket or bus error
-  kProtocolError = 22,  ///< malformed, unexpected or out-of-sequence frame
-  kBusOff = 23,         ///< the CAN controller is bus-off
-  kE2eFailure = 24,     ///< consecutive frames rejected by the end-to-end check
-  kPeerFault = 30,      ///< the power stage (emulator / inverter) reports a fault
-  kNotOpen = 40,        ///< Open() not called or failed
-  kInvalidArgument = 41,///< non-finite voltage or similar
+  kNoNewSample = 1,       ///< nothing newer than the last Read (polled real-time mode)
+  kTimeout = 20,          ///< no sample by the deadline
+  kLinkLost = 21,         ///< peer closed, socket or bus error
+  kProtocolError = 22,    ///< malformed, unexpected or out-of-sequence frame
+  kBusOff = 23,           ///< the CAN controller is bus-off
+  kE2eFailure = 24,       ///< consecutive frames rejected by the end-to-end check
+  kPeerFault = 30,        ///< the power stage (emulator / inverter) reports a fault
+  kNotOpen = 40,          ///< Open() not called or failed
+  kInvalidArgument = 41,  ///< non-finite voltage or similar
 };
 
 const char* ToString(DriverStatus s) noexcept;
@@ -33,10 +33,10 @@ enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2
 
 /// Status / fault bits a power stage reports (Feedback::peer_status; 0 = healthy): the
 /// emulator's Sample::status and the CAN inverter's Feedback status and Fault bits alike.
-inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;  ///< no command in time: off
-inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1; ///< emulator: plant stopped
-inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;       ///< unusable set-point: zero held
-inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;      ///< |ik| over the trip: off
+inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;   ///< no command in time: off
+inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1;  ///< emulator: plant stopped
+inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;   ///< unusable set-point: zero held
+inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;  ///< |ik| over the trip: off
 inline constexpr std::uint32_t kStatusFaultMask =
     kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
 
@@ -64,16 +64,16 @@ struct LinkHealth {
   double round_trip_last_us = 0.0;
   double round_trip_max_us = 0.0;
   double round_trip_mean_us = 0.0;
-  std::uint64_t e2e_failures = 0;     ///< frames of this peer rejected by the E2E check
-  std::uint64_t frames_lost = 0;      ///< alive-counter gaps accepted (frames missing)
-  std::uint64_t frames_ignored = 0;   ///< frames for other nodes / messages
-  std::uint64_t peer_faults = 0;      ///< fault frames / samples with fault bits
-  std::uint64_t heartbeats = 0;       ///< usable heartbeats from the peer
-  std::uint8_t peer_state = 0;        ///< the peer's state from its newest heartbeat
-  std::uint8_t bus_state = 0;         ///< CanBusState: 0 error active .. 3 bus-off
-  std::uint64_t bus_error_frames = 0; ///< error frames the controller reported
+  std::uint64_t e2e_failures = 0;      ///< frames of this peer rejected by the E2E check
+  std::uint64_t frames_lost = 0;       ///< alive-counter gaps accepted (frames missing)
+  std::uint64_t frames_ignored = 0;    ///< frames for other nodes / messages
+  std::uint64_t peer_faults = 0;       ///< fault frames / samples with fault bits
+  std::uint64_t heartbeats = 0;        ///< usable heartbeats from the peer
+  std::uint8_t peer_state = 0;         ///< the peer's state from its newest heartbeat
+  std::uint8_t bus_state = 0;          ///< CanBusState: 0 error active .. 3 bus-off
+  std::uint64_t bus_error_frames = 0;  ///< error frames the controller reported
   std::uint64_t bus_off_events = 0;
-  std::uint8_t tx_error_count = 0;    ///< last TEC / REC an error frame reported
+  std::uint8_t tx_error_count = 0;  ///< last TEC / REC an error frame reported
   std::uint8_t rx_error_count = 0;
 };
 

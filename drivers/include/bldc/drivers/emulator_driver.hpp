@@ -27,17 +27,17 @@ struct EmulatorDriverConfig {
 
 /// Counters beyond LinkHealth (telemetry, tests).
 struct EmulatorLinkStats {
-  std::uint64_t send_drops = 0;        ///< Writes refused because the socket was full
-  std::uint64_t samples_skipped = 0;   ///< real time: older samples drained and not returned
-  std::uint64_t peer_faults = 0;       ///< samples with a kStatus* fault bit
-  std::uint64_t round_trips = 0;       ///< Write → matching Sample round trips measured
-  double round_trip_sum_us = 0.0;      ///< their sum [µs] (mean = sum / round_trips)
+  std::uint64_t send_drops = 0;       ///< Writes refused because the socket was full
+  std::uint64_t samples_skipped = 0;  ///< real time: older samples drained and not returned
+  std::uint64_t peer_faults = 0;      ///< samples with a kStatus* fault bit
+  std::uint64_t round_trips = 0;      ///< Write → matching Sample round trips measured
+  double round_trip_sum_us = 0.0;     ///< their sum [µs] (mean = sum / round_trips)
   /// The same minus the emulator's own time from receiving the command to sending the answer
   /// (SampleFrame::service_ns, mostly the integration): the transport alone [µs].
   double transport_last_us = 0.0;
   double transport_sum_us = 0.0;
   double transport_max_us = 0.0;
-  SampleFrame last_sample{};           ///< the newest valid Sample received (all fields)
+  SampleFrame last_sample{};  ///< the newest valid Sample received (all fields)
 };
 
 /// Client side of the emulator link.
@@ -109,8 +109,8 @@ class EmulatorDriver final : public Driver {
   std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
   bool answer_consumed_ = false;             // lockstep: the expected answer was returned
   bool have_sample_ = false;
-  std::uint64_t last_returned_sample_ = 0;   // period index of the last Sample returned
-  std::uint64_t last_timed_command_ = 0;     // newest command whose round trip was taken
+  std::uint64_t last_returned_sample_ = 0;  // period index of the last Sample returned
+  std::uint64_t last_timed_command_ = 0;    // newest command whose round trip was taken
   std::array<PendingWrite, kPendingSlots> pending_{};
   std::array<std::byte, kMaxFrameBytes + 1> rx_{};
   CommandBuffer tx_{};

@@ -67,22 +67,22 @@ struct HelloFrame {
   std::int64_t period_ns = 100'000;  ///< the same period [ns], rounded
   EmulatorTiming timing = EmulatorTiming::kLockstep;
   WireNoiseMode noise_mode = WireNoiseMode::kSnr;
-  double snr_db = 20.0;              ///< kSnr only [dB]
-  double sigma_i_A = 0.0;            ///< kAbsolute only [A]
-  double sigma_omega_rad_s = 0.0;    ///< kAbsolute only [rad/s]
-  double sigma_theta_rad = 0.0;      ///< angle noise [rad]
-  std::uint64_t seed = 1;            ///< noise seed
-  double load_constant_Nm = 0.0;     ///< constant part of τL [N·m]
-  std::int64_t watchdog_ns = 0;      ///< command watchdog [ns]; 0 = off
-  double t_s = 0.0;                  ///< plant time when the connection started [s]
+  double snr_db = 20.0;            ///< kSnr only [dB]
+  double sigma_i_A = 0.0;          ///< kAbsolute only [A]
+  double sigma_omega_rad_s = 0.0;  ///< kAbsolute only [rad/s]
+  double sigma_theta_rad = 0.0;    ///< angle noise [rad]
+  std::uint64_t seed = 1;          ///< noise seed
+  double load_constant_Nm = 0.0;   ///< constant part of τL [N·m]
+  std::int64_t watchdog_ns = 0;    ///< command watchdog [ns]; 0 = off
+  double t_s = 0.0;                ///< plant time when the connection started [s]
 };
 
 /// Drive → emulator: voltages to hold over the coming period.
 struct CommandFrame {
-  std::uint64_t sequence = 0;        ///< 1, 2, 3, ... per connection
+  std::uint64_t sequence = 0;  ///< 1, 2, 3, ... per connection
   core::PhaseArray u_V{0.0, 0.0, 0.0};
-  bool enable = false;               ///< false: the emulator applies zero voltage
-  bool shutdown = false;             ///< ask the emulator to exit (u_V ignored)
+  bool enable = false;    ///< false: the emulator applies zero voltage
+  bool shutdown = false;  ///< ask the emulator to exit (u_V ignored)
   /// The mode the drive computed this command in. When it differs from the previous command's
   /// (the first command's is compared with kIdle) the emulator restarts its SNR statistics
   /// before the sample that answers it (see bldc-plant).
@@ -91,18 +91,18 @@ struct CommandFrame {
 
 /// Emulator → drive: the state at the end of a period.
 struct SampleFrame {
-  std::uint64_t sequence = 0;          ///< period index n: this sample is at t = n·period
-  std::uint64_t command_sequence = 0;  ///< newest Command applied (0: none yet)
-  core::Measurement measured{};        ///< with noise; t_s = plant time [s]
-  core::MotorState truth{};            ///< noise-free state at t_s, θ unwrapped
-  double tau_load_Nm = 0.0;            ///< τL at t_s [N·m]
-  core::PhaseArray u_V{0.0, 0.0, 0.0}; ///< voltage applied over the period ending here [V]
-  std::uint32_t status = 0;            ///< kStatus* fault bits
-  std::uint8_t flags = 0;              ///< kSample* info bits
+  std::uint64_t sequence = 0;           ///< period index n: this sample is at t = n·period
+  std::uint64_t command_sequence = 0;   ///< newest Command applied (0: none yet)
+  core::Measurement measured{};         ///< with noise; t_s = plant time [s]
+  core::MotorState truth{};             ///< noise-free state at t_s, θ unwrapped
+  double tau_load_Nm = 0.0;             ///< τL at t_s [N·m]
+  core::PhaseArray u_V{0.0, 0.0, 0.0};  ///< voltage applied over the period ending here [V]
+  std::uint32_t status = 0;             ///< kStatus* fault bits
+  std::uint8_t flags = 0;               ///< kSample* info bits
   /// Emulator time spent before this send [ns]: lockstep, since the command was received
   /// (decode, one integration period, sampling); real time, since the period's wake-up.
   std::int64_t service_ns = 0;
-  std::uint64_t overruns = 0;          ///< real-time periods that started late (0 in lockstep)
+  std::uint64_t overruns = 0;  ///< real-time periods that started late (0 in lockstep)
 };
 
 inline constexpr std::size_t kFrameHeaderBytes = 20;

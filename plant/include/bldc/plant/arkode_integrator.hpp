@@ -64,9 +64,8 @@ class ArkodeErkIntegrator {
   /// Throws std::invalid_argument if x0.size() != system.Size(), or tolerances/options are
   /// out of range (message names the field and value); std::runtime_error naming the failing
   /// SUNDIALS call and its flag name (ERKStepGetReturnFlagName) if SUNDIALS set-up fails.
-  ArkodeErkIntegrator(OdeSystem& system, std::span<const double> x0,
-                      const Tolerances& tolerances, double t0_s = 0.0,
-                      const ErkOptions& options = {});
+  ArkodeErkIntegrator(OdeSystem& system, std::span<const double> x0, const Tolerances& tolerances,
+                      double t0_s = 0.0, const ErkOptions& options = {});
   ~ArkodeErkIntegrator();
   ArkodeErkIntegrator(const ArkodeErkIntegrator&) = delete;
   ArkodeErkIntegrator& operator=(const ArkodeErkIntegrator&) = delete;

@@ -57,19 +57,19 @@ struct Tolerances {
 
 /// Rarely changed knobs of the integrator.
 struct IntegratorOptions {
-  int max_order = 5;                  ///< BDF order limit, 1..5
-  long max_steps_per_call = 20000;    ///< step budget of one AdvanceTo (CV_TOO_MUCH_WORK beyond)
-  double initial_step_s = 0.0;        ///< first step after (re)initialisation; 0 = CVODE estimates
+  int max_order = 5;                ///< BDF order limit, 1..5
+  long max_steps_per_call = 20000;  ///< step budget of one AdvanceTo (CV_TOO_MUCH_WORK beyond)
+  double initial_step_s = 0.0;      ///< first step after (re)initialisation; 0 = CVODE estimates
 };
 
 /// Cumulative work counters since construction (CVODE's own counters restart at every Reinit;
 /// these do not).
 struct IntegratorCounters {
-  long steps = 0;              ///< internal integration steps taken
-  long rhs_evals = 0;          ///< OdeSystem::Derivatives calls made by CVODE
-  long jac_evals = 0;          ///< OdeSystem::Jacobian calls
-  long error_test_fails = 0;   ///< rejected steps (local error too large)
-  long reinits = 0;            ///< Reinit calls
+  long steps = 0;             ///< internal integration steps taken
+  long rhs_evals = 0;         ///< OdeSystem::Derivatives calls made by CVODE
+  long jac_evals = 0;         ///< OdeSystem::Jacobian calls
+  long error_test_fails = 0;  ///< rejected steps (local error too large)
+  long reinits = 0;           ///< Reinit calls
 };
 
 /// CVODE, BDF, dense Newton with the system's analytic Jacobian, for an OdeSystem that must

@@ -40,7 +40,7 @@ inline constexpr double kDefaultAtol = 1e-7;
 
 /// Which SUNDIALS integrator advances the plant over each period.
 enum class IntegratorKind : std::uint8_t {
-  kCvodeBdf = 0,   ///< CVODE BDF, dense Newton, analytic Jacobian: the reference ("cvode")
+  kCvodeBdf = 0,  ///< CVODE BDF, dense Newton, analytic Jacobian: the reference ("cvode")
   /// ARKODE ERKStep, Cash–Karp 5(4) ("arkode-erk"): a restart every period costs a one-step
   /// method nothing, so it is ~15× cheaper than BDF here. The model is not stiff at the
   /// paper's parameters (L/Rs = 4 ms, electromechanical ~1.5 ms, against one ~100 µs step per
@@ -54,13 +54,13 @@ std::optional<IntegratorKind> ParseIntegratorKind(std::string_view name) noexcep
 const char* ToString(IntegratorKind kind) noexcept;
 
 struct PlantConfig {
-  core::MotorParams params{};   ///< motor parameters, see core::ValidateMotorParams
-  LoadProfile load{};           ///< load torque τL(t) [N·m]
-  NoiseConfig noise{};          ///< measurement noise of Sample()
-  core::MotorState initial{};   ///< state at t = 0
+  core::MotorParams params{};  ///< motor parameters, see core::ValidateMotorParams
+  LoadProfile load{};          ///< load torque τL(t) [N·m]
+  NoiseConfig noise{};         ///< measurement noise of Sample()
+  core::MotorState initial{};  ///< state at t = 0
   /// The integrator; its rtol / atol are the two fields below.
   IntegratorKind integrator = IntegratorKind::kCvodeBdf;
-  double rtol = kDefaultRtol;   ///< integrator relative tolerance, in (0, 1)
+  double rtol = kDefaultRtol;  ///< integrator relative tolerance, in (0, 1)
   /// Integrator absolute tolerance, > 0, applied to every state in its SI unit (A, rad/s, rad, and
   /// J for the energy ledger). The angle is integrated wrapped to [−π, π] (the revolutions are
   /// counted apart), so its error control does not loosen as the rotor turns.
@@ -143,8 +143,8 @@ class MotorPlant {
   NoiseModel noise_;
   std::unique_ptr<MotorOde> ode_;  // on the heap: the integrator keeps a pointer to it
   int n_;
-  StateArray x_{};                 // integrator state, θ wrapped to [−π, π]
-  std::int64_t turns_ = 0;         // whole revolutions taken out of θ
+  StateArray x_{};          // integrator state, θ wrapped to [−π, π]
+  std::int64_t turns_ = 0;  // whole revolutions taken out of θ
   double t_s_ = 0.0;
   std::variant<CvodeIntegrator, ArkodeErkIntegrator> integrator_;  // by config_.integrator
 };

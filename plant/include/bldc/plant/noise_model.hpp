@@ -19,10 +19,10 @@ enum class NoiseMode : std::uint8_t {
 
 struct NoiseConfig {
   NoiseMode mode = NoiseMode::kNone;
-  std::uint64_t seed = 1;           ///< seed of the std::mt19937_64 engine
-  double sigma_i_A = 0.0;           ///< kAbsolute: σ of each phase current's noise [A], ≥ 0
-  double sigma_omega_rad_s = 0.0;   ///< kAbsolute: σ of the speed noise [rad/s], ≥ 0
-  double snr_db = 20.0;             ///< kSnr: signal-to-noise ratio [dB], finite
+  std::uint64_t seed = 1;          ///< seed of the std::mt19937_64 engine
+  double sigma_i_A = 0.0;          ///< kAbsolute: σ of each phase current's noise [A], ≥ 0
+  double sigma_omega_rad_s = 0.0;  ///< kAbsolute: σ of the speed noise [rad/s], ≥ 0
+  double snr_db = 20.0;            ///< kSnr: signal-to-noise ratio [dB], finite
   /// σ of the angle noise [rad], ≥ 0, in kAbsolute and kSnr alike (an RMS of an unwrapped
   /// angle is meaningless, so the angle never gets an SNR-derived σ). 0: noise-free encoder.
   double sigma_theta_rad = 0.0;
