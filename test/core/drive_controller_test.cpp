@@ -220,7 +220,9 @@ TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
     EXPECT_EQ(ToString(all[k]), table[k].name);
     EXPECT_FALSE(table[k].detection.empty());
     EXPECT_FALSE(table[k].bound.empty());
-    if (k > 0) EXPECT_LT(static_cast<int>(table[k - 1].code), static_cast<int>(table[k].code));
+    if (k > 0) {
+      EXPECT_LT(static_cast<int>(table[k - 1].code), static_cast<int>(table[k].code));
+    }
   }
 }
 

@@ -42,7 +42,7 @@ PlantAppOptions Options() {
 
 /// The drive's end of the link, by hand: sends Commands, collects the inverter's frames.
 struct Drive {
-  explicit Drive(drivers::FakeCanBus& bus) : bus(bus) {}
+  explicit Drive(drivers::FakeCanBus& b) : bus(b) {}
   void Command(const core::PhaseArray& u, bool enable, bool sync = false,
                DriveModeCode mode = DriveModeCode::kIdentify) {
     drivers::InverterCommand c;
