@@ -3,12 +3,13 @@
 #   * Always (any compiler): <target>_replay, the target with corpus_main.cpp instead of
 #     libFuzzer, and a unit test that runs it over the whole corpus.
 #   * BLDC_FUZZ=ON (clang only; the fuzz preset, scripts/fuzz): <target>, linked with libFuzzer.
-# A target for the config parser comes later: add its file and its corpus folder to the list
-# below (name, source, libraries) and scripts/fuzz picks it up from bldc_fuzz_targets.txt.
+# A new target: add its file and its corpus folder to the list below (name, source, libraries);
+# scripts/fuzz picks it up from bldc_fuzz_targets.txt.
 set(_fuzz_targets
   "can_codec_fuzz|can_codec_fuzz.cpp|bldc::drivers"
   "emulator_protocol_fuzz|emulator_protocol_fuzz.cpp|bldc::drivers"
   "drive_command_fuzz|drive_command_fuzz.cpp|bldc::command_validation"
+  "config_parser_fuzz|config_parser_fuzz.cpp|bldc::config"
 )
 
 if(BLDC_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
