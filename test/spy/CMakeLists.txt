@@ -16,10 +16,11 @@ set(_spy_classpath
   ${_lcm_java_dir}/jide-oss-2.9.7.jar ${_types_jar} ${_check_jar})
 string(REPLACE ";" ":" _spy_classpath "${_spy_classpath}")
 
-# Every channel bldc-drive and bldc-plant publish in a --run paper experiment (the command
-# channels carry traffic only when someone sends commands).
+# Every channel bldc-drive and bldc-plant publish in a --run paper experiment, and the command
+# channels (the test sends ARM commands during the recorded run).
 set(_channels BLDC_DRIVE_SAMPLES BLDC_DRIVE_STATE BLDC_DRIVE_STATUS BLDC_IDENTIFIED_PARAMS
-              BLDC_LOOP_STATS BLDC_LINK_STATS BLDC_PLANT_TRUTH BLDC_PLANT_PARAMS)
+              BLDC_LOOP_STATS BLDC_LINK_STATS BLDC_PLANT_TRUTH BLDC_PLANT_PARAMS
+              BLDC_DRIVE_COMMAND BLDC_DRIVE_COMMAND_REPLY)
 list(TRANSFORM _channels PREPEND "--require;")
 
 add_test(NAME LcmSpyDecodesEveryChannel
@@ -30,6 +31,7 @@ add_test(NAME LcmSpyDecodesEveryChannel
                  --logger $<TARGET_FILE_DIR:lcm-gen>/lcm-logger
                  --lcm-url "udpm://239.255.76.67:7695?ttl=0"
                  --outdir ${CMAKE_CURRENT_BINARY_DIR}
+                 --types-dir ${PROJECT_BINARY_DIR}/lcm_types/python
                  ${_channels})
 set_tests_properties(LcmSpyDecodesEveryChannel PROPERTIES LABELS integration
                      SKIP_RETURN_CODE 77 TIMEOUT 90)

@@ -26,6 +26,7 @@ from typing import NoReturn
 
 SKIP = 77
 MIN_COLOURS = 8           # an empty Xvfb root is 1 colour; lcm-spy's empty window about 20
+ROW0_Y_PX, ROW_HEIGHT_PX = 27, 16  # lcm-spy's channel table at its default font (Xvfb)
 MIN_CHANGED_PIXELS = 2000  # eight table rows of text, against the empty table
 
 
@@ -112,6 +113,29 @@ def end_pair(plant: subprocess.Popen, drive: subprocess.Popen, what: str) -> Non
              f"{plant.returncode}")
 
 
+def send_arm(args, drive: subprocess.Popen) -> None:
+    """ARM commands (harmless: ARM only opens the arm window) on BLDC_DRIVE_COMMAND every 20 ms
+    until the drive answers on BLDC_DRIVE_COMMAND_REPLY: a lockstep run lasts only a few hundred
+    ms, and a command sent before the drive has subscribed is not heard."""
+    import lcm
+    sys.path.insert(0, args.types_dir)
+    from bldc_lcm import drive_command_t
+    lc = lcm.LCM(args.lcm_url)
+    replies = []
+    lc.subscribe("BLDC_DRIVE_COMMAND_REPLY", lambda channel, data: replies.append(data))
+    seq = 0
+    while not replies and drive.poll() is None:
+        seq += 1
+        m = drive_command_t()
+        m.utime = int(time.time() * 1e6)
+        m.seq = seq
+        m.command = drive_command_t.ARM
+        lc.publish("BLDC_DRIVE_COMMAND", m.encode())
+        lc.handle_timeout(20)
+    if not replies:
+        fail(f"the drive answered none of {seq} ARM commands before it ended")
+
+
 def xdotool(display: str, *words: str) -> str:
     return subprocess.run(["xdotool", *words], env=dict(os.environ, DISPLAY=display),
                           capture_output=True, text=True).stdout.strip()
@@ -128,6 +152,8 @@ def main() -> int:
     ap.add_argument("--lcm-url", required=True)
     ap.add_argument("--outdir", required=True, help="where the screenshots and the log go")
     ap.add_argument("--require", action="append", default=[], help="a channel that must be logged")
+    ap.add_argument("--types-dir", required=True,
+                    help="the build's Python bldc_lcm classes (to send a command)")
     args = ap.parse_args()
 
     for tool in ("Xvfb", "java", "xdotool", "import", "identify", "compare"):
@@ -183,6 +209,7 @@ def main() -> int:
         # 1. The recorded run.
         socket = os.path.join(run_dir, "plant.sock")
         plant, drive = start_pair(args, socket, [])
+        send_arm(args, drive)  # so the command channels carry traffic too
         end_pair(plant, drive, "recorded run")
         time.sleep(0.2)  # let the last messages reach the logger
         stop(logger, signal.SIGINT)
@@ -194,9 +221,12 @@ def main() -> int:
         plant, drive = start_pair(args, socket, ["--control-s", "600"])
         time.sleep(2.5)  # lcm-spy computes its rates once a second
         screenshot(display, shot_table)
-        # Rows are sorted by channel; the second one is BLDC_DRIVE_STATE (the first is
-        # BLDC_DRIVE_SAMPLES): its viewer shows every decoded field.
-        xdotool(display, "mousemove", "80", "43", "click", "--repeat", "2", "--delay", "100", "1")
+        # Rows are sorted by channel name, every channel seen since lcm-spy started (those of
+        # the recorded run included); BLDC_DRIVE_STATE's viewer shows every decoded field.
+        row = sorted(args.require).index("BLDC_DRIVE_STATE")
+        y = ROW0_Y_PX + ROW_HEIGHT_PX * row
+        xdotool(display, "mousemove", "80", str(y), "click", "--repeat", "2", "--delay", "100",
+                "1")
         wait_for("lcm-spy's BLDC_DRIVE_STATE viewer",
                  lambda: xdotool(display, "search", "--name", "^BLDC_DRIVE_STATE$"), 10, spy)
         time.sleep(1.5)
