@@ -442,7 +442,16 @@ TelemetryPublisher::TelemetryPublisher(const DriveServerConfig& config,
     }
     // LCM drops messages beyond a subscription's queue (30 by default) before they are handled;
     // a burst of commands must reach the gate, which answers every one (the rate limit says no).
-    impl_->lcm->subscribe(kChannelCommand, &Impl::HandleCommand, impl_.get())
+    // A lambda, not LCM's member-function overload with &Impl::HandleCommand: g++ 12
+    // miscompiles that overload's callback under -fsanitize=vptr (part of the asan preset's
+    // -fsanitize=undefined) into a load through a null pointer (tools/sanitizers/README.md).
+    impl_->lcm
+        ->subscribe<bldc_lcm::drive_command_t>(
+            kChannelCommand,
+            [impl = impl_.get()](const lcm::ReceiveBuffer* rbuf, const std::string& channel,
+                                 const bldc_lcm::drive_command_t* msg) {
+              impl->HandleCommand(rbuf, channel, msg);
+            })
         ->setQueueCapacity(kCommandQueueCapacity);
   }
 }

@@ -107,13 +107,11 @@ Outcome RunServer(Bench& bench, const drive::DriveServerConfig& cfg) {
   Outcome out;
   lcm::LCM lcm(kUrl);
   EXPECT_TRUE(lcm.good());
-  struct Listener {
-    void On(const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::link_stats_t* m) {
-      *stats = *m;
-    }
-    std::optional<bldc_lcm::link_stats_t>* stats;
-  } listener{&out.link_stats};
-  lcm.subscribe("BLDC_LINK_STATS", &Listener::On, &listener);
+  // A lambda, not a member-function subscription: g++ 12 miscompiles LCM's member-function
+  // callback under -fsanitize=vptr (tools/sanitizers/README.md).
+  lcm.subscribe<bldc_lcm::link_stats_t>(
+      "BLDC_LINK_STATS", [&out](const lcm::ReceiveBuffer*, const std::string&,
+                                const bldc_lcm::link_stats_t* m) { out.link_stats = *m; });
   drive::DriveServer server(cfg, std::move(driver), core::PaperMotor());
   std::atomic<bool> done{false};
   std::thread t([&] {

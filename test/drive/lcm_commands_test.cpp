@@ -28,9 +28,17 @@ class LcmCommands : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(lcm_.good());
-    lcm_.subscribe("BLDC_DRIVE_COMMAND_REPLY", &LcmCommands::OnReply, this)
+    // Lambdas, not LCM's member-function overload with &LcmCommands::OnReply: g++ 12
+    // miscompiles its callback under -fsanitize=vptr (tools/sanitizers/README.md).
+    lcm_.subscribe<bldc_lcm::command_reply_t>(
+            "BLDC_DRIVE_COMMAND_REPLY",
+            [this](const lcm::ReceiveBuffer* rbuf, const std::string& channel,
+                   const bldc_lcm::command_reply_t* m) { OnReply(rbuf, channel, m); })
         ->setQueueCapacity(1000);  // the flood's 50 replies arrive before they are handled
-    lcm_.subscribe("BLDC_DRIVE_STATUS", &LcmCommands::OnStatus, this);
+    lcm_.subscribe<bldc_lcm::drive_status_t>(
+        "BLDC_DRIVE_STATUS",
+        [this](const lcm::ReceiveBuffer* rbuf, const std::string& channel,
+               const bldc_lcm::drive_status_t* m) { OnStatus(rbuf, channel, m); });
     const std::string sock = dir_.path() + "/plant.sock";
     plant_ = std::make_unique<test::ChildProcess>(
         std::vector<std::string>{BLDC_PLANT_BIN, "--socket", sock, "--no-lcm", "--quiet",
