@@ -14,10 +14,13 @@ add_test(NAME InstallPutsEveryFileIntoAPrefix
 set_tests_properties(InstallPutsEveryFileIntoAPrefix PROPERTIES LABELS integration
                      FIXTURES_SETUP bldc_installed TIMEOUT 60)
 
+# The consumer gets this build's compiler flags: the installed static libraries of a sanitizer
+# build (scripts/sanitize) reference the sanitizer runtimes, which only -fsanitize=... links.
 add_test(NAME AConsumerBuildsAgainstTheInstalledPackageWithFindPackage
          COMMAND ${CMAKE_COMMAND} -DPREFIX=${_prefix} -DLCM_PREFIX=${_lcm_prefix}
                  -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DBINARY=${_work}/consumer
-                 -DGENERATOR=${CMAKE_GENERATOR}
+                 -DGENERATOR=${CMAKE_GENERATOR} "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
+                 "-DEXE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/build_consumer.cmake)
 set_tests_properties(AConsumerBuildsAgainstTheInstalledPackageWithFindPackage PROPERTIES
                      LABELS integration FIXTURES_REQUIRED bldc_installed TIMEOUT 90)
