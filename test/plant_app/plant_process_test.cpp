@@ -253,7 +253,9 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
 }
 
 TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {
-  Plant plant("lockwd", {"--watchdog-ms", "5", "--no-noise"});
+  // 25 ms, not less: a "timely" command must stay timely on a loaded machine under TSan (at
+  // 5 ms it was late there about one run in six).
+  Plant plant("lockwd", {"--watchdog-ms", "25", "--no-noise"});
   EmulatorDriver driver(plant.Driver(true));
   driver.Open();
   driver.Enable();
@@ -261,7 +263,7 @@ TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {
   ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({1, 1, 1}, DriveModeCode::kIdentify), DriverStatus::kOk);
   ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk);
-  std::this_thread::sleep_for(30ms);  // the drive stalls past the watchdog
+  std::this_thread::sleep_for(100ms);  // the drive stalls past the watchdog
   ASSERT_EQ(driver.Write({1, 1, 1}, DriveModeCode::kIdentify), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kPeerFault);
   EXPECT_NE(fb.peer_status & drivers::kStatusWatchdogTripped, 0u);
