@@ -53,8 +53,11 @@ class FaultInjection : public ::testing::Test {
 
   Outcome Run(const std::string& inject, std::vector<std::string> drive_extra = {"--no-lcm"},
               std::vector<std::string> plant_extra = {"--no-lcm"}) {
-    std::vector<std::string> pa = {BLDC_PLANT_BIN, "--socket",   Socket(),   "--quiet", "--timing",
-                                   "lockstep",     "--no-noise", "--inject", inject};
+    // The emulator's 500 ms lockstep watchdog is not under test here: a loaded machine (a
+    // sanitizer build) stalls a process for longer, so it gets 5 s.
+    std::vector<std::string> pa = {BLDC_PLANT_BIN, "--socket", Socket(),     "--quiet",
+                                   "--timing",     "lockstep", "--no-noise", "--watchdog-ms",
+                                   "5000",         "--inject", inject};
     pa.insert(pa.end(), plant_extra.begin(), plant_extra.end());
     ChildProcess plant(pa, dir_.path() + "/plant.log");
     EXPECT_TRUE(test::WaitForPath(Socket(), 10.0));
