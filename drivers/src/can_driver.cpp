@@ -234,8 +234,10 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
   const std::uint32_t heartbeat_id = InverterCanId(InverterMessage::kHeartbeat, config_.node_id);
   const std::uint32_t fault_id = InverterCanId(InverterMessage::kFault, config_.node_id);
   if (f.error_frame || f.extended) {
-    ++stats_.frames_ignored;
-  } else if (f.id == feedback_id) {
+    ++stats_.frames_ignored;  // not a frame of the inverter protocol
+    return DriverStatus::kOk;
+  }
+  if (f.id == feedback_id) {
     InverterFeedback m;
     if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
       OnUsableFrame(now_ns);
@@ -263,9 +265,8 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
       return DriverStatus::kPeerFault;
     }
     return OnE2eFailure();
-  } else {
-    ++stats_.frames_ignored;
   }
+  ++stats_.frames_ignored;  // another node's, or a message this driver does not read
   return DriverStatus::kOk;
 }
 

@@ -1,7 +1,7 @@
 #include "can_inverter_server.hpp"
 
 #include <fmt/core.h>
-#include <time.h>
+#include <time.h>  // NOLINT(modernize-deprecated-headers): POSIX nanosleep, not in <ctime>
 
 #include <algorithm>
 #include <cmath>

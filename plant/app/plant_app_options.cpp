@@ -41,9 +41,9 @@ std::string Number(double v) { return fmt::format("{}", v); }
 
 /// Parses "KIND@PERIOD[:VALUE]". Returns an empty string on success.
 std::string ParseInjection(const std::string& text, Injection& out) {
-  const std::string bad = "--inject '" + text +
-                          "': expected KIND@PERIOD[:VALUE], KIND one of drop, duplicate, "
-                          "delay (VALUE ms), corrupt, nan, spike (VALUE A), stuck";
+  std::string bad = "--inject '" + text +
+                    "': expected KIND@PERIOD[:VALUE], KIND one of drop, duplicate, "
+                    "delay (VALUE ms), corrupt, nan, spike (VALUE A), stuck";
   const auto at = text.find('@');
   if (at == std::string::npos) return bad;
   const std::string kind = text.substr(0, at);

@@ -18,11 +18,11 @@ void ElectricalIdentifier::Reset() noexcept {
   samples_ = 0;
 }
 
-void ElectricalIdentifier::Update(double t_abs_s, const PhaseArray& i_A, double omega_rad_s,
+void ElectricalIdentifier::Update(double t_s, const PhaseArray& i_A, double omega_rad_s,
                                   const PhaseArray& e, const PhaseArray& u_held_V) noexcept {
   if (samples_ == 0) {
     // t = 0: every integral and every regressor is zero; only the previous values are kept.
-    t0_s_ = t_abs_s;
+    t0_s_ = t_s;
     for (std::size_t k = 0; k < 3; ++k) {
       phase_[k].prev_i = i_A[k];
       phase_[k].prev_we = omega_rad_s * e[k];
@@ -30,7 +30,7 @@ void ElectricalIdentifier::Update(double t_abs_s, const PhaseArray& i_A, double 
     samples_ = 1;
     return;
   }
-  const double t = t_abs_s - t0_s_;
+  const double t = t_s - t0_s_;
   const double t_prev = t_prev_s_;
   const double dt = t - t_prev;
   if (!(dt > 0.0)) return;

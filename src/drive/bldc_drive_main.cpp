@@ -5,6 +5,7 @@
 #include <fmt/core.h>
 
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -53,9 +54,7 @@ int Fail(int code, const std::string& msg) {
   return code;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   using bldc::config::ConfigError;
   // defaults < --config FILE < flags: the file is read first, its values are the flags' defaults.
   bldc::config::LoadedConfig loaded;
@@ -376,5 +375,17 @@ int main(int argc, char** argv) {
     return result.exit_code;
   } catch (const std::exception& e) {
     return Fail(1, e.what());
+  }
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Nothing may escape main: what the handlers in Run miss (set-up before its try, a
+  // std::bad_alloc) is a message and exit code 1, not std::terminate.
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bldc-drive: %s\n", e.what());
+    return 1;
   }
 }

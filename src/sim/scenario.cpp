@@ -45,7 +45,10 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   ScenarioResult result;
   result.true_params = config.plant.params;
   report::SummaryAccumulator acc;
-  if (config.record_trace) result.trace.reserve(static_cast<std::size_t>(n_identify + n_control));
+  if (config.record_trace) {
+    result.trace.reserve(static_cast<std::size_t>(n_identify) +
+                         static_cast<std::size_t>(n_control));
+  }
 
   core::StepTelemetry tel;
   const auto run_stage = [&](int periods, bool control) {

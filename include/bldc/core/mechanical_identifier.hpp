@@ -27,9 +27,9 @@ class MechanicalIdentifier {
 
   void Reset() noexcept;
 
-  /// Adds one sample: t_s (the first call after Reset() is the origin), measured ω and
-  /// τu = Σ e(θk)·ik [A]. Samples not after the previous one are ignored.
-  void Update(double t_s, double omega_rad_s, double tau_u_A) noexcept;
+  /// Adds one sample: absolute time t_abs_s (the first call after Reset() is the origin),
+  /// measured ω and τu = Σ e(θk)·ik [A]. Samples not after the previous one are ignored.
+  void Update(double t_abs_s, double omega_rad_s, double tau_u_A) noexcept;
 
   MechanicalEstimate Solve() const noexcept;
 
