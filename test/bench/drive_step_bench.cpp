@@ -53,7 +53,7 @@ void BM_IdentifyStep(benchmark::State& state) {
   cfg.solve_every = static_cast<int>(state.range(0));
   core::DriveCore drive(cfg);
   std::size_t i = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): benchmark's idiom
     if (i == 0) drive.StartIdentification();
     benchmark::DoNotOptimize(drive.Step(rec.identify[i]));
     i = (i + 1) % rec.identify.size();
@@ -68,7 +68,7 @@ void BM_ControlStep(benchmark::State& state) {
   drive.StartControlWith(rec.estimate);
   core::StepTelemetry tel;
   std::size_t i = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): benchmark's idiom
     benchmark::DoNotOptimize(drive.Step(rec.control[i], &tel));
     i = (i + 1) % rec.control.size();
   }

@@ -70,7 +70,7 @@ void BM_PlantStep(benchmark::State& state, plant::IntegratorKind kind,
   plant::IntegratorCounters work{};
   std::size_t i = 0;
   long periods = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): benchmark's idiom
     if (motor->Step(u[i], kPeriod_s) != plant::Status::kOk) {
       state.SkipWithError("plant step failed");
       break;

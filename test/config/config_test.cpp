@@ -206,7 +206,7 @@ TEST(BenchConfig, ASyntaxErrorOrAMissingFileNamesTheFile) {
 struct Cli {
   explicit Cli(const std::string& text) : loaded(ParseConfigText(text, "bench.toml", {})) {}
   /// "" when parsing and Finish succeed, otherwise the error.
-  std::string Run(std::vector<std::string> args) {
+  std::string Run(const std::vector<std::string>& args) {
     CLI::App app;
     CliOverrides flags(app, loaded);
     flags.AddConfigFlags();

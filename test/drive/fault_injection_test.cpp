@@ -11,10 +11,10 @@
 //   stuck:               10 samples (the sample time is frozen too: counted in cycles).
 
 #include <gtest/gtest.h>
-#include <signal.h>
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -34,7 +34,7 @@ constexpr std::int64_t kPeriod = 3000;
 constexpr double kT = 0.3;    // time of the injected sample [s]
 constexpr double kTs = 1e-4;  // period [s]
 
-struct Outcome {
+struct Outcome {  // NOLINT(bugprone-exception-escape): from the json member, noexcept in fact
   std::optional<int> exit;
   nlohmann::json summary;
   std::string log;

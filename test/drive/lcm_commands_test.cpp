@@ -2,10 +2,10 @@
 // rejected with a published reason and never acted on; good ones move the state machine.
 
 #include <gtest/gtest.h>
-#include <signal.h>
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <string>

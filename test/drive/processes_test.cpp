@@ -1,7 +1,7 @@
 // bldc-plant and bldc-drive as processes, through the real socket boundary.
 
 #include <gtest/gtest.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): POSIX kill, SIGKILL, ...
 
 #include <chrono>
 #include <cmath>
@@ -19,7 +19,7 @@ namespace {
 
 using test::ChildProcess;
 
-struct PairRun {
+struct PairRun {  // NOLINT(bugprone-exception-escape): from the json member, noexcept in fact
   std::optional<int> drive_exit;
   nlohmann::json summary;
   std::string drive_log;

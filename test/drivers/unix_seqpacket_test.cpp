@@ -176,7 +176,7 @@ TEST(UnixSeqpacket, ConnectGivesUpAfterItsTimeoutNamingThePath) {
   const std::int64_t start = MonotonicNowNs();
   try {
     SeqpacketSocket::Connect(path, 20 * kMs);
-    FAIL() << "connected to nobody";
+    ADD_FAILURE() << "connected to nobody";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }

@@ -300,7 +300,7 @@ TEST(IntegratorKind, AnUnknownKindIsRejectedWithAMessageNamingTheField) {
   c.integrator = static_cast<IntegratorKind>(7);
   const std::string msg = ValidatePlantConfig(c);
   EXPECT_NE(msg.find("integrator"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("7"), std::string::npos) << msg;
+  EXPECT_NE(msg.find('7'), std::string::npos) << msg;
   EXPECT_THROW(MotorPlant plant(c), std::invalid_argument);
   c.integrator = IntegratorKind::kArkodeErk;
   EXPECT_EQ(ValidatePlantConfig(c), "");

@@ -19,17 +19,19 @@ long g_allocations = 0;
 }  // namespace
 
 extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t count, std::size_t size);
-void* __libc_realloc(void* ptr, std::size_t size);
+void* __libc_malloc(std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
+void* __libc_calloc(std::size_t count,
+                    std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
+void* __libc_realloc(void* ptr,
+                     std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
 
 void* malloc(std::size_t size) noexcept {
   if (g_counting) ++g_allocations;
   return __libc_malloc(size);
 }
-void* calloc(std::size_t count, std::size_t size) noexcept {
+void* calloc(std::size_t nmemb, std::size_t size) noexcept {
   if (g_counting) ++g_allocations;
-  return __libc_calloc(count, size);
+  return __libc_calloc(nmemb, size);
 }
 void* realloc(void* ptr, std::size_t size) noexcept {
   if (g_counting) ++g_allocations;

@@ -3,7 +3,7 @@
 /// by the destructor if still running.
 
 #include <fcntl.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): POSIX kill, SIGKILL, ...
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,8 +17,6 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace bldc::test {
 
 class ChildProcess {
@@ -27,6 +25,7 @@ class ChildProcess {
   ChildProcess(const std::vector<std::string>& argv, std::string stderr_path)
       : stderr_path_(std::move(stderr_path)) {
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     posix_spawn_file_actions_t actions;

@@ -4,7 +4,7 @@
 // SIGTERM exits cleanly and removes the socket.
 
 #include <gtest/gtest.h>
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): POSIX kill, SIGKILL, ...
 #include <sys/stat.h>
 #include <unistd.h>
 
