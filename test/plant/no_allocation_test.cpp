@@ -19,11 +19,11 @@ long g_allocations = 0;
 }  // namespace
 
 extern "C" {
-void* __libc_malloc(std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
-void* __libc_calloc(std::size_t count,
-                    std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
-void* __libc_realloc(void* ptr,
-                     std::size_t size);  // NOLINT(bugprone-reserved-identifier): glibc's own
+// NOLINTBEGIN(bugprone-reserved-identifier): glibc's own allocator entry points, not ours
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* ptr, std::size_t size);
+// NOLINTEND(bugprone-reserved-identifier)
 
 void* malloc(std::size_t size) noexcept {
   if (g_counting) ++g_allocations;
