@@ -223,12 +223,23 @@ def main() -> int:
         screenshot(display, shot_table)
         # Rows are sorted by channel name, every channel seen since lcm-spy started (those of
         # the recorded run included); BLDC_DRIVE_STATE's viewer shows every decoded field.
-        row = sorted(args.require).index("BLDC_DRIVE_STATE")
-        y = ROW0_Y_PX + ROW_HEIGHT_PX * row
-        xdotool(display, "mousemove", "80", str(y), "click", "--repeat", "2", "--delay", "100",
-                "1")
-        wait_for("lcm-spy's BLDC_DRIVE_STATE viewer",
-                 lambda: xdotool(display, "search", "--name", "^BLDC_DRIVE_STATE$"), 10, spy)
+        # Its row: where the sorted list of required channels puts it, unless lcm-spy has missed
+        # or gained a channel (a lost UDP reply, LCM_SELF_TEST): then the rows around it.
+        expected = sorted(args.require).index("BLDC_DRIVE_STATE")
+        rows = [expected] + [r for d in (1, 2, 3) for r in (expected - d, expected + d) if r >= 0]
+        for row in rows:
+            y = ROW0_Y_PX + ROW_HEIGHT_PX * row
+            xdotool(display, "mousemove", "80", str(y), "click", "--repeat", "2", "--delay",
+                    "100", "1")
+            deadline = time.monotonic() + 3.0
+            while time.monotonic() < deadline and not xdotool(
+                    display, "search", "--name", "^BLDC_DRIVE_STATE$"):
+                time.sleep(0.1)
+            if xdotool(display, "search", "--name", "^BLDC_DRIVE_STATE$"):
+                break
+            log(f"row {row} did not open BLDC_DRIVE_STATE's viewer; trying the next")
+        else:
+            fail(f"lcm-spy's BLDC_DRIVE_STATE viewer: none of the rows {rows} opened it")
         time.sleep(1.5)
         screenshot(display, shot_viewer)
         if drive.poll() is not None:
