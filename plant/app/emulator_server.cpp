@@ -56,21 +56,9 @@ void EmulatorServer::Finish(const char* reason, int exit_code) noexcept {
 
 int EmulatorServer::Run() {
   const bool realtime = options_.timing == drivers::EmulatorTiming::kRealtime;
-  rt::RealtimeRequest req;
-  req.cpu = options_.cpu;
-  req.priority = realtime ? options_.priority : 0;
-  req.lock_memory = req.priority > 0;
-  const rt::RealtimeReport report = rt::ApplyRealtimeToThisThread(req);
-  if (!report.AllGranted(req)) {
-    std::string problems = report.problems;
-    while (!problems.empty() && problems.back() == '\n') problems.pop_back();
-    if (options_.require_rt) {
-      fmt::print(stderr, "bldc-plant: --require-rt: real-time set-up refused: {}\n", problems);
-      summary_.exit_reason = "real-time set-up refused";
-      summary_.exit_code = 1;
-      return 1;
-    }
-    fmt::print(stderr, "bldc-plant: warning: real-time set-up incomplete: {}\n", problems);
+  if (!SetUpPlantLoopThread(options_)) {
+    Finish("real-time set-up refused", 1);
+    return 1;
   }
 
   if (realtime) {

@@ -379,6 +379,23 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   return c;
 }
 
+bool SetUpPlantLoopThread(const PlantAppOptions& o) {
+  rt::RealtimeRequest req;
+  req.cpu = o.cpu;
+  req.priority = o.timing == drivers::EmulatorTiming::kRealtime ? o.priority : 0;
+  req.lock_memory = req.priority > 0;
+  const rt::RealtimeReport report = rt::ApplyRealtimeToThisThread(req);
+  if (report.AllGranted(req)) return true;
+  std::string problems = report.problems;
+  while (!problems.empty() && problems.back() == '\n') problems.pop_back();
+  if (o.require_rt) {
+    fmt::print(stderr, "bldc-plant: --require-rt: real-time set-up refused: {}\n", problems);
+    return false;
+  }
+  fmt::print(stderr, "bldc-plant: warning: real-time set-up incomplete: {}\n", problems);
+  return true;
+}
+
 std::string DescribeOptions(const PlantAppOptions& o) {
   std::ostringstream s;
   s << drivers::ToString(o.timing) << ", period " << Number(o.period_us) << " us, ";

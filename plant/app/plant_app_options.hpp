@@ -106,6 +106,11 @@ std::string ValidatePlantAppOptions(const PlantAppOptions& o);
 /// The plant the options describe: motor, load, noise (kSnr at snr_db, or kNone), seed.
 plant::PlantConfig MakePlantConfig(const PlantAppOptions& o);
 
+/// Applies --cpu / --priority (real time only; memory locked with a priority) to the calling
+/// thread, the plant loop of either transport. A partial refusal is a warning on stderr; under
+/// --require-rt it is printed as an error and false is returned. Start-up only.
+bool SetUpPlantLoopThread(const PlantAppOptions& o);
+
 /// One line describing the set-up, for the start banner.
 std::string DescribeOptions(const PlantAppOptions& o);
 
