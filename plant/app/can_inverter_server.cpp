@@ -77,6 +77,8 @@ int CanInverterServer::Run() {
   summary_.watchdog_trips = c.watchdog_trips;
   summary_.over_current_trips = c.over_current_trips;
   summary_.telemetry_drops = c.telemetry_drops;
+  summary_.coast_events = c.coast_events;
+  summary_.coast_periods = c.coast_periods;
   if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
                stage_.Plant().Time_s(), ToString(stage_.plant_status()),
@@ -90,12 +92,14 @@ std::string CanInverterServer::SummaryLine() const {
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, CAN node {}: {} commands ({} sync "
       "requests), {} rejected by E2E, {} feedbacks, {} fault frames, {} heartbeats sent, {} send "
       "failures, {} encode failures, {} bus-off events, {} watchdog trips, {} over-current trips, "
-      "{} telemetry drops, {} overruns, max wake latency {:.1f} us",
+      "{} telemetry drops, {} late set-points coasted ({} periods), {} overruns, max wake latency "
+      "{:.1f} us",
       summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), node_id_, summary_.commands,
       summary_.sync_requests, summary_.e2e_rejected, summary_.feedbacks_sent,
       summary_.fault_frames_sent, summary_.heartbeats_sent, summary_.send_failures,
       summary_.encode_failures, summary_.bus_off_events, summary_.watchdog_trips,
-      summary_.over_current_trips, summary_.telemetry_drops, summary_.overruns,
+      summary_.over_current_trips, summary_.telemetry_drops, summary_.coast_events,
+      summary_.coast_periods, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 

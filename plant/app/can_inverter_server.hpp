@@ -45,6 +45,8 @@ struct CanInverterSummary {
   std::uint64_t watchdog_trips = 0;
   std::uint64_t over_current_trips = 0;
   std::uint64_t telemetry_drops = 0;
+  std::uint64_t coast_events = 0;   ///< set-points that outlived --hold-periods (bridge coasted)
+  std::uint64_t coast_periods = 0;  ///< periods coasted for that
   std::int64_t overruns = 0;
   std::int64_t max_wake_latency_ns = 0;
   const char* exit_reason = "running";  ///< a literal

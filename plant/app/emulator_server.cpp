@@ -76,6 +76,8 @@ int EmulatorServer::Run() {
   summary_.plant_status = stage_.plant_status();
   summary_.watchdog_trips = stage_.Counters().watchdog_trips;
   summary_.telemetry_drops = stage_.Counters().telemetry_drops;
+  summary_.coast_events = stage_.Counters().coast_events;
+  summary_.coast_periods = stage_.Counters().coast_periods;
   summary_.bad_commands = stage_.Counters().bad_setpoints;
   if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
@@ -89,10 +91,12 @@ std::string EmulatorServer::SummaryLine() const {
   return fmt::format(
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {} connections, {} commands, "
       "{} watchdog trips, {} telemetry drops, {} send drops, {} protocol errors, "
-      "{} bad commands, {} injected faults, {} overruns, max wake latency {:.1f} us",
+      "{} bad commands, {} injected faults, {} late set-points coasted ({} periods), {} overruns, "
+      "max wake latency {:.1f} us",
       summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), summary_.connections,
       summary_.commands, summary_.watchdog_trips, summary_.telemetry_drops, summary_.send_drops,
-      summary_.protocol_errors, summary_.bad_commands, summary_.injected, summary_.overruns,
+      summary_.protocol_errors, summary_.bad_commands, summary_.injected, summary_.coast_events,
+      summary_.coast_periods, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 

@@ -144,8 +144,9 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
   o.params = c.motor;
   o.watchdog_ms =
-      c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime ? 5.0 : 500.0);
+      c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime ? 50.0 : 500.0);
   o.trip_current_A = c.plant.trip_current_A;
+  o.hold_periods = c.plant.hold_periods;
   o.lcm_url = c.lcm_url;
   o.cpu = static_cast<int>(c.loop.plant.cpu);
   o.priority = static_cast<int>(c.loop.plant.priority);
@@ -178,7 +179,7 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   std::string timing = c.loop.timing.value_or("lockstep");
   std::vector<std::string> load_steps;
   bool no_lcm = false;
-  // Unset: 5 ms in real time, 500 ms in lockstep (the timing may come from a flag).
+  // Unset: 50 ms in real time, 500 ms in lockstep (the timing may come from a flag).
   double watchdog_ms = c.plant.watchdog_ms.value_or(0.0);
   PlantAppOptions& session = r.options;  // the flags that are no configuration
   flags.Option("--socket", "driver.socket", c.driver.socket, "socket path to listen on");
@@ -233,9 +234,15 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   auto* watchdog =
       flags
           .Option("--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
-                  "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 5 in "
+                  "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 50 in "
                   "realtime, 500 in lockstep)")
           ->check(CLI::Range(0.0, 60000.0));
+  flags
+      .Option("--hold-periods", "plant.hold_periods", c.plant.hold_periods,
+              "a set-point drives the bridge for at most this many periods, then the bridge "
+              "coasts until the next one (real time: a late drive); 0 = until the next or the "
+              "watchdog")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1000000}));
   flags.Option("--lcm-url", "lcm.url", c.lcm_url, "LCM provider for the truth telemetry");
   app.add_flag("--no-lcm", no_lcm, "publish no telemetry");
   flags
@@ -274,7 +281,7 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   c.loop.timing = timing;
   if (can_if->count() > 0) c.driver.kind = "can";
   const bool watchdog_set = watchdog->count() > 0 || c.plant.watchdog_ms.has_value();
-  c.plant.watchdog_ms = watchdog_set ? watchdog_ms : timing == "realtime" ? 5.0 : 500.0;
+  c.plant.watchdog_ms = watchdog_set ? watchdog_ms : timing == "realtime" ? 50.0 : 500.0;
   if (!load_steps.empty()) {
     c.scenario.load_steps.clear();
     for (const std::string& text : load_steps) {
@@ -347,6 +354,9 @@ std::string ValidatePlantAppOptions(const PlantAppOptions& o) {
     return "--watchdog-ms " + Number(o.watchdog_ms) + " is shorter than one period (" +
            Number(o.period_us) + " us)";
   }
+  if (o.hold_periods < 0) {
+    return "--hold-periods must be >= 0, got " + std::to_string(o.hold_periods);
+  }
   if (const std::string m = plant::ValidatePlantConfig(MakePlantConfig(o)); !m.empty()) {
     return "plant configuration: " + m;
   }
@@ -413,6 +423,14 @@ std::string DescribeOptions(const PlantAppOptions& o) {
     s << Number(o.watchdog_ms) << " ms";
   } else {
     s << "off";
+  }
+  if (o.timing == drivers::EmulatorTiming::kRealtime) {
+    s << ", set-point held <= ";
+    if (o.hold_periods > 0) {
+      s << o.hold_periods << " periods";
+    } else {
+      s << "until the next";
+    }
   }
   if (o.can_interface.empty()) {
     s << ", socket " << o.socket_path;

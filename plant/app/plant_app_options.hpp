@@ -48,15 +48,24 @@ struct PlantAppOptions {
   double load_Nm = 0.01;                    ///< constant load torque [N·m] (the paper's)
   std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
   core::MotorParams params = core::PaperMotor();
-  /// No command for this long: bridge off [ms]; 0 = off. Unless given: 5 ms in real time
-  /// (50 periods at 10 kHz), 500 ms in lockstep, where simulated time stands still while the
+  /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off. Unless
+  /// given: 50 ms in real time (the bridge already coasts after hold_periods: this decides the
+  /// drive is gone, and must outlast the tens-of-ms vCPU stalls of a VM), 500 ms in lockstep, where simulated time stands still while the
   /// drive is late, so only a drive that is really gone should trip it (a loaded CI machine
   /// stalls for milliseconds).
-  double watchdog_ms = 500.0;  // the lockstep default; the parser makes it 5 in real time
+  double watchdog_ms = 500.0;  // the lockstep default; the parser makes it 50 in real time
   /// The inverter's own over-current protection (a hardware comparator on a real one): any
   /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];
   /// 0 = off. Held voltages on a spinning motor run away within milliseconds.
   double trip_current_A = 20.0;
+  /// A set-point drives the bridge for at most this many periods; with no newer one by then
+  /// the bridge opens (coasts: zero current, the rotor spins on) until the next set-point
+  /// arrives. Not a fault: a soft real-time drive misses a deadline now and then (a 1.3 ms
+  /// vCPU stall held 136 V on a spinning motor into a 16 A over-current in the soak), and a
+  /// duty command must not outlive its period by much — a real inverter's PWM update
+  /// timeout. 0 = held until the next set-point or the watchdog. Only real time can trip it:
+  /// lockstep steps once per set-point.
+  std::int64_t hold_periods = 3;
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   bool lcm = true;               ///< false: --no-lcm
   int cpu = -1;                  ///< pin the loop thread; -1 = no

@@ -18,7 +18,8 @@ PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
       plant_(MakePlantConfig(options)),
       period_s_(options.Period_s()),
       watchdog_ns_(options.Watchdog_ns()),
-      trip_current_A_(options.trip_current_A) {
+      trip_current_A_(options.trip_current_A),
+      hold_periods_(options.hold_periods) {
   TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
 }
 
@@ -26,6 +27,8 @@ void PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveM
                        std::int64_t now_ns) noexcept {
   ++counters_.setpoints;
   last_setpoint_ns_ = now_ns;
+  steps_since_setpoint_ = 0;
+  coasting_ = false;
   watchdog_armed_ = watchdog_ns_ > 0;
   tripped_ = false;
   if (mode != mode_) {
@@ -62,6 +65,14 @@ std::int64_t PowerStage::WatchdogDeadline_ns() const noexcept {
 
 bool PowerStage::Step() noexcept {
   if (integrator_failed_) return false;
+  if (hold_periods_ > 0 && steps_since_setpoint_ >= hold_periods_ && bridge_on_) {
+    coasting_ = true;
+    ++counters_.coast_events;
+    held_u_V_ = {0.0, 0.0, 0.0};
+    bridge_on_ = false;
+  }
+  if (coasting_) ++counters_.coast_periods;
+  ++steps_since_setpoint_;
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
     const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
@@ -114,6 +125,8 @@ void PowerStage::Reset() noexcept {
   watchdog_armed_ = false;
   tripped_ = false;
   over_current_ = false;
+  steps_since_setpoint_ = 0;
+  coasting_ = false;
 }
 
 void PowerStage::TakeSample() noexcept {

@@ -14,6 +14,12 @@
 /// voltage with the bridge off and reports kStatusWatchdogTripped until a set-point arrives
 /// again (the first report after that still carries the bit, so a lockstep drive learns of it).
 ///
+/// Set-point lifetime (periods): a set-point drives the bridge for at most hold_periods Steps;
+/// with no newer one by then the bridge opens — the phases float, no current, the rotor
+/// coasts — until the next set-point, which closes it again. Not latched and no status bit:
+/// a late drive in real time, counted (coast_events, coast_periods). What was applied over a
+/// coasted period is reported as zero with the bridge off, as for any open bridge.
+///
 /// Threading: the plant-loop thread only; nothing here allocates, logs or throws after
 /// construction. Telemetry leaves through the TruthQueue.
 
@@ -44,6 +50,8 @@ struct StageCounters {
   std::uint64_t watchdog_trips = 0;
   std::uint64_t over_current_trips = 0;
   std::uint64_t telemetry_drops = 0;  ///< TruthQueue full
+  std::uint64_t coast_events = 0;     ///< set-points that outlived hold_periods
+  std::uint64_t coast_periods = 0;    ///< periods stepped with the bridge open for that
 };
 
 class PowerStage {
@@ -88,6 +96,7 @@ class PowerStage {
   double period_s_;
   std::int64_t watchdog_ns_;
   double trip_current_A_;
+  std::int64_t hold_periods_;  // 0: a set-point is held until the next
 
   core::PhaseArray held_u_V_{0.0, 0.0, 0.0};  // applied over the coming period
   bool bridge_on_ = false;
@@ -98,6 +107,8 @@ class PowerStage {
   bool over_current_ = false;
   bool bad_setpoint_ = false;
   bool integrator_failed_ = false;
+  std::int64_t steps_since_setpoint_ = 0;
+  bool coasting_ = false;
   plant::Status plant_status_ = plant::Status::kOk;
   drivers::DriveModeCode mode_ = drivers::DriveModeCode::kIdle;  // of the last set-point
   bool restart_noise_ = false;

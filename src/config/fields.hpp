@@ -136,9 +136,13 @@ void VisitFields(C& c, V& v) {
   v(Key{"plant.trip_current_A", "the inverter's own over-current trip [A]; 0 = off"},
     c.plant.trip_current_A);
   v(Key{"plant.watchdog_ms",
-        "no command for this long: bridge off [ms]; 0 = off; unset: 5 in "
+        "no command for this long: bridge off [ms]; 0 = off; unset: 50 in "
         "realtime, 500 in lockstep"},
     c.plant.watchdog_ms);
+  v(Key{"plant.hold_periods",
+        "a set-point drives the bridge for at most this many periods, then it coasts until the "
+        "next (a late drive in real time); 0 = held until the next or the watchdog"},
+    c.plant.hold_periods);
   v(Key{"plant.heartbeat_ms", "virtual inverter: CAN Heartbeat period [ms]"}, c.plant.heartbeat_ms);
   v(Key{"plant.bus_V", "virtual inverter: the DC bus voltage its Feedback reports [V]"},
     c.plant.bus_V);

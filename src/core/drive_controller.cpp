@@ -41,9 +41,9 @@ std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   if (!(std::isfinite(c.stuck_min_voltage_V) && c.stuck_min_voltage_V >= 0.0)) {
     return "stuck_min_voltage_V must be >= 0, got " + std::to_string(c.stuck_min_voltage_V);
   }
-  if (c.max_missed_slots_per_block < 0) {
-    return "max_missed_slots_per_block must be >= 0, got " +
-           std::to_string(c.max_missed_slots_per_block);
+  if (c.max_late_cycles_per_block < 0) {
+    return "max_late_cycles_per_block must be >= 0, got " +
+           std::to_string(c.max_late_cycles_per_block);
   }
   if (c.overrun_block_cycles < 1) {
     return "overrun_block_cycles must be >= 1, got " + std::to_string(c.overrun_block_cycles);
@@ -150,12 +150,12 @@ void DriveController::CheckStuck(const Measurement& m) noexcept {
 }
 
 void DriveController::CheckOverruns(std::int64_t missed_slots) noexcept {
-  if (config_.max_missed_slots_per_block <= 0) return;
-  block_missed_ += missed_slots;
-  if (block_missed_ > config_.max_missed_slots_per_block) {
-    Trip(FaultCode::kOverrunBurst, static_cast<double>(block_missed_));
+  if (config_.max_late_cycles_per_block <= 0) return;
+  if (missed_slots > 0) ++block_late_;
+  if (block_late_ > config_.max_late_cycles_per_block) {
+    Trip(FaultCode::kOverrunBurst, static_cast<double>(block_late_));
   }
-  if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_missed_ = 0;
+  if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_late_ = 0;
 }
 
 bool DriveController::StartControl(CycleOutput& out) noexcept {

@@ -50,9 +50,11 @@ constexpr std::array<FaultInfo, 13> kTable{{
      "positive or outside the plausibility bounds: control is refused",
      "the end of the identification", true},
     {FaultCode::kOverrunBurst, "overrun_burst",
-     "real time: more than 50 missed control periods within a block of 1000 cycles (the loop "
-     "cannot keep its period: vCPU or SMI stalls, a starved CPU)",
-     "the cycle after the 51st missed period", true},
+     "real time: more than --max-late-per-block (50) of a block of 1000 cycles woke one period "
+     "or more late (the loop cannot keep its period: a starved or overloaded CPU). A single "
+     "stall counts once: the power stage coasts through it (set-point lifetime, --hold-periods) "
+     "and its watchdog trips on a long one",
+     "the 51st late cycle", true},
 }};
 
 }  // namespace

@@ -72,7 +72,7 @@ int Run(int argc, char** argv) {
   bool progress = false;
   double max_run_s = 0.0;
   bldc::drive::CommandLimits command_limits;
-  int max_missed_per_block = 50;
+  int max_late_per_block = 50;
 
   CLI::App app{"bldc-drive: BLDC drive server (algebraic identification + GPI cascade)"};
   bldc::config::CliOverrides flags(app, loaded);
@@ -173,9 +173,9 @@ int Run(int argc, char** argv) {
       .Option("--max-missed", "loop.drive.max_missed", bench.loop.drive.max_missed,
               "FAULT after this many periods without a sample")
       ->check(CLI::Range(0, 100000));
-  app.add_option("--max-missed-per-block", max_missed_per_block,
-                 "real time: FAULT (overrun_burst) when more control periods than this are missed "
-                 "within 1000 cycles (0: off)")
+  app.add_option("--max-late-per-block", max_late_per_block,
+                 "real time: FAULT (overrun_burst) when more cycles than this of 1000 woke a "
+                 "period or more late (0: off)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   flags
@@ -249,7 +249,7 @@ int Run(int argc, char** argv) {
   cfg.controller = bldc::config::MakeDriveControllerConfig(bench);
   const auto& core = cfg.controller.core;
   cfg.realtime.cpu = static_cast<int>(bench.loop.drive.cpu);  // pinning helps lockstep too
-  cfg.controller.max_missed_slots_per_block = max_missed_per_block;
+  cfg.controller.max_late_cycles_per_block = max_late_per_block;
   if (cfg.timing == Timing::kRealtime) {
     cfg.realtime.priority = static_cast<int>(bench.loop.drive.priority);
     cfg.realtime.lock_memory = bench.loop.drive.lock_memory;

@@ -54,8 +54,8 @@ std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfi
       return fmt::format("computed phase voltage {} V beyond the bus limit {} V (not sent)",
                          f.value, c.core.limits.phase_voltage_limit_V);
     case FaultCode::kOverrunBurst:
-      return fmt::format("{} control periods missed within {} cycles (limit {})", f.value,
-                         c.overrun_block_cycles, c.max_missed_slots_per_block);
+      return fmt::format("{} of {} cycles woke a period or more late (limit {})", f.value,
+                         c.overrun_block_cycles, c.max_late_cycles_per_block);
     case FaultCode::kIdentificationImplausible:
       return fmt::format(
           "identification result refused: {}",

@@ -285,7 +285,7 @@ TEST(PlantConfig, ThePlantReadsTheFileAndItsFlagsOverrideIt) {
   EXPECT_EQ(r.options.seed, 9u);
   EXPECT_EQ(r.options.period_us, 250.0);
   EXPECT_EQ(r.options.timing, drivers::EmulatorTiming::kRealtime);
-  EXPECT_EQ(r.options.watchdog_ms, 5.0) << "the real-time default, the file setting no watchdog";
+  EXPECT_EQ(r.options.watchdog_ms, 50.0) << "the real-time default, the file setting no watchdog";
 }
 
 TEST(PlantConfig, PrintConfigExitsZeroWithTomlThatReadsBackToTheSameOptions) {
@@ -294,7 +294,7 @@ TEST(PlantConfig, PrintConfigExitsZeroWithTomlThatReadsBackToTheSameOptions) {
   ASSERT_EQ(r.exit_code, 0) << r.message;
   const LoadedConfig back = ParseConfigText(r.message, "printed.toml", plant::app::PlantDefaults());
   EXPECT_EQ(back.config.loop.timing, "realtime");
-  EXPECT_EQ(back.config.plant.watchdog_ms, 5.0);
+  EXPECT_EQ(back.config.plant.watchdog_ms, 50.0);
   ASSERT_EQ(back.config.scenario.load_steps.size(), 1u);
   EXPECT_EQ(back.config.scenario.load_steps[0].tau_Nm, 0.02);
 }

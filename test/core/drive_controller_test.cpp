@@ -171,18 +171,23 @@ TEST(DriveController, AConstantMeasurementWhileIdleIsNoFault) {
     EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
 }
 
-TEST(DriveController, MissedPeriodsBeyondTheBlockLimitAreAnOverrunBurst) {
-  DriveControllerConfig cfg;  // more than 50 missed in a block of 1000 cycles
+TEST(DriveController, LateCyclesBeyondTheBlockLimitAreAnOverrunBurst) {
+  DriveControllerConfig cfg;  // more than 50 late cycles in a block of 1000
   DriveController dc(cfg);
   CycleInput in = Motor{}.Fresh();
-  in.missed_slots = 40;
+  in.missed_slots = 500;  // one long stall: one late cycle
   EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
+  for (int n = 1; n < 50; ++n) {  // 50 late cycles in this block: at the limit
+    in.missed_slots = 1;
+    EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
+  }
   in.missed_slots = 0;
-  for (int n = 1; n < 1000; ++n) dc.Cycle(in, nullptr, nullptr);  // the block ends
-  in.missed_slots = 40;
-  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);  // a new block
-  in.missed_slots = 11;
-  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kFault);
+  for (int n = 50; n < 1000; ++n) dc.Cycle(in, nullptr, nullptr);  // the block ends
+  in.missed_slots = 1;
+  for (int n = 0; n < 50; ++n) {
+    EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);  // a new block
+  }
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kFault);  // the 51st
   EXPECT_EQ(dc.fault().code, FaultCode::kOverrunBurst);
   EXPECT_EQ(dc.fault().value, 51.0);
 }

@@ -46,10 +46,18 @@ TEST(PlantAppOptions, TheDefaultsAreThePapersMotorLoadNoiseAndPeriodInLockstep) 
   EXPECT_EQ(o.max_periods, 0);
 }
 
-TEST(PlantAppOptions, TheWatchdogDefaultsToFiveMillisecondsInRealTimeUnlessGiven) {
-  EXPECT_EQ(Parse({"--timing", "realtime"}).options.Watchdog_ns(), 5'000'000);
+TEST(PlantAppOptions, TheWatchdogDefaultsToFiftyMillisecondsInRealTimeUnlessGiven) {
+  EXPECT_EQ(Parse({"--timing", "realtime"}).options.Watchdog_ns(), 50'000'000);
   EXPECT_EQ(Parse({"--timing", "realtime", "--watchdog-ms", "2"}).options.Watchdog_ns(), 2'000'000);
   EXPECT_EQ(Parse({"--watchdog-ms", "20"}).options.Watchdog_ns(), 20'000'000);
+}
+
+TEST(PlantAppOptions, ASetPointLivesThreePeriodsUnlessGiven) {
+  EXPECT_EQ(Parse({"--timing", "realtime"}).options.hold_periods, 3);
+  EXPECT_EQ(Parse({"--hold-periods", "0"}).options.hold_periods, 0);
+  const auto r = Parse({"--hold-periods", "-1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.message.find("--hold-periods"), std::string::npos) << r.message;
 }
 
 TEST(PlantAppOptions, EveryFlagIsParsedIntoItsField) {

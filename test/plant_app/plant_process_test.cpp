@@ -201,8 +201,9 @@ TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenar
 TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCommandsStop) {
   // A huge inertia and no load keep the rotor still: the phases are plain R-L circuits, so the
   // currents rise towards u/R while the command is held and decay with L/R after the trip.
-  Plant plant("watchdog", {"--timing", "realtime", "--watchdog-ms", "20", "--load-Nm", "0",
-                           "--J-kgm2", "1000"});
+  // --hold-periods 0: the set-point lifetime (tested below) would open the bridge first.
+  Plant plant("watchdog", {"--timing", "realtime", "--watchdog-ms", "20", "--hold-periods", "0",
+                           "--load-Nm", "0", "--J-kgm2", "1000"});
   EmulatorDriver driver(plant.Driver(false));
   driver.Open();
   driver.Enable();
@@ -250,6 +251,63 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
   EXPECT_EQ(plant.process.Wait(5s), 0);
   const std::string err = plant.process.Stderr();
   EXPECT_NE(err.find("1 watchdog trips"), std::string::npos) << err;
+}
+
+TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTheNext) {
+  // The default lifetime, 3 periods: one command, then none. The bridge must be open from the
+  // 4th period on (zero volts, no current, no watchdog bit: not a fault) and a new command
+  // closes it again at once.
+  Plant plant("coast", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000"});
+  EmulatorDriver driver(plant.Driver(false));
+  driver.Open();
+  driver.Enable();
+  const core::PhaseArray u{2.0, -1.0, -1.0};
+  ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+  std::int64_t first_period = -1;  // the first period stepped with the command
+  std::int64_t last_driven = -1;   // the last period it drove the bridge
+  std::int64_t coasted = 0;
+  Feedback fb;
+  const std::int64_t start_ns = MonotonicNowNs();
+  while (MonotonicNowNs() - start_ns < 20 * kMs) {
+    const DriverStatus s = driver.Read(fb, 0);
+    ASSERT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
+    if (s == DriverStatus::kOk) {
+      const drivers::SampleFrame& f = driver.Stats().last_sample;
+      const auto period = static_cast<std::int64_t>(f.sequence);
+      if ((f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
+        if (first_period < 0) first_period = period;
+        last_driven = period;
+        ASSERT_EQ(coasted, 0) << "driven again after coasting, with no new command";
+      } else if (first_period >= 0) {
+        EXPECT_EQ(f.u_V[0], 0.0);
+        EXPECT_EQ(fb.truth.i_A[0], 0.0) << "an open bridge carries no current";
+        ++coasted;
+      }
+    }
+    std::this_thread::sleep_for(50us);
+  }
+  ASSERT_GE(first_period, 0) << "the command never drove the bridge";
+  // A polled Read returns the newest sample only, so some periods go unseen: the ones seen
+  // driven lie within the 3-period lifetime.
+  EXPECT_LE(last_driven - first_period + 1, 3) << "driven beyond the 3-period lifetime";
+  EXPECT_GT(coasted, 10);
+  // A new set-point drives the bridge again.
+  ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+  bool driven_again = false;
+  while (!driven_again && MonotonicNowNs() - start_ns < 200 * kMs) {
+    if (driver.Read(fb, 0) == DriverStatus::kOk) {
+      const drivers::SampleFrame& f = driver.Stats().last_sample;
+      driven_again = (f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0];
+    }
+    std::this_thread::sleep_for(50us);
+  }
+  EXPECT_TRUE(driven_again);
+  plant.process.Signal(SIGTERM);
+  EXPECT_EQ(plant.process.Wait(5s), 0);
+  const std::string err = plant.process.Stderr();
+  EXPECT_NE(err.find("0 watchdog trips"), std::string::npos) << err;
+  EXPECT_NE(err.find("late set-points coasted"), std::string::npos) << err;
+  EXPECT_EQ(err.find(" 0 late set-points coasted"), std::string::npos) << err;
 }
 
 TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {

@@ -98,8 +98,11 @@ struct DriverSection {
 struct PlantSection {
   std::string integrator = "arkode-erk";  ///< or "cvode"
   double trip_current_A = 20.0;           ///< the inverter's own over-current trip (0: off)
-  /// No command for this long: bridge off [ms]; 0 = off. Unset: 5 in real time, 500 lockstep.
+  /// No command for this long: bridge off [ms]; 0 = off. Unset: 50 in real time, 500 lockstep.
   std::optional<double> watchdog_ms;
+  /// A set-point drives the bridge for at most this many periods, then it coasts until the
+  /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.
+  std::int64_t hold_periods = 3;
   double heartbeat_ms = 100.0;  ///< virtual inverter's CAN Heartbeat period
   double bus_V = 200.0;         ///< DC bus voltage the virtual inverter reports
 };

@@ -84,9 +84,11 @@ struct DriveControllerConfig {
   /// IDENTIFY or CONTROL holds more than stuck_min_voltage_V; 0 disables.
   int stuck_samples = 10;
   double stuck_min_voltage_V = 1.0;
-  /// FAULT when more than max_missed_slots_per_block control periods are missed within a block
-  /// of overrun_block_cycles cycles (real time); 0 disables.
-  int max_missed_slots_per_block = 50;
+  /// FAULT when more than max_late_cycles_per_block cycles of a block of overrun_block_cycles
+  /// woke one period or more late (real time: the loop cannot keep its period); 0 disables. A
+  /// late cycle counts once however many periods it missed: a single stall is what the power
+  /// stage's set-point lifetime and watchdog handle, a sustained overload is this.
+  int max_late_cycles_per_block = 50;
   int overrun_block_cycles = 1000;
 };
 
@@ -138,7 +140,7 @@ class DriveController {
   bool have_last_fresh_ = false;
   int stuck_count_ = 0;
   std::int64_t block_cycles_ = 0;  // overrun block
-  std::int64_t block_missed_ = 0;
+  std::int64_t block_late_ = 0;
 };
 
 }  // namespace bldc::core
