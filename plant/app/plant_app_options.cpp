@@ -233,9 +233,10 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
       ->check(CLI::Range(0.0, 1e4));
   auto* watchdog =
       flags
-          .Option("--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
-                  "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 50 in "
-                  "realtime, 500 in lockstep)")
+          .Option(
+              "--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
+              "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 50 in "
+              "realtime, 500 in lockstep)")
           ->check(CLI::Range(0.0, 60000.0));
   flags
       .Option("--hold-periods", "plant.hold_periods", c.plant.hold_periods,

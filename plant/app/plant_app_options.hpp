@@ -50,9 +50,9 @@ struct PlantAppOptions {
   core::MotorParams params = core::PaperMotor();
   /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off. Unless
   /// given: 50 ms in real time (the bridge already coasts after hold_periods: this decides the
-  /// drive is gone, and must outlast the tens-of-ms vCPU stalls of a VM), 500 ms in lockstep, where simulated time stands still while the
-  /// drive is late, so only a drive that is really gone should trip it (a loaded CI machine
-  /// stalls for milliseconds).
+  /// drive is gone, and must outlast the tens-of-ms vCPU stalls of a VM), 500 ms in lockstep, where
+  /// simulated time stands still while the drive is late, so only a drive that is really gone
+  /// should trip it (a loaded CI machine stalls for milliseconds).
   double watchdog_ms = 500.0;  // the lockstep default; the parser makes it 50 in real time
   /// The inverter's own over-current protection (a hardware comparator on a real one): any
   /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];

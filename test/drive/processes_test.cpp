@@ -162,8 +162,8 @@ TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   auto plant = StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70",
                            "--watchdog-ms", "500", "--trip-current-A", "0"});
   auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.1",
-                           "--exit-when-done", "--max-missed", "5000", "--max-late-per-block",
-                           "0", "--over-current-trip-A", "0", "--cpu", "1", "--priority", "80"});
+                           "--exit-when-done", "--max-missed", "5000", "--max-late-per-block", "0",
+                           "--over-current-trip-A", "0", "--cpu", "1", "--priority", "80"});
   const PairRun run = Finish(*drive, 30.0);
   ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
   const nlohmann::json& s = run.summary;
