@@ -145,6 +145,7 @@ DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode m
   cmd.alive_counter = alive_counter_;
   cmd.enable = enabled_;
   cmd.mode = mode;
+  cmd.basis_time_us = last_sample_time_us_;  // the Feedback the caller last saw
   for (std::size_t k = 0; k < 3; ++k) cmd.u_V[k] = u_V[k];
   CanFrame f{};
   if (Encode(cmd, config_.node_id, f) != CanCodecStatus::kOk) {

@@ -67,13 +67,6 @@ CanCodecStatus Check(const CanFrame& f, InverterMessage m, std::uint8_t node_id,
   return CanCodecStatus::kOk;
 }
 
-bool ZeroFrom(const CanFrame& f, std::size_t from, std::size_t to) noexcept {
-  for (std::size_t k = from; k < to; ++k) {
-    if (f.data[k] != 0) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 const char* ToString(CanCodecStatus s) noexcept {
@@ -165,6 +158,7 @@ CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& 
                                           (m.sync_request ? kInverterSyncRequest : 0u));
   out.data[4] = static_cast<std::uint8_t>(m.mode);
   for (std::size_t k = 0; k < 3; ++k) PutU16(out, 6 + 2 * k, u[k]);
+  PutU32(out, 12, m.basis_time_us);
   Seal(out, E2eDataId(InverterMessage::kCommand, node_id));
   return CanCodecStatus::kOk;
 }
@@ -173,7 +167,7 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterCommand& 
   const CanCodecStatus s = Check(f, InverterMessage::kCommand, node_id, kCommandFrameBytesCan);
   if (s != CanCodecStatus::kOk) return s;
   if ((f.data[3] & ~(kInverterEnable | kInverterSyncRequest)) != 0 || f.data[4] > 3 ||
-      f.data[5] != 0 || !ZeroFrom(f, 12, 16)) {
+      f.data[5] != 0) {
     return CanCodecStatus::kBadField;
   }
   out.alive_counter = f.data[2];
@@ -181,6 +175,7 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterCommand& 
   out.sync_request = (f.data[3] & kInverterSyncRequest) != 0;
   out.mode = static_cast<DriveModeCode>(f.data[4]);
   for (std::size_t k = 0; k < 3; ++k) out.u_V[k] = GetI16(f, 6 + 2 * k) * kVoltScale_V;
+  out.basis_time_us = GetU32(f, 12);
   return CanCodecStatus::kOk;
 }
 

@@ -86,6 +86,7 @@ DriverStatus EmulatorDriver::Disable() noexcept {
   if (config_.lockstep) return DriverStatus::kOk;  // the next Write carries it
   CommandFrame f;
   f.sequence = next_sequence_++;
+  f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.mode = last_mode_;
   return SendCommand(f);
 }
@@ -96,6 +97,7 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
   if (!AllFinite(u_V)) return DriverStatus::kInvalidArgument;
   CommandFrame f;
   f.sequence = next_sequence_++;
+  f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.u_V = enabled_ ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
   f.enable = enabled_;
   f.mode = mode;
@@ -108,6 +110,7 @@ DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept 
   if (link_lost_) return DriverStatus::kLinkLost;
   CommandFrame f;
   f.sequence = next_sequence_++;
+  f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.shutdown = true;
   f.mode = last_mode_;
   return SendCommand(f, deadline_ns);

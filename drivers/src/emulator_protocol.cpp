@@ -179,6 +179,7 @@ void Encode(const CommandFrame& f, std::span<std::byte, kCommandFrameBytes> out)
   w.U8(flags);
   w.U8(static_cast<std::uint8_t>(f.mode));
   w.Zeros(6);
+  w.U64(f.basis_sequence);
   CheckEnd(w, kCommandFrameBytes);
 }
 
@@ -275,6 +276,7 @@ DecodeStatus Decode(std::span<const std::byte> bytes, CommandFrame& out) noexcep
   const std::uint8_t flags = r.U8();
   const std::uint8_t mode = r.U8();
   const bool pad_ok = r.Zeros(6);
+  f.basis_sequence = r.U64();
   if ((flags & ~(kCommandEnable | kCommandShutdown)) != 0 ||
       mode > static_cast<std::uint8_t>(DriveModeCode::kFault) || !pad_ok) {
     return DecodeStatus::kBadField;

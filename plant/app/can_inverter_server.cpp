@@ -79,6 +79,7 @@ int CanInverterServer::Run() {
   summary_.telemetry_drops = c.telemetry_drops;
   summary_.coast_events = c.coast_events;
   summary_.coast_periods = c.coast_periods;
+  summary_.stale_setpoints = c.stale_setpoints;
   if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
                stage_.Plant().Time_s(), ToString(stage_.plant_status()),
@@ -92,14 +93,15 @@ std::string CanInverterServer::SummaryLine() const {
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, CAN node {}: {} commands ({} sync "
       "requests), {} rejected by E2E, {} feedbacks, {} fault frames, {} heartbeats sent, {} send "
       "failures, {} encode failures, {} bus-off events, {} watchdog trips, {} over-current trips, "
-      "{} telemetry drops, {} late set-points coasted ({} periods), {} overruns, max wake latency "
+      "{} telemetry drops, {} late set-points coasted ({} periods), {} stale set-points refused, "
+      "{} overruns, max wake latency "
       "{:.1f} us",
       summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), node_id_, summary_.commands,
       summary_.sync_requests, summary_.e2e_rejected, summary_.feedbacks_sent,
       summary_.fault_frames_sent, summary_.heartbeats_sent, summary_.send_failures,
       summary_.encode_failures, summary_.bus_off_events, summary_.watchdog_trips,
       summary_.over_current_trips, summary_.telemetry_drops, summary_.coast_events,
-      summary_.coast_periods, summary_.overruns,
+      summary_.coast_periods, summary_.stale_setpoints, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 
@@ -122,6 +124,22 @@ void CanInverterServer::OnBusStatus(CanStatus s) noexcept {
   }
 }
 
+std::uint32_t CanInverterServer::SampleTime_us(const StageSample& x) noexcept {
+  const double t_us = std::round(x.measured.t_s * 1e6);
+  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(static_cast<std::int64_t>(t_us)) &
+                                    0xFFFF'FFFFu);
+}
+
+std::int64_t CanInverterServer::BasisPeriod(std::uint32_t basis_time_us) const noexcept {
+  // The Feedback clock wraps: the age is the unsigned difference (a basis from the future is
+  // a huge age, and refused as stale).
+  const StageSample& x = stage_.Latest();
+  const std::uint32_t age_us = SampleTime_us(x) - basis_time_us;
+  const auto age_periods =
+      static_cast<std::int64_t>(std::llround(static_cast<double>(age_us) / options_.period_us));
+  return x.period - age_periods;
+}
+
 void CanInverterServer::SendFeedback() noexcept {
   const StageSample& x = stage_.Latest();
   drivers::InverterFeedback m;
@@ -133,9 +151,7 @@ void CanInverterServer::SendFeedback() noexcept {
   m.bus_V = options_.bus_V;
   m.u_V = x.u_V;
   m.status = stage_.StatusBits();
-  const double t_us = std::round(x.measured.t_s * 1e6);
-  m.sample_time_us = static_cast<std::uint32_t>(
-      static_cast<std::uint64_t>(static_cast<std::int64_t>(t_us)) & 0xFFFF'FFFFu);
+  m.sample_time_us = SampleTime_us(x);
   CanFrame f{};
   if (drivers::Encode(m, node_id_, f) != drivers::CanCodecStatus::kOk) {
     ++summary_.encode_failures;  // a value beyond its field (e.g. |i| > 327 A): not sent
@@ -195,7 +211,7 @@ bool CanInverterServer::OnFrame(const CanFrame& f, std::int64_t now_ns) noexcept
     return false;
   }
   if (!c.enable) stage_.ClearLatchedFaults();  // the drive's fault reset
-  stage_.Apply(c.u_V, c.enable, c.mode, now_ns);
+  stage_.Apply(c.u_V, c.enable, c.mode, BasisPeriod(c.basis_time_us), now_ns);
   return true;
 }
 

@@ -45,8 +45,9 @@ struct CanInverterSummary {
   std::uint64_t watchdog_trips = 0;
   std::uint64_t over_current_trips = 0;
   std::uint64_t telemetry_drops = 0;
-  std::uint64_t coast_events = 0;   ///< set-points that outlived --hold-periods (bridge coasted)
-  std::uint64_t coast_periods = 0;  ///< periods coasted for that
+  std::uint64_t coast_events = 0;     ///< set-points that outlived --hold-periods (bridge coasted)
+  std::uint64_t coast_periods = 0;    ///< periods coasted for that
+  std::uint64_t stale_setpoints = 0;  ///< refused: older than --hold-periods
   std::int64_t overruns = 0;
   std::int64_t max_wake_latency_ns = 0;
   const char* exit_reason = "running";  ///< a literal
@@ -77,6 +78,10 @@ class CanInverterServer {
   bool OnFrame(const drivers::CanFrame& f, std::int64_t now_ns) noexcept;
   void OnBusStatus(drivers::CanStatus s) noexcept;
   bool StepAndReport() noexcept;
+  /// The Feedback clock of a sample: plant time in µs, wrapped to 32 bits.
+  static std::uint32_t SampleTime_us(const StageSample& x) noexcept;
+  /// The period of the sample a Command names by its Feedback time (basis_time_us).
+  std::int64_t BasisPeriod(std::uint32_t basis_time_us) const noexcept;
   void SendFeedback() noexcept;
   void ReportFaults() noexcept;
   void Housekeeping(std::int64_t now_ns) noexcept;

@@ -78,6 +78,7 @@ int EmulatorServer::Run() {
   summary_.telemetry_drops = stage_.Counters().telemetry_drops;
   summary_.coast_events = stage_.Counters().coast_events;
   summary_.coast_periods = stage_.Counters().coast_periods;
+  summary_.stale_setpoints = stage_.Counters().stale_setpoints;
   summary_.bad_commands = stage_.Counters().bad_setpoints;
   if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
@@ -91,12 +92,13 @@ std::string EmulatorServer::SummaryLine() const {
   return fmt::format(
       "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {} connections, {} commands, "
       "{} watchdog trips, {} telemetry drops, {} send drops, {} protocol errors, "
-      "{} bad commands, {} injected faults, {} late set-points coasted ({} periods), {} overruns, "
+      "{} bad commands, {} injected faults, {} late set-points coasted ({} periods), {} stale "
+      "set-points refused, {} overruns, "
       "max wake latency {:.1f} us",
       summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), summary_.connections,
       summary_.commands, summary_.watchdog_trips, summary_.telemetry_drops, summary_.send_drops,
       summary_.protocol_errors, summary_.bad_commands, summary_.injected, summary_.coast_events,
-      summary_.coast_periods, summary_.overruns,
+      summary_.coast_periods, summary_.stale_setpoints, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 
@@ -152,7 +154,7 @@ void EmulatorServer::Disconnect() noexcept {
 void EmulatorServer::ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept {
   ++summary_.commands;
   last_command_seq_ = c.sequence;
-  stage_.Apply(c.u_V, c.enable, c.mode, now_ns);
+  stage_.Apply(c.u_V, c.enable, c.mode, static_cast<std::int64_t>(c.basis_sequence), now_ns);
 }
 
 bool EmulatorServer::StepPeriod() noexcept {

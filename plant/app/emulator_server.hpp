@@ -43,6 +43,7 @@ struct ServerSummary {
   std::uint64_t telemetry_drops = 0;  ///< TruthQueue full
   std::uint64_t coast_events = 0;     ///< set-points that outlived --hold-periods (bridge coasted)
   std::uint64_t coast_periods = 0;    ///< periods coasted for that
+  std::uint64_t stale_setpoints = 0;  ///< refused: older than --hold-periods
   std::uint64_t send_drops = 0;       ///< Samples not sent (socket full / send timeout)
   std::uint64_t protocol_errors = 0;  ///< malformed or unexpected frames received
   std::uint64_t bad_commands = 0;     ///< non-finite voltages (zero held instead)

@@ -23,11 +23,17 @@ PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
   TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
 }
 
-void PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
-                       std::int64_t now_ns) noexcept {
+bool PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
+                       std::int64_t basis_period, std::int64_t now_ns) noexcept {
+  // Switching off is always timely: only a set-point that drives the bridge can be stale.
+  const std::int64_t age = sample_.period - basis_period;
+  if (enable && (age < 0 || (hold_periods_ > 0 && age >= hold_periods_))) {
+    ++counters_.stale_setpoints;  // not acted on, and no sign of a timely drive: the watchdog
+    return false;                 // runs on
+  }
   ++counters_.setpoints;
   last_setpoint_ns_ = now_ns;
-  steps_since_setpoint_ = 0;
+  held_basis_ = basis_period;
   coasting_ = false;
   watchdog_armed_ = watchdog_ns_ > 0;
   tripped_ = false;
@@ -40,12 +46,13 @@ void PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveM
     bad_setpoint_ = true;
     held_u_V_ = {0.0, 0.0, 0.0};
     bridge_on_ = false;
-    return;
+    return true;
   }
   bad_setpoint_ = false;
   const bool on = enable && !over_current_ && !integrator_failed_;
   bridge_on_ = on;
   held_u_V_ = on ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  return true;
 }
 
 bool PowerStage::CheckWatchdog(std::int64_t now_ns) noexcept {
@@ -65,14 +72,15 @@ std::int64_t PowerStage::WatchdogDeadline_ns() const noexcept {
 
 bool PowerStage::Step() noexcept {
   if (integrator_failed_) return false;
-  if (hold_periods_ > 0 && steps_since_setpoint_ >= hold_periods_ && bridge_on_) {
+  // This Step covers the period after sample_.period: the held set-point's age is that minus
+  // its basis (0 for the set-point computed from the newest sample).
+  if (hold_periods_ > 0 && sample_.period - held_basis_ >= hold_periods_ && bridge_on_) {
     coasting_ = true;
     ++counters_.coast_events;
     held_u_V_ = {0.0, 0.0, 0.0};
     bridge_on_ = false;
   }
   if (coasting_) ++counters_.coast_periods;
-  ++steps_since_setpoint_;
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
     const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
@@ -125,7 +133,7 @@ void PowerStage::Reset() noexcept {
   watchdog_armed_ = false;
   tripped_ = false;
   over_current_ = false;
-  steps_since_setpoint_ = 0;
+  held_basis_ = sample_.period;
   coasting_ = false;
 }
 

@@ -14,11 +14,16 @@
 /// voltage with the bridge off and reports kStatusWatchdogTripped until a set-point arrives
 /// again (the first report after that still carries the bit, so a lockstep drive learns of it).
 ///
-/// Set-point lifetime (periods): a set-point drives the bridge for at most hold_periods Steps;
-/// with no newer one by then the bridge opens — the phases float, no current, the rotor
-/// coasts — until the next set-point, which closes it again. Not latched and no status bit:
-/// a late drive in real time, counted (coast_events, coast_periods). What was applied over a
-/// coasted period is reported as zero with the bridge off, as for any open bridge.
+/// Set-point lifetime (periods): every set-point names its basis, the period of the sample it
+/// was computed from. It may drive the bridge over the hold_periods periods that follow that
+/// sample and no longer: one that arrives older than that is refused (stale_setpoints: a
+/// drive that stalled between its read and its write would apply a voltage computed for a
+/// rotor angle long gone — 182 V across a winding whose back-EMF had moved on ran 8 A per
+/// period in the soak), and one that is not renewed in time opens the bridge — the phases
+/// float, no current, the rotor coasts — until the next usable set-point closes it again.
+/// Neither is latched nor a status bit: a late drive in real time, counted (coast_events,
+/// coast_periods, stale_setpoints). A coasted period is reported as zero volts with the bridge
+/// off, as for any open bridge.
 ///
 /// Threading: the plant-loop thread only; nothing here allocates, logs or throws after
 /// construction. Telemetry leaves through the TruthQueue.
@@ -52,6 +57,7 @@ struct StageCounters {
   std::uint64_t telemetry_drops = 0;  ///< TruthQueue full
   std::uint64_t coast_events = 0;     ///< set-points that outlived hold_periods
   std::uint64_t coast_periods = 0;    ///< periods stepped with the bridge open for that
+  std::uint64_t stale_setpoints = 0;  ///< refused: older than hold_periods, or from the future
 };
 
 class PowerStage {
@@ -60,10 +66,12 @@ class PowerStage {
   /// std::invalid_argument for a bad plant configuration. telemetry may be null.
   PowerStage(const PlantAppOptions& options, TruthQueue* telemetry);
 
-  /// A set-point from the drive, received at now_ns: held from now until the next one (zero
-  /// while the bridge is off: enable false, an over-current latch, or non-finite voltages).
-  void Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
-             std::int64_t now_ns) noexcept;
+  /// A set-point from the drive, received at now_ns and computed from the sample of period
+  /// basis_period: held from now until the next one or the end of its lifetime (zero while the
+  /// bridge is off: enable false, an over-current latch, or non-finite voltages). False when
+  /// refused as stale (older than its lifetime, or from a period not sampled yet).
+  bool Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
+             std::int64_t basis_period, std::int64_t now_ns) noexcept;
   /// Trips the watchdog after watchdog_ms without a set-point. True when it tripped now.
   bool CheckWatchdog(std::int64_t now_ns) noexcept;
   /// When the watchdog trips if no set-point arrives (INT64_MAX when not armed) [ns].
@@ -107,7 +115,7 @@ class PowerStage {
   bool over_current_ = false;
   bool bad_setpoint_ = false;
   bool integrator_failed_ = false;
-  std::int64_t steps_since_setpoint_ = 0;
+  std::int64_t held_basis_ = 0;  // basis period of the held set-point
   bool coasting_ = false;
   plant::Status plant_status_ = plant::Status::kOk;
   drivers::DriveModeCode mode_ = drivers::DriveModeCode::kIdle;  // of the last set-point

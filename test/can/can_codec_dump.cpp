@@ -49,15 +49,16 @@ int main(int argc, char** argv) {
     c.sync_request = node == 5;
     c.mode = static_cast<DriveModeCode>(node % 4);
     c.u_V = {12.34, -200.5, 0.01 * node};
+    c.basis_time_us = 0xF000'0000u + 12345u * node;  // past 2^31: unsigned in the DBC too
     if (Encode(c, node, f) != CanCodecStatus::kOk) return 1;
     InverterCommand d{};
     if (Decode(f, node, d) != CanCodecStatus::kOk) return 1;
     std::snprintf(buf, sizeof(buf),
                   "\"Cmd_Counter\": %u, \"Cmd_Enable\": %d, \"Cmd_SyncRequest\": %d, \"Cmd_Mode\": "
                   "%u, \"Cmd_Ua\": %.6f, "
-                  "\"Cmd_Ub\": %.6f, \"Cmd_Uc\": %.6f, \"Cmd_Crc\": %u",
+                  "\"Cmd_Ub\": %.6f, \"Cmd_Uc\": %.6f, \"Cmd_BasisTime\": %u, \"Cmd_Crc\": %u",
                   d.alive_counter, d.enable ? 1 : 0, d.sync_request ? 1 : 0,
-                  static_cast<unsigned>(d.mode), d.u_V[0], d.u_V[1], d.u_V[2],
+                  static_cast<unsigned>(d.mode), d.u_V[0], d.u_V[1], d.u_V[2], d.basis_time_us,
                   static_cast<unsigned>(f.data[0] | (f.data[1] << 8)));
     emit(f, buf);
 

@@ -33,6 +33,7 @@ InverterCommand SomeCommand(std::uint8_t counter) {
   m.enable = true;
   m.mode = DriveModeCode::kControl;
   m.u_V = {10.5, -20.25, 9.75};
+  m.basis_time_us = 0xDEAD'BEEFu;
   return m;
 }
 
@@ -48,6 +49,9 @@ TEST(CanInverterProtocol, CommandRoundTripsWithinTheTenMillivoltStep) {
   EXPECT_TRUE(got.enable);
   EXPECT_EQ(got.mode, DriveModeCode::kControl);
   for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(got.u_V[k], SomeCommand(0).u_V[k], 0.005);
+  EXPECT_EQ(got.basis_time_us, 0xDEAD'BEEFu);
+  EXPECT_EQ(f.data[12], 0xEF);  // little-endian at bytes 12..15
+  EXPECT_EQ(f.data[15], 0xDE);
 }
 
 TEST(CanInverterProtocol, FeedbackRoundTripsEveryFieldWithinItsScale) {

@@ -49,6 +49,7 @@ CommandFrame SomeCommand() {
   c.enable = true;
   c.shutdown = false;
   c.mode = DriveModeCode::kControl;
+  c.basis_sequence = 0x1122334455667788ull;
   return c;
 }
 
@@ -108,6 +109,7 @@ TEST(EmulatorProtocol, ACommandSurvivesARoundTripIncludingEveryFlagAndMode) {
       EXPECT_EQ(got.enable, sent.enable);
       EXPECT_EQ(got.shutdown, sent.shutdown);
       EXPECT_EQ(got.mode, sent.mode);
+      EXPECT_EQ(got.basis_sequence, sent.basis_sequence);
     }
   }
 }
@@ -149,8 +151,8 @@ TEST(EmulatorProtocol, TheHeaderIsLittleEndianWithMagicVersionTypeLengthAndSeque
                                                     0x4C,
                                                     0x44,
                                                     0x45,  // "BLDE"
-                                                    0x01,
-                                                    0x00,  // version 1
+                                                    0x02,
+                                                    0x00,  // version 2
                                                     0x02,  // kCommand
                                                     0x00,  // flags
                                                     static_cast<std::uint8_t>(kCommandFrameBytes),
@@ -188,8 +190,10 @@ TEST(EmulatorProtocol, AFrameWithAnotherMagicIsRejectedAsBadMagic) {
 TEST(EmulatorProtocol, AFrameOfAnotherProtocolVersionIsRejectedAsBadVersion) {
   SampleBuffer buf{};
   Encode(SomeSample(), buf);
-  buf[4] = std::byte{0x02};
+  buf[4] = std::byte{0x01};  // version 1: its Command had no basis
   SampleFrame got;
+  EXPECT_EQ(Decode(Bytes(buf), got), DecodeStatus::kBadVersion);
+  buf[4] = std::byte{0x03};
   EXPECT_EQ(Decode(Bytes(buf), got), DecodeStatus::kBadVersion);
 }
 

@@ -24,7 +24,7 @@ def raw_frame(node, can_id, length, payload, flags=0):
 
 fb = struct.pack("<BB3hHiH3hII", 7, 1, 120, -60, -60, 16384, 150000, 20000, 1000, -500, -500, 0, 123456)
 write("can_codec_fuzz", "raw-feedback", raw_frame(1, 0x181, 32, fb))
-write("can_codec_fuzz", "raw-command", raw_frame(1, 0x101, 16, struct.pack("<BBBx3h", 3, 1, 2, 2000, -1000, -1000)))
+write("can_codec_fuzz", "raw-command", raw_frame(1, 0x101, 16, struct.pack("<BBBx3hI", 3, 1, 2, 2000, -1000, -1000, 123400)))
 write("can_codec_fuzz", "raw-heartbeat", raw_frame(2, 0x702, 8, struct.pack("<BBI", 9, 2, 60000)))
 write("can_codec_fuzz", "raw-fault", raw_frame(0, 0x080, 8, struct.pack("<BxI", 1, 8)))
 write("can_codec_fuzz", "encode-command", bytes([1, 0, 1, 5, 0b1001]) + struct.pack("<3d", 12.34, -6.17, -6.17))
@@ -39,17 +39,17 @@ write("can_codec_fuzz", "e2e-sequence", e2e)
 
 # emulator_protocol_fuzz ----------------------------------------------------------------------
 def header(ftype, length, seq):
-    return struct.pack("<IHBBIQ", 0x45444C42, 1, ftype, 0, length, seq)
+    return struct.pack("<IHBBIQ", 0x45444C42, 2, ftype, 0, length, seq)  # protocol version 2
 
 
 hello = header(1, 140, 0) + struct.pack("<5dqBB6x4dQdqd", 0.71, 2.9e-3, 0.51, 2.1e-4, 1e-4, 100000, 1, 2,
                                           20.0, 0.0, 0.0, 1e-3, 1, -0.01, 20_000_000, 0.0)
-command = header(2, 52, 17) + struct.pack("<3dBB6x", 12.5, -6.25, -6.25, 1, 2)
+command = header(2, 60, 17) + struct.pack("<3dBB6xQ", 12.5, -6.25, -6.25, 1, 2, 16)  # basis: sample 16
 sample = header(3, 172, 18) + struct.pack("<Qd3d2d3d2dd3dIB3xqQ",
                                           17, 0.0018, 1.0, -0.5, -0.5, 150.0, 3.0,
                                           1.01, -0.49, -0.52, 149.5, 2.99, 0.01, 12.5, -6.25, -6.25,
                                           0, 1, 4200, 0)
-assert len(hello) == 140 and len(command) == 52 and len(sample) == 172
+assert len(hello) == 140 and len(command) == 60 and len(sample) == 172
 write("emulator_protocol_fuzz", "hello", hello)
 write("emulator_protocol_fuzz", "command", command)
 write("emulator_protocol_fuzz", "sample", sample)

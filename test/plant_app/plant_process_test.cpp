@@ -262,11 +262,16 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   driver.Open();
   driver.Enable();
   const core::PhaseArray u{2.0, -1.0, -1.0};
-  ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+  Feedback fb;
+  // A set-point answers the newest sample the driver returned: read one just before writing.
+  const auto write_fresh = [&] {
+    while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
+    return driver.Write(u, DriveModeCode::kIdentify);
+  };
+  ASSERT_EQ(write_fresh(), DriverStatus::kOk);
   std::int64_t first_period = -1;  // the first period stepped with the command
   std::int64_t last_driven = -1;   // the last period it drove the bridge
   std::int64_t coasted = 0;
-  Feedback fb;
   const std::int64_t start_ns = MonotonicNowNs();
   while (MonotonicNowNs() - start_ns < 20 * kMs) {
     const DriverStatus s = driver.Read(fb, 0);
@@ -292,7 +297,7 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   EXPECT_LE(last_driven - first_period + 1, 3) << "driven beyond the 3-period lifetime";
   EXPECT_GT(coasted, 10);
   // A new set-point drives the bridge again.
-  ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+  ASSERT_EQ(write_fresh(), DriverStatus::kOk);
   bool driven_again = false;
   while (!driven_again && MonotonicNowNs() - start_ns < 200 * kMs) {
     if (driver.Read(fb, 0) == DriverStatus::kOk) {
@@ -308,6 +313,33 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   EXPECT_NE(err.find("0 watchdog trips"), std::string::npos) << err;
   EXPECT_NE(err.find("late set-points coasted"), std::string::npos) << err;
   EXPECT_EQ(err.find(" 0 late set-points coasted"), std::string::npos) << err;
+}
+
+TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
+  // A drive that stalls between its read and its write: the set-point names a sample 20
+  // periods old, beyond the 3-period lifetime, and must never reach the bridge.
+  Plant plant("stale", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000"});
+  EmulatorDriver driver(plant.Driver(false));
+  driver.Open();
+  driver.Enable();
+  Feedback fb;
+  while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
+  std::this_thread::sleep_for(2ms);  // the "stall": 20 periods
+  const core::PhaseArray u{2.0, -1.0, -1.0};
+  ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+  const std::int64_t start_ns = MonotonicNowNs();
+  while (MonotonicNowNs() - start_ns < 10 * kMs) {
+    if (driver.Read(fb, 0) == DriverStatus::kOk) {
+      const drivers::SampleFrame& f = driver.Stats().last_sample;
+      ASSERT_EQ(f.flags & drivers::kSampleBridgeEnabled, 0) << "a stale set-point drove it";
+      ASSERT_EQ(f.u_V[0], 0.0);
+    }
+    std::this_thread::sleep_for(50us);
+  }
+  plant.process.Signal(SIGTERM);
+  EXPECT_EQ(plant.process.Wait(5s), 0);
+  const std::string err = plant.process.Stderr();
+  EXPECT_NE(err.find("1 stale set-points refused"), std::string::npos) << err;
 }
 
 TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {

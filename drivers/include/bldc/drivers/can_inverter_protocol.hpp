@@ -9,8 +9,9 @@
 /// unique per message type and node; a frame for another node or type fails the check.
 ///
 ///   Fault     0x080+n  8 B  counter, reserved, fault_bits u32
-///   Command   0x100+n 16 B  counter, flags(b0 enable, b1 sync request), mode u8, rsvd, u_V[3] i16
-///   ×0.01 V, 4 rsvd Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
+///   Command   0x100+n 16 B  counter, flags(b0 enable, b1 sync request), mode u8, rsvd,
+///                           u_V[3] i16 ×0.01 V, basis_time u32 µs
+///   Feedback  0x180+n 32 B  counter, flags(b0 bridge on), i_A[3] i16 ×0.01 A,
 ///                           theta u16 ×2π/65536 rad, omega i32 ×0.001 rad/s,
 ///                           bus u16 ×0.01 V, u_V[3] i16 ×0.01 V, status u32, sample_time u32 µs
 ///   Heartbeat 0x700+n  8 B  counter, state u8, uptime u32 ms, 1 rsvd
@@ -74,6 +75,9 @@ struct InverterCommand {
   bool sync_request = false;  ///< kInverterSyncRequest: a probe, not a set-point
   DriveModeCode mode = DriveModeCode::kIdle;
   std::array<double, 3> u_V{0.0, 0.0, 0.0};  ///< phase voltages to hold [V], |u| ≤ 327.67
+  /// sample_time_us of the Feedback this set-point was computed from: the inverter refuses a
+  /// set-point older than its lifetime and coasts when none is renewed in time.
+  std::uint32_t basis_time_us = 0;
 };
 
 /// Inverter → drive, once per control period, sampled at sample_time_us.

@@ -27,7 +27,8 @@
 namespace bldc::drivers {
 
 inline constexpr std::uint32_t kEmulatorMagic = 0x45444C42;  ///< "BLDE" on the wire
-inline constexpr std::uint16_t kEmulatorProtocolVersion = 1;
+/// 2: Command carries basis_sequence (the set-point lifetime of bldc-plant --hold-periods).
+inline constexpr std::uint16_t kEmulatorProtocolVersion = 2;
 
 enum class FrameType : std::uint8_t { kHello = 1, kCommand = 2, kSample = 3 };
 
@@ -87,6 +88,9 @@ struct CommandFrame {
   /// (the first command's is compared with kIdle) the emulator restarts its SNR statistics
   /// before the sample that answers it (see bldc-plant).
   DriveModeCode mode = DriveModeCode::kIdle;
+  /// The Sample (its sequence, the period index) this command was computed from: the
+  /// emulator refuses a set-point older than its lifetime and coasts when none is renewed.
+  std::uint64_t basis_sequence = 0;
 };
 
 /// Emulator → drive: the state at the end of a period.
@@ -107,7 +111,7 @@ struct SampleFrame {
 
 inline constexpr std::size_t kFrameHeaderBytes = 20;
 inline constexpr std::size_t kHelloFrameBytes = kFrameHeaderBytes + 120;
-inline constexpr std::size_t kCommandFrameBytes = kFrameHeaderBytes + 32;
+inline constexpr std::size_t kCommandFrameBytes = kFrameHeaderBytes + 40;
 inline constexpr std::size_t kSampleFrameBytes = kFrameHeaderBytes + 152;
 /// Large enough for any frame; receive buffers are one byte larger so a longer message shows.
 inline constexpr std::size_t kMaxFrameBytes = kSampleFrameBytes;
