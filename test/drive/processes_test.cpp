@@ -153,6 +153,25 @@ TEST_F(Processes, TheInvertersOverCurrentTripOpensTheBridgeAndFaultsTheDrive) {
   EXPECT_LT(run.summary["peaks"]["abs_i_A"].get<double>(), 10.0);
 }
 
+TEST_F(Processes, ALoadStepBeyondTheMotorsCapabilityEndsInAFaultWithinFiftyMilliseconds) {
+  // 20 N*m at t = 0.3 s: about twice what 10 A gives (2 ep Ip = 10.3 N*m). The rotor is
+  // braked, reversed and driven backwards; the back-EMF then adds to the clamped voltage and
+  // the current runs past its trip (measured: over_current 11.4 ms after the step). Either
+  // trip is the safe state; the limits hold up to it.
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise", "--load-step", "0.3:20"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
+  const PairRun run = Finish(*drive, 30.0);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty()) << run.summary.dump(2);
+  const nlohmann::json& f = run.summary["faults"][0];
+  const std::string name = f["name"].get<std::string>();
+  EXPECT_TRUE(name == "over_current" || name == "over_speed") << f.dump();
+  EXPECT_GT(f["t_s"].get<double>(), 0.3);
+  EXPECT_LT(f["t_s"].get<double>(), 0.3 + 0.05) << "within 50 ms of the step";
+  EXPECT_LE(run.summary["peaks"]["abs_u_V"].get<double>(), 200.0 + 1e-9);
+  EXPECT_LT(run.summary["peaks"]["abs_i_A"].get<double>(), 15.0) << "every sample before the trip";
+}
+
 TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   // This VM's vCPUs stall for milliseconds, at times tens of ms, whatever runs on them (see the
   // README). A stall while voltages are held on a spinning motor can run the current away, and

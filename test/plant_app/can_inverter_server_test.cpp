@@ -43,10 +43,13 @@ PlantAppOptions Options() {
 /// The drive's end of the link, by hand: sends Commands, collects the inverter's frames.
 struct Drive {
   explicit Drive(drivers::FakeCanBus& b) : bus(b) {}
+  /// basis_age_us: how much older than the newest Feedback collected the set-point claims to
+  /// be (0: computed from it, as CanDriver does).
   void Command(const core::PhaseArray& u, bool enable, bool sync = false,
-               DriveModeCode mode = DriveModeCode::kIdentify) {
+               DriveModeCode mode = DriveModeCode::kIdentify, std::uint32_t basis_age_us = 0) {
     drivers::InverterCommand c;
     c.alive_counter = counter++;
+    c.basis_time_us = feedback.sample_time_us - basis_age_us;
     c.enable = enable;
     c.sync_request = sync;
     c.mode = mode;
@@ -102,6 +105,33 @@ TEST(CanInverterServer, AProbeIsAnsweredWithoutSteppingAndEachSetPointStepsOnePe
   EXPECT_EQ(inverter.Stage().Latest().period, 1);
   EXPECT_EQ(inverter.Summary().sync_requests, 1u);
   EXPECT_EQ(inverter.Summary().commands, 2u);
+}
+
+TEST(CanInverterServer, ASetPointOlderThanItsLifetimeIsRefusedAndADisableNever) {
+  drivers::FakeCanLink link;
+  CanInverterServer inverter(Options(), link.B(), nullptr);  // lifetime: 3 periods
+  Drive drive(link.A());
+  drive.Command({0.0, 0.0, 0.0}, false, /*sync=*/true);
+  inverter.Poll();
+  drive.Collect();
+  drive.Command({1.0, 0.0, -1.0}, true, false, DriveModeCode::kIdentify, 200);  // 2 old: fine
+  inverter.Poll();
+  drive.Collect();
+  EXPECT_NEAR(drive.feedback.u_V[0], 1.0, 0.005);
+  drive.Command({50.0, 0.0, -50.0}, true, false, DriveModeCode::kIdentify, 300);  // 3: stale
+  inverter.Poll();
+  drive.Collect();
+  EXPECT_EQ(inverter.Stage().Counters().stale_setpoints, 1u);
+  // The stale 50 V never reached the bridge, and the 1 V set-point, 3 periods old by now,
+  // has outlived its lifetime: the bridge coasted over the period.
+  EXPECT_EQ(drive.feedback.u_V[0], 0.0);
+  EXPECT_FALSE(drive.feedback.bridge_enabled);
+  EXPECT_EQ(inverter.Stage().Counters().coast_events, 1u);
+  drive.Command({0.0, 0.0, 0.0}, false, false, DriveModeCode::kIdle, 100'000);  // a disable
+  inverter.Poll();
+  drive.Collect();
+  EXPECT_EQ(inverter.Stage().Counters().stale_setpoints, 1u) << "switching off is always timely";
+  EXPECT_FALSE(drive.feedback.bridge_enabled);
 }
 
 TEST(CanInverterServer, CorruptedRepeatedAndMisaddressedCommandsAreNeverActedOn) {
