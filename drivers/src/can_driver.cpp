@@ -125,6 +125,7 @@ void CanDriver::Open() {
 DriverStatus CanDriver::Enable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   enabled_ = true;
+  bridge_seen_on_ = false;
   return DriverStatus::kOk;
 }
 
@@ -209,8 +210,14 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
   out.sample_utime = rt::RealtimeNowUs();
   ++out.sequence;  // the inverter sends no sample counter: count the samples delivered
   out.peer_status = m.status;
+  out.bridge_enabled = m.bridge_enabled;
   out.has_truth = false;
   ++health_.samples_received;
+  if (m.bridge_enabled) {
+    bridge_seen_on_ = enabled_;
+  } else if (enabled_ && bridge_seen_on_) {
+    ++health_.coasted_samples;
+  }
   NoteRoundTrip(now_ns);
   if (m.status != 0) {
     ++stats_.peer_faults;

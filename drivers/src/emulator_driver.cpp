@@ -76,6 +76,7 @@ DriverStatus EmulatorDriver::Enable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
   enabled_ = true;
+  bridge_seen_on_ = false;
   return DriverStatus::kOk;
 }
 
@@ -166,6 +167,7 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   out.sample_utime = rt::RealtimeNowUs();
   out.sequence = static_cast<std::int64_t>(s.sequence);
   out.peer_status = s.status;
+  out.bridge_enabled = (s.flags & kSampleBridgeEnabled) != 0;
   out.has_truth = true;
   out.truth = s.truth;
   out.tau_load_Nm = s.tau_load_Nm;
@@ -173,6 +175,11 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   stats_.last_sample = s;
   have_sample_ = true;
   last_returned_sample_ = s.sequence;
+  if ((s.flags & kSampleBridgeEnabled) != 0) {
+    bridge_seen_on_ = enabled_;
+  } else if (enabled_ && bridge_seen_on_) {
+    ++health_.coasted_samples;
+  }
   if ((s.status & kStatusFaultMask) != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;

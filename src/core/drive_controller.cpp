@@ -45,6 +45,10 @@ std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
     return "max_late_cycles_per_block must be >= 0, got " +
            std::to_string(c.max_late_cycles_per_block);
   }
+  if (c.max_identification_restarts < 0) {
+    return "max_identification_restarts must be >= 0, got " +
+           std::to_string(c.max_identification_restarts);
+  }
   if (c.overrun_block_cycles < 1) {
     return "overrun_block_cycles must be >= 1, got " + std::to_string(c.overrun_block_cycles);
   }
@@ -158,6 +162,17 @@ void DriveController::CheckOverruns(std::int64_t missed_slots) noexcept {
   if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_late_ = 0;
 }
 
+void DriveController::RestartIdentification() noexcept {
+  if (identification_restarts_ >= config_.max_identification_restarts) {
+    Trip(FaultCode::kIdentificationInterrupted, identification_restarts_ + 1);
+    return;
+  }
+  ++identification_restarts_;
+  core_.StartIdentification();  // the identifier's time origin is the next sample stepped
+  stage_count_ = 0;             // and the identification runs its full duration from there
+  identify_bridge_closed_ = false;
+}
+
 bool DriveController::StartControl(CycleOutput& out) noexcept {
   const PlausibilityStatus status = state_ == DriveState::kIdentify
                                         ? core_.StartControl()
@@ -178,6 +193,8 @@ CommandResult DriveController::Apply(const DriveCommand& cmd, CycleOutput& out) 
       return CommandResult::kNone;
     case CommandType::kStartIdentification:
       core_.StartIdentification();
+      identify_bridge_closed_ = false;
+      identification_restarts_ = 0;
       identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);
       control_after_identify_ = PeriodsIn(cmd.control_s, config_.core.period_s);
       control_target_ = 0;
@@ -218,6 +235,20 @@ CycleOutput DriveController::Cycle(const CycleInput& input, const DriveCommand* 
   CheckOverruns(input.missed_slots);
   CheckSample(input);
   if (command != nullptr) out.command_result = Apply(*command, out);
+
+  // An open bridge in IDENTIFY: the currents were forced to zero, which the identifier's
+  // model cannot explain. Once the bridge had been closed, that restarts the identification
+  // (counted); while it stays open, the restarted identification's origin moves on with it.
+  if (state_ == DriveState::kIdentify && input.status == SampleStatus::kFresh) {
+    if (!input.bridge_open) {
+      identify_bridge_closed_ = true;
+    } else if (identify_bridge_closed_) {
+      RestartIdentification();
+    } else if (stage_count_ > 0) {
+      core_.StartIdentification();
+      stage_count_ = 0;
+    }
+  }
 
   // Timed transitions, taken before the sample is used so that the stage boundary falls on a
   // sample exactly as in the in-process scenario.

@@ -5,7 +5,7 @@
 namespace bldc::core {
 namespace {
 
-constexpr std::array<FaultInfo, 13> kTable{{
+constexpr std::array<FaultInfo, 14> kTable{{
     {FaultCode::kLinkLost, "link_lost",
      "the driver reports the link down: emulator socket closed or failed, CAN interface gone or "
      "down, no usable CAN frame for --can-watchdog-ms",
@@ -49,6 +49,11 @@ constexpr std::array<FaultInfo, 13> kTable{{
      "the estimate at the end of a timed identification is not conditioned, not finite, not "
      "positive or outside the plausibility bounds: control is refused",
      "the end of the identification", true},
+    {FaultCode::kIdentificationInterrupted, "identification_interrupted",
+     "the power stage's bridge opened during IDENTIFY (a set-point late or stale: the stage "
+     "coasted) more than 3 times in one identification; each of the first 3 restarts it from "
+     "that sample with its full duration (the algebraic method needs no initial conditions)",
+     "the 4th interruption", true},
     {FaultCode::kOverrunBurst, "overrun_burst",
      "real time: more than --max-late-per-block (50) of a block of 1000 cycles woke one period "
      "or more late (the loop cannot keep its period: a starved or overloaded CPU). A single "

@@ -146,6 +146,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     in.measurement = fb.measurement;
     in.peer_status = fb.peer_status;
     in.missed_slots = wake.missed_slots;
+    in.bridge_open = !fb.bridge_enabled;
     const bool has_command = mailbox.TryRead(command);
     const core::CycleOutput out =
         controller.Cycle(in, has_command ? &command : nullptr, &rec.telemetry);

@@ -56,6 +56,11 @@ std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfi
     case FaultCode::kOverrunBurst:
       return fmt::format("{} of {} cycles woke a period or more late (limit {})", f.value,
                          c.overrun_block_cycles, c.max_late_cycles_per_block);
+    case FaultCode::kIdentificationInterrupted:
+      return fmt::format(
+          "identification interrupted {} times by an open bridge (late set-points "
+          "coasted; limit {} restarts)",
+          f.value, c.max_identification_restarts);
     case FaultCode::kIdentificationImplausible:
       return fmt::format(
           "identification result refused: {}",
@@ -302,6 +307,7 @@ struct TelemetryPublisher::Impl {
     m.frames_lost = static_cast<std::int64_t>(h.frames_lost);
     m.frames_ignored = static_cast<std::int64_t>(h.frames_ignored);
     m.peer_faults = static_cast<std::int64_t>(h.peer_faults);
+    m.coasted_samples = static_cast<std::int64_t>(h.coasted_samples);
     m.heartbeats = static_cast<std::int64_t>(h.heartbeats);
     m.peer_state = static_cast<std::int8_t>(h.peer_state);
     m.bus_state = static_cast<std::int8_t>(h.bus_state);
@@ -334,6 +340,7 @@ struct TelemetryPublisher::Impl {
     k.protocol_errors = static_cast<std::int64_t>(h.protocol_errors);
     k.e2e_failures = static_cast<std::int64_t>(h.e2e_failures);
     k.frames_lost = static_cast<std::int64_t>(h.frames_lost);
+    k.coasted_samples = static_cast<std::int64_t>(h.coasted_samples);
     k.round_trip_mean_us = h.round_trip_mean_us;
     k.round_trip_max_us = h.round_trip_max_us;
   }

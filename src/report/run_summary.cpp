@@ -119,6 +119,7 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"protocol_errors", s.link.protocol_errors},
         {"e2e_failures", s.link.e2e_failures},
         {"frames_lost", s.link.frames_lost},
+        {"coasted_samples", s.link.coasted_samples},
         {"round_trip_mean_us", s.link.round_trip_mean_us},
         {"round_trip_max_us", s.link.round_trip_max_us}}},
       {"faults", faults},
@@ -164,10 +165,10 @@ std::string FormatSummaryTable(const RunSummary& s) {
   if (!s.link.driver.empty()) {
     out += fmt::format(
         "  link: {}, {} commands, {} samples, {} timeouts, {} protocol errors, {} E2E failures, "
-        "{} frames lost, round trip mean/max {:.1f}/{:.1f} us\n",
+        "{} frames lost, {} samples coasted, round trip mean/max {:.1f}/{:.1f} us\n",
         s.link.driver, s.link.commands_sent, s.link.samples_received, s.link.timeouts,
-        s.link.protocol_errors, s.link.e2e_failures, s.link.frames_lost, s.link.round_trip_mean_us,
-        s.link.round_trip_max_us);
+        s.link.protocol_errors, s.link.e2e_failures, s.link.frames_lost, s.link.coasted_samples,
+        s.link.round_trip_mean_us, s.link.round_trip_max_us);
   }
   for (const FaultRecord& f : s.faults) {
     out += fmt::format("  FAULT {} at t = {:.4f} s: {} (value {})\n", f.name, f.t_s, f.reason,

@@ -65,6 +65,45 @@ TEST(DriveController, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamp
   EXPECT_EQ(dc.last_applied_command_seq(), 1);
 }
 
+TEST(DriveController, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFault) {
+  DriveController dc{DriveControllerConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 0.02);
+  CycleInput in = motor.Fresh();
+  in.bridge_open = true;  // the bridge before the drive enabled it: no interruption
+  CycleOutput out = dc.Cycle(in, &start, nullptr);
+  motor.Advance(out.u_V, out.power_enabled);
+  int n = 1;
+  const auto run_to = [&](int until, bool open_at_until) {
+    for (; n <= until; ++n) {
+      in = motor.Fresh();
+      in.bridge_open = open_at_until && n == until;
+      out = dc.Cycle(in, nullptr, nullptr);
+      motor.Advance(out.u_V, out.power_enabled && !in.bridge_open);
+    }
+  };
+  run_to(300, true);  // coasted at 30 ms of 50: restarted there, 50 ms to go
+  EXPECT_EQ(dc.identification_restarts(), 1);
+  EXPECT_EQ(dc.state(), DriveState::kIdentify);
+  run_to(700, false);
+  EXPECT_EQ(dc.state(), DriveState::kIdentify) << "the restart runs the full 50 ms";
+  run_to(801, false);
+  EXPECT_EQ(dc.state(), DriveState::kControl) << "identified after the restart";
+  EXPECT_EQ(dc.identification_restarts(), 1);
+
+  DriveController again{DriveControllerConfig{}};
+  Motor m2;
+  for (int k = 0; k < 200; ++k) {
+    CycleInput c = m2.Fresh();
+    c.bridge_open = k > 0 && k % 40 == 0;  // interrupted every 4 ms
+    const CycleOutput o = again.Cycle(c, k == 0 ? &start : nullptr, nullptr);
+    m2.Advance(o.u_V, o.power_enabled && !c.bridge_open);
+  }
+  EXPECT_EQ(again.state(), DriveState::kFault);
+  EXPECT_EQ(again.fault().code, FaultCode::kIdentificationInterrupted);
+  EXPECT_EQ(again.fault().value, 4.0);
+}
+
 TEST(DriveController, GivesTheSameVoltagesAsDriveCoreSequencedByHand) {
   DriveController dc{DriveControllerConfig{}};
   DriveCore reference{DriveCoreConfig{}};
@@ -217,6 +256,7 @@ TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
                            FaultCode::kStuckMeasurement,
                            FaultCode::kVoltageCommandOutOfRange,
                            FaultCode::kIdentificationImplausible,
+                           FaultCode::kIdentificationInterrupted,
                            FaultCode::kOverrunBurst};
   const auto table = FaultTable();
   ASSERT_EQ(table.size(), std::size(all));

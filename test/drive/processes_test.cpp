@@ -177,9 +177,14 @@ TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   // README). A stall while voltages are held on a spinning motor can run the current away, and
   // the safety nets then end the run on a fault, as they should. That is tested in lockstep,
   // where it is deterministic; here the nets are widened so the test measures real-time
-  // operation itself: the timed sequence, the loop statistics and the identification.
-  auto plant = StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70",
-                           "--watchdog-ms", "500", "--trip-current-A", "0"});
+  // operation itself: the timed sequence, the loop statistics and the identification. The
+  // set-point lifetime too (20 periods, not 3): on a loaded machine (ctest -j2 beside it)
+  // the drive is late by 3 periods a few times in a 50 ms identification, each coast restarts
+  // it, and a 4th ends it (identification_interrupted: about one run in eight when measured
+  // beside two compile jobs). scripts/soak measures the defaults.
+  auto plant =
+      StartPlant({"--timing", "realtime", "--no-noise", "--cpu", "0", "--priority", "70",
+                  "--watchdog-ms", "500", "--trip-current-A", "0", "--hold-periods", "20"});
   auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.1",
                            "--exit-when-done", "--max-missed", "5000", "--max-late-per-block", "0",
                            "--over-current-trip-A", "0", "--cpu", "1", "--priority", "80"});

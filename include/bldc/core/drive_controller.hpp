@@ -59,6 +59,10 @@ struct CycleInput {
   Measurement measurement{};
   std::uint32_t peer_status = 0;  ///< the peer's status bits (the value of a kPeerFault)
   std::int64_t missed_slots = 0;  ///< real time: control periods skipped before this cycle
+  /// The power stage reports its bridge open over the period ending at this sample. In
+  /// IDENTIFY, once the bridge was seen closed, that breaks the algebraic identifier's model
+  /// (the currents were forced to zero): the identification restarts.
+  bool bridge_open = false;
 };
 
 struct CycleOutput {
@@ -89,6 +93,11 @@ struct DriveControllerConfig {
   /// late cycle counts once however many periods it missed: a single stall is what the power
   /// stage's set-point lifetime and watchdog handle, a sustained overload is this.
   int max_late_cycles_per_block = 50;
+  /// An identification interrupted by an open bridge (a coasted late set-point) restarts from
+  /// that sample with its full duration, at most this many times; then
+  /// identification_interrupted. The algebraic method needs no initial conditions, so a
+  /// restart anywhere is as good as the first start.
+  int max_identification_restarts = 3;
   int overrun_block_cycles = 1000;
 };
 
@@ -108,6 +117,8 @@ class DriveController {
                     StepTelemetry* telemetry) noexcept;
 
   DriveState state() const noexcept { return state_; }
+  /// Restarts of the current (or last) identification after an open bridge.
+  int identification_restarts() const noexcept { return identification_restarts_; }
   const Fault& fault() const noexcept { return fault_; }
   const DriveCore& core() const noexcept { return core_; }
   std::int64_t cycles() const noexcept { return cycle_; }
@@ -122,6 +133,7 @@ class DriveController {
   void CheckSample(const CycleInput& in) noexcept;
   void CheckStuck(const Measurement& m) noexcept;
   void CheckOverruns(std::int64_t missed_slots) noexcept;
+  void RestartIdentification() noexcept;
 
   DriveControllerConfig config_;
   DriveCore core_;
@@ -133,7 +145,9 @@ class DriveController {
   std::int64_t identify_target_ = 0;  // samples; 0 = manual
   std::int64_t control_target_ = 0;
   std::int64_t control_after_identify_ = 0;
-  std::int64_t stage_count_ = 0;  // samples stepped in the current stage
+  std::int64_t stage_count_ = 0;         // samples stepped in the current stage
+  bool identify_bridge_closed_ = false;  // this identification has seen the bridge closed
+  int identification_restarts_ = 0;      // of the current identification
   std::int64_t last_applied_seq_ = -1;
   PhaseArray u_V_{0.0, 0.0, 0.0};
   Measurement last_fresh_{};  // the previous fresh sample (stuck detection)

@@ -25,6 +25,7 @@ enum class FaultCode : std::uint16_t {
   kStuckMeasurement = 204,      ///< the measurement frozen while voltage is applied
   kVoltageCommandOutOfRange = 205,   ///< the computed voltage beyond the bus limit or not finite
   kIdentificationImplausible = 301,  ///< the estimate failed the plausibility check
+  kIdentificationInterrupted = 302,  ///< the bridge opened during identification too often
   kOverrunBurst = 401,               ///< too many late cycles in a block of cycles
 };
 

@@ -74,6 +74,7 @@ struct LinkSummary {
   std::int64_t protocol_errors = 0;
   std::int64_t e2e_failures = 0;
   std::int64_t frames_lost = 0;
+  std::int64_t coasted_samples = 0;  ///< the power stage coasted a late set-point's period
   double round_trip_mean_us = 0.0;
   double round_trip_max_us = 0.0;
 };
@@ -107,7 +108,7 @@ void TakeTracking(const SummaryAccumulator& acc, RunSummary& summary);
 /// tracking[{from_s,to_s,rms_rad_s,max_abs_rad_s}], peaks{abs_u_V,abs_i_A},
 /// loop{period_us,cycles,overruns,wake_latency_us{p50,p99,p999,max},compute_us{p50,p99,max}},
 /// link{driver,commands_sent,samples_received,timeouts,protocol_errors,e2e_failures,
-/// frames_lost,round_trip_mean_us,round_trip_max_us}, faults[].
+/// frames_lost,coasted_samples,round_trip_mean_us,round_trip_max_us}, faults[].
 nlohmann::json ToJson(const RunSummary& summary);
 
 /// Relative errors estimate/truth − 1 in the order Rs, L, ep, J.

@@ -111,6 +111,7 @@ class CanDriver final : public Driver {
   E2eReceiver fault_rx_;
   bool open_ = false;
   bool enabled_ = false;
+  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
   bool write_pending_ = false;      // a Write whose Feedback has not arrived yet

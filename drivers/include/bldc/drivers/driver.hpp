@@ -46,6 +46,9 @@ struct Feedback {
   std::int64_t sample_utime = 0;    ///< host time the sample was received [µs since epoch]
   std::int64_t sequence = 0;        ///< the peer's sample counter
   std::uint32_t peer_status = 0;    ///< peer status / fault bits (0 = healthy)
+  /// The power stage's bridge over the period ending at this sample: false when it was open
+  /// (disabled, coasting through a late set-point, or tripped).
+  bool bridge_enabled = false;
   /// The emulator also sends its true state, so runs can be scored; never set by hardware.
   bool has_truth = false;
   core::MotorState truth{};
@@ -64,10 +67,13 @@ struct LinkHealth {
   double round_trip_last_us = 0.0;
   double round_trip_max_us = 0.0;
   double round_trip_mean_us = 0.0;
-  std::uint64_t e2e_failures = 0;      ///< frames of this peer rejected by the E2E check
-  std::uint64_t frames_lost = 0;       ///< alive-counter gaps accepted (frames missing)
-  std::uint64_t frames_ignored = 0;    ///< frames for other nodes / messages
-  std::uint64_t peer_faults = 0;       ///< fault frames / samples with fault bits
+  std::uint64_t e2e_failures = 0;    ///< frames of this peer rejected by the E2E check
+  std::uint64_t frames_lost = 0;     ///< alive-counter gaps accepted (frames missing)
+  std::uint64_t frames_ignored = 0;  ///< frames for other nodes / messages
+  std::uint64_t peer_faults = 0;     ///< fault frames / samples with fault bits
+  /// Samples with the bridge open although the drive enabled it and had seen it closed: the
+  /// power stage coasted (a set-point late or refused as stale) or tripped.
+  std::uint64_t coasted_samples = 0;
   std::uint64_t heartbeats = 0;        ///< usable heartbeats from the peer
   std::uint8_t peer_state = 0;         ///< the peer's state from its newest heartbeat
   std::uint8_t bus_state = 0;          ///< CanBusState: 0 error active .. 3 bus-off

@@ -104,6 +104,7 @@ class EmulatorDriver final : public Driver {
   bool open_ = false;
   bool link_lost_ = false;
   bool enabled_ = false;
+  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   DriveModeCode last_mode_ = DriveModeCode::kIdle;
   std::uint64_t next_sequence_ = 1;
   std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
