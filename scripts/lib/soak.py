@@ -9,6 +9,7 @@ Run through scripts/soak (which does the set-up); see scripts/soak --help."""
 import argparse
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -192,6 +193,25 @@ def main() -> int:
         "memory_growth_kB": growth,
         "faults": summary.get("faults", []) or logged["faults"],
     }
+    # The power stage's view of the late drive (bldc-plant's exit line): set-points that
+    # outlived their lifetime (the bridge coasted), stale ones refused, watchdog trips.
+    plant_line = ""
+    try:
+        plant_line = next((ln for ln in (out / "plant.txt").read_text().splitlines()
+                           if "exit (" in ln), "")
+    except OSError:
+        pass
+    stage = {}
+    for key, pattern in (("coast_events", r"(\d+) late set-points coasted"),
+                         ("coast_periods", r"coasted \((\d+) periods\)"),
+                         ("stale_setpoints_refused", r"(\d+) stale set-points refused"),
+                         ("watchdog_trips", r"(\d+) watchdog trips"),
+                         ("plant_overruns", r"(\d+) overruns")):
+        m = re.search(pattern, plant_line)
+        if m:
+            stage[key] = int(m.group(1))
+    report["power_stage"] = stage
+    report["coasted_samples_seen_by_the_drive"] = summary.get("link", {}).get("coasted_samples")
     (out / "soak.json").write_text(json.dumps(report, indent=2) + "\n")
     w = loop.get("wake_latency_us", {})
     print(f"[soak] {args.minutes:g} min at {1e6 / args.period_us:.0f} Hz: drive exit {drive_rc}, "
@@ -201,6 +221,8 @@ def main() -> int:
           f"logged ({lost} lost), {len(sub.sample_seqs)} seen live; dropped inside the drive "
           f"{loop.get('telemetry_dropped')}")
     print(f"[soak] memory growth: {growth} (samples every {args.sample_every_s:g} s)")
+    print(f"[soak] power stage: {stage}; coasted samples seen by the drive: "
+          f"{report['coasted_samples_seen_by_the_drive']}")
     print(f"[soak] faults: {report['faults'] or 'none'}")
     print(f"[soak] wrote {out / 'soak.json'}")
     ok = drive_rc == 0 and not report["faults"] and lost == 0 and all(
