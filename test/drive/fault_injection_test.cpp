@@ -7,7 +7,8 @@
 // Bounds (lockstep, 100 µs, injection at period P = 3000, t = 0.3 s):
 //   corrupt, nan, spike: the same sample (t ≤ 0.3 s + 1 period);
 //   duplicate:           the next cycle (the copy answers the wrong command);
-//   drop, delay > 200 ms: the 200 ms reply timeout (wall clock; asserted < 2 s);
+//   drop, delay > timeout: the newest good sample (P − 1), after waiting the reply timeout
+//                        (wall clock, the drive's --lockstep-timeout-ms: 1 s here, see below);
 //   stuck:               10 samples (the sample time is frozen too: counted in cycles).
 
 #include <gtest/gtest.h>
@@ -33,18 +34,27 @@ using test::ChildProcess;
 constexpr std::int64_t kPeriod = 3000;
 constexpr double kT = 0.3;    // time of the injected sample [s]
 constexpr double kTs = 1e-4;  // period [s]
+// The drive's lockstep reply timeout in every run (its default is 200 ms). Only the drop and
+// delay tests are about it, and they are written against this value; for the others it is a
+// wall-clock limit that is not under test, and a loaded machine breaks the default: with the
+// TSan build and the two cores busy, a reply took over 200 ms (a feedback_timeout at cycles 400
+// and 2210 of runs that should have faulted otherwise).
+constexpr int kReplyTimeoutMs = 1000;
 
 struct Outcome {  // NOLINT(bugprone-exception-escape): from the json member, noexcept in fact
   std::optional<int> exit;
   nlohmann::json summary;
   std::string log;
-  double wall_s = 0.0;
   std::string fault() const {
     return summary.contains("faults") && !summary["faults"].empty()
                ? summary["faults"][0]["name"].get<std::string>()
                : "none";
   }
   double fault_t_s() const { return summary["faults"][0]["t_s"].get<double>(); }
+  /// The longest cycle [ms]: the Read that waited for a late or lost sample.
+  double longest_cycle_ms() const {
+    return summary["loop"]["compute_us"]["max"].get<double>() / 1e3;
+  }
 };
 
 class FaultInjection : public ::testing::Test {
@@ -71,13 +81,13 @@ class FaultInjection : public ::testing::Test {
                                    "--exit-when-done",
                                    "--exit-on-fault",
                                    "--summary",
-                                   dir_.path() + "/summary.json"};
+                                   dir_.path() + "/summary.json",
+                                   "--lockstep-timeout-ms",
+                                   std::to_string(kReplyTimeoutMs)};
     da.insert(da.end(), drive_extra.begin(), drive_extra.end());
-    const auto t0 = std::chrono::steady_clock::now();
     ChildProcess drive(da, dir_.path() + "/drive.log");
     Outcome o;
     o.exit = drive.WaitExit(60.0);
-    o.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     o.log = test::ReadFile(dir_.path() + "/drive.log");
     const std::string text = test::ReadFile(dir_.path() + "/summary.json");
     if (!text.empty()) o.summary = nlohmann::json::parse(text);
@@ -107,22 +117,29 @@ TEST_F(FaultInjection, ADuplicatedSampleIsAProtocolErrorTheNextCycle) {
   EXPECT_NEAR(o.fault_t_s(), kT, 1.5 * kTs);
 }
 
+// The drive waits the reply timeout for the lost sample, not less, and not the emulator's 5 s
+// watchdog (which would end the link instead): the upper bound leaves 1 s for a loaded machine.
 TEST_F(FaultInjection, ADroppedSampleIsAFeedbackTimeoutAfterTheReplyTimeout) {
   const Outcome o = Run("drop@3000");
   ExpectSafe(o, "feedback_timeout");
   EXPECT_NEAR(o.fault_t_s(), kT - kTs, 1.5 * kTs);
-  EXPECT_LT(o.wall_s, 10.0);
+  EXPECT_GE(o.longest_cycle_ms(), kReplyTimeoutMs);
+  EXPECT_LT(o.longest_cycle_ms(), kReplyTimeoutMs + 1000.0);
 }
 
 TEST_F(FaultInjection, ASampleLateBeyondTheReplyTimeoutIsAFeedbackTimeout) {
-  const Outcome o = Run("delay@3000:500");
+  const Outcome o = Run("delay@3000:" + std::to_string(2 * kReplyTimeoutMs));
   ExpectSafe(o, "feedback_timeout");
+  EXPECT_NEAR(o.fault_t_s(), kT - kTs, 1.5 * kTs);  // the late one is not taken
+  EXPECT_GE(o.longest_cycle_ms(), kReplyTimeoutMs);
 }
 
 TEST_F(FaultInjection, ASampleLateWithinTheReplyTimeoutIsNoFault) {
-  const Outcome o = Run("delay@3000:50");
+  const int delay_ms = kReplyTimeoutMs / 10;
+  const Outcome o = Run("delay@3000:" + std::to_string(delay_ms));
   EXPECT_EQ(o.exit, 0) << o.log;
   EXPECT_EQ(o.fault(), "none");
+  EXPECT_GE(o.longest_cycle_ms(), delay_ms);  // the sample was late: the drive waited for it
 }
 
 TEST_F(FaultInjection, ANanCurrentIsANonFiniteMeasurementAtThatSample) {
@@ -146,17 +163,44 @@ TEST_F(FaultInjection, AStuckMeasurementIsAStuckFaultAfterTenSamples) {
   EXPECT_EQ(o.summary["faults"][0]["value"].get<double>(), 10.0);
 }
 
-// The log of a faulted run: every sample up to the fault, none beyond the bus limit.
+// Publishes `marker` on a test channel every 50 ms until lcm-logger has written it to its log
+// (up to timeout_s; false if it never did). The logger receives, queues and writes in order, so
+// the marker in the log means the logger is subscribed, and has handled all that came before it.
+bool LogMarker(lcm::LCM& lcm, const std::string& log_path, const std::string& marker,
+               double timeout_s) {
+  const std::string channel = "BLDC_TEST_MARKER";
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    lcm.publish(channel, marker.data(), static_cast<unsigned>(marker.size()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    lcm::LogFile log(log_path, "r");
+    if (!log.good()) continue;
+    for (const lcm::LogEvent* ev = log.readNextEvent(); ev != nullptr; ev = log.readNextEvent()) {
+      if (ev->channel == channel && std::string(static_cast<const char*>(ev->data),
+                                                static_cast<std::size_t>(ev->datalen)) == marker) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+// The log of a faulted run: every sample up to the fault, none beyond the bus limit. Markers
+// before and after the run (not fixed sleeps) make sure the logger saw all of it: a sample
+// missing from the log is a sample lost, not one the logger had still to write.
 TEST_F(FaultInjection, TheLogOfAFaultedRunHoldsEverySampleUpToTheFault) {
   const std::string url = "udpm://239.255.76.67:7698?ttl=0";
   const std::string log_path = dir_.path() + "/run.lcmlog";
   ChildProcess logger({BLDC_LCM_LOGGER, "--quiet", "--force",
                        "--lcm-url=" + url + "&recv_buf_size=4194304", log_path},
                       dir_.path() + "/logger.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // the logger subscribes
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good()) << url;
+  ASSERT_TRUE(LogMarker(lcm, log_path, "before the run", 30.0))
+      << "lcm-logger logs nothing: " << test::ReadFile(dir_.path() + "/logger.log");
   const Outcome o = Run("nan@3000", {"--lcm-url", url}, {"--no-lcm"});
   ExpectSafe(o, "non_finite_measurement");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(LogMarker(lcm, log_path, "after the run", 30.0));
   logger.Signal(SIGINT);
   logger.WaitExit(10.0);
 
