@@ -213,11 +213,7 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
   out.bridge_enabled = m.bridge_enabled;
   out.has_truth = false;
   ++health_.samples_received;
-  if (m.bridge_enabled) {
-    bridge_seen_on_ = enabled_;
-  } else if (enabled_ && bridge_seen_on_) {
-    ++health_.coasted_samples;
-  }
+  NoteBridge(m.bridge_enabled, enabled_, bridge_seen_on_, health_.coasted_samples);
   NoteRoundTrip(now_ns);
   if (m.status != 0) {
     ++stats_.peer_faults;

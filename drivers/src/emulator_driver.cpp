@@ -175,11 +175,7 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   stats_.last_sample = s;
   have_sample_ = true;
   last_returned_sample_ = s.sequence;
-  if ((s.flags & kSampleBridgeEnabled) != 0) {
-    bridge_seen_on_ = enabled_;
-  } else if (enabled_ && bridge_seen_on_) {
-    ++health_.coasted_samples;
-  }
+  NoteBridge(out.bridge_enabled, enabled_, bridge_seen_on_, health_.coasted_samples);
   if ((s.status & kStatusFaultMask) != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;

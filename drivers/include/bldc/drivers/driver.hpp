@@ -27,6 +27,18 @@ enum class DriverStatus : std::uint8_t {
 
 const char* ToString(DriverStatus s) noexcept;
 
+/// Counts LinkHealth::coasted_samples, the same for every link: a sample with the bridge open
+/// while the drive enables it, once the bridge was seen closed since the last Enable
+/// (seen_closed, the caller's state; Enable clears it).
+inline void NoteBridge(bool bridge_enabled, bool drive_enabled, bool& seen_closed,
+                       std::uint64_t& coasted_samples) noexcept {
+  if (bridge_enabled) {
+    seen_closed = drive_enabled;
+  } else if (drive_enabled && seen_closed) {
+    ++coasted_samples;
+  }
+}
+
 /// What the drive tells the power stage about itself with every command (the emulator uses it
 /// to restart its SNR statistics per stage; an inverter may use it for its own checks).
 enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
