@@ -21,18 +21,30 @@ TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
   // overlap however the scheduler starts them (and under TSan's slowdown).
   // The writer stops on time, not on a count: on a loaded 2-CPU machine the reader may be
   // starved for a long while (50 M writes once left it 94 reads in CI).
+  // When the two threads share one CPU (two busy processes beside the test are enough), the
+  // reader takes one value per time slice, a few hundred a second: so each side yields the CPU
+  // when the other has not moved on (the writer after 256 writes the reader took none of, the
+  // reader when nothing is fresh). With a CPU each, sched_yield returns at once.
   constexpr std::int64_t kMinWrites = 200'000, kMinReads = 20'000;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   LatestValue<Stamp> mailbox;
   std::atomic<std::int64_t> reads_taken{0};
   std::atomic<std::int64_t> last_written{0};
   std::thread writer([&] {
-    std::int64_t counter = 0;
+    std::int64_t counter = 0, reads_seen = 0, unread_writes = 0;
     do {
       ++counter;
       Stamp stamp{};
       stamp.fields.fill(counter);
       mailbox.Write(stamp);
+      const std::int64_t reads_now = reads_taken.load(std::memory_order_relaxed);
+      if (reads_now != reads_seen) {
+        reads_seen = reads_now;
+        unread_writes = 0;
+      } else if (++unread_writes >= 256) {
+        unread_writes = 0;
+        std::this_thread::yield();
+      }
     } while (counter < kMinWrites || (reads_taken.load(std::memory_order_relaxed) < kMinReads &&
                                       std::chrono::steady_clock::now() < give_up));
     last_written.store(counter, std::memory_order_release);
@@ -48,7 +60,11 @@ TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
   };
   Stamp out{};
   while (last_written.load(std::memory_order_acquire) == 0) {
-    if (mailbox.TryRead(out)) check(out);
+    if (mailbox.TryRead(out)) {
+      check(out);
+    } else {
+      std::this_thread::yield();
+    }
   }
   writer.join();
   if (mailbox.TryRead(out)) check(out);
