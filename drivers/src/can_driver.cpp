@@ -225,10 +225,7 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
 void CanDriver::NoteRoundTrip(std::int64_t now_ns) noexcept {
   if (!write_pending_) return;
   const double rtt_us = static_cast<double>(now_ns - last_write_ns_) * 1e-3;
-  health_.round_trip_last_us = rtt_us;
-  health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
-  ++stats_.round_trips;
-  stats_.round_trip_sum_us += rtt_us;
+  RecordRoundTrip(rtt_us, health_, stats_.round_trips, stats_.round_trip_sum_us);
   write_pending_ = false;
 }
 
@@ -329,9 +326,7 @@ DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
 LinkHealth CanDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
-  h.round_trip_mean_us = stats_.round_trips > 0
-                             ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
-                             : 0.0;
+  h.round_trip_mean_us = MeanRoundTrip_us(stats_.round_trips, stats_.round_trip_sum_us);
   h.e2e_failures = stats_.e2e_failures;
   h.frames_lost = feedback_rx_.Counters().lost_frames;
   h.frames_ignored = stats_.frames_ignored;

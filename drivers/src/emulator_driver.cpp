@@ -149,10 +149,7 @@ void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_n
   last_timed_command_ = c;
   const double rtt_us = static_cast<double>(received_ns - p.sent_ns) * 1e-3;
   const double transport_us = rtt_us - static_cast<double>(s.service_ns) * 1e-3;
-  health_.round_trip_last_us = rtt_us;
-  health_.round_trip_max_us = std::max(health_.round_trip_max_us, rtt_us);
-  ++stats_.round_trips;
-  stats_.round_trip_sum_us += rtt_us;
+  RecordRoundTrip(rtt_us, health_, stats_.round_trips, stats_.round_trip_sum_us);
   stats_.transport_last_us = transport_us;
   stats_.transport_sum_us += transport_us;
   stats_.transport_max_us = std::max(stats_.transport_max_us, transport_us);
@@ -258,9 +255,7 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
 LinkHealth EmulatorDriver::Health() const noexcept {
   LinkHealth h = health_;
   h.enabled = enabled_;
-  h.round_trip_mean_us = stats_.round_trips > 0
-                             ? stats_.round_trip_sum_us / static_cast<double>(stats_.round_trips)
-                             : 0.0;
+  h.round_trip_mean_us = MeanRoundTrip_us(stats_.round_trips, stats_.round_trip_sum_us);
   return h;
 }
 
