@@ -82,6 +82,12 @@ struct Plant {
     a.insert(a.end(), flags.begin(), flags.end());
     return a;
   }
+  /// Stops the plant with SIGTERM, expects a clean exit (0) and returns its stderr.
+  std::string Terminate() {
+    process.Signal(SIGTERM);
+    EXPECT_EQ(process.Wait(5s), 0);
+    return process.Stderr();
+  }
   EmulatorDriverConfig Driver(bool lockstep) const {
     EmulatorDriverConfig c;
     c.socket_path = socket;
@@ -247,9 +253,7 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
   EXPECT_TRUE(zero_after_trip) << "after the trip the samples must show zero voltage, bridge off";
   EXPECT_GT(i_before_trip_A, 0.8 * 2.0 / 0.7) << "the current rises towards u/R = 2.86 A";
   EXPECT_LT(i_last_A, 0.05 * i_before_trip_A) << "decays with L/R = 4.1 ms once the bridge is off";
-  plant.process.Signal(SIGTERM);
-  EXPECT_EQ(plant.process.Wait(5s), 0);
-  const std::string err = plant.process.Stderr();
+  const std::string err = plant.Terminate();
   EXPECT_NE(err.find("1 watchdog trips"), std::string::npos) << err;
 }
 
@@ -307,9 +311,7 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
     std::this_thread::sleep_for(50us);
   }
   EXPECT_TRUE(driven_again);
-  plant.process.Signal(SIGTERM);
-  EXPECT_EQ(plant.process.Wait(5s), 0);
-  const std::string err = plant.process.Stderr();
+  const std::string err = plant.Terminate();
   EXPECT_NE(err.find("0 watchdog trips"), std::string::npos) << err;
   EXPECT_NE(err.find("late set-points coasted"), std::string::npos) << err;
   EXPECT_EQ(err.find(" 0 late set-points coasted"), std::string::npos) << err;
@@ -336,9 +338,7 @@ TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
     }
     std::this_thread::sleep_for(50us);
   }
-  plant.process.Signal(SIGTERM);
-  EXPECT_EQ(plant.process.Wait(5s), 0);
-  const std::string err = plant.process.Stderr();
+  const std::string err = plant.Terminate();
   EXPECT_NE(err.find("1 stale set-points refused"), std::string::npos) << err;
 }
 
@@ -442,10 +442,8 @@ TEST(PlantProcess, SigtermStopsThePlantCleanlyRemovingTheSocketAndPrintingASumma
   EmulatorDriver driver(plant.Driver(true));
   driver.Open();  // the socket exists once this returns
   EXPECT_TRUE(PathExists(plant.socket));
-  plant.process.Signal(SIGTERM);
-  EXPECT_EQ(plant.process.Wait(5s), 0);
+  const std::string err = plant.Terminate();
   EXPECT_FALSE(PathExists(plant.socket));
-  const std::string err = plant.process.Stderr();
   EXPECT_NE(err.find("bldc-plant: lockstep"), std::string::npos) << "start banner: " << err;
   EXPECT_NE(err.find("exit (stop signal)"), std::string::npos) << err;
 }
