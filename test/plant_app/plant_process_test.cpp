@@ -79,6 +79,16 @@ struct Plant {
     if (std::find(flags.begin(), flags.end(), "--integrator") == flags.end()) {
       a.insert(a.end(), {"--integrator", "cvode"});
     }
+    // A real-time plant runs SCHED_FIFO (best effort: a warning where it is not granted). The
+    // tests count its periods against the wall clock (a 20 ms watchdog, a set-point 50 periods
+    // old), and on a loaded machine a SCHED_OTHER plant gets too few of them: with two busy
+    // processes beside it, it once stepped under 3 periods in 2 ms, and the "stale" set-point
+    // was applied as fresh.
+    const auto realtime = std::find(flags.begin(), flags.end(), "realtime");
+    if (realtime != flags.end() &&
+        std::find(flags.begin(), flags.end(), "--priority") == flags.end()) {
+      a.insert(a.end(), {"--priority", "60"});
+    }
     a.insert(a.end(), flags.begin(), flags.end());
     return a;
   }
@@ -318,15 +328,15 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
 }
 
 TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
-  // A drive that stalls between its read and its write: the set-point names a sample 20
-  // periods old, beyond the 3-period lifetime, and must never reach the bridge.
+  // A drive that stalls between its read and its write: the set-point names a sample 50
+  // periods old, far beyond the 3-period lifetime, and must never reach the bridge.
   Plant plant("stale", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000"});
   EmulatorDriver driver(plant.Driver(false));
   driver.Open();
   driver.Enable();
   Feedback fb;
   while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
-  std::this_thread::sleep_for(2ms);  // the "stall": 20 periods
+  std::this_thread::sleep_for(5ms);  // the "stall": 50 periods
   const core::PhaseArray u{2.0, -1.0, -1.0};
   ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
   const std::int64_t start_ns = MonotonicNowNs();

@@ -25,7 +25,10 @@ TEST(LatestValueStress, ReaderNeverSeesATornValueAndValuesNeverGoBackwards) {
   // reader takes one value per time slice, a few hundred a second: so each side yields the CPU
   // when the other has not moved on (the writer after 256 writes the reader took none of, the
   // reader when nothing is fresh). With a CPU each, sched_yield returns at once.
-  constexpr std::int64_t kMinWrites = 200'000, kMinReads = 20'000;
+  // Every successful read takes a value written since the one before, so each is an overlap;
+  // 2000 of them is the floor (measured: ~20 000 in 0.2 s with a CPU each, ~1000 a second with
+  // the asan build, ctest -j2 and two busy processes sharing the 2 CPUs).
+  constexpr std::int64_t kMinWrites = 200'000, kMinReads = 2'000;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   LatestValue<Stamp> mailbox;
   std::atomic<std::int64_t> reads_taken{0};
