@@ -277,50 +277,59 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   driver.Enable();
   const core::PhaseArray u{2.0, -1.0, -1.0};
   Feedback fb;
-  // A set-point answers the newest sample the driver returned: read one just before writing.
-  const auto write_fresh = [&] {
-    while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
-    return driver.Write(u, DriveModeCode::kIdentify);
+  // What the samples show after a set-point, over a while: the periods seen driven by it and
+  // the samples seen coasting after them.
+  struct Watch {
+    std::int64_t first_driven = -1, last_driven = -1, coasted = 0;
+    bool driven_after_coast = false;
   };
-  ASSERT_EQ(write_fresh(), DriverStatus::kOk);
-  std::int64_t first_period = -1;  // the first period stepped with the command
-  std::int64_t last_driven = -1;   // the last period it drove the bridge
-  std::int64_t coasted = 0;
-  const std::int64_t start_ns = MonotonicNowNs();
-  while (MonotonicNowNs() - start_ns < 20 * kMs) {
-    const DriverStatus s = driver.Read(fb, 0);
-    ASSERT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
-    if (s == DriverStatus::kOk) {
-      const drivers::SampleFrame& f = driver.Stats().last_sample;
-      const auto period = static_cast<std::int64_t>(f.sequence);
-      if ((f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
-        if (first_period < 0) first_period = period;
-        last_driven = period;
-        ASSERT_EQ(coasted, 0) << "driven again after coasting, with no new command";
-      } else if (first_period >= 0) {
-        EXPECT_EQ(f.u_V[0], 0.0);
-        EXPECT_EQ(fb.truth.i_A[0], 0.0) << "an open bridge carries no current";
-        ++coasted;
+  const auto watch = [&](std::int64_t duration_ns) {
+    Watch w;
+    const std::int64_t t0 = MonotonicNowNs();
+    while (MonotonicNowNs() - t0 < duration_ns) {
+      const DriverStatus s = driver.Read(fb, 0);
+      EXPECT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
+      if (s == DriverStatus::kOk) {
+        const drivers::SampleFrame& f = driver.Stats().last_sample;
+        const auto period = static_cast<std::int64_t>(f.sequence);
+        if ((f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
+          if (w.first_driven < 0) w.first_driven = period;
+          w.last_driven = period;
+          if (w.coasted > 0) w.driven_after_coast = true;
+        } else if (w.first_driven >= 0) {
+          EXPECT_EQ(f.u_V[0], 0.0);
+          EXPECT_EQ(fb.truth.i_A[0], 0.0) << "an open bridge carries no current";
+          ++w.coasted;
+        }
       }
+      std::this_thread::sleep_for(50us);
     }
-    std::this_thread::sleep_for(50us);
-  }
-  ASSERT_GE(first_period, 0) << "the command never drove the bridge";
+    return w;
+  };
+  // A set-point answers the newest sample the driver returned: read one just before writing.
+  // On a loaded machine (the TSan build, two busy processes beside it) the test may be
+  // descheduled for 3 periods between that Read and the Write, and the plant then rightly
+  // refuses the set-point as stale; or the polled Reads miss its 3 driven periods. So fresh
+  // set-points are written one at a time, each watched for 20 ms, until one is seen driving.
+  const auto drive_and_watch = [&] {
+    Watch w;
+    for (int attempt = 0; attempt < 20 && w.first_driven < 0; ++attempt) {
+      while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
+      EXPECT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
+      w = watch(20 * kMs);
+    }
+    return w;
+  };
+  const Watch first = drive_and_watch();
+  ASSERT_GE(first.first_driven, 0) << "no set-point drove the bridge in 20 tries";
   // A polled Read returns the newest sample only, so some periods go unseen: the ones seen
   // driven lie within the 3-period lifetime.
-  EXPECT_LE(last_driven - first_period + 1, 3) << "driven beyond the 3-period lifetime";
-  EXPECT_GT(coasted, 10);
+  EXPECT_LE(first.last_driven - first.first_driven + 1, 3) << "driven beyond the lifetime";
+  EXPECT_GT(first.coasted, 10);
+  EXPECT_FALSE(first.driven_after_coast) << "driven again after coasting, with no new command";
   // A new set-point drives the bridge again.
-  ASSERT_EQ(write_fresh(), DriverStatus::kOk);
-  bool driven_again = false;
-  while (!driven_again && MonotonicNowNs() - start_ns < 200 * kMs) {
-    if (driver.Read(fb, 0) == DriverStatus::kOk) {
-      const drivers::SampleFrame& f = driver.Stats().last_sample;
-      driven_again = (f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0];
-    }
-    std::this_thread::sleep_for(50us);
-  }
-  EXPECT_TRUE(driven_again);
+  const Watch second = drive_and_watch();
+  EXPECT_GT(second.first_driven, first.last_driven) << "a new set-point did not drive it";
   const std::string err = plant.Terminate();
   EXPECT_NE(err.find("0 watchdog trips"), std::string::npos) << err;
   EXPECT_NE(err.find("late set-points coasted"), std::string::npos) << err;
