@@ -180,12 +180,14 @@ else
   kill -9 "${dr}"
 fi
 
-# The drive dies mid-run: the inverter's command watchdog (500 ms lockstep default, 50 ms here)
-# opens the bridge and puts a Fault frame with the watchdog bit on the bus.
+# The drive dies mid-run: the inverter's command watchdog (500 ms lockstep default, 250 ms here)
+# opens the bridge and puts a Fault frame with the watchdog bit on the bus. Not shorter: under
+# qemu's emulated CPU a lockstep round trip takes up to 47 ms, and with the host loaded a 50 ms
+# watchdog once tripped while the drive was still alive (2 trips counted, not 1).
 start_candump "${out}/watchdog.candump"
 d=$!
 "${plant}" --can-if vcan0 --node-id "${node}" --timing lockstep --no-lcm --no-noise \
-  --watchdog-ms 50 2>"${out}/watchdog.plant.err" &
+  --watchdog-ms 250 2>"${out}/watchdog.plant.err" &
 p=$!
 sleep 0.3
 "${drive}" --driver can --can-if vcan0 --node-id "${node}" --timing lockstep --run paper \
@@ -194,7 +196,7 @@ dr=$!
 sleep 2
 kill -9 "${dr}"
 wait "${dr}" 2>/dev/null
-sleep 0.5
+sleep 1
 stop "${p}"
 sleep 0.2
 stop "${d}"

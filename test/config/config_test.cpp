@@ -63,7 +63,7 @@ TEST(BenchConfig, ThePaperFileGivesTheDrivesControllerDefaults) {
   EXPECT_EQ(c.core.reference.paper.t2_s, d.core.reference.paper.t2_s);
   EXPECT_EQ(c.over_current_trip_A, d.over_current_trip_A);
   EXPECT_EQ(c.over_speed_trip_rad_s, d.over_speed_trip_rad_s);
-  EXPECT_EQ(c.max_missed_samples, 50) << "bldc-drive's real-time default";
+  EXPECT_EQ(c.max_missed_samples, 500) << "bldc-drive's real-time default: 50 ms";
 }
 
 TEST(BenchConfig, ThePaperFileGivesThePlantsDefaults) {

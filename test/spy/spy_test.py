@@ -141,6 +141,59 @@ def xdotool(display: str, *words: str) -> str:
                           capture_output=True, text=True).stdout.strip()
 
 
+def visible_popups(display: str) -> dict[str, str]:
+    """The visible windows other than lcm-spy's main one (channel viewers, charts): id -> name."""
+    ids = xdotool(display, "search", "--onlyvisible", "--name", ".").split()
+    names = {w: xdotool(display, "getwindowname", w) for w in ids}
+    return {w: n for w, n in names.items() if n and not n.startswith("LCM Spy")}
+
+
+def open_viewer(display: str, channel: str, channels: list[str]) -> None:
+    """Double-clicks lcm-spy's table row of channel until its viewer window is open.
+
+    Rows are sorted by channel name, every channel seen since lcm-spy started (those of the
+    recorded run included), so the row is where the sorted list of required channels puts it,
+    unless lcm-spy has missed or gained a channel (LCM_SELF_TEST; under load it once showed
+    BLDC_IDENTIFIED_PARAMS two rows early). A click that opens another channel's viewer says
+    which way to go; that viewer is closed first, else it covers the table and takes the
+    following clicks (it did: every later row then "opened nothing"). A click that opens nothing
+    (missed under load) is repeated once, then the row is stepped away from the guess."""
+    row = channels.index(channel)
+    tried: list[int] = []
+    misses: dict[int, int] = {}
+    step = 1
+    for _ in range(16):
+        popups = visible_popups(display)
+        if channel in popups.values():  # opened late, after the last wait
+            return
+        for w in popups:
+            xdotool(display, "windowunmap", "--sync", w)
+        y = ROW0_Y_PX + ROW_HEIGHT_PX * row
+        xdotool(display, "mousemove", "80", str(y), "click", "--repeat", "2", "--delay", "80",
+                "1")
+        tried.append(row)
+        deadline = time.monotonic() + 4.0
+        opened: list[str] = []
+        while time.monotonic() < deadline and not opened:
+            time.sleep(0.1)
+            opened = [n for n in visible_popups(display).values()
+                      if n.startswith(("BLDC_", "LCM_"))]  # channel viewers, not charts
+        if channel in opened:
+            return
+        if opened:
+            log(f"row {row} opened {opened[0]}'s viewer, not {channel}'s; moving "
+                f"{'down' if opened[0] < channel else 'up'}")
+            row = row + 1 if opened[0] < channel else row - 1
+        else:
+            misses[row] = misses.get(row, 0) + 1
+            if misses[row] >= 2:  # twice nothing: step away from the guess, alternating sides
+                row = max(0, channels.index(channel) + step)
+                step = -step if step > 0 else 1 - step
+            log(f"a double click opened nothing; trying row {row}")
+        row = max(row, 0)
+    fail(f"lcm-spy's {channel} viewer: no double click opened it (rows tried: {tried})")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--spy", required=True, help="scripts/spy")
@@ -221,25 +274,8 @@ def main() -> int:
         plant, drive = start_pair(args, socket, ["--control-s", "600"])
         time.sleep(2.5)  # lcm-spy computes its rates once a second
         screenshot(display, shot_table)
-        # Rows are sorted by channel name, every channel seen since lcm-spy started (those of
-        # the recorded run included); BLDC_DRIVE_STATE's viewer shows every decoded field.
-        # Its row: where the sorted list of required channels puts it, unless lcm-spy has missed
-        # or gained a channel (a lost UDP reply, LCM_SELF_TEST): then the rows around it.
-        expected = sorted(args.require).index("BLDC_DRIVE_STATE")
-        rows = [expected] + [r for d in (1, 2, 3) for r in (expected - d, expected + d) if r >= 0]
-        for row in rows:
-            y = ROW0_Y_PX + ROW_HEIGHT_PX * row
-            xdotool(display, "mousemove", "80", str(y), "click", "--repeat", "2", "--delay",
-                    "100", "1")
-            deadline = time.monotonic() + 3.0
-            while time.monotonic() < deadline and not xdotool(
-                    display, "search", "--name", "^BLDC_DRIVE_STATE$"):
-                time.sleep(0.1)
-            if xdotool(display, "search", "--name", "^BLDC_DRIVE_STATE$"):
-                break
-            log(f"row {row} did not open BLDC_DRIVE_STATE's viewer; trying the next")
-        else:
-            fail(f"lcm-spy's BLDC_DRIVE_STATE viewer: none of the rows {rows} opened it")
+        # BLDC_DRIVE_STATE's viewer shows every decoded field.
+        open_viewer(display, "BLDC_DRIVE_STATE", sorted(args.require))
         time.sleep(1.5)
         screenshot(display, shot_viewer)
         if drive.poll() is not None:

@@ -59,7 +59,11 @@ struct DriveLoopSection {
   bool lock_memory = true;
   bool require_rt = false;
   bool allow_deep_idle = false;
-  std::int64_t max_missed = 50;        ///< real time: FAULT after this many missed samples
+  /// Real time: FAULT after this many periods without a sample. 500 (50 ms), like the
+  /// emulator's watchdog: the power stage already coasts 3 periods after the last set-point, so
+  /// this only decides that the link is gone, and it outlasts this VM's 10–20 ms stalls (a 10 min
+  /// soak faulted at 82 s with 50: the emulator's vCPU stalled 19.2 ms).
+  std::int64_t max_missed = 500;
   double lockstep_timeout_ms = 200.0;  ///< wall clock: a loaded CI machine stalls for ms
 };
 
