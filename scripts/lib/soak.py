@@ -30,13 +30,21 @@ def rss_kB(pid: int) -> int:
 
 
 class Subscriber:
-    """Counts every message per channel and the drive samples by sequence, like a monitor."""
+    """Counts every message per channel and the drive samples by sequence, like a monitor.
+
+    Constant work per message: the samples seen are counted as the newest sequence moves on
+    (a message that repeats older sequences adds nothing). Its receive buffer is the logger's,
+    4 MiB. Before, with a set of every sequence and the default buffer, one 10-minute soak's
+    subscriber missed about 1.2 s of every channel while the log missed nothing: a stall of the
+    subscriber (the set's rehash of millions of entries is the likely one) overflowed the buffer."""
 
     def __init__(self, lcm_mod, url: str, samples_type):
-        self.lc = lcm_mod.LCM(url)
+        sep = "&" if "?" in url else "?"
+        self.lc = lcm_mod.LCM(f"{url}{sep}recv_buf_size=4194304")
         self.samples_type = samples_type
         self.counts: dict[str, int] = {}
-        self.sample_seqs: set[int] = set()
+        self.samples_seen = 0
+        self.newest_seq = -1
         self.stop = False
         self.lc.subscribe(".*", self.on_message)
         self.thread = threading.Thread(target=self.run, daemon=True)
@@ -45,7 +53,10 @@ class Subscriber:
         self.counts[channel] = self.counts.get(channel, 0) + 1
         if channel == "BLDC_DRIVE_SAMPLES":
             m = self.samples_type.decode(data)
-            self.sample_seqs.update(range(m.first_sequence, m.first_sequence + m.count))
+            last = m.first_sequence + m.count - 1
+            if last > self.newest_seq:
+                self.samples_seen += last - max(m.first_sequence, self.newest_seq + 1) + 1
+                self.newest_seq = last
 
     def run(self):
         while not self.stop:
@@ -136,7 +147,7 @@ def main() -> int:
                 elapsed = now - t0
                 print(f"[soak] {elapsed:6.0f} / {duration_s:.0f} s: drive RSS "
                       f"{memory[-1]['drive_kB']} kB, plant RSS {memory[-1]['plant_kB']} kB, "
-                      f"{len(sub.sample_seqs)} samples seen live", flush=True)
+                      f"{sub.samples_seen} samples seen live", flush=True)
                 next_sample = now + args.sample_every_s
             if now - t0 > duration_s + 15:
                 # A drive in FAULT never ends its sequence: stop it at the soak's end.
@@ -186,7 +197,7 @@ def main() -> int:
         "samples_published": published,
         "samples_logged": len(seqs),
         "samples_lost_by_the_log": lost,
-        "samples_seen_live": len(sub.sample_seqs),
+        "samples_seen_live": sub.samples_seen,
         "messages_logged": logged["counts"],
         "messages_seen_live": sub.counts,
         "memory_kB": memory,
@@ -218,7 +229,7 @@ def main() -> int:
           f"{cycles} cycles, {loop.get('overruns')} overruns, wake latency p99 {w.get('p99')} "
           f"max {w.get('max')} us")
     print(f"[soak] drive samples (one per stepped cycle): {published} published, {len(seqs)} "
-          f"logged ({lost} lost), {len(sub.sample_seqs)} seen live; dropped inside the drive "
+          f"logged ({lost} lost), {sub.samples_seen} seen live; dropped inside the drive "
           f"{loop.get('telemetry_dropped')}")
     print(f"[soak] memory growth: {growth} (samples every {args.sample_every_s:g} s)")
     print(f"[soak] power stage: {stage}; coasted samples seen by the drive: "
