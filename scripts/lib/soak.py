@@ -29,6 +29,11 @@ def rss_kB(pid: int) -> int:
     return -1
 
 
+def with_big_receive_buffer(url: str) -> str:
+    """url with a 4 MiB UDP receive buffer: the logger's and the live subscriber's."""
+    return f"{url}{'&' if '?' in url else '?'}recv_buf_size=4194304"
+
+
 class Subscriber:
     """Counts every message per channel and the drive samples by sequence, like a monitor.
 
@@ -39,8 +44,7 @@ class Subscriber:
     subscriber (the set's rehash of millions of entries is the likely one) overflowed the buffer."""
 
     def __init__(self, lcm_mod, url: str, samples_type):
-        sep = "&" if "?" in url else "?"
-        self.lc = lcm_mod.LCM(f"{url}{sep}recv_buf_size=4194304")
+        self.lc = lcm_mod.LCM(with_big_receive_buffer(url))
         self.samples_type = samples_type
         self.counts: dict[str, int] = {}
         self.samples_seen = 0
@@ -110,7 +114,6 @@ def main() -> int:
     sock = f"/tmp/bldc-soak-{os.getpid()}.sock"
     duration_s = args.minutes * 60.0
     logger = next(Path(args.venv).glob("lib/python3*/site-packages/bin/lcm-logger"))
-    sep = "&" if "?" in args.lcm_url else "?"
     procs = []
 
     def start(cmd, log_name):
@@ -121,7 +124,7 @@ def main() -> int:
 
     try:
         logger_p = start([str(logger), "--quiet", "--force",
-                          f"--lcm-url={args.lcm_url}{sep}recv_buf_size=4194304", str(log_path)],
+                          f"--lcm-url={with_big_receive_buffer(args.lcm_url)}", str(log_path)],
                          "logger.txt")
         sub = Subscriber(lcm, args.lcm_url, drive_samples_t)
         sub.thread.start()

@@ -158,10 +158,9 @@ def open_viewer(display: str, channel: str, channels: list[str]) -> None:
     which way to go; that viewer is closed first, else it covers the table and takes the
     following clicks (it did: every later row then "opened nothing"). A click that opens nothing
     (missed under load) is repeated once, then the row is stepped away from the guess."""
-    row = channels.index(channel)
-    tried: list[int] = []
-    misses: dict[int, int] = {}
-    step = 1
+    guess = channels.index(channel)
+    around = iter([r for d in range(1, 8) for r in (guess + d, guess - d) if r >= 0])
+    row, tried, missed_here = guess, [], 0
     for _ in range(16):
         popups = visible_popups(display)
         if channel in popups.values():  # opened late, after the last wait
@@ -183,14 +182,13 @@ def open_viewer(display: str, channel: str, channels: list[str]) -> None:
         if opened:
             log(f"row {row} opened {opened[0]}'s viewer, not {channel}'s; moving "
                 f"{'down' if opened[0] < channel else 'up'}")
-            row = row + 1 if opened[0] < channel else row - 1
+            row = row + 1 if opened[0] < channel else max(row - 1, 0)
+            missed_here = 0
         else:
-            misses[row] = misses.get(row, 0) + 1
-            if misses[row] >= 2:  # twice nothing: step away from the guess, alternating sides
-                row = max(0, channels.index(channel) + step)
-                step = -step if step > 0 else 1 - step
+            missed_here += 1
+            if missed_here == 2:  # twice nothing: the next row around the guess, both sides
+                row, missed_here = next(around, guess), 0
             log(f"a double click opened nothing; trying row {row}")
-        row = max(row, 0)
     fail(f"lcm-spy's {channel} viewer: no double click opened it (rows tried: {tried})")
 
 
