@@ -15,28 +15,6 @@
 namespace bldc::plant::app {
 namespace {
 
-/// Parses "T_S:TAU_NM" (both finite, T_S >= 0). Returns an empty string on success.
-std::string ParseLoadStep(const std::string& text, plant::LoadStep& out) {
-  const std::string bad = "--load-step '" + text + "': expected T_S:TAU_NM";
-  const auto colon = text.find(':');
-  if (colon == std::string::npos) return bad + " (no ':')";
-  const std::string t_text = text.substr(0, colon);
-  const std::string tau_text = text.substr(colon + 1);
-  const auto parse = [](const std::string& s, double& v) {
-    if (s.empty()) return false;
-    char* end = nullptr;
-    errno = 0;
-    v = std::strtod(s.c_str(), &end);
-    return errno == 0 && end == s.c_str() + s.size() && std::isfinite(v);
-  };
-  double t_s = 0.0;
-  double tau_Nm = 0.0;
-  if (!parse(t_text, t_s) || t_s < 0.0) return bad + " with a finite T_S >= 0";
-  if (!parse(tau_text, tau_Nm)) return bad + " with a finite TAU_NM";
-  out = plant::LoadStep{t_s, tau_Nm};
-  return {};
-}
-
 std::string Number(double v) { return fmt::format("{}", v); }
 
 /// Parses "KIND@PERIOD[:VALUE]". Returns an empty string on success.
@@ -88,22 +66,6 @@ std::string ParseInjection(const std::string& text, Injection& out) {
   return {};
 }
 
-/// CLI11's PositiveNumber prints DBL_MAX in its message; this one says what it means.
-CLI::Validator PositiveFinite() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || errno != 0 || end != text.c_str() + text.size() || !std::isfinite(v) ||
-            v <= 0.0) {
-          return "Value " + text + " must be a finite number > 0";
-        }
-        return {};
-      },
-      "POSITIVE");
-}
-
 }  // namespace
 
 std::int64_t PlantAppOptions::Period_ns() const noexcept {
@@ -143,8 +105,9 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
   o.params = c.motor;
-  o.watchdog_ms =
-      c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime ? 50.0 : 500.0);
+  o.watchdog_ms = c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime
+                                                   ? config::PlantSection::kRealtimeWatchdog_ms
+                                                   : config::PlantSection::kLockstepWatchdog_ms);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
   o.lcm_url = c.lcm_url;
@@ -176,92 +139,10 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
       "CAN FD inverter with --can-if)"};
   config::CliOverrides flags(app, loaded);
   flags.AddConfigFlags();
-  std::string timing = c.loop.timing.value_or("lockstep");
-  std::vector<std::string> load_steps;
+  flags.DeclareFlags(config::kPlant);
   bool no_lcm = false;
-  // Unset: 50 ms in real time, 500 ms in lockstep (the timing may come from a flag).
-  double watchdog_ms = c.plant.watchdog_ms.value_or(0.0);
   PlantAppOptions& session = r.options;  // the flags that are no configuration
-  flags.Option("--socket", "driver.socket", c.driver.socket, "socket path to listen on");
-  auto* can_if = flags.Option("--can-if", "driver.can.interface", c.driver.can.interface,
-                              "be a virtual inverter on this CAN FD interface (e.g. vcan0) "
-                              "instead of serving the socket (driver.kind = \"can\")");
-  flags.Track(can_if, {"driver.kind"});
-  flags
-      .Option("--node-id", "driver.can.node_id", c.driver.can.node_id,
-              "the virtual inverter's CAN node id")
-      ->check(CLI::Range(0, 15));
-  flags
-      .Option("--heartbeat-ms", "plant.heartbeat_ms", c.plant.heartbeat_ms,
-              "CAN Heartbeat period [ms]")
-      ->check(CLI::Range(1.0, 10000.0));
-  flags
-      .Option("--timing", "loop.timing", timing,
-              "lockstep: one period per command; realtime: wall clock")
-      ->check(CLI::IsMember({"lockstep", "realtime"}));
-  flags.Option("--period-us", "loop.period_us", c.loop.period_us, "plant period [us]")
-      ->check(CLI::Range(1.0, 1e6));
-  flags
-      .Option("--snr-db", "scenario.snr_db", c.scenario.snr_db,
-              "measurement SNR [dB] (NOTES.md definition)")
-      ->check(CLI::Range(-60.0, 200.0));
-  flags.Flag(
-      "--no-noise", {"scenario.noise"}, [&c] { c.scenario.noise = false; },
-      "noise-free measurements");
-  flags.Option("--seed", "scenario.seed", c.scenario.seed, "noise seed")
-      ->check(CLI::Range(std::int64_t{0}, std::numeric_limits<std::int64_t>::max()));
-  flags
-      .Option("--integrator", "plant.integrator", c.plant.integrator,
-              "plant integrator: arkode-erk (explicit, fast) or cvode (BDF, the reference)")
-      ->check(CLI::IsMember({"arkode-erk", "cvode"}));
-  flags.Option("--load-Nm", "scenario.load_Nm", c.scenario.load_Nm, "constant load torque [N*m]")
-      ->check(CLI::Range(-100.0, 100.0));
-  flags.Track(app.add_option("--load-step", load_steps,
-                             "load step T_S:TAU_NM (repeatable; replaces the file's list)"),
-              {"scenario.load_steps"});
-  flags.Option("--Rs-Ohm", "motor.Rs_Ohm", c.motor.Rs_Ohm, "phase resistance [Ohm]")
-      ->check(PositiveFinite());
-  flags.Option("--L-H", "motor.L_H", c.motor.L_H, "lumped inductance Ls + M [H]")
-      ->check(PositiveFinite());
-  flags.Option("--ep-Nm-A", "motor.ep_Nm_A", c.motor.ep_Nm_A, "back-EMF / torque constant [N*m/A]")
-      ->check(PositiveFinite());
-  flags.Option("--J-kgm2", "motor.J_kgm2", c.motor.J_kgm2, "rotor + load inertia [kg*m^2]")
-      ->check(PositiveFinite());
-  flags
-      .Option("--trip-current-A", "plant.trip_current_A", c.plant.trip_current_A,
-              "inverter over-current trip: bridge off, fault latched [A]; 0 = off")
-      ->check(CLI::Range(0.0, 1e4));
-  auto* watchdog =
-      flags
-          .Option(
-              "--watchdog-ms", "plant.watchdog_ms", watchdog_ms,
-              "no command for this long: zero voltage, bridge off [ms]; 0 = off (default: 50 in "
-              "realtime, 500 in lockstep)")
-          ->check(CLI::Range(0.0, 60000.0));
-  flags
-      .Option("--hold-periods", "plant.hold_periods", c.plant.hold_periods,
-              "a set-point drives the bridge for at most this many periods, then the bridge "
-              "coasts until the next one (real time: a late drive); 0 = until the next or the "
-              "watchdog")
-      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1000000}));
-  flags.Option("--lcm-url", "lcm.url", c.lcm_url, "LCM provider for the truth telemetry");
   app.add_flag("--no-lcm", no_lcm, "publish no telemetry");
-  flags
-      .Option("--cpu", "loop.plant.cpu", c.loop.plant.cpu,
-              "pin the plant loop to this CPU (-1: no pinning)")
-      ->check(CLI::Range(-1, 4095));
-  flags
-      .Option("--priority", "loop.plant.priority", c.loop.plant.priority,
-              "SCHED_FIFO priority of the loop (realtime timing; 0: none)")
-      ->check(CLI::Range(0, 99));
-  flags.Flag(
-      "--require-rt", {"loop.plant.require_rt"}, [&c] { c.loop.plant.require_rt = true; },
-      "exit if --cpu / --priority are not granted");
-  flags
-      .Option("--spin-us", "loop.plant.spin_us", c.loop.plant.spin_us,
-              "lockstep: busy-poll this long for the next command before sleeping [us] "
-              "(faster across CPUs, burns one)")
-      ->check(CLI::Range(0.0, 1e6));
   app.add_option("--max-periods", session.max_periods, "exit after this many periods (tests)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
   app.add_flag("--quiet", session.quiet, "no start banner and exit summary");
@@ -279,20 +160,17 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   } catch (const CLI::ParseError& e) {
     return fail(std::string(e.what()) + "\nRun with --help for the flags.");
   }
-  c.loop.timing = timing;
-  if (can_if->count() > 0) c.driver.kind = "can";
-  const bool watchdog_set = watchdog->count() > 0 || c.plant.watchdog_ms.has_value();
-  c.plant.watchdog_ms = watchdog_set ? watchdog_ms : timing == "realtime" ? 50.0 : 500.0;
-  if (!load_steps.empty()) {
-    c.scenario.load_steps.clear();
-    for (const std::string& text : load_steps) {
-      plant::LoadStep step;
-      if (std::string msg = ParseLoadStep(text, step); !msg.empty()) return fail(msg);
-      c.scenario.load_steps.push_back({step.t_s, step.tau_Nm});
-    }
+  if (!c.loop.timing) c.loop.timing = "lockstep";  // bldc-plant's default
+  if (!c.plant.watchdog_ms) {
+    c.plant.watchdog_ms = c.loop.timing == "realtime" ? config::PlantSection::kRealtimeWatchdog_ms
+                                                      : config::PlantSection::kLockstepWatchdog_ms;
   }
   try {
     flags.Finish();
+    if (flags.OptionFor("driver.can.interface")->count() > 0) {  // --can-if: be the inverter
+      c.driver.kind = "can";
+      loaded.origins.where["driver.kind"] = "--can-if";
+    }
     config::ValidateBench(loaded);
   } catch (const config::ConfigError& e) {
     return fail(e.what());
@@ -318,8 +196,8 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
         "--inject works on the socket transport only (CAN faults are injected with "
         "FakeCanLink in the tests)");
   }
-  if (std::string msg = ValidatePlantAppOptions(r.options); !msg.empty()) {
-    return fail(flags.NameFlagKey(msg, "scenario"));
+  if (const core::Invalid m = ValidatePlantAppOptions(r.options); !m.empty()) {
+    return fail(loaded.origins.Error(m.field(), m.problem()));
   }
   if (flags.print_config()) {
     r.exit_code = 0;
@@ -334,42 +212,26 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   return r;
 }
 
-std::string ValidatePlantAppOptions(const PlantAppOptions& o) {
-  if (!(std::isfinite(o.period_us) && o.period_us >= 1.0 && o.period_us <= 1e6)) {
-    return "--period-us must be in [1, 1e6], got " + Number(o.period_us);
-  }
-  if (o.socket_path.empty()) return "--socket must not be empty";
-  if (o.node_id < 0 || o.node_id > 15) {
-    return "--node-id must be in [0, 15], got " + std::to_string(o.node_id);
-  }
-  if (!(std::isfinite(o.heartbeat_ms) && o.heartbeat_ms > 0.0)) {
-    return "--heartbeat-ms must be > 0, got " + Number(o.heartbeat_ms);
-  }
-  if (const std::string m = core::ValidateMotorParams(o.params); !m.empty()) {
-    return "motor parameter (--Rs-Ohm / --L-H / --ep-Nm-A / --J-kgm2): " + m;
-  }
-  if (!(std::isfinite(o.watchdog_ms) && o.watchdog_ms >= 0.0)) {
-    return "--watchdog-ms must be >= 0, got " + Number(o.watchdog_ms);
-  }
+core::Invalid ValidatePlantAppOptions(const PlantAppOptions& o) {
+  if (o.socket_path.empty()) return core::Invalid("driver.socket", "must not be empty");
   if (o.watchdog_ms > 0.0 && o.watchdog_ms * 1e3 < o.period_us) {
-    return "--watchdog-ms " + Number(o.watchdog_ms) + " is shorter than one period (" +
-           Number(o.period_us) + " us)";
-  }
-  if (o.hold_periods < 0) {
-    return "--hold-periods must be >= 0, got " + std::to_string(o.hold_periods);
+    return core::Invalid(
+        "plant.watchdog_ms",
+        Number(o.watchdog_ms) + " ms is shorter than one period (" + Number(o.period_us) + " us)");
   }
   if (const std::string m = plant::ValidatePlantConfig(MakePlantConfig(o)); !m.empty()) {
-    return "plant configuration: " + m;
+    return core::Invalid("scenario", "plant configuration: " + m);
   }
   rt::RealtimeRequest req;
   req.cpu = o.cpu;
   req.priority = o.priority;
   if (std::string m = rt::ValidateRealtimeRequest(req); !m.empty()) {
     while (!m.empty() && m.back() == '\n') m.pop_back();
-    return "--cpu / --priority: " + m;
+    return core::Invalid("loop.plant.cpu", "--cpu / --priority: " + m);
   }
   if (o.priority > 0 && o.timing != drivers::EmulatorTiming::kRealtime) {
-    return "--priority " + std::to_string(o.priority) + " needs --timing realtime";
+    return core::Invalid("loop.plant.priority",
+                         "--priority " + std::to_string(o.priority) + " needs --timing realtime");
   }
   return {};
 }

@@ -32,52 +32,47 @@ struct Injection {
   double value = 0.0;
 };
 
+/// bldc-plant's options: the bench configuration's plant-side keys as the process uses them,
+/// plus the session flags. Built by MakePlantAppOptions; the defaults are the configuration's.
 struct PlantAppOptions {
-  std::string socket_path = "/tmp/bldc-plant.sock";
+  std::string socket_path = config::BenchConfig{}.driver.socket;
   /// Non-empty: be a virtual inverter on this CAN interface (docs/inverter_protocol.md)
   /// instead of serving the emulator socket.
   std::string can_interface;
-  int node_id = 0;              ///< the virtual inverter's CAN node id, 0..15
-  double heartbeat_ms = 100.0;  ///< CAN Heartbeat period [ms]
-  double bus_V = 200.0;         ///< the DC bus voltage the Feedback reports [V]
-  drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;
-  double period_us = 100.0;                 ///< plant period [µs]
-  bool noise = true;                        ///< false: --no-noise
-  double snr_db = 20.0;                     ///< the paper's 20 dB (NOTES.md definition) [dB]
-  std::uint64_t seed = 1;                   ///< noise seed
-  double load_Nm = 0.01;                    ///< constant load torque [N·m] (the paper's)
-  std::vector<plant::LoadStep> load_steps;  ///< --load-step T_S:TAU_NM, sorted by time
-  core::MotorParams params = core::PaperMotor();
-  /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off. Unless
-  /// given: 50 ms in real time (the bridge already coasts after hold_periods: this decides the
-  /// drive is gone, and must outlast the tens-of-ms vCPU stalls of a VM), 500 ms in lockstep, where
-  /// simulated time stands still while the drive is late, so only a drive that is really gone
-  /// should trip it (a loaded CI machine stalls for milliseconds).
-  double watchdog_ms = 500.0;  // the lockstep default; the parser makes it 50 in real time
+  int node_id = static_cast<int>(config::BenchConfig{}.driver.can.node_id);  ///< 0..15
+  double heartbeat_ms = config::BenchConfig{}.plant.heartbeat_ms;  ///< CAN Heartbeat period
+  double bus_V = config::BenchConfig{}.plant.bus_V;  ///< the DC bus voltage the Feedback reports
+  drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;  ///< bldc-plant's default
+  double period_us = config::BenchConfig{}.loop.period_us;              ///< plant period [µs]
+  bool noise = config::BenchConfig{}.scenario.noise;
+  double snr_db = config::BenchConfig{}.scenario.snr_db;  ///< NOTES.md definition [dB]
+  std::uint64_t seed = static_cast<std::uint64_t>(config::BenchConfig{}.scenario.seed);
+  double load_Nm = config::BenchConfig{}.scenario.load_Nm;  ///< constant load torque [N·m]
+  std::vector<plant::LoadStep> load_steps;                  ///< sorted by time
+  core::MotorParams params = config::BenchConfig{}.motor;
+  /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off
+  /// (plant.watchdog_ms, unset: the timing's default).
+  double watchdog_ms = config::PlantSection::kLockstepWatchdog_ms;
   /// The inverter's own over-current protection (a hardware comparator on a real one): any
   /// |ik| above this opens the bridge and latches a fault bit until the next connection [A];
-  /// 0 = off. Held voltages on a spinning motor run away within milliseconds.
-  double trip_current_A = 20.0;
+  /// 0 = off.
+  double trip_current_A = config::BenchConfig{}.plant.trip_current_A;
   /// A set-point drives the bridge for at most this many periods; with no newer one by then
   /// the bridge opens (coasts: zero current, the rotor spins on) until the next set-point
-  /// arrives. Not a fault: a soft real-time drive misses a deadline now and then (a 1.3 ms
-  /// vCPU stall held 136 V on a spinning motor into a 16 A over-current in the soak), and a
-  /// duty command must not outlive its period by much — a real inverter's PWM update
-  /// timeout. 0 = held until the next set-point or the watchdog. Only real time can trip it:
-  /// lockstep steps once per set-point.
-  std::int64_t hold_periods = 3;
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  bool lcm = true;               ///< false: --no-lcm
-  int cpu = -1;                  ///< pin the loop thread; -1 = no
-  int priority = 0;              ///< SCHED_FIFO priority of the loop (real time); 0 = no
-  bool require_rt = false;       ///< refuse to run if cpu / priority are not granted
-  double spin_us = 0.0;          ///< lockstep: busy-poll for a command this long [µs]
+  /// arrives: a real inverter's PWM update timeout. Not a fault. 0 = held until the next
+  /// set-point or the watchdog. Only real time can trip it: lockstep steps once per set-point.
+  std::int64_t hold_periods = config::BenchConfig{}.plant.hold_periods;
+  std::string lcm_url = config::BenchConfig{}.lcm_url;
+  bool lcm = true;                                                   ///< false: --no-lcm
+  int cpu = static_cast<int>(config::BenchConfig{}.loop.plant.cpu);  ///< pin the loop; -1 = no
+  /// SCHED_FIFO priority of the loop (real time); 0 = no
+  int priority = static_cast<int>(config::BenchConfig{}.loop.plant.priority);
+  bool require_rt = config::BenchConfig{}.loop.plant.require_rt;  ///< refuse a refused RT set-up
+  double spin_us = config::BenchConfig{}.loop.plant.spin_us;      ///< lockstep: busy-poll [µs]
   std::int64_t max_periods = 0;  ///< exit after this many periods; 0 = never
   bool quiet = false;            ///< no banner, no exit summary
-  /// ARKODE's explicit ERK by default: ~2 µs a period against CVODE BDF's ~35 µs, agreeing with
-  /// a tight CVODE reference to ~1e-8 of RMS (test/plant/motor_plant_erk_test.cpp); CVODE, the
-  /// reference integrator, with --integrator cvode.
-  plant::IntegratorKind integrator = plant::IntegratorKind::kArkodeErk;
+  plant::IntegratorKind integrator =
+      *plant::ParseIntegratorKind(config::BenchConfig{}.plant.integrator);
   std::vector<Injection> injections;  ///< --inject (socket transport only)
 
   /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs
@@ -108,9 +103,10 @@ config::BenchConfig PlantDefaults();
 /// their defaults). CAN mode (a non-empty can_interface) when driver.kind is "can".
 PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c);
 
-/// Checks ranges the parser cannot (motor parameters, load steps, RT request). Empty when
-/// valid, else a message naming the flag and the value.
-std::string ValidatePlantAppOptions(const PlantAppOptions& o);
+/// Checks what the configuration's ranges cannot: the rules across keys, the plant model, the
+/// RT request against this machine. Valid (empty), or the configuration key it refers to and
+/// the problem.
+core::Invalid ValidatePlantAppOptions(const PlantAppOptions& o);
 
 /// The plant the options describe: motor, load, noise (kSnr at snr_db, or kNone), seed.
 plant::PlantConfig MakePlantConfig(const PlantAppOptions& o);

@@ -165,7 +165,9 @@ const char* ToString(IntegratorKind kind) noexcept {
 
 std::string ValidatePlantConfig(const PlantConfig& c) {
   std::ostringstream os;
-  if (auto msg = core::ValidateMotorParams(c.params); !msg.empty()) return "params." + msg;
+  if (auto msg = core::ValidateMotorParams(c.params); !msg.empty()) {
+    return msg.Within("params").Message();
+  }
   if (auto msg = ValidateLoadProfile(c.load); !msg.empty()) return msg;
   if (auto msg = ValidateNoiseConfig(c.noise); !msg.empty()) return msg;
   const std::pair<const char*, double> initial[] = {{"initial.i_A[0]", c.initial.i_A[0]},

@@ -5,6 +5,7 @@ add_library(bldc_config
   bench_config.cpp
   cli_overrides.cpp
   config_file.cpp
+  schema_checks.cpp
 )
 add_library(bldc::config ALIAS bldc_config)
 target_include_directories(bldc_config PUBLIC

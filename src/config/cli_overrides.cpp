@@ -2,9 +2,108 @@
 
 #include <fmt/core.h>
 
-#include <cstring>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <type_traits>
+
+#include "fields.hpp"
+#include "schema_checks.hpp"
 
 namespace bldc::config {
+namespace {
+
+using detail::Bound;
+using detail::Key;
+
+CLI::Validator BoundValidator(const Bound& b) {
+  return CLI::Validator(
+      [b](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(text.c_str(), &end);
+        const bool number = !text.empty() && errno == 0 && end == text.c_str() + text.size();
+        return detail::CheckBound(b, number ? v : std::nan(""), text);
+      },
+      detail::DescribeBound(b));
+}
+
+/// Declares, for each key one of `programs` uses, its flag bound to the key's field.
+class Declarer {
+ public:
+  Declarer(CLI::App& app, Programs programs, std::vector<std::string>& load_steps)
+      : app_(app), programs_(programs), load_steps_(load_steps) {}
+
+  void Section(std::string_view, std::string_view) {}
+
+  template <class T>
+  void operator()(const Key& k, T& field) {
+    if ((k.programs & programs_) == 0 || k.flag.empty()) return;
+    const std::string flag(k.flag);
+    const std::string help = fmt::format("{} ({})", k.doc, k.path);
+    CLI::Option* o = nullptr;
+    if constexpr (std::is_same_v<T, bool>) {
+      const bool value = k.flag_sets;
+      o = app_.add_flag_callback(
+          flag, [&field, value] { field = value; }, help);
+    } else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>) {
+      o = app_.add_option(flag, field, help);
+      o->capture_default_str();
+      if (k.bound.kind != Bound::Kind::kAny) o->check(BoundValidator(k.bound));
+    } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+      o = app_.add_option_function<double>(
+          flag, [&field](const double& v) { field = v; }, help);
+      if (k.bound.kind != Bound::Kind::kAny) o->check(BoundValidator(k.bound));
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      o = app_.add_option(flag, field, help);
+      o->capture_default_str();
+      if (!k.choices.empty()) o->check(Member(k));
+    } else if constexpr (std::is_same_v<T, std::optional<std::string>>) {
+      o = app_.add_option_function<std::string>(
+          flag, [&field](const std::string& v) { field = v; }, help);
+      if (!k.choices.empty()) o->check(Member(k));
+    } else if constexpr (std::is_same_v<T, std::vector<std::int64_t>>) {
+      o = app_.add_option_function<std::string>(
+          flag, [&field](const std::string& v) { field = *detail::ParseIntList(v); }, help);
+      o->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return detail::ParseIntList(text)
+                       ? std::string()
+                       : "expected integers separated by commas, got '" + text + "'";
+          },
+          "N[,N...]"));
+    } else if constexpr (std::is_same_v<T, std::vector<LoadStep>>) {
+      o = app_.add_option(flag, load_steps_, help);
+      o->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            LoadStep step;
+            return detail::ParseLoadStep(text, step);
+          },
+          "T_S:TAU_NM"));
+    } else {
+      static_assert(sizeof(T) == 0, "a schema key of a type without a flag spelling");
+    }
+    bindings_.push_back({o, std::string(k.path)});
+  }
+
+  struct Bound_ {
+    CLI::Option* option;
+    std::string key;
+  };
+  std::vector<Bound_> bindings_;
+
+ private:
+  static CLI::Validator Member(const Key& k) {
+    std::vector<std::string> choices(k.choices.begin(), k.choices.end());
+    return CLI::IsMember(choices);
+  }
+
+  CLI::App& app_;
+  Programs programs_;
+  std::vector<std::string>& load_steps_;
+};
+
+}  // namespace
 
 std::optional<std::string> FindConfigPath(int argc, const char* const* argv) {
   for (int k = 1; k < argc; ++k) {
@@ -30,60 +129,42 @@ void CliOverrides::AddConfigFlags() {
                 "print the effective configuration as TOML and exit");
 }
 
-std::string CliOverrides::ToText(double v) { return fmt::format("{}", v); }
-
-CLI::Option* CliOverrides::Flag(const std::string& flag, std::vector<std::string> keys,
-                                std::function<void()> apply, const std::string& description) {
-  CLI::Option* o = app_.add_flag_callback(flag, std::move(apply), description);
-  Track(o, std::move(keys));
-  return o;
+void CliOverrides::DeclareFlags(Programs programs) {
+  Declarer declarer(app_, programs, load_steps_);
+  detail::VisitFields(loaded_.config, declarer);
+  for (const auto& b : declarer.bindings_) bindings_.push_back({b.option, {b.key}});
+  for (const detail::Preset& p : detail::Presets()) {
+    if ((p.programs & programs) == 0) continue;
+    auto apply = p.apply;
+    CLI::Option* o = app_.add_flag_callback(
+        std::string(p.flag), [this, apply] { apply(loaded_.config); }, std::string(p.doc));
+    bindings_.push_back({o, std::vector<std::string>(p.keys.begin(), p.keys.end())});
+  }
 }
 
-void CliOverrides::Track(CLI::Option* option, std::vector<std::string> keys) {
-  flags_.push_back({option, std::move(keys)});
+CLI::Option* CliOverrides::OptionFor(std::string_view key) const {
+  for (const Binding& b : bindings_) {
+    if (b.keys.size() == 1 && b.keys.front() == key) return b.option;
+  }
+  return nullptr;
 }
 
 void CliOverrides::Finish() {
-  Origins& origins = loaded_.origins;
-  // The flag's checks on the file's value (a flag's own value CLI11 has checked already).
-  for (const Binding& b : bindings_) {
-    if (b.option->count() > 0 || origins.where.count(b.key) == 0) continue;
-    for (int k = 0;; ++k) {
-      CLI::Validator* validator = nullptr;
-      try {
-        validator = b.option->get_validator(k);
-      } catch (const CLI::OptionNotFound&) {
-        break;
+  if (!load_steps_.empty()) {
+    std::vector<LoadStep>& steps = loaded_.config.scenario.load_steps;
+    steps.clear();
+    for (const std::string& text : load_steps_) {
+      LoadStep step;
+      if (std::string problem = detail::ParseLoadStep(text, step); !problem.empty()) {
+        throw ConfigError("--load-step: " + problem);
       }
-      std::string text = b.text();
-      if (std::string problem = (*validator)(text); !problem.empty()) {
-        throw ConfigError(origins.Error(
-            b.key, fmt::format("{} (the range of {})", problem, b.option->get_name())));
-      }
+      steps.push_back(step);
     }
   }
   for (const Binding& b : bindings_) {
-    if (b.option->count() > 0) origins.where[b.key] = b.option->get_name();
+    if (b.option->count() == 0) continue;
+    for (const std::string& key : b.keys) loaded_.origins.where[key] = b.option->get_name();
   }
-  for (const FlagBinding& f : flags_) {
-    if (f.option->count() == 0) continue;
-    for (const std::string& key : f.keys) origins.where[key] = f.option->get_name();
-  }
-}
-
-std::string CliOverrides::NameFlagKey(std::string_view message,
-                                      std::string_view fallback_key) const {
-  const Binding* best = nullptr;
-  for (const Binding& b : bindings_) {
-    const std::string name = b.option->get_name();
-    if (message.substr(0, name.size()) == name &&
-        (message.size() == name.size() || message[name.size()] == ' ') &&
-        (best == nullptr || name.size() > best->option->get_name().size())) {
-      best = &b;
-    }
-  }
-  if (best == nullptr) return loaded_.origins.Error(fallback_key, message);
-  return loaded_.origins.Error(best->key, message);
 }
 
 }  // namespace bldc::config

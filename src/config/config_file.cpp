@@ -13,6 +13,7 @@
 #include <type_traits>
 
 #include "fields.hpp"
+#include "schema_checks.hpp"
 
 namespace bldc::config {
 namespace {
@@ -378,36 +379,73 @@ std::string ToToml(const BenchConfig& c, std::string_view header) {
 
 bool SameValues(const BenchConfig& a, const BenchConfig& b) { return ToToml(a) == ToToml(b); }
 
-std::string NameKey(const Origins& origins, std::string_view message,
-                    std::initializer_list<FieldKey> fields, std::string_view fallback_key) {
-  const FieldKey* best = nullptr;
-  for (const FieldKey& f : fields) {
-    if (message.substr(0, f.field.size()) == f.field &&
-        (best == nullptr || f.field.size() > best->field.size())) {
-      best = &f;
+namespace {
+
+/// Every key's value against its schema bound, in file order.
+class BoundChecker {
+ public:
+  explicit BoundChecker(const Origins& origins) : origins_(origins) {}
+  void Section(std::string_view, std::string_view) {}
+  template <class T>
+  void operator()(const Key& k, const T& field) {
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, std::int64_t>) {
+      Check(k, static_cast<double>(field));
+    } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+      if (field) Check(k, *field);
     }
   }
-  if (best == nullptr) return origins.Error(fallback_key, message);
-  // Drop the validator's own name for the field (its first word): the key replaces it.
-  std::string_view rest = message.substr(std::min(message.find_first_of(" :"), message.size()));
-  while (!rest.empty() && (rest.front() == ' ' || rest.front() == ':')) rest.remove_prefix(1);
-  return origins.Error(best->key, rest);
+
+ private:
+  void Check(const Key& k, double v) const {
+    std::string problem = detail::CheckBound(k.bound, v, fmt::format("{}", v));
+    if (problem.empty()) return;
+    if (!k.flag.empty()) problem += fmt::format(" (the range of {})", k.flag);
+    throw ConfigError(origins_.Error(k.path, problem));
+  }
+  const Origins& origins_;
+};
+
+/// Finds the key whose path or feeds name a field.
+class FieldFinder {
+ public:
+  explicit FieldFinder(std::string_view field) : field_(field) {}
+  void Section(std::string_view, std::string_view) {}
+  template <class T>
+  void operator()(const Key& k, const T&) {
+    if (!found_.empty()) return;
+    if (k.path == field_ || std::find(k.feeds.begin(), k.feeds.end(), field_) != k.feeds.end()) {
+      found_ = k.path;
+    }
+  }
+  std::string_view found() const { return found_; }
+
+ private:
+  std::string_view field_;
+  std::string_view found_;
+};
+
+}  // namespace
+
+std::string_view KeyForField(std::string_view field) {
+  const BenchConfig defaults;
+  FieldFinder finder(field);
+  VisitFields(defaults, finder);
+  return finder.found();
+}
+
+std::string KeyError(const Origins& origins, const core::Invalid& invalid) {
+  const std::string_view key = KeyForField(invalid.field());
+  if (key.empty()) return origins.Error(invalid.field(), invalid.problem());
+  return origins.Error(key, invalid.problem());
 }
 
 void ValidateBench(const LoadedConfig& loaded) {
   const BenchConfig& c = loaded.config;
   const Origins& o = loaded.origins;
-  if (const std::string m = core::ValidateMotorParams(c.motor); !m.empty()) {
-    throw ConfigError(NameKey(o, m,
-                              {{"Rs_Ohm", "motor.Rs_Ohm"},
-                               {"L_H", "motor.L_H"},
-                               {"ep_Nm_A", "motor.ep_Nm_A"},
-                               {"J_kgm2", "motor.J_kgm2"}},
-                              "motor"));
-  }
-  if (c.scenario.seed < 0) {
-    throw ConfigError(
-        o.Error("scenario.seed", fmt::format("must be >= 0, got {}", c.scenario.seed)));
+  BoundChecker bounds(o);
+  VisitFields(c, bounds);
+  if (const core::Invalid m = core::ValidateMotorParams(c.motor).Within("motor"); !m.empty()) {
+    throw ConfigError(KeyError(o, m));
   }
   for (std::size_t k = 0; k < c.scenario.load_steps.size(); ++k) {
     const LoadStep& s = c.scenario.load_steps[k];
@@ -427,34 +465,9 @@ void ValidateBench(const LoadedConfig& loaded) {
                                 fmt::format("phases are 1, 2 or 3, each once; got {}", phases[k])));
     }
   }
-  if (const std::string m = core::ValidateDriveControllerConfig(MakeDriveControllerConfig(c));
+  if (const core::Invalid m = core::ValidateDriveControllerConfig(MakeDriveControllerConfig(c));
       !m.empty()) {
-    throw ConfigError(NameKey(o, m,
-                              {{"period_s", "loop.period_us"},
-                               {"limits.phase_voltage_limit_V", "limits.phase_voltage_limit_V"},
-                               {"limits.current_limit_A", "limits.current_limit_A"},
-                               {"excitation.amplitude_V", "identification.amplitude_V"},
-                               {"excitation.omega_ref_rad_s", "identification.omega_ref_rad_s"},
-                               {"excitation.current_limit_A", "limits.current_limit_A"},
-                               {"excitation.foldback_fraction", "identification.foldback_fraction"},
-                               {"excitation.recovery_per_s", "identification.recovery_per_s"},
-                               {"excitation.min_gain", "identification.min_gain"},
-                               {"excitation.initial_gain", "identification.initial_gain"},
-                               {"velocity.zeta", "gains.velocity.zeta"},
-                               {"velocity.omega_n_rad_s", "gains.velocity.omega_n_rad_s"},
-                               {"current.zeta", "gains.current.zeta"},
-                               {"current.omega_n_rad_s", "gains.current.omega_n_rad_s"},
-                               {"reference.constant_rad_s", "scenario.reference.constant_rad_s"},
-                               {"reference.paper: need 0 < t1_s < t2_s", "scenario.reference.t2_s"},
-                               {"reference.paper", "scenario.reference"},
-                               {"electrical.use_phase", "identification.phases"},
-                               {"electrical.min_rcond", "identification.min_rcond"},
-                               {"mechanical.min_time_s", "identification.mechanical_min_time_s"},
-                               {"emf_advance_periods", "gains.emf_advance_periods"},
-                               {"max_missed_samples", "loop.drive.max_missed"},
-                               {"over_current_trip_A", "limits.over_current_trip_A"},
-                               {"over_speed_trip_rad_s", "limits.over_speed_trip_rad_s"}},
-                              "limits"));
+    throw ConfigError(KeyError(o, m));
   }
 }
 

@@ -1,7 +1,11 @@
 #pragma once
-/// The schema: every key of the bench configuration, its section, unit and field, in file
-/// order. One list serves the reader, the unknown-key check and the writer.
+/// The schema: every key of the bench configuration in file order, with its section, help
+/// text and unit, accepted values, command-line flag and the programs that use it, bound to
+/// its field of BenchConfig. The TOML reader and writer, the unknown-key check, the flags of
+/// every program and the range checks are all derived from this one list. A key's default is
+/// its BenchConfig member's initializer.
 
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
@@ -9,11 +13,71 @@
 
 namespace bldc::config::detail {
 
+/// The values a number may take; checked on the file's value and on the flag's alike.
+struct Bound {
+  enum class Kind : std::uint8_t {
+    kAny,          ///< any value of the type (the core's validators may still refuse it)
+    kClosed,       ///< finite, lo <= v <= hi
+    kPositive,     ///< finite, > 0
+    kNonNegative,  ///< finite, >= 0
+  };
+  Kind kind = Kind::kAny;
+  double lo = 0.0;
+  double hi = 0.0;
+};
+constexpr Bound In(double lo, double hi) { return {Bound::Kind::kClosed, lo, hi}; }
+constexpr Bound kPositive{Bound::Kind::kPositive};
+constexpr Bound kNonNegative{Bound::Kind::kNonNegative};
+
+inline constexpr Programs kMotorUsers = kDrive | kPlant | kSim;  ///< the drive: to score
+inline constexpr Programs kControlUsers = kDrive | kSim;
+inline constexpr Programs kIdentifierUsers = kDrive | kSim | kReplay;
+inline constexpr Programs kPlantUsers = kPlant | kSim;
+inline constexpr Programs kLinkUsers = kDrive | kPlant;
+
 struct Key {
   std::string_view path;                       ///< "motor.Rs_Ohm"
-  std::string_view doc;                        ///< what and unit, for the written file's comment
+  std::string_view doc;                        ///< what and [unit]: the comment and the help
+  Programs programs = 0;                       ///< the programs that use it (declare its flag)
+  std::string_view flag = {};                  ///< "--Rs-Ohm"; empty: set in the file only
+  Bound bound = {};                            ///< numbers: the accepted range
   std::vector<std::string_view> choices = {};  ///< strings: the accepted values
+  /// Booleans: the value the flag sets (a flag such as --no-noise takes no value).
+  bool flag_sets = true;
+  /// Fields of the core's configurations this key fills (core::DriveControllerConfig paths as
+  /// its validators name them), when they differ from the key's path.
+  std::vector<std::string_view> feeds = {};
 };
+
+/// A flag without value that sets several keys (a shortcut for a known set-up).
+struct Preset {
+  std::string_view flag;
+  std::string_view doc;
+  Programs programs;
+  std::vector<std::string_view> keys;  ///< the keys it sets (their origin becomes the flag)
+  void (*apply)(BenchConfig&);
+};
+
+inline const std::vector<Preset>& Presets() {
+  static const std::vector<Preset> presets = {
+      {"--paper-excitation",
+       "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)",
+       kControlUsers,
+       {"identification.excitation", "limits.over_current_trip_A"},
+       [](BenchConfig& c) {
+         c.identification.excitation = "paper";
+         c.limits.over_current_trip_A = 0.0;
+       }},
+      {"--all-phases",
+       "stack all three phase equations in (18): identification.phases = [1, 2, 3]",
+       kIdentifierUsers,
+       {"identification.phases"},
+       [](BenchConfig& c) {
+         c.identification.phases = {1, 2, 3};
+       }},
+  };
+  return presets;
+}
 
 /// Calls v.Section(name, doc) before each section's keys and v(Key, field) for every key.
 /// C is BenchConfig or const BenchConfig.
@@ -22,168 +86,429 @@ void VisitFields(C& c, V& v) {
   v.Section("motor",
             "The motor (paper, section II): the emulator's true parameters. The drive identifies "
             "them; scenario.true_params = \"motor\" scores it against these.");
-  v(Key{"motor.Rs_Ohm", "stator phase resistance Rs [Ohm]"}, c.motor.Rs_Ohm);
-  v(Key{"motor.L_H", "lumped inductance Ls + M [H]"}, c.motor.L_H);
-  v(Key{"motor.ep_Nm_A", "back-EMF / torque constant ep [N*m/A]"}, c.motor.ep_Nm_A);
-  v(Key{"motor.J_kgm2", "rotor + load inertia J [kg*m^2]"}, c.motor.J_kgm2);
+  v(Key{.path = "motor.Rs_Ohm",
+        .doc = "stator phase resistance Rs [Ohm]",
+        .programs = kMotorUsers,
+        .flag = "--Rs-Ohm",
+        .bound = kPositive},
+    c.motor.Rs_Ohm);
+  v(Key{.path = "motor.L_H",
+        .doc = "lumped inductance Ls + M [H]",
+        .programs = kMotorUsers,
+        .flag = "--L-H",
+        .bound = kPositive},
+    c.motor.L_H);
+  v(Key{.path = "motor.ep_Nm_A",
+        .doc = "back-EMF / torque constant ep [N*m/A]",
+        .programs = kMotorUsers,
+        .flag = "--ep-Nm-A",
+        .bound = kPositive},
+    c.motor.ep_Nm_A);
+  v(Key{.path = "motor.J_kgm2",
+        .doc = "rotor + load inertia J [kg*m^2]",
+        .programs = kMotorUsers,
+        .flag = "--J-kgm2",
+        .bound = kPositive},
+    c.motor.J_kgm2);
 
   v.Section("limits", "What the drive protects (the paper: 200 V, 10 A).");
-  v(Key{"limits.phase_voltage_limit_V", "|uk| clamp, the bus, with anti-windup [V]"},
+  v(Key{.path = "limits.phase_voltage_limit_V",
+        .doc = "|uk| clamp, the bus, with anti-windup [V]",
+        .programs = kControlUsers},
     c.limits.motor.phase_voltage_limit_V);
-  v(Key{"limits.current_limit_A", "|Ip|, |ik*| clamp; the excitation folds back below it [A]"},
+  v(Key{.path = "limits.current_limit_A",
+        .doc = "|Ip|, |ik*| clamp; the excitation folds back below it [A]",
+        .programs = kControlUsers,
+        .feeds = {"excitation.current_limit_A"}},
     c.limits.motor.current_limit_A);
-  v(Key{"limits.over_current_trip_A", "FAULT when a measured |ik| exceeds this; 0 = off [A]"},
+  v(Key{.path = "limits.over_current_trip_A",
+        .doc = "FAULT when a measured |ik| exceeds this; 0 = off [A]",
+        .programs = kControlUsers,
+        .flag = "--over-current-trip-A",
+        .bound = kNonNegative,
+        .feeds = {"over_current_trip_A"}},
     c.limits.over_current_trip_A);
-  v(Key{"limits.over_speed_trip_rad_s",
-        "FAULT when the measured |w| exceeds this; 0 = off "
-        "[rad/s]"},
+  v(Key{.path = "limits.over_speed_trip_rad_s",
+        .doc = "FAULT when the measured |w| exceeds this; 0 = off [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"over_speed_trip_rad_s"}},
     c.limits.over_speed_trip_rad_s);
 
   v.Section("identification", "The algebraic identification (8)-(24) and its input (38).");
-  v(Key{"identification.excitation",
-        "current-limited (folds back on current) or paper ((38) exactly: ~66 A on the paper's "
-        "motor, emulator only)",
-        {"current-limited", "paper"}},
+  v(Key{.path = "identification.excitation",
+        .doc = "current-limited (folds back on current) or paper ((38) exactly: ~66 A on the "
+               "paper's motor, emulator only)",
+        .programs = kControlUsers,
+        .choices = {"current-limited", "paper"}},
     c.identification.excitation);
-  v(Key{"identification.duration_s", "identification time of scenario.run = \"paper\" [s]"},
+  v(Key{.path = "identification.duration_s",
+        .doc = "identification time of scenario.run = \"paper\" [s]",
+        .programs = kControlUsers,
+        .flag = "--identification-s",
+        .bound = In(0.001, 1.0)},
     c.identification.duration_s);
-  v(Key{"identification.amplitude_V", "A of (38) [V]"}, c.identification.amplitude_V);
-  v(Key{"identification.omega_ref_rad_s", "wref of (38), the artificial field speed [rad/s]"},
+  v(Key{.path = "identification.amplitude_V",
+        .doc = "A of (38) [V]",
+        .programs = kControlUsers,
+        .feeds = {"excitation.amplitude_V"}},
+    c.identification.amplitude_V);
+  v(Key{.path = "identification.omega_ref_rad_s",
+        .doc = "wref of (38), the artificial field speed [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"excitation.omega_ref_rad_s"}},
     c.identification.omega_ref_rad_s);
-  v(Key{"identification.foldback_fraction",
-        "current-limited: fold back above this fraction of limits.current_limit_A"},
+  v(Key{.path = "identification.foldback_fraction",
+        .doc = "current-limited: fold back above this fraction of limits.current_limit_A",
+        .programs = kControlUsers,
+        .feeds = {"excitation.foldback_fraction"}},
     c.identification.foldback_fraction);
-  v(Key{"identification.recovery_per_s", "current-limited: gain regained per second [1/s]"},
+  v(Key{.path = "identification.recovery_per_s",
+        .doc = "current-limited: gain regained per second [1/s]",
+        .programs = kControlUsers,
+        .feeds = {"excitation.recovery_per_s"}},
     c.identification.recovery_per_s);
-  v(Key{"identification.min_gain", "current-limited: lowest fold-back gain"},
+  v(Key{.path = "identification.min_gain",
+        .doc = "current-limited: lowest fold-back gain",
+        .programs = kControlUsers,
+        .feeds = {"excitation.min_gain"}},
     c.identification.min_gain);
-  v(Key{"identification.initial_gain", "current-limited: gain at the start (soft start)"},
+  v(Key{.path = "identification.initial_gain",
+        .doc = "current-limited: gain at the start (soft start)",
+        .programs = kControlUsers,
+        .feeds = {"excitation.initial_gain"}},
     c.identification.initial_gain);
-  v(Key{"identification.phases", "phase equations stacked in (18): [1] the paper, [1, 2, 3] all"},
+  v(Key{.path = "identification.phases",
+        .doc = "phase equations stacked in (18): [1] the paper, [1, 2, 3] all (flag: 1,2,3)",
+        .programs = kIdentifierUsers,
+        .flag = "--phases",
+        .feeds = {"electrical.use_phase"}},
     c.identification.phases);
-  v(Key{"identification.min_rcond", "electrical Gram matrix: least reciprocal condition number"},
+  v(Key{.path = "identification.min_rcond",
+        .doc = "electrical Gram matrix: least reciprocal condition number",
+        .programs = kIdentifierUsers,
+        .flag = "--min-rcond",
+        .bound = In(0.0, 1.0),
+        .feeds = {"electrical.min_rcond"}},
     c.identification.min_rcond);
-  v(Key{"identification.mechanical_min_time_s", "ep/J (24) trusted after this much data [s]"},
+  v(Key{.path = "identification.mechanical_min_time_s",
+        .doc = "ep/J (24) trusted after this much data [s]",
+        .programs = kIdentifierUsers,
+        .flag = "--mechanical-min-time-s",
+        .bound = kNonNegative,
+        .feeds = {"mechanical.min_time_s"}},
     c.identification.mechanical_min_time_s);
 
   v.Section("gains", "The GPI cascade: error polynomials s^2 + 2*zeta*wn*s + wn^2 (32), (37).");
-  v(Key{"gains.emf_advance_periods",
-        "back-EMF cancelled at theta + this*w*Ts (0.5: mid-period; 0: the paper)"},
+  v(Key{.path = "gains.emf_advance_periods",
+        .doc = "back-EMF cancelled at theta + this*w*Ts (0.5: mid-period; 0: the paper)",
+        .programs = kControlUsers,
+        .flag = "--emf-advance",
+        .bound = In(0.0, 2.0),
+        .feeds = {"emf_advance_periods"}},
     c.gains.emf_advance_periods);
   v.Section("gains.velocity", "Outer velocity loop (30)-(31); the paper: zeta 1, wn 100.");
-  v(Key{"gains.velocity.zeta", "damping ratio"}, c.gains.velocity.zeta);
-  v(Key{"gains.velocity.omega_n_rad_s", "natural frequency [rad/s]"},
+  v(Key{.path = "gains.velocity.zeta",
+        .doc = "damping ratio",
+        .programs = kControlUsers,
+        .feeds = {"velocity.zeta"}},
+    c.gains.velocity.zeta);
+  v(Key{.path = "gains.velocity.omega_n_rad_s",
+        .doc = "natural frequency [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"velocity.omega_n_rad_s"}},
     c.gains.velocity.omega_n_rad_s);
   v.Section("gains.current", "Inner current loops (33)-(36); the paper: zeta 4, wn 300.");
-  v(Key{"gains.current.zeta", "damping ratio"}, c.gains.current.zeta);
-  v(Key{"gains.current.omega_n_rad_s", "natural frequency [rad/s]"}, c.gains.current.omega_n_rad_s);
+  v(Key{.path = "gains.current.zeta",
+        .doc = "damping ratio",
+        .programs = kControlUsers,
+        .feeds = {"current.zeta"}},
+    c.gains.current.zeta);
+  v(Key{.path = "gains.current.omega_n_rad_s",
+        .doc = "natural frequency [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"current.omega_n_rad_s"}},
+    c.gains.current.omega_n_rad_s);
 
   v.Section("loop", "The sampled loop, the same for the drive and the emulator.");
-  v(Key{"loop.period_us", "control period = emulator period [us]"}, c.loop.period_us);
-  v(Key{"loop.timing",
-        "realtime (deadlines) or lockstep (one period per command); unset: the drive realtime, "
-        "bldc-plant lockstep",
-        {"realtime", "lockstep"}},
+  v(Key{.path = "loop.period_us",
+        .doc = "control period = emulator period [us]",
+        .programs = kDrive | kPlant | kSim,
+        .flag = "--period-us",
+        .bound = In(10.0, 10000.0),
+        .feeds = {"period_s"}},
+    c.loop.period_us);
+  v(Key{.path = "loop.timing",
+        .doc = "realtime (sleep to deadlines) or lockstep (one period per command); unset: "
+               "the drive realtime, bldc-plant lockstep",
+        .programs = kLinkUsers,
+        .flag = "--timing",
+        .choices = {"realtime", "lockstep"}},
     c.loop.timing);
   v.Section("loop.drive", "The drive's control thread.");
-  v(Key{"loop.drive.priority", "SCHED_FIFO priority in real time; 0 = none"},
+  v(Key{.path = "loop.drive.priority",
+        .doc = "SCHED_FIFO priority of the control thread in real time; 0 = none",
+        .programs = kDrive,
+        .flag = "--priority",
+        .bound = In(0, 99)},
     c.loop.drive.priority);
-  v(Key{"loop.drive.cpu", "pin to this CPU; -1 = no pinning"}, c.loop.drive.cpu);
-  v(Key{"loop.drive.lock_memory", "mlockall in real time"}, c.loop.drive.lock_memory);
-  v(Key{"loop.drive.require_rt", "refused real-time set-up is an error"}, c.loop.drive.require_rt);
-  v(Key{"loop.drive.allow_deep_idle", "let the CPUs enter deep idle states in real time"},
+  v(Key{.path = "loop.drive.cpu",
+        .doc = "pin the control thread to this CPU; -1 = no pinning",
+        .programs = kDrive,
+        .flag = "--cpu",
+        .bound = In(-1, 1023)},
+    c.loop.drive.cpu);
+  v(Key{.path = "loop.drive.lock_memory",
+        .doc = "mlockall in real time (flag: do not)",
+        .programs = kDrive,
+        .flag = "--no-mlock",
+        .flag_sets = false},
+    c.loop.drive.lock_memory);
+  v(Key{.path = "loop.drive.require_rt",
+        .doc = "refused real-time set-up is an error",
+        .programs = kDrive,
+        .flag = "--require-rt"},
+    c.loop.drive.require_rt);
+  v(Key{.path = "loop.drive.allow_deep_idle",
+        .doc = "let the CPUs enter deep idle states in real time (/dev/cpu_dma_latency)",
+        .programs = kDrive,
+        .flag = "--allow-deep-idle"},
     c.loop.drive.allow_deep_idle);
-  v(Key{"loop.drive.max_missed", "real time: FAULT after this many periods without a sample"},
+  v(Key{.path = "loop.drive.max_missed",
+        .doc = "real time: FAULT after this many periods without a sample",
+        .programs = kDrive,
+        .flag = "--max-missed",
+        .bound = In(0, 100000),
+        .feeds = {"max_missed_samples"}},
     c.loop.drive.max_missed);
-  v(Key{"loop.drive.lockstep_timeout_ms", "lockstep: a later reply is a fault [ms]"},
+  v(Key{.path = "loop.drive.lockstep_timeout_ms",
+        .doc = "lockstep: a later reply is a fault [ms]",
+        .programs = kDrive,
+        .flag = "--lockstep-timeout-ms",
+        .bound = kPositive},
     c.loop.drive.lockstep_timeout_ms);
   v.Section("loop.plant", "bldc-plant's loop thread.");
-  v(Key{"loop.plant.priority", "SCHED_FIFO priority in real time; 0 = none"},
+  v(Key{.path = "loop.plant.priority",
+        .doc = "SCHED_FIFO priority of the plant loop in real time; 0 = none",
+        .programs = kPlant,
+        .flag = "--priority",
+        .bound = In(0, 99)},
     c.loop.plant.priority);
-  v(Key{"loop.plant.cpu", "pin to this CPU; -1 = no pinning"}, c.loop.plant.cpu);
-  v(Key{"loop.plant.require_rt", "exit if cpu / priority are not granted"},
+  v(Key{.path = "loop.plant.cpu",
+        .doc = "pin the plant loop to this CPU; -1 = no pinning",
+        .programs = kPlant,
+        .flag = "--cpu",
+        .bound = In(-1, 1023)},
+    c.loop.plant.cpu);
+  v(Key{.path = "loop.plant.require_rt",
+        .doc = "exit if cpu / priority are not granted",
+        .programs = kPlant,
+        .flag = "--require-rt"},
     c.loop.plant.require_rt);
-  v(Key{"loop.plant.spin_us", "lockstep: busy-poll for the next command this long [us]"},
+  v(Key{.path = "loop.plant.spin_us",
+        .doc = "lockstep: busy-poll for the next command this long before sleeping [us] "
+               "(faster across CPUs, burns one)",
+        .programs = kPlant,
+        .flag = "--spin-us",
+        .bound = In(0.0, 1e6)},
     c.loop.plant.spin_us);
 
   v.Section("driver",
             "The power stage: the emulator over a local socket, or an inverter on CAN FD.");
-  v(Key{"driver.kind", "emulator or can", {"emulator", "can"}}, c.driver.kind);
-  v(Key{"driver.socket", "emulator socket path"}, c.driver.socket);
-  v(Key{"driver.connect_timeout_s", "the drive waits this long for the emulator [s]"},
+  v(Key{.path = "driver.kind",
+        .doc = "emulator or can",
+        .programs = kLinkUsers,
+        .flag = "--driver",
+        .choices = {"emulator", "can"}},
+    c.driver.kind);
+  v(Key{.path = "driver.socket",
+        .doc = "emulator socket path",
+        .programs = kLinkUsers,
+        .flag = "--socket"},
+    c.driver.socket);
+  v(Key{.path = "driver.connect_timeout_s",
+        .doc = "the drive waits this long for the emulator [s]",
+        .programs = kDrive,
+        .flag = "--connect-timeout-s",
+        .bound = kPositive},
     c.driver.connect_timeout_s);
   v.Section("driver.can",
             "CAN FD inverter (docs/inverter_protocol.md); bldc-plant: the virtual one.");
-  v(Key{"driver.can.interface", "SocketCAN interface, e.g. can0 / vcan0"}, c.driver.can.interface);
-  v(Key{"driver.can.node_id", "the inverter's node id, 0..15"}, c.driver.can.node_id);
-  v(Key{"driver.can.open_timeout_ms", "wait for the answer to the start-up probe [ms]"},
+  v(Key{.path = "driver.can.interface",
+        .doc = "SocketCAN interface, e.g. can0 / vcan0 (bldc-plant: be the virtual inverter on "
+               "it)",
+        .programs = kLinkUsers,
+        .flag = "--can-if"},
+    c.driver.can.interface);
+  v(Key{.path = "driver.can.node_id",
+        .doc = "the inverter's node id",
+        .programs = kLinkUsers,
+        .flag = "--node-id",
+        .bound = In(0, 15)},
+    c.driver.can.node_id);
+  v(Key{.path = "driver.can.open_timeout_ms",
+        .doc = "wait for the answer to the start-up probe [ms]",
+        .programs = kDrive,
+        .flag = "--can-open-timeout-ms",
+        .bound = In(1.0, 60000.0)},
     c.driver.can.open_timeout_ms);
-  v(Key{"driver.can.reply_timeout_us",
-        "lockstep: longest wait for a Feedback [us]; 0 = loop.drive.lockstep_timeout_ms"},
+  v(Key{.path = "driver.can.reply_timeout_us",
+        .doc = "lockstep: longest wait for a Feedback [us]; 0 = loop.drive.lockstep_timeout_ms",
+        .programs = kDrive,
+        .flag = "--can-reply-timeout-us",
+        .bound = In(0.0, 1e7)},
     c.driver.can.reply_timeout_us);
-  v(Key{"driver.can.max_e2e_failures",
-        "FAULT after this many E2E-rejected frames in a row; 0 = "
-        "never"},
+  v(Key{.path = "driver.can.max_e2e_failures",
+        .doc = "FAULT after this many E2E-rejected frames in a row; 0 = never",
+        .programs = kDrive,
+        .flag = "--max-e2e-failures",
+        .bound = In(0, 1000000)},
     c.driver.can.max_e2e_failures);
-  v(Key{"driver.can.watchdog_ms", "no usable frame for this long: link lost [ms]; 0 = off"},
+  v(Key{.path = "driver.can.watchdog_ms",
+        .doc = "no usable frame for this long: link lost [ms]; 0 = off",
+        .programs = kDrive,
+        .flag = "--can-watchdog-ms",
+        .bound = In(0.0, 60000.0)},
     c.driver.can.watchdog_ms);
 
   v.Section("plant", "bldc-plant, the emulator / virtual inverter.");
-  v(Key{"plant.integrator",
-        "arkode-erk (explicit, fast) or cvode (BDF, the reference)",
-        {"arkode-erk", "cvode"}},
+  v(Key{.path = "plant.integrator",
+        .doc = "arkode-erk (explicit, fast) or cvode (BDF, the reference)",
+        .programs = kPlantUsers,
+        .flag = "--integrator",
+        .choices = {"arkode-erk", "cvode"}},
     c.plant.integrator);
-  v(Key{"plant.trip_current_A", "the inverter's own over-current trip [A]; 0 = off"},
+  v(Key{.path = "plant.trip_current_A",
+        .doc = "the inverter's own over-current trip: bridge off, fault latched [A]; 0 = off",
+        .programs = kPlant,
+        .flag = "--trip-current-A",
+        .bound = In(0.0, 1e4)},
     c.plant.trip_current_A);
-  v(Key{"plant.watchdog_ms",
-        "no command for this long: bridge off [ms]; 0 = off; unset: 50 in "
-        "realtime, 500 in lockstep"},
+  v(Key{.path = "plant.watchdog_ms",
+        .doc = "no command for this long: zero voltage, bridge off [ms]; 0 = off; unset: 50 in "
+               "realtime, 500 in lockstep",
+        .programs = kPlant,
+        .flag = "--watchdog-ms",
+        .bound = In(0.0, 60000.0)},
     c.plant.watchdog_ms);
-  v(Key{"plant.hold_periods",
-        "a set-point drives the bridge for at most this many periods, then it coasts until the "
-        "next (a late drive in real time); 0 = held until the next or the watchdog"},
+  v(Key{.path = "plant.hold_periods",
+        .doc = "a set-point drives the bridge for at most this many periods, then it coasts "
+               "until the next (a late drive in real time); 0 = held until the next or the "
+               "watchdog",
+        .programs = kPlant,
+        .flag = "--hold-periods",
+        .bound = In(0, 1000000)},
     c.plant.hold_periods);
-  v(Key{"plant.heartbeat_ms", "virtual inverter: CAN Heartbeat period [ms]"}, c.plant.heartbeat_ms);
-  v(Key{"plant.bus_V", "virtual inverter: the DC bus voltage its Feedback reports [V]"},
+  v(Key{.path = "plant.heartbeat_ms",
+        .doc = "virtual inverter: CAN Heartbeat period [ms]",
+        .programs = kPlant,
+        .flag = "--heartbeat-ms",
+        .bound = In(1.0, 10000.0)},
+    c.plant.heartbeat_ms);
+  v(Key{.path = "plant.bus_V",
+        .doc = "virtual inverter: the DC bus voltage its Feedback reports [V]",
+        .programs = kPlant,
+        .bound = kPositive},
     c.plant.bus_V);
 
   v.Section("scenario",
             "The experiment: the drive's sequence and reference, the emulator's load "
             "and noise.");
-  v(Key{"scenario.run",
-        "none (wait for LCM commands) or paper (identify, then control)",
-        {"none", "paper"}},
+  v(Key{.path = "scenario.run",
+        .doc = "none (wait for LCM commands) or paper (identify, then control)",
+        .programs = kDrive,
+        .flag = "--run",
+        .choices = {"none", "paper"}},
     c.scenario.run);
-  v(Key{"scenario.control_s", "control time of run = \"paper\" [s]"}, c.scenario.control_s);
-  v(Key{"scenario.true_params",
-        "score against: auto (the emulator's; none on CAN), paper, motor ([motor]), none",
-        {"auto", "paper", "motor", "none"}},
+  v(Key{.path = "scenario.control_s",
+        .doc = "control time of run = \"paper\" [s]",
+        .programs = kControlUsers,
+        .flag = "--control-s",
+        .bound = In(0.0, 3600.0)},
+    c.scenario.control_s);
+  v(Key{.path = "scenario.true_params",
+        .doc = "score against: auto (the emulator's; none on CAN), paper, motor ([motor]), none",
+        .programs = kDrive,
+        .flag = "--true-params",
+        .choices = {"auto", "paper", "motor", "none"}},
     c.scenario.true_params);
-  v(Key{"scenario.load_Nm", "constant load torque [N*m]"}, c.scenario.load_Nm);
-  v(Key{"scenario.load_steps", "load steps, e.g. [{ t_s = 0.6, tau_Nm = 0.02 }] [s, N*m]"},
+  v(Key{.path = "scenario.load_Nm",
+        .doc = "constant load torque [N*m]",
+        .programs = kPlantUsers,
+        .flag = "--load-Nm",
+        .bound = In(-100.0, 100.0)},
+    c.scenario.load_Nm);
+  v(Key{.path = "scenario.load_steps",
+        .doc = "load steps, e.g. [{ t_s = 0.6, tau_Nm = 0.02 }] [s, N*m] (flag T_S:TAU_NM, "
+               "repeatable, replaces the file's list)",
+        .programs = kPlantUsers,
+        .flag = "--load-step"},
     c.scenario.load_steps);
-  v(Key{"scenario.noise", "measurement noise on"}, c.scenario.noise);
-  v(Key{"scenario.snr_db", "measurement SNR (NOTES.md definition) [dB]"}, c.scenario.snr_db);
-  v(Key{"scenario.seed", "noise seed, >= 0"}, c.scenario.seed);
+  v(Key{.path = "scenario.noise",
+        .doc = "measurement noise on (flag: off)",
+        .programs = kPlantUsers,
+        .flag = "--no-noise",
+        .flag_sets = false},
+    c.scenario.noise);
+  v(Key{.path = "scenario.snr_db",
+        .doc = "measurement SNR (NOTES.md definition) [dB]",
+        .programs = kPlantUsers,
+        .flag = "--snr-db",
+        .bound = In(-60.0, 200.0)},
+    c.scenario.snr_db);
+  v(Key{.path = "scenario.seed",
+        .doc = "noise seed",
+        .programs = kPlantUsers,
+        .flag = "--seed",
+        .bound = kNonNegative},
+    c.scenario.seed);
   v.Section("scenario.reference",
             "Velocity reference w*(t), from the start of control: paper = "
             "step1, step2 at t1, then step2 + amplitude*sin(frequency*(t - "
             "t2)) from t2.");
-  v(Key{"scenario.reference.kind", "paper or constant", {"paper", "constant"}},
+  v(Key{.path = "scenario.reference.kind",
+        .doc = "paper or constant",
+        .programs = kControlUsers,
+        .choices = {"paper", "constant"}},
     c.scenario.reference.kind);
-  v(Key{"scenario.reference.constant_rad_s", "constant: w* [rad/s]"},
+  v(Key{.path = "scenario.reference.constant_rad_s",
+        .doc = "constant: w* [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.constant_rad_s"}},
     c.scenario.reference.constant_rad_s);
-  v(Key{"scenario.reference.step1_rad_s", "[rad/s]"}, c.scenario.reference.paper.step1_rad_s);
-  v(Key{"scenario.reference.t1_s", "[s]"}, c.scenario.reference.paper.t1_s);
-  v(Key{"scenario.reference.step2_rad_s", "[rad/s]"}, c.scenario.reference.paper.step2_rad_s);
-  v(Key{"scenario.reference.t2_s", "[s]"}, c.scenario.reference.paper.t2_s);
-  v(Key{"scenario.reference.amplitude_rad_s", "[rad/s]"},
+  v(Key{.path = "scenario.reference.step1_rad_s",
+        .doc = "[rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.paper.step1_rad_s"}},
+    c.scenario.reference.paper.step1_rad_s);
+  v(Key{.path = "scenario.reference.t1_s", .doc = "[s]", .programs = kControlUsers},
+    c.scenario.reference.paper.t1_s);
+  v(Key{.path = "scenario.reference.step2_rad_s",
+        .doc = "[rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.paper.step2_rad_s"}},
+    c.scenario.reference.paper.step2_rad_s);
+  v(Key{.path = "scenario.reference.t2_s",
+        .doc = "[s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.paper.t2_s"}},
+    c.scenario.reference.paper.t2_s);
+  v(Key{.path = "scenario.reference.amplitude_rad_s",
+        .doc = "[rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.paper.amplitude_rad_s"}},
     c.scenario.reference.paper.amplitude_rad_s);
-  v(Key{"scenario.reference.frequency_rad_s", "argument of the sine per second [rad/s]"},
+  v(Key{.path = "scenario.reference.frequency_rad_s",
+        .doc = "argument of the sine per second [rad/s]",
+        .programs = kControlUsers,
+        .feeds = {"reference.paper.frequency_rad_s"}},
     c.scenario.reference.paper.frequency_rad_s);
 
   v.Section("lcm", "Telemetry.");
-  v(Key{"lcm.url", "LCM URL (ttl=0 stays on this host)"}, c.lcm_url);
+  v(Key{.path = "lcm.url",
+        .doc = "LCM URL (the default's ttl=0 stays on this host)",
+        .programs = kLinkUsers,
+        .flag = "--lcm-url"},
+    c.lcm_url);
 }
 
 }  // namespace bldc::config::detail

@@ -21,43 +21,41 @@ std::string_view ToString(DriveState s) noexcept {
   return "UNKNOWN";
 }
 
-std::string ValidateDriveControllerConfig(const DriveControllerConfig& c) {
+Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   if (auto m = ValidateDriveCoreConfig(c.core); !m.empty()) return m;
   if (c.max_missed_samples < 0) {
-    return "max_missed_samples must be >= 0, got " + std::to_string(c.max_missed_samples);
+    return Refuse("max_missed_samples", "must be >= 0, got ", c.max_missed_samples);
   }
   if (!(std::isfinite(c.over_current_trip_A) && c.over_current_trip_A >= 0.0)) {
-    return "over_current_trip_A must be >= 0, got " + std::to_string(c.over_current_trip_A);
+    return Refuse("over_current_trip_A", "must be >= 0, got ", c.over_current_trip_A);
   }
   if (c.over_current_trip_A > 0.0 && c.over_current_trip_A < c.core.limits.current_limit_A) {
-    return "over_current_trip_A must be 0 (off) or >= limits.current_limit_A, got " +
-           std::to_string(c.over_current_trip_A);
+    return Refuse("over_current_trip_A", "must be 0 (off) or >= limits.current_limit_A, got ",
+                  c.over_current_trip_A);
   }
   if (!(std::isfinite(c.over_speed_trip_rad_s) && c.over_speed_trip_rad_s >= 0.0)) {
-    return "over_speed_trip_rad_s must be >= 0, got " + std::to_string(c.over_speed_trip_rad_s);
+    return Refuse("over_speed_trip_rad_s", "must be >= 0, got ", c.over_speed_trip_rad_s);
   }
-  if (c.stuck_samples < 0)
-    return "stuck_samples must be >= 0, got " + std::to_string(c.stuck_samples);
+  if (c.stuck_samples < 0) return Refuse("stuck_samples", "must be >= 0, got ", c.stuck_samples);
   if (!(std::isfinite(c.stuck_min_voltage_V) && c.stuck_min_voltage_V >= 0.0)) {
-    return "stuck_min_voltage_V must be >= 0, got " + std::to_string(c.stuck_min_voltage_V);
+    return Refuse("stuck_min_voltage_V", "must be >= 0, got ", c.stuck_min_voltage_V);
   }
   if (c.max_late_cycles_per_block < 0) {
-    return "max_late_cycles_per_block must be >= 0, got " +
-           std::to_string(c.max_late_cycles_per_block);
+    return Refuse("max_late_cycles_per_block", "must be >= 0, got ", c.max_late_cycles_per_block);
   }
   if (c.max_identification_restarts < 0) {
-    return "max_identification_restarts must be >= 0, got " +
-           std::to_string(c.max_identification_restarts);
+    return Refuse("max_identification_restarts", "must be >= 0, got ",
+                  c.max_identification_restarts);
   }
   if (c.overrun_block_cycles < 1) {
-    return "overrun_block_cycles must be >= 1, got " + std::to_string(c.overrun_block_cycles);
+    return Refuse("overrun_block_cycles", "must be >= 1, got ", c.overrun_block_cycles);
   }
   return {};
 }
 
 namespace {
 const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
-  if (const std::string msg = ValidateDriveControllerConfig(c); !msg.empty()) {
+  if (const std::string msg = ValidateDriveControllerConfig(c).Message(); !msg.empty()) {
     std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__, __LINE__,
                  msg.c_str());
     std::abort();

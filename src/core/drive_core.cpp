@@ -6,18 +6,17 @@
 
 namespace bldc::core {
 
-std::string ValidateDriveCoreConfig(const DriveCoreConfig& c) {
+Invalid ValidateDriveCoreConfig(const DriveCoreConfig& c) {
   if (!(std::isfinite(c.period_s) && c.period_s > 0.0 && c.period_s <= 0.1)) {
-    return "period_s must be in (0, 0.1], got " + std::to_string(c.period_s);
+    return Refuse("period_s", "must be in (0, 0.1], got ", c.period_s);
   }
-  if (auto m = ValidateMotorLimits(c.limits); !m.empty()) return "limits." + m;
+  if (auto m = ValidateMotorLimits(c.limits); !m.empty()) return m.Within("limits");
   if (auto m = ValidateExcitation(c.excitation); !m.empty()) return m;
   if (c.excitation.amplitude_V > c.limits.phase_voltage_limit_V) {
     // The excitation is not clamped (the identifier needs the input it was given): an
     // amplitude beyond the bus limit is a configuration error, not something to clip.
-    return "excitation.amplitude_V " + std::to_string(c.excitation.amplitude_V) +
-           " V exceeds limits.phase_voltage_limit_V " +
-           std::to_string(c.limits.phase_voltage_limit_V) + " V";
+    return Refuse("excitation.amplitude_V", c.excitation.amplitude_V,
+                  " V exceeds limits.phase_voltage_limit_V ", c.limits.phase_voltage_limit_V, " V");
   }
   if (auto m = ValidateDamping("velocity", c.velocity.zeta, c.velocity.omega_n_rad_s); !m.empty())
     return m;
@@ -25,25 +24,25 @@ std::string ValidateDriveCoreConfig(const DriveCoreConfig& c) {
     return m;
   if (auto m = ValidateReference(c.reference); !m.empty()) return m;
   if (!(c.electrical.use_phase[0] || c.electrical.use_phase[1] || c.electrical.use_phase[2])) {
-    return "electrical.use_phase: at least one phase must be used";
+    return Refuse("electrical.use_phase", "at least one phase must be used");
   }
   if (!(c.electrical.min_rcond > 0.0 && c.electrical.min_rcond < 1.0)) {
-    return "electrical.min_rcond must be in (0, 1), got " + std::to_string(c.electrical.min_rcond);
+    return Refuse("electrical.min_rcond", "must be in (0, 1), got ", c.electrical.min_rcond);
   }
   if (!(c.mechanical.min_time_s >= 0.0)) {
-    return "mechanical.min_time_s must be >= 0, got " + std::to_string(c.mechanical.min_time_s);
+    return Refuse("mechanical.min_time_s", "must be >= 0, got ", c.mechanical.min_time_s);
   }
   if (!(std::isfinite(c.emf_advance_periods) && c.emf_advance_periods >= 0.0 &&
         c.emf_advance_periods <= 2.0)) {
-    return "emf_advance_periods must be in [0, 2], got " + std::to_string(c.emf_advance_periods);
+    return Refuse("emf_advance_periods", "must be in [0, 2], got ", c.emf_advance_periods);
   }
-  if (c.solve_every < 1) return "solve_every must be >= 1, got " + std::to_string(c.solve_every);
+  if (c.solve_every < 1) return Refuse("solve_every", "must be >= 1, got ", c.solve_every);
   return {};
 }
 
 namespace {
 DriveCoreConfig WithLimits(DriveCoreConfig c) {
-  if (const std::string msg = ValidateDriveCoreConfig(c); !msg.empty()) {
+  if (const std::string msg = ValidateDriveCoreConfig(c).Message(); !msg.empty()) {
     std::fprintf(stderr, "%s:%d: DriveCore given an invalid config: %s\n", __FILE__, __LINE__,
                  msg.c_str());
     std::abort();

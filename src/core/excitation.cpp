@@ -33,24 +33,29 @@ PhaseArray IdentificationExcitation::Step(double t_s, const PhaseArray& i_meas_A
           a * BackEmfShape(arg - kPhaseShift_rad[2])};
 }
 
-std::string ValidateExcitation(const ExcitationConfig& c) {
-  std::ostringstream os;
+Invalid ValidateExcitation(const ExcitationConfig& c) {
   if (!(std::isfinite(c.amplitude_V) && c.amplitude_V > 0.0)) {
-    os << "excitation.amplitude_V must be > 0, got " << c.amplitude_V;
-  } else if (!(std::isfinite(c.omega_ref_rad_s) && c.omega_ref_rad_s > 0.0)) {
-    os << "excitation.omega_ref_rad_s must be > 0, got " << c.omega_ref_rad_s;
-  } else if (!(c.current_limit_A > 0.0)) {
-    os << "excitation.current_limit_A must be > 0, got " << c.current_limit_A;
-  } else if (!(c.foldback_fraction > 0.0 && c.foldback_fraction <= 1.0)) {
-    os << "excitation.foldback_fraction must be in (0, 1], got " << c.foldback_fraction;
-  } else if (!(c.recovery_per_s >= 0.0)) {
-    os << "excitation.recovery_per_s must be >= 0, got " << c.recovery_per_s;
-  } else if (!(c.min_gain > 0.0 && c.min_gain <= 1.0)) {
-    os << "excitation.min_gain must be in (0, 1], got " << c.min_gain;
-  } else if (!(c.initial_gain >= c.min_gain && c.initial_gain <= 1.0)) {
-    os << "excitation.initial_gain must be in [min_gain, 1], got " << c.initial_gain;
+    return Refuse("excitation.amplitude_V", "must be > 0, got ", c.amplitude_V);
   }
-  return os.str();
+  if (!(std::isfinite(c.omega_ref_rad_s) && c.omega_ref_rad_s > 0.0)) {
+    return Refuse("excitation.omega_ref_rad_s", "must be > 0, got ", c.omega_ref_rad_s);
+  }
+  if (!(c.current_limit_A > 0.0)) {
+    return Refuse("excitation.current_limit_A", "must be > 0, got ", c.current_limit_A);
+  }
+  if (!(c.foldback_fraction > 0.0 && c.foldback_fraction <= 1.0)) {
+    return Refuse("excitation.foldback_fraction", "must be in (0, 1], got ", c.foldback_fraction);
+  }
+  if (!(c.recovery_per_s >= 0.0)) {
+    return Refuse("excitation.recovery_per_s", "must be >= 0, got ", c.recovery_per_s);
+  }
+  if (!(c.min_gain > 0.0 && c.min_gain <= 1.0)) {
+    return Refuse("excitation.min_gain", "must be in (0, 1], got ", c.min_gain);
+  }
+  if (!(c.initial_gain >= c.min_gain && c.initial_gain <= 1.0)) {
+    return Refuse("excitation.initial_gain", "must be in [min_gain, 1], got ", c.initial_gain);
+  }
+  return {};
 }
 
 }  // namespace bldc::core

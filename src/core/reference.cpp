@@ -16,19 +16,24 @@ ReferenceSample EvaluateReference(const ReferenceConfig& config, double t_s) noe
           -p.amplitude_rad_s * w * w * std::sin(arg)};
 }
 
-std::string ValidateReference(const ReferenceConfig& config) {
-  std::ostringstream os;
+Invalid ValidateReference(const ReferenceConfig& config) {
   const PaperTrajectory& p = config.paper;
   const auto finite = [](double v) { return std::isfinite(v); };
   if (!finite(config.constant_rad_s)) {
-    os << "reference.constant_rad_s must be finite, got " << config.constant_rad_s;
-  } else if (!finite(p.step1_rad_s) || !finite(p.step2_rad_s) || !finite(p.amplitude_rad_s) ||
-             !finite(p.frequency_rad_s)) {
-    os << "reference.paper: speeds, amplitude and frequency must be finite";
-  } else if (!(p.t1_s > 0.0) || !(p.t2_s > p.t1_s)) {
-    os << "reference.paper: need 0 < t1_s < t2_s, got t1_s=" << p.t1_s << " t2_s=" << p.t2_s;
+    return Refuse("reference.constant_rad_s", "must be finite, got ", config.constant_rad_s);
   }
-  return os.str();
+  for (const auto& [name, v] :
+       {std::pair{"step1_rad_s", p.step1_rad_s}, std::pair{"step2_rad_s", p.step2_rad_s},
+        std::pair{"amplitude_rad_s", p.amplitude_rad_s},
+        std::pair{"frequency_rad_s", p.frequency_rad_s}}) {
+    if (!finite(v))
+      return Refuse(std::string("reference.paper.") + name, "must be finite, got ", v);
+  }
+  if (!(p.t1_s > 0.0) || !(p.t2_s > p.t1_s)) {
+    return Refuse("reference.paper.t2_s", "need 0 < t1_s < t2_s, got t1_s=", p.t1_s,
+                  " t2_s=", p.t2_s);
+  }
+  return {};
 }
 
 }  // namespace bldc::core

@@ -20,7 +20,7 @@
 namespace bldc::drive {
 
 std::string ValidateDriveServerConfig(const DriveServerConfig& c) {
-  if (auto m = core::ValidateDriveControllerConfig(c.controller); !m.empty()) return m;
+  if (auto m = core::ValidateDriveControllerConfig(c.controller); !m.empty()) return m.Message();
   if (auto m = rt::ValidateRealtimeRequest(c.realtime); !m.empty()) return m;
   if (auto m = ValidateCommandLimits(c.command_limits); !m.empty()) return "command limits: " + m;
   if (!(std::isfinite(c.lockstep_timeout_s) && c.lockstep_timeout_s > 0.0)) {

@@ -7,5 +7,5 @@ target_include_directories(bldc_replay PUBLIC
 target_link_libraries(bldc_replay PUBLIC bldc::core PRIVATE bldc::lcm_runtime fmt::fmt bldc_warnings)
 
 add_executable(bldc-replay bldc_replay_main.cpp)
-target_link_libraries(bldc-replay PRIVATE bldc::replay CLI11::CLI11 fmt::fmt
+target_link_libraries(bldc-replay PRIVATE bldc::replay bldc::config CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json bldc_warnings)

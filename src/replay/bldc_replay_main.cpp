@@ -4,7 +4,6 @@
 
 #include <fmt/core.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,6 +15,7 @@
 #include <optional>
 #include <string>
 
+#include "bldc/config/cli_overrides.hpp"
 #include "bldc/replay/identification_log.hpp"
 #include "bldc/replay/replay_identification.hpp"
 
@@ -27,19 +27,6 @@ using bldc::replay::VoltageSource;
 int Fail(int code, const std::string& msg) {
   std::cerr << "bldc-replay: " << msg << "\n";
   return code;
-}
-
-/// "1", "1,3", "123", "1,2,3" → use_phase; empty string on success, else why not.
-std::string ParsePhases(const std::string& text, std::array<bool, 3>& use) {
-  use = {false, false, false};
-  for (const char c : text) {
-    if (c == ',' || c == ' ') continue;
-    if (c < '1' || c > '3')
-      return "--phases takes phase numbers 1..3 (e.g. 1,2,3), got '" + text + "'";
-    use[static_cast<std::size_t>(c - '1')] = true;
-  }
-  if (!(use[0] || use[1] || use[2])) return "--phases names no phase";
-  return {};
 }
 
 std::string PhaseList(const std::array<bool, 3>& use) {
@@ -67,30 +54,30 @@ nlohmann::json ToJson(const IdentifiedParams& e) {
 }
 
 int Run(int argc, char** argv) {
+  // The identifiers' settings are the configuration's, as in bldc-drive: defaults < --config
+  // FILE < flags.
+  bldc::config::LoadedConfig loaded;
+  try {
+    loaded = bldc::config::LoadOrDefaults(bldc::config::FindConfigPath(argc, argv), {});
+  } catch (const bldc::config::ConfigError& e) {
+    return Fail(2, e.what());
+  }
   CLI::App app{
       "bldc-replay: re-identify Rs, L, ep, J offline from the identification stage of an LCM log"};
+  bldc::config::CliOverrides flags(app, loaded);
+  flags.AddConfigFlags();
+  flags.DeclareFlags(bldc::config::kReplay);
   std::string log_path;
   int stage_number = 1;
-  std::string phases = "1";
-  bool all_phases = false;
   double window_s = 0.0;
-  double min_rcond = bldc::core::ElectricalIdentifierConfig{}.min_rcond;
-  double mechanical_min_time_s = bldc::core::MechanicalIdentifierConfig{}.min_time_s;
   std::string voltage = "applied";
   std::string json_path;
   std::string trace_path;
   app.add_option("log", log_path, "LCM log of a drive run (lcm-logger)")->required();
   app.add_option("--stage", stage_number, "which identification stage of the log, from 1")
       ->check(CLI::PositiveNumber);
-  app.add_option("--phases", phases, "phase equations stacked in (18), e.g. 1 or 1,2,3 (drive: 1)");
-  app.add_flag("--all-phases", all_phases, "same as --phases 1,2,3 (bldc-drive --all-phases)");
   app.add_option("--window-s", window_s,
                  "use the first this many seconds of the stage (0: all that was logged)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--min-rcond", min_rcond, "conditioning threshold of the electrical Gram matrix")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--mechanical-min-time-s", mechanical_min_time_s,
-                 "data needed before ep/J counts as conditioned [s]")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--voltage", voltage,
                  "voltage the identifier integrates: applied (power-stage report, as the drive) "
@@ -103,14 +90,24 @@ int Run(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  try {
+    flags.Finish();
+    bldc::config::ValidateBench(loaded);
+  } catch (const bldc::config::ConfigError& e) {
+    return Fail(2, e.what());
+  }
+  if (flags.print_config()) {
+    std::cout << bldc::config::ToToml(loaded.config,
+                                      "bldc-replay --print-config: the effective configuration "
+                                      "(defaults < --config FILE < flags).");
+    return 0;
+  }
 
   bldc::replay::ReplayConfig cfg;
-  if (all_phases) phases = "1,2,3";
-  if (const std::string why = ParsePhases(phases, cfg.electrical.use_phase); !why.empty()) {
-    return Fail(2, why);
-  }
-  cfg.electrical.min_rcond = min_rcond;
-  cfg.mechanical.min_time_s = mechanical_min_time_s;
+  const bldc::core::DriveCoreConfig core =
+      bldc::config::MakeDriveControllerConfig(loaded.config).core;
+  cfg.electrical = core.electrical;
+  cfg.mechanical = core.mechanical;
   cfg.window_s = window_s;
   cfg.voltage = voltage == "commanded" ? VoltageSource::kCommanded : VoltageSource::kApplied;
   cfg.keep_trace = !trace_path.empty();
@@ -154,7 +151,7 @@ int Run(int argc, char** argv) {
       "replay: phases %s, %d samples (window %.3f ms), voltage %s, min_rcond %g, "
       "mechanical min time %g s\n",
       PhaseList(cfg.electrical.use_phase).c_str(), r.samples_used, r.last_stage_time_s * 1e3,
-      voltage.c_str(), min_rcond, mechanical_min_time_s);
+      voltage.c_str(), cfg.electrical.min_rcond, cfg.mechanical.min_time_s);
   if (r.commanded_fallbacks > 0) {
     std::printf(
         "note: %d samples carry no applied-voltage report: their previous command was "
@@ -212,8 +209,8 @@ int Run(int argc, char** argv) {
     j["gaps"] = stage.gaps;
     j["settings"] = {{"phases", PhaseList(cfg.electrical.use_phase)},
                      {"voltage", voltage},
-                     {"min_rcond", min_rcond},
-                     {"mechanical_min_time_s", mechanical_min_time_s}};
+                     {"min_rcond", cfg.electrical.min_rcond},
+                     {"mechanical_min_time_s", cfg.mechanical.min_time_s}};
     j["replay"] = ToJson(e);
     j["live"] = live ? ToJson(*live) : nlohmann::json(nullptr);
     j["true"] = truth ? nlohmann::json{{"Rs_Ohm", truth->Rs_Ohm},

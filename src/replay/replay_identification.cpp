@@ -12,7 +12,7 @@ std::string ValidateReplayConfig(const ReplayConfig& c) {
   core::DriveCoreConfig core;
   core.electrical = c.electrical;
   core.mechanical = c.mechanical;
-  if (auto m = core::ValidateDriveCoreConfig(core); !m.empty()) return m;
+  if (auto m = core::ValidateDriveCoreConfig(core); !m.empty()) return m.Message();
   if (!(std::isfinite(c.window_s) && c.window_s >= 0.0)) {
     return "window_s must be >= 0 (0: the whole stage), got " + std::to_string(c.window_s);
   }

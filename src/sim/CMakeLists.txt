@@ -7,5 +7,7 @@ target_include_directories(bldc_sim PUBLIC
 target_link_libraries(bldc_sim PUBLIC bldc::core bldc::plant bldc::report PRIVATE bldc_warnings)
 
 add_executable(bldc-sim bldc_sim_main.cpp)
-target_link_libraries(bldc-sim PRIVATE bldc::sim CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
-                      bldc_warnings)
+# bldc::plant_app: bldc-plant's translation of the configuration into a plant, so that the
+# in-process run builds exactly the plant the emulator process would.
+target_link_libraries(bldc-sim PRIVATE bldc::sim bldc::config bldc::plant_app CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json bldc_warnings)

@@ -1,9 +1,9 @@
-/// bldc-sim: the paper's experiment in one process (DriveCore against the SUNDIALS plant).
+/// bldc-sim: the paper's experiment in one process: the drive's state machine against the
+/// SUNDIALS plant, configured as bldc-drive and bldc-plant are (--config and the same flags).
 /// Prints the identified parameters and tracking errors; optionally writes a JSON summary.
 
 #include <fmt/core.h>
 
-#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -13,43 +13,46 @@
 #include <string>
 #include <vector>
 
+#include "bldc/config/cli_overrides.hpp"
 #include "bldc/sim/scenario.hpp"
+#include "plant_app_options.hpp"
 
 namespace {
 using bldc::sim::ScenarioConfig;
 using bldc::sim::ScenarioResult;
 
+/// The in-process experiment the configuration describes: the drive's controller (lockstep: no
+/// sample is ever missed) against the plant bldc-plant would build from the same keys.
+ScenarioConfig MakeScenario(bldc::config::BenchConfig bench) {
+  bench.loop.timing = "lockstep";
+  ScenarioConfig cfg;
+  cfg.drive = bldc::config::MakeDriveControllerConfig(bench);
+  cfg.plant = bldc::plant::app::MakePlantConfig(bldc::plant::app::MakePlantAppOptions(bench));
+  cfg.identification_s = bench.identification.duration_s;
+  cfg.control_s = bench.scenario.control_s;
+  return cfg;
+}
+
 int Run(int argc, char** argv) {
+  using bldc::config::ConfigError;
+  // defaults < --config FILE < flags, as in bldc-drive and bldc-plant.
+  bldc::config::LoadedConfig loaded;
+  try {
+    loaded = bldc::config::LoadOrDefaults(bldc::config::FindConfigPath(argc, argv), {});
+  } catch (const ConfigError& e) {
+    std::cerr << "bldc-sim: " << e.what() << "\n";
+    return 2;
+  }
+  const bldc::config::BenchConfig& bench = loaded.config;
   CLI::App app{"bldc-sim: the paper's identification + GPI control experiment, in one process"};
-  double period_us = 100.0;
-  double snr_db = 20.0;
-  bool no_noise = false;
-  std::uint64_t seed = 1;
+  bldc::config::CliOverrides flags(app, loaded);
+  flags.AddConfigFlags();
+  flags.DeclareFlags(bldc::config::kSim);
   int seeds = 1;
-  bool paper_excitation = false;
-  bool all_phases = false;
-  double emf_advance = 0.5;
-  double identification_s = 0.05;
-  double control_s = 1.0;
   std::string summary_path;
-  std::string integrator = "cvode";
-  app.add_option("--integrator", integrator,
-                 "plant integrator: cvode (BDF, reference) or arkode-erk")
-      ->check(CLI::IsMember({"cvode", "arkode-erk"}));
-  app.add_option("--period-us", period_us, "control period [us]")->check(CLI::Range(1.0, 10000.0));
-  app.add_option("--snr-db", snr_db, "measurement SNR [dB] (NOTES.md definition)");
-  app.add_flag("--no-noise", no_noise, "noise-free measurements");
-  app.add_option("--seed", seed, "noise seed");
-  app.add_option("--seeds", seeds, "run this many seeds (seed, seed+1, ...) and print statistics")
+  app.add_option("--seeds", seeds,
+                 "run this many seeds (scenario.seed, +1, ...) and print statistics")
       ->check(CLI::Range(1, 1000));
-  app.add_flag("--paper-excitation", paper_excitation,
-               "the paper's exact 70 V open-loop input (38): ~66 A, emulator only");
-  app.add_flag("--all-phases", all_phases, "stack all three phase equations in (18)");
-  app.add_option("--emf-advance", emf_advance, "back-EMF cancellation advance [periods]")
-      ->check(CLI::Range(0.0, 2.0));
-  app.add_option("--identification-s", identification_s, "identification time [s]")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--control-s", control_s, "control time [s]")->check(CLI::NonNegativeNumber);
   app.add_option("--summary", summary_path, "write a JSON summary here");
   try {
     app.parse(argc, argv);
@@ -57,27 +60,33 @@ int Run(int argc, char** argv) {
     // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
     return app.exit(e) == 0 ? 0 : 2;
   }
-
-  ScenarioConfig cfg = bldc::sim::PaperScenario();
-  cfg.drive.period_s = period_us / 1e6;  // division: 100 / 1e6 is exactly the double 1e-4
-  cfg.identification_s = identification_s;
-  cfg.control_s = control_s;
-  cfg.drive.emf_advance_periods = emf_advance;
-  cfg.plant.integrator = *bldc::plant::ParseIntegratorKind(integrator);
-  if (paper_excitation) cfg.drive.excitation.mode = bldc::core::ExcitationMode::kPaperOpenLoop;
-  if (all_phases) cfg.drive.electrical.use_phase = {true, true, true};
-  if (!no_noise) {
-    cfg.plant.noise.mode = bldc::plant::NoiseMode::kSnr;
-    cfg.plant.noise.snr_db = snr_db;
+  try {
+    flags.Finish();
+    bldc::config::ValidateBench(loaded);
+  } catch (const ConfigError& e) {
+    std::cerr << "bldc-sim: " << e.what() << "\n";
+    return 2;
   }
+  if (flags.print_config()) {
+    std::cout << bldc::config::ToToml(bench,
+                                      "bldc-sim --print-config: the effective configuration "
+                                      "(defaults < --config FILE < flags).");
+    return 0;
+  }
+  ScenarioConfig cfg = MakeScenario(bench);
   if (const std::string msg = bldc::sim::ValidateScenario(cfg); !msg.empty()) {
     std::cerr << "bldc-sim: invalid configuration: " << msg << "\n";
     return 2;
   }
-  fmt::print("bldc-sim: period {} us, {}, identification {} s ({}), control {} s\n", period_us,
-             no_noise ? std::string("no noise") : fmt::format("{} dB SNR", snr_db),
-             identification_s, paper_excitation ? "paper's 70 V input" : "current-limited input",
-             control_s);
+  const bool noise = cfg.plant.noise.mode != bldc::plant::NoiseMode::kNone;
+  fmt::print(
+      "bldc-sim: period {} us, {}, {}, identification {} s ({}), control {} s\n",
+      bench.loop.period_us,
+      noise ? fmt::format("{} dB SNR", bench.scenario.snr_db) : std::string("no noise"),
+      bench.plant.integrator, cfg.identification_s,
+      bench.identification.excitation == "paper" ? "paper's 70 V input" : "current-limited input",
+      cfg.control_s);
+  const auto seed = static_cast<std::uint64_t>(bench.scenario.seed);
 
   std::vector<ScenarioResult> results;
   for (int s = 0; s < seeds; ++s) {
@@ -96,12 +105,9 @@ int Run(int argc, char** argv) {
   }
   int exit_code = 0;
   for (const ScenarioResult& r : results) {
-    if (r.control_status != bldc::core::PlausibilityStatus::kOk) {
-      std::cerr << "bldc-sim: control refused: " << bldc::core::ToString(r.control_status) << "\n";
-      exit_code = 1;
-    }
-    if (r.plant_status != bldc::plant::Status::kOk) {
-      std::cerr << "bldc-sim: plant failed: " << bldc::plant::ToString(r.plant_status) << "\n";
+    // The drive's faults (an implausible identification refuses control) and a plant failure.
+    for (const bldc::report::FaultRecord& f : r.summary.faults) {
+      std::cerr << fmt::format("bldc-sim: FAULT {} ({}) at t = {} s\n", f.name, f.reason, f.t_s);
       exit_code = 1;
     }
   }

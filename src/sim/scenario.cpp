@@ -10,12 +10,15 @@ ScenarioConfig PaperScenario() {
   ScenarioConfig c;
   c.plant.params = core::PaperMotor();
   c.plant.load.constant_Nm = 0.01;
-  c.drive.period_s = 1e-4;
+  c.drive.core.period_s = 1e-4;
+  c.drive.max_missed_samples = 0;  // every in-process sample is fresh, as in lockstep
   return c;
 }
 
 std::string ValidateScenario(const ScenarioConfig& c) {
-  if (auto m = core::ValidateDriveCoreConfig(c.drive); !m.empty()) return "drive." + m;
+  if (auto m = core::ValidateDriveControllerConfig(c.drive); !m.empty()) {
+    return m.Within("drive").Message();
+  }
   if (auto m = plant::ValidatePlantConfig(c.plant); !m.empty()) return "plant." + m;
   if (!(std::isfinite(c.identification_s) && c.identification_s > 0.0)) {
     return "identification_s must be > 0, got " + std::to_string(c.identification_s);
@@ -26,51 +29,65 @@ std::string ValidateScenario(const ScenarioConfig& c) {
   return {};
 }
 
-namespace {
-int PeriodsIn(double duration_s, double period_s) {
-  return static_cast<int>(std::lround(duration_s / period_s));
-}
-}  // namespace
-
 ScenarioResult RunScenario(const ScenarioConfig& config) {
   if (const std::string msg = ValidateScenario(config); !msg.empty()) {
     throw std::invalid_argument("scenario: " + msg);
   }
-  const double period_s = config.drive.period_s;
-  const int n_identify = PeriodsIn(config.identification_s, period_s);
-  const int n_control = PeriodsIn(config.control_s, period_s);
-
+  const double period_s = config.drive.core.period_s;
   plant::MotorPlant motor(config.plant);
-  core::DriveCore drive(config.drive);
+  // The drive's own state machine, as bldc-drive runs it: the timed sequence, the stage
+  // boundaries and every fault check on every sample.
+  core::DriveController drive(config.drive);
   ScenarioResult result;
   result.true_params = config.plant.params;
   report::SummaryAccumulator acc;
   if (config.record_trace) {
-    result.trace.reserve(static_cast<std::size_t>(n_identify) +
-                         static_cast<std::size_t>(n_control));
+    result.trace.reserve(static_cast<std::size_t>(
+        std::lround((config.identification_s + config.control_s) / period_s)));
   }
 
+  core::DriveCommand start;
+  start.type = core::CommandType::kStartIdentification;
+  start.seq = 0;
+  start.identification_s = config.identification_s;
+  start.control_s = config.control_s;
+
+  // The emulated power stage of bldc-plant in lockstep: the voltages of a cycle are held over
+  // the next period with the bridge as the drive enabled it, and a set-point of a new drive
+  // state restarts the SNR window before the sample that answers it.
   core::StepTelemetry tel;
-  const auto run_stage = [&](int periods, bool control) {
-    for (int n = 0; n < periods; ++n) {
-      const core::MotorState truth = motor.TrueState();
-      const core::Measurement m = motor.Sample();
-      // The emulator process learns of a stage change with the stage's first command, so its
-      // new SNR window starts with the stage's second sample; do the same here, so the two
-      // give the same numbers for the same seed.
-      if (n == 0) motor.RestartNoiseStatistics();
-      const core::PhaseArray u = drive.Step(m, &tel);
-      acc.Add(control, tel.stage_time_s, truth.omega_rad_s, tel.reference.omega_rad_s, u,
-              truth.i_A);
+  bool bridge_on = false;
+  core::DriveState plant_mode = core::DriveState::kIdle;
+  bool identified = false;
+  for (const core::DriveCommand* command = &start;; command = nullptr) {
+    const core::MotorState truth = motor.TrueState();
+    core::CycleInput in;
+    in.status = core::SampleStatus::kFresh;
+    in.measurement = motor.Sample();
+    in.bridge_open = !bridge_on;
+    const core::DriveState before = drive.state();
+    const core::CycleOutput out = drive.Cycle(in, command, &tel);
+    if (before == core::DriveState::kIdentify && out.state != core::DriveState::kIdentify &&
+        !identified) {
+      identified = true;
+      result.control_status = out.plausibility;
+      result.estimate = drive.core().estimate();
+    }
+    if (out.stepped) {
+      acc.Add(out.state == core::DriveState::kControl, tel.stage_time_s, truth.omega_rad_s,
+              tel.reference.omega_rad_s, out.u_V, truth.i_A);
       if (config.record_trace) {
-        result.trace.push_back(TraceSample{m.t_s, tel, truth, motor.LoadTorque_Nm()});
+        result.trace.push_back(TraceSample{in.measurement.t_s, tel, truth, motor.LoadTorque_Nm()});
       }
       ++result.samples;
-      result.plant_status = motor.Step(u, period_s);
-      if (result.plant_status != plant::Status::kOk) return false;
     }
-    return true;
-  };
+    if (out.sequence_done || out.state == core::DriveState::kFault) break;
+    if (out.state != plant_mode) motor.RestartNoiseStatistics();
+    plant_mode = out.state;
+    bridge_on = out.power_enabled;
+    result.plant_status = motor.Step(out.u_V, period_s);
+    if (result.plant_status != plant::Status::kOk) break;
+  }
 
   report::RunSummary& summary = result.summary;
   summary.mode = "in-process";
@@ -79,29 +96,24 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   summary.tracking_on_true_speed = true;
   summary.loop.period_us = period_s * 1e6;
   summary.loop.timing = "in-process";
-  const auto finish = [&] {
-    summary.estimate = result.estimate;
-    summary.loop.cycles = result.samples;
-    report::TakeTracking(acc, summary);
-    if (result.control_status != core::PlausibilityStatus::kOk) {
-      summary.faults.push_back({"identification_implausible",
-                                std::string(core::ToString(result.control_status)), 0.0,
-                                config.identification_s});
-    }
-    if (result.plant_status != plant::Status::kOk) {
-      summary.faults.push_back(
-          {"plant_failure", plant::ToString(result.plant_status), 0.0, motor.Time_s()});
-    }
-    return result;
-  };
-
-  drive.StartIdentification();
-  if (!run_stage(n_identify, false)) return finish();
-  result.control_status = drive.StartControl();
-  result.estimate = drive.estimate();
-  if (result.control_status != core::PlausibilityStatus::kOk) return finish();
-  run_stage(n_control, true);
-  return finish();
+  summary.estimate = result.estimate;
+  summary.loop.cycles = result.samples;
+  report::TakeTracking(acc, summary);
+  const core::Fault& fault = drive.fault();
+  if (fault.code == core::FaultCode::kIdentificationImplausible) {
+    summary.faults.push_back({std::string(core::ToString(fault.code)),
+                              std::string(core::ToString(result.control_status)), 0.0,
+                              config.identification_s});
+  } else if (fault.code != core::FaultCode::kNone) {
+    summary.faults.push_back({std::string(core::ToString(fault.code)),
+                              std::string(core::ToString(fault.code)), fault.value,
+                              motor.Time_s()});
+  }
+  if (result.plant_status != plant::Status::kOk) {
+    summary.faults.push_back(
+        {"plant_failure", plant::ToString(result.plant_status), 0.0, motor.Time_s()});
+  }
+  return result;
 }
 
 }  // namespace bldc::sim

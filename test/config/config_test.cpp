@@ -202,7 +202,7 @@ TEST(BenchConfig, ASyntaxErrorOrAMissingFileNamesTheFile) {
   }
 }
 
-/// A drive-like command line over a file: --period-us and --priority bound to their keys.
+/// bldc-drive's command line over a file: the schema's flags of the drive's keys.
 struct Cli {
   explicit Cli(const std::string& text) : loaded(ParseConfigText(text, "bench.toml", {})) {}
   /// "" when parsing and Finish succeed, otherwise the error.
@@ -210,16 +210,7 @@ struct Cli {
     CLI::App app;
     CliOverrides flags(app, loaded);
     flags.AddConfigFlags();
-    flags.Option("--period-us", "loop.period_us", loaded.config.loop.period_us, "")
-        ->check(CLI::Range(10.0, 10000.0));
-    flags.Option("--priority", "loop.drive.priority", loaded.config.loop.drive.priority, "")
-        ->check(CLI::Range(0, 99));
-    flags.Flag(
-        "--all-phases", {"identification.phases"},
-        [this] {
-          loaded.config.identification.phases = {1, 2, 3};
-        },
-        "");
+    flags.DeclareFlags(kDrive);
     std::vector<const char*> argv{"prog"};
     for (const std::string& a : args) argv.push_back(a.c_str());
     try {

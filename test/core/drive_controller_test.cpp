@@ -312,7 +312,8 @@ TEST(DriveController, CycleDoesNotAllocate) {
 TEST(ValidateDriveControllerConfig, RejectsATripLevelBelowTheCurrentLimit) {
   DriveControllerConfig c;
   c.over_current_trip_A = 5.0;
-  EXPECT_NE(ValidateDriveControllerConfig(c).find("over_current_trip_A"), std::string::npos);
+  EXPECT_NE(ValidateDriveControllerConfig(c).Message().find("over_current_trip_A"),
+            std::string::npos);
   c.over_current_trip_A = 0.0;
   EXPECT_TRUE(ValidateDriveControllerConfig(c).empty());
 }

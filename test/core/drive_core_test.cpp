@@ -111,16 +111,16 @@ TEST(DriveCore, StepDoesNotAllocateInAnyMode) {
 TEST(ValidateDriveCoreConfig, NamesTheBadField) {
   DriveCoreConfig c;
   c.period_s = -1.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).find("period_s"), std::string::npos);
+  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("period_s"), std::string::npos);
   c = {};
   c.current.zeta = 0.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).find("current.zeta"), std::string::npos);
+  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("current.zeta"), std::string::npos);
   c = {};
   c.electrical.use_phase = {false, false, false};
-  EXPECT_NE(ValidateDriveCoreConfig(c).find("use_phase"), std::string::npos);
+  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("use_phase"), std::string::npos);
   c = {};
   c.limits.current_limit_A = 0.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).find("current_limit_A"), std::string::npos);
+  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("current_limit_A"), std::string::npos);
   EXPECT_TRUE(ValidateDriveCoreConfig(DriveCoreConfig{}).empty());
 }
 
@@ -133,10 +133,10 @@ namespace {
 TEST(ValidateDriveCoreConfig, RefusesAnExcitationAboveTheBusLimit) {
   DriveCoreConfig c;
   c.limits.phase_voltage_limit_V = 48.0;  // a low-voltage bench; the excitation's 70 V
-  const std::string m = ValidateDriveCoreConfig(c);
+  const std::string m = ValidateDriveCoreConfig(c).Message();
   EXPECT_NE(m.find("excitation.amplitude_V"), std::string::npos) << m;
   c.excitation.amplitude_V = 40.0;
-  EXPECT_EQ(ValidateDriveCoreConfig(c), "");
+  EXPECT_EQ(ValidateDriveCoreConfig(c).Message(), "");
 }
 
 }  // namespace

@@ -178,7 +178,7 @@ TEST(Reference, FollowsThePapersTrajectoryAndItsDerivatives) {
   }
   ReferenceConfig bad;
   bad.paper.t2_s = 0.1;
-  EXPECT_NE(ValidateReference(bad).find("t1_s"), std::string::npos);
+  EXPECT_NE(ValidateReference(bad).Message().find("t1_s"), std::string::npos);
 }
 
 TEST(IdentificationExcitation, PaperModeIsExactlyEquation38) {
@@ -205,7 +205,7 @@ TEST(IdentificationExcitation, CurrentLimitedModeFoldsBackWhenACurrentExceedsIts
   EXPECT_DOUBLE_EQ(x.gain(), ExcitationConfig{}.min_gain);
   ExcitationConfig bad;
   bad.foldback_fraction = 1.5;
-  EXPECT_NE(ValidateExcitation(bad).find("foldback_fraction"), std::string::npos);
+  EXPECT_NE(ValidateExcitation(bad).Message().find("foldback_fraction"), std::string::npos);
 }
 
 }  // namespace

@@ -99,6 +99,29 @@ TEST_F(Processes, LockstepPaperRunGivesExactlyTheNumbersOfTheInProcessSimulation
   EXPECT_EQ(s["loop"]["cycles"].get<std::int64_t>(), 10501);  // 500 + 10000 + the stop cycle
 }
 
+TEST_F(Processes, BldcSimAndTheTwoProcessesRunTheSameExperimentFromTheSameFlags) {
+  // No integrator, timing or sequence given: each program's defaults must agree, so that
+  // scripts/hil --in-process is scripts/hil --timing lockstep in one process.
+  const std::string sim_summary = dir_.path() + "/sim.json";
+  ChildProcess sim({BLDC_SIM_BIN, "--seed", "5", "--snr-db", "25", "--summary", sim_summary},
+                   dir_.path() + "/sim.log");
+  ASSERT_EQ(sim.WaitExit(120.0), 0) << test::ReadFile(dir_.path() + "/sim.log");
+  const nlohmann::json in_process = nlohmann::json::parse(test::ReadFile(sim_summary));
+
+  auto plant = StartPlant({"--seed", "5", "--snr-db", "25"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
+  const PairRun run = Finish(*drive, 120.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
+    EXPECT_EQ(Param(run.summary, "estimated", name), Param(in_process, "estimated", name)) << name;
+  }
+  ASSERT_EQ(run.summary.at("tracking").size(), in_process.at("tracking").size());
+  for (std::size_t w = 0; w < in_process["tracking"].size(); ++w) {
+    EXPECT_EQ(run.summary["tracking"][w]["rms_rad_s"], in_process["tracking"][w]["rms_rad_s"]);
+  }
+  EXPECT_EQ(run.summary["peaks"]["abs_i_A"], in_process["peaks"]["abs_i_A"]);
+}
+
 TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndRespectsTheLimits) {
   auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});

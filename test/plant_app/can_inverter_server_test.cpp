@@ -245,7 +245,7 @@ CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) 
   driver.Open();
 
   core::DriveControllerConfig cc;
-  cc.core = sc.drive;
+  cc = sc.drive;
   cc.max_missed_samples = 0;
   core::DriveController controller(cc);
   core::DriveCommand start;

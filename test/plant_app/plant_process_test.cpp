@@ -185,13 +185,14 @@ TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenar
   cfg.record_trace = true;
   const sim::ScenarioResult expected = sim::RunScenario(cfg);
   ASSERT_EQ(expected.control_status, core::PlausibilityStatus::kOk);
-  const int n_identify = static_cast<int>(std::lround(cfg.identification_s / cfg.drive.period_s));
+  const int n_identify =
+      static_cast<int>(std::lround(cfg.identification_s / cfg.drive.core.period_s));
   ASSERT_EQ(expected.trace.size(), static_cast<std::size_t>(n_identify + 100));
 
   Plant plant("scenario", {"--seed", "11"});
   EmulatorDriver driver(plant.Driver(true));
   driver.Open();
-  core::DriveCore drive(cfg.drive);
+  core::DriveCore drive(cfg.drive.core);
   drive.StartIdentification();
   driver.Enable();
   for (std::size_t n = 0; n < expected.trace.size(); ++n) {

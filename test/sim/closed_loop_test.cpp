@@ -21,7 +21,7 @@ ScenarioConfig Noisy(ScenarioConfig c, std::uint64_t seed) {
 
 ScenarioConfig AtPeriod(double period_s) {
   ScenarioConfig c = PaperScenario();
-  c.drive.period_s = period_s;
+  c.drive.core.period_s = period_s;
   return c;
 }
 
@@ -61,7 +61,8 @@ INSTANTIATE_TEST_SUITE_P(Periods, NoiseFree,
 
 TEST(PaperExcitation, ReproducesThePapersIdentificationExactlyButOverloadsTheMotor) {
   ScenarioConfig c = PaperScenario();
-  c.drive.excitation.mode = core::ExcitationMode::kPaperOpenLoop;
+  c.drive.core.excitation.mode = core::ExcitationMode::kPaperOpenLoop;
+  c.drive.over_current_trip_A = 0.0;  // as bldc-drive --paper-excitation
   const ScenarioResult r = RunScenario(c);
   ASSERT_EQ(r.control_status, core::PlausibilityStatus::kOk);
   const auto err = report::RelativeErrors(r.estimate.params, r.true_params);
@@ -121,9 +122,9 @@ TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFol
   // The held voltage acts while θ advances by ω·Ts; cancelling the back-EMF at the sampled
   // angle (the paper, advance 0) lags by half a period on average.
   ScenarioConfig paper = PaperScenario();
-  paper.drive.emf_advance_periods = 0.0;
+  paper.drive.core.emf_advance_periods = 0.0;
   ScenarioConfig mid = PaperScenario();
-  mid.drive.emf_advance_periods = 0.5;
+  mid.drive.core.emf_advance_periods = 0.5;
   const ScenarioResult a = RunScenario(paper);
   const ScenarioResult b = RunScenario(mid);
   for (std::size_t s = 0; s < 3; ++s) {

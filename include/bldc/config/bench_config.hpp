@@ -1,10 +1,8 @@
 #pragma once
-/// The bench configuration: one TOML file per motor / bench, shared by bldc-drive and
-/// bldc-plant (README, "Configuration"). Plain values whose defaults are the programs' defaults
-/// (the paper's set-up). Each program uses the sections it needs: the drive the limits,
-/// identification, gains, loop.drive, driver and the scenario's run and reference; the plant
-/// the motor, loop.plant, plant and the scenario's load and noise; both the loop period and
-/// timing, the socket / CAN node and LCM.
+/// The bench configuration: one TOML file per motor / bench, shared by bldc-drive, bldc-plant,
+/// bldc-sim and bldc-replay (README, "Configuration"). Plain values whose initializers are the
+/// programs' defaults (the paper's set-up), the one place each default is written. Which
+/// program uses which key, its range and its flag are in the schema (src/config/fields.hpp).
 
 #include <cstdint>
 #include <optional>
@@ -15,6 +13,13 @@
 #include "bldc/core/motor_params.hpp"
 
 namespace bldc::config {
+
+/// A set of the programs that read the configuration (a key's users declare its flag).
+using Programs = unsigned;
+inline constexpr Programs kDrive = 1u << 0;   ///< bldc-drive
+inline constexpr Programs kPlant = 1u << 1;   ///< bldc-plant
+inline constexpr Programs kSim = 1u << 2;     ///< bldc-sim
+inline constexpr Programs kReplay = 1u << 3;  ///< bldc-replay
 
 /// τL steps to tau_Nm at t_s (plant time) on top of the constant load.
 struct LoadStep {
@@ -59,12 +64,11 @@ struct DriveLoopSection {
   bool lock_memory = true;
   bool require_rt = false;
   bool allow_deep_idle = false;
-  /// Real time: FAULT after this many periods without a sample. 500 (50 ms), like the
-  /// emulator's watchdog: the power stage already coasts 3 periods after the last set-point, so
-  /// this only decides that the link is gone, and it outlasts this VM's 10–20 ms stalls (a 10 min
-  /// soak faulted at 82 s with 50: the emulator's vCPU stalled 19.2 ms).
+  /// Real time: FAULT after this many periods without a sample: as long as the emulator's
+  /// watchdog, since the power stage coasts 3 periods after the last set-point and this only
+  /// decides that the link is gone.
   std::int64_t max_missed = 500;
-  double lockstep_timeout_ms = 200.0;  ///< wall clock: a loaded CI machine stalls for ms
+  double lockstep_timeout_ms = 200.0;  ///< wall clock: must outlast a loaded machine's stalls
 };
 
 struct PlantLoopSection {
@@ -102,7 +106,14 @@ struct DriverSection {
 struct PlantSection {
   std::string integrator = "arkode-erk";  ///< or "cvode"
   double trip_current_A = 20.0;           ///< the inverter's own over-current trip (0: off)
-  /// No command for this long: bridge off [ms]; 0 = off. Unset: 50 in real time, 500 lockstep.
+  /// Unset plant.watchdog_ms: in real time the bridge already coasts after hold_periods, so
+  /// the watchdog only decides that the drive is gone and must outlast a host's stalls; in
+  /// lockstep simulated time stands still while the drive is late, so only a drive that is
+  /// really gone may trip it.
+  static constexpr double kRealtimeWatchdog_ms = 50.0;
+  static constexpr double kLockstepWatchdog_ms = 500.0;
+  /// No command for this long: bridge off [ms]; 0 = off. Unset: kRealtimeWatchdog_ms in real
+  /// time, kLockstepWatchdog_ms in lockstep.
   std::optional<double> watchdog_ms;
   /// A set-point drives the bridge for at most this many periods, then it coasts until the
   /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.

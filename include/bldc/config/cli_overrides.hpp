@@ -1,9 +1,9 @@
 #pragma once
-/// Command-line flags bound to bench-configuration keys, so that a flag overrides the file:
-/// defaults < --config FILE < flags. The flag's own CLI11 checks (ranges, choices) also apply
-/// to the file's value of its key, so a range is written once, at the flag.
+/// Command-line flags of the bench configuration, declared from its schema: every key a program
+/// uses has its flag there (name, help, range or choices), so that a flag overrides the file:
+/// defaults < --config FILE < flags. The range is checked on the flag's value at parsing and on
+/// the file's value by ValidateBench, with the same words.
 
-#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,53 +36,29 @@ class CliOverrides {
   /// Declares --config FILE and --print-config.
   void AddConfigFlags();
 
-  /// A flag with a value, bound to `field` (a member of loaded.config) under `key`.
-  template <class T>
-  CLI::Option* Option(const std::string& flag, std::string_view key, T& field,
-                      const std::string& description) {
-    CLI::Option* o = app_.add_option(flag, field, description);
-    o->capture_default_str();
-    bindings_.push_back({o, std::string(key), [&field] { return ToText(field); }});
-    return o;
-  }
+  /// Declares the flag of every schema key and preset that one of `programs` uses (a flag
+  /// name is unique within a program). Each help line names its key.
+  void DeclareFlags(Programs programs);
 
-  /// A flag without value that runs `apply` and marks `keys` as set by it.
-  CLI::Option* Flag(const std::string& flag, std::vector<std::string> keys,
-                    std::function<void()> apply, const std::string& description);
+  /// The option declared for `key` by DeclareFlags, or nullptr.
+  CLI::Option* OptionFor(std::string_view key) const;
 
-  /// Marks an option declared elsewhere (e.g. a repeatable one) as setting `keys` when given.
-  void Track(CLI::Option* option, std::vector<std::string> keys);
-
-  /// After app.parse(): records the flags given as the origins of their keys, then runs each
-  /// flag's checks on the value its key took from the file. Throws ConfigError naming the
-  /// key, the file and the line.
+  /// After app.parse(): records the flags given as the origins of their keys. Throws
+  /// ConfigError for a --load-step that does not parse.
   void Finish();
 
   bool print_config() const { return print_config_; }
 
-  /// As NameKey, for messages that start with a flag ("--period-us must be ..."): names the
-  /// flag's key and where its value came from; `fallback_key` when no bound flag starts it.
-  std::string NameFlagKey(std::string_view message, std::string_view fallback_key) const;
-
  private:
   struct Binding {
     CLI::Option* option;
-    std::string key;
-    std::function<std::string()> text;  // the field's value as a flag would spell it
-  };
-  struct FlagBinding {
-    CLI::Option* option;
     std::vector<std::string> keys;
   };
-  static std::string ToText(const std::string& v) { return v; }
-  static std::string ToText(double v);
-  static std::string ToText(std::int64_t v) { return std::to_string(v); }
-  static std::string ToText(bool v) { return v ? "true" : "false"; }
 
   CLI::App& app_;
   LoadedConfig& loaded_;
   std::vector<Binding> bindings_;
-  std::vector<FlagBinding> flags_;
+  std::vector<std::string> load_steps_;  // --load-step texts, parsed by Finish
   std::string config_path_;
   bool print_config_ = false;
 };

@@ -52,22 +52,19 @@ std::string ToToml(const BenchConfig& c, std::string_view header = {});
 /// Equal when every key has the same value (compared through ToToml, which is exact).
 bool SameValues(const BenchConfig& a, const BenchConfig& b);
 
-/// Range checks shared by both programs, each through the core's validators (ValidateMotor-
-/// Params, ValidateDriveControllerConfig, ...), their message mapped to the key and its
-/// origin: the motor, the drive's controller configuration (limits, trips, excitation,
-/// identifiers, gains, reference, period), the load steps' times and the seed. Throws
-/// ConfigError.
+/// The checks every program runs on the effective configuration (after the flags): every
+/// key's range from the schema, then the rules across keys and the core's own validators
+/// (ValidateMotorParams, ValidateDriveControllerConfig), whose refused field is mapped to the
+/// key that fills it. Throws ConfigError "ORIGIN: KEY: problem", the origin being the file's
+/// line, the flag, or the default.
 void ValidateBench(const LoadedConfig& loaded);
 
-/// Maps a validator's message to the bench key it names, using `fields`: pairs of a
-/// validator's field name (the message's first word, e.g. "excitation.amplitude_V") and the
-/// key ("identification.amplitude_V"). Returns origins.Error(key, rest of the message), or
-/// `fallback_key`'s error when no field matches.
-struct FieldKey {
-  std::string_view field;
-  std::string_view key;
-};
-std::string NameKey(const Origins& origins, std::string_view message,
-                    std::initializer_list<FieldKey> fields, std::string_view fallback_key);
+/// The key that fills a field of the core's configurations as their validators name it
+/// ("excitation.amplitude_V" → "identification.amplitude_V"; a key's own path maps to
+/// itself), or "" when no key does.
+std::string_view KeyForField(std::string_view field);
+
+/// `invalid` from a core validator as a ConfigError message naming its key and origin.
+std::string KeyError(const Origins& origins, const core::Invalid& invalid);
 
 }  // namespace bldc::config

@@ -101,8 +101,8 @@ struct DriveControllerConfig {
   int overrun_block_cycles = 1000;
 };
 
-/// Empty when valid, otherwise names the first bad field.
-std::string ValidateDriveControllerConfig(const DriveControllerConfig& config);
+/// Valid (empty), or the first bad field and why.
+Invalid ValidateDriveControllerConfig(const DriveControllerConfig& config);
 
 /// Single-threaded (the control thread). Cycle() is noexcept and never allocates.
 class DriveController {

@@ -9,6 +9,7 @@
 #include "bldc/core/electrical_identifier.hpp"
 #include "bldc/core/excitation.hpp"
 #include "bldc/core/identified_params.hpp"
+#include "bldc/core/invalid.hpp"
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/mechanical_identifier.hpp"
 #include "bldc/core/motor_params.hpp"
@@ -36,8 +37,8 @@ struct DriveCoreConfig {
   PlausibilityBounds bounds{};
 };
 
-/// Empty when the whole configuration is valid, else a message naming the first bad field.
-std::string ValidateDriveCoreConfig(const DriveCoreConfig& config);
+/// Valid (empty) when the whole configuration is, else the first bad field and why.
+Invalid ValidateDriveCoreConfig(const DriveCoreConfig& config);
 
 /// Everything one step computed, for telemetry (filled in place; no allocation).
 struct StepTelemetry {

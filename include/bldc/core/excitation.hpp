@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "bldc/core/invalid.hpp"
 #include "bldc/core/phase_profiles.hpp"
 
 namespace bldc::core {
@@ -45,7 +46,7 @@ class IdentificationExcitation {
   double gain_ = 0.1;
 };
 
-/// Empty when valid, otherwise a message naming the bad field.
-std::string ValidateExcitation(const ExcitationConfig& config);
+/// Valid (empty), or the bad field and why.
+Invalid ValidateExcitation(const ExcitationConfig& config);
 
 }  // namespace bldc::core

@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include "bldc/core/invalid.hpp"
+
 namespace bldc::core {
 
 /// Closed-loop error polynomial s² + c1·s + c0 = s² + 2ζωn·s + ωn² (paper, (32) and (37)).
@@ -17,7 +19,8 @@ constexpr GpiGains GainsFromDamping(double zeta, double omega_n_rad_s) noexcept 
   return GpiGains{2.0 * zeta * omega_n_rad_s, omega_n_rad_s * omega_n_rad_s};
 }
 
-/// Empty when ζ > 0 and ωn > 0 (both finite), otherwise names `what` and the bad value.
-std::string ValidateDamping(const char* what, double zeta, double omega_n_rad_s);
+/// Valid (empty) when ζ > 0 and ωn > 0 (both finite), otherwise `what`.zeta / `what`.omega_n_rad_s
+/// and the bad value.
+Invalid ValidateDamping(const char* what, double zeta, double omega_n_rad_s);
 
 }  // namespace bldc::core

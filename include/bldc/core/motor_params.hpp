@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include "bldc/core/invalid.hpp"
+
 namespace bldc::core {
 
 /// The four lumped parameters the algebraic method identifies.
@@ -23,11 +25,11 @@ struct MotorLimits {
 /// J = 2e-4 kg·m².
 inline MotorParams PaperMotor() noexcept { return MotorParams{}; }
 
-/// Returns an empty string when every parameter is finite and strictly positive, otherwise a
-/// message naming the first bad field and its value. For start-up validation (may allocate).
-std::string ValidateMotorParams(const MotorParams& p);
+/// Valid (empty) when every parameter is finite and strictly positive, otherwise the first bad
+/// field and its value. For start-up validation (may allocate).
+Invalid ValidateMotorParams(const MotorParams& p);
 
 /// As ValidateMotorParams, for the limits.
-std::string ValidateMotorLimits(const MotorLimits& l);
+Invalid ValidateMotorLimits(const MotorLimits& l);
 
 }  // namespace bldc::core

@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include "bldc/core/invalid.hpp"
+
 namespace bldc::core {
 
 /// ω*, dω*/dt, d²ω*/dt² at one instant. Steps contribute no impulse to the derivatives.
@@ -34,7 +36,7 @@ struct ReferenceConfig {
 /// Evaluates the reference at control time t_s (negative t gives the value at 0). noexcept.
 ReferenceSample EvaluateReference(const ReferenceConfig& config, double t_s) noexcept;
 
-/// Empty when valid, otherwise names the bad field (start-up check; may allocate).
-std::string ValidateReference(const ReferenceConfig& config);
+/// Valid (empty), or the bad field and why (start-up check; may allocate).
+Invalid ValidateReference(const ReferenceConfig& config);
 
 }  // namespace bldc::core

@@ -1,24 +1,25 @@
 #pragma once
-/// The paper's experiment run in one process: DriveCore against the SUNDIALS plant, sample by
-/// sample, identification for a while and then control on the reference. This is the reference
-/// the multi-process runs are checked against, and what the closed-loop tests run.
+/// The paper's experiment run in one process: the drive's state machine (core::DriveController,
+/// as bldc-drive runs it) against the SUNDIALS plant in lockstep, sample by sample: the timed
+/// sequence identify-then-control with the drive's fault checks. This is the reference the
+/// multi-process runs are checked against, and what the closed-loop tests run.
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/drive_controller.hpp"
 #include "bldc/plant/motor_plant.hpp"
 #include "bldc/report/run_summary.hpp"
 
 namespace bldc::sim {
 
 struct ScenarioConfig {
-  core::DriveCoreConfig drive{};   ///< drive.period_s is the control period
-  plant::PlantConfig plant{};      ///< the true motor, load and noise
-  double identification_s = 0.05;  ///< identification stage length (paper: 0.05 s)
-  double control_s = 1.0;          ///< control stage length, control time runs from 0
-  bool record_trace = false;       ///< keep every sample in ScenarioResult::trace
+  core::DriveControllerConfig drive{};  ///< drive.core.period_s is the control period
+  plant::PlantConfig plant{};           ///< the true motor, load and noise
+  double identification_s = 0.05;       ///< identification stage length (paper: 0.05 s)
+  double control_s = 1.0;               ///< control stage length, control time runs from 0
+  bool record_trace = false;            ///< keep every sample in ScenarioResult::trace
 };
 
 /// The paper's section V set-up: its motor, τL = 0.01 N·m, gains, reference, 10 kHz; noise as
@@ -48,8 +49,9 @@ struct ScenarioResult {
   std::vector<TraceSample> trace;
 };
 
-/// Runs the scenario. Throws std::invalid_argument for a bad config (naming the field);
-/// a plant integration failure ends the run early with result.plant_status set.
+/// Runs the scenario. Throws std::invalid_argument for a bad config (naming the field). A
+/// fault of the drive's state machine ends the run with it in result.summary.faults; a plant
+/// integration failure ends it with result.plant_status set.
 ScenarioResult RunScenario(const ScenarioConfig& config);
 
 }  // namespace bldc::sim
