@@ -1,6 +1,7 @@
 #include "bldc/plant/noise_model.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -29,6 +30,12 @@ std::string ValidateNoiseConfig(const NoiseConfig& c) {
   if (auto m = CheckNonNegative("sigma_i_A", c.sigma_i_A); !m.empty()) return m;
   if (auto m = CheckNonNegative("sigma_omega_rad_s", c.sigma_omega_rad_s); !m.empty()) return m;
   if (auto m = CheckNonNegative("sigma_theta_rad", c.sigma_theta_rad); !m.empty()) return m;
+  if (c.encoder_counts_per_rev < 0 || c.encoder_counts_per_rev > (std::int64_t{1} << 24)) {
+    std::ostringstream os;
+    os << "noise.encoder_counts_per_rev must be 0 (exact) or in [1, 2^24], got "
+       << c.encoder_counts_per_rev;
+    return os.str();
+  }
   if (!std::isfinite(c.snr_db)) {
     std::ostringstream os;
     os << "noise.snr_db must be finite, got " << c.snr_db;
@@ -40,6 +47,13 @@ std::string ValidateNoiseConfig(const NoiseConfig& c) {
 NoiseModel::NoiseModel(const NoiseConfig& config) : config_(config), engine_(config.seed) {
   if (auto msg = ValidateNoiseConfig(config); !msg.empty()) throw std::invalid_argument(msg);
   inv_amplitude_ratio_ = std::pow(10.0, -config.snr_db / 20.0);
+  if (config.encoder_counts_per_rev > 0) {
+    count_rad_ = 2.0 * std::numbers::pi / static_cast<double>(config.encoder_counts_per_rev);
+  }
+}
+
+double NoiseModel::Encoder(double theta_rad) const noexcept {
+  return count_rad_ > 0.0 ? std::floor(theta_rad / count_rad_) * count_rad_ : theta_rad;
 }
 
 void NoiseModel::RestartStatistics() noexcept {
@@ -55,7 +69,7 @@ void NoiseModel::Reseed(std::uint64_t seed) noexcept {
 }
 
 core::Measurement NoiseModel::Apply(double t_s, const core::MotorState& truth) noexcept {
-  core::Measurement m{t_s, truth.i_A, truth.omega_rad_s, truth.theta_rad};
+  core::Measurement m{t_s, truth.i_A, truth.omega_rad_s, Encoder(truth.theta_rad)};
   if (config_.mode == NoiseMode::kNone) return m;
 
   if (config_.mode == NoiseMode::kAbsolute) {
@@ -73,7 +87,7 @@ core::Measurement NoiseModel::Apply(double t_s, const core::MotorState& truth) n
   }
   for (std::size_t k = 0; k < 3; ++k) m.i_A[k] += last_sigma_i_A_[k] * normal_(engine_);
   m.omega_rad_s += last_sigma_omega_rad_s_ * normal_(engine_);
-  m.theta_rad += config_.sigma_theta_rad * normal_(engine_);
+  m.theta_rad = Encoder(truth.theta_rad + config_.sigma_theta_rad * normal_(engine_));
   return m;
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <vector>
 
@@ -147,6 +148,23 @@ TEST(NoiseModel, NoneModeReturnsTheTrueState) {
   EXPECT_EQ(m.theta_rad, kSteady.theta_rad);
 }
 
+TEST(NoiseModel, AnEncoderReportsTheCountTheAngleFallsInWithOrWithoutNoise) {
+  NoiseConfig c;
+  c.encoder_counts_per_rev = 4096;
+  const double count_rad = 2.0 * std::numbers::pi / 4096.0;
+  core::MotorState s = kSteady;
+  s.theta_rad = 100.5 * count_rad;  // mid-count
+  EXPECT_DOUBLE_EQ(NoiseModel(c).Apply(0.0, s).theta_rad, 100.0 * count_rad);
+  s.theta_rad = -0.25 * count_rad;  // below zero: the count below
+  EXPECT_DOUBLE_EQ(NoiseModel(c).Apply(0.0, s).theta_rad, -count_rad);
+  c.mode = NoiseMode::kSnr;
+  NoiseModel noisy(c);
+  for (int n = 0; n < 100; ++n) {
+    const double q = noisy.Apply(1e-4 * n, kSteady).theta_rad / count_rad;
+    EXPECT_EQ(q, std::round(q)) << "a whole number of counts";
+  }
+}
+
 TEST(NoiseModel, RejectsABadConfigWithAMessageNamingTheField) {
   NoiseConfig c;
   c.sigma_omega_rad_s = -1.0;
@@ -156,6 +174,9 @@ TEST(NoiseModel, RejectsABadConfigWithAMessageNamingTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("noise.sigma_omega_rad_s"), std::string::npos) << e.what();
   }
+  c = NoiseConfig{};
+  c.encoder_counts_per_rev = -1;
+  EXPECT_NE(ValidateNoiseConfig(c).find("noise.encoder_counts_per_rev"), std::string::npos);
 }
 
 }  // namespace

@@ -26,6 +26,10 @@ struct NoiseConfig {
   /// σ of the angle noise [rad], ≥ 0, in kAbsolute and kSnr alike (an RMS of an unwrapped
   /// angle is meaningless, so the angle never gets an SNR-derived σ). 0: noise-free encoder.
   double sigma_theta_rad = 0.0;
+  /// The encoder's resolution: the measured angle is the count the true angle (plus its
+  /// noise) falls in, floor(θ / Δ) · Δ with Δ = 2π / encoder_counts_per_rev, in every mode.
+  /// 0: the exact angle; otherwise in [1, 2^24].
+  std::int64_t encoder_counts_per_rev = 0;
 };
 
 /// Empty string if the config is valid, else a message naming the first bad field and value
@@ -69,8 +73,11 @@ class NoiseModel {
   const NoiseConfig& Config() const noexcept { return config_; }
 
  private:
+  double Encoder(double theta_rad) const noexcept;  // the count θ falls in
+
   NoiseConfig config_;
   double inv_amplitude_ratio_ = 0.1;  // 10^(−snr_db/20)
+  double count_rad_ = 0.0;            // one encoder count; 0: the exact angle
   std::mt19937_64 engine_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   core::PhaseArray sum_sq_i_A2_{0.0, 0.0, 0.0};
