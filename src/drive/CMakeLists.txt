@@ -11,6 +11,7 @@ target_link_libraries(bldc_command_validation
 # bldc-drive, the drive server: the control thread, the publisher thread.
 add_library(bldc_drive_server
   drive_server.cpp
+  fault_text.cpp
   telemetry_publisher.cpp
 )
 add_library(bldc::drive_server ALIAS bldc_drive_server)

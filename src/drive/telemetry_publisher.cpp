@@ -21,54 +21,6 @@
 
 namespace bldc::drive {
 
-std::string DescribeFault(const core::Fault& f, const core::DriveControllerConfig& c) {
-  using core::FaultCode;
-  switch (f.code) {
-    case FaultCode::kNone:
-      return "no fault";
-    case FaultCode::kLinkLost:
-      return "link to the power stage lost (peer closed or link error)";
-    case FaultCode::kFeedbackTimeout:
-      return fmt::format("no fresh sample for {} periods (limit {})", f.value,
-                         c.max_missed_samples);
-    case FaultCode::kProtocolError:
-      return "malformed or out-of-sequence frame from the power stage";
-    case FaultCode::kPeerFault:
-      return fmt::format("the power stage reports a fault (status bits 0x{:x})",
-                         static_cast<unsigned>(f.value));
-    case FaultCode::kNonFiniteMeasurement:
-      return fmt::format("non-finite measurement ({})", f.value);
-    case FaultCode::kOverCurrent:
-      return fmt::format("phase current {:.3f} A beyond the trip level {:.3f} A", f.value,
-                         c.over_current_trip_A);
-    case FaultCode::kOverSpeed:
-      return fmt::format("speed {:.1f} rad/s beyond the trip level {:.1f} rad/s", f.value,
-                         c.over_speed_trip_rad_s);
-    case FaultCode::kBusOff:
-      return "the CAN controller is bus-off";
-    case FaultCode::kE2eFailure:
-      return "consecutive frames from the inverter rejected by the end-to-end check";
-    case FaultCode::kStuckMeasurement:
-      return fmt::format("measurement frozen for {} samples while driving", f.value);
-    case FaultCode::kVoltageCommandOutOfRange:
-      return fmt::format("computed phase voltage {} V beyond the bus limit {} V (not sent)",
-                         f.value, c.core.limits.phase_voltage_limit_V);
-    case FaultCode::kOverrunBurst:
-      return fmt::format("{} of {} cycles woke a period or more late (limit {})", f.value,
-                         c.overrun_block_cycles, c.max_late_cycles_per_block);
-    case FaultCode::kIdentificationInterrupted:
-      return fmt::format(
-          "identification interrupted {} times by an open bridge (late set-points "
-          "coasted; limit {} restarts)",
-          f.value, c.max_identification_restarts);
-    case FaultCode::kIdentificationImplausible:
-      return fmt::format(
-          "identification result refused: {}",
-          core::ToString(static_cast<core::PlausibilityStatus>(static_cast<int>(f.value))));
-  }
-  return "unknown fault";
-}
-
 namespace {
 /// Commands LCM may queue for the publisher thread before it handles them (LCM's default is 30).
 constexpr int kCommandQueueCapacity = 1000;

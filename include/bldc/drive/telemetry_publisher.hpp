@@ -10,6 +10,7 @@
 
 #include "bldc/drive/cycle_record.hpp"
 #include "bldc/drive/drive_server.hpp"
+#include "bldc/drive/fault_text.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/latency_histogram.hpp"
 
@@ -24,9 +25,6 @@ inline constexpr const char* kChannelLoopStats = "BLDC_LOOP_STATS";
 inline constexpr const char* kChannelLinkStats = "BLDC_LINK_STATS";
 inline constexpr const char* kChannelCommand = "BLDC_DRIVE_COMMAND";
 inline constexpr const char* kChannelCommandReply = "BLDC_DRIVE_COMMAND_REPLY";
-
-/// A human-readable reason for a fault, with the value that tripped it.
-std::string DescribeFault(const core::Fault& fault, const core::DriveControllerConfig& config);
 
 class TelemetryPublisher {
  public:
