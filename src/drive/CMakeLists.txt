@@ -8,11 +8,14 @@ target_include_directories(bldc_command_validation PUBLIC
 target_link_libraries(bldc_command_validation
   PUBLIC bldc::core bldc::lcm_types PRIVATE fmt::fmt bldc_warnings)
 
-# bldc-drive, the drive server: the control thread, the publisher thread.
+# bldc-drive, the drive server: the control thread, and the publisher thread composed of the
+# telemetry encoder, the command intake and the run scorer.
 add_library(bldc_drive_server
   drive_server.cpp
   fault_text.cpp
-  telemetry_publisher.cpp
+  command_intake.cpp
+  run_scorer.cpp
+  telemetry_encoder.cpp
 )
 add_library(bldc::drive_server ALIAS bldc_drive_server)
 target_include_directories(bldc_drive_server PUBLIC

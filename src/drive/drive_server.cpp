@@ -3,14 +3,18 @@
 #include <fmt/core.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
 #include <thread>
 
+#include "bldc/drive/command_intake.hpp"
 #include "bldc/drive/cycle_record.hpp"
-#include "bldc/drive/telemetry_publisher.hpp"
+#include "bldc/drive/run_scorer.hpp"
+#include "bldc/drive/telemetry_encoder.hpp"
 #include "bldc/rt/clock.hpp"
 #include "bldc/rt/latest_value.hpp"
 #include "bldc/rt/periodic_timer.hpp"
@@ -76,6 +80,17 @@ drivers::DriveModeCode ToModeCode(core::DriveState s) noexcept {
 }
 
 constexpr std::size_t kQueueCapacity = 1u << 15;  // 3.3 s of samples at 10 kHz
+
+/// The LCM the publisher thread publishes and receives commands on (nullptr: LCM disabled).
+std::unique_ptr<lcm::LCM> OpenLcm(const DriveServerConfig& c) {
+  if (!c.lcm_enabled) return nullptr;
+  auto lcm = std::make_unique<lcm::LCM>(c.lcm_url);
+  if (!lcm->good()) {
+    throw std::runtime_error("cannot open LCM at '" + c.lcm_url +
+                             "' (is there a multicast route? see README)");
+  }
+  return lcm;
+}
 
 }  // namespace
 
@@ -215,9 +230,21 @@ DriveServer::~DriveServer() = default;
 
 DriveRunResult DriveServer::Run() {
   Impl& s = *impl_;
-  TelemetryPublisher publisher(s.cfg, s.true_params);  // throws if LCM cannot be opened
-  publisher.OnCommand([&s](const core::DriveCommand& cmd) { s.mailbox.Write(cmd); });
+  const std::unique_ptr<lcm::LCM> lcm = OpenLcm(s.cfg);  // throws if LCM cannot be opened
+  TelemetryEncoder encoder(s.cfg, lcm.get());
+  CommandIntake intake(s.cfg.command_limits, lcm.get(),
+                       [&s](const core::DriveCommand& cmd) { s.mailbox.Write(cmd); });
+  RunScorer scorer(s.cfg, s.true_params);
   if (s.cfg.initial_command) s.mailbox.Write(*s.cfg.initial_command);
+  const auto consume = [&](const CycleRecord& rec) {
+    encoder.Add(rec);
+    intake.Add(rec);
+    scorer.Add(rec);
+  };
+  const auto counters = [&s] {
+    return LoopCounters{s.overruns.load(), s.missed_slots.load(), s.dropped.load()};
+  };
+  const std::function<report::LoopTiming()> loop_timing = [&] { return scorer.Loop(counters()); };
 
   std::thread control([&s] { s.ControlThread(); });
   if (s.cfg.realtime.cpu >= 0) {
@@ -231,26 +258,28 @@ DriveRunResult DriveServer::Run() {
   for (;;) {
     int popped = 0;
     while (popped < 4096 && s.queue.TryPop(rec)) {
-      publisher.Consume(rec);
+      consume(rec);
       ++popped;
     }
     if (popped == 0) {
       if (s.rt_done.load(std::memory_order_acquire)) {
         if (!s.queue.TryPop(rec)) break;  // drained: the control thread pushes nothing more
-        publisher.Consume(rec);
+        consume(rec);
       } else {
-        publisher.Idle(0.001);  // serve LCM commands, or sleep 1 ms
+        intake.Wait(0.001);  // serve LCM commands, or sleep 1 ms
       }
     }
-    publisher.Periodic(s.overruns.load(), s.missed_slots.load(), s.dropped.load(), s.rt_report);
+    intake.Poll();
+    encoder.Periodic(std::chrono::steady_clock::now(), s.rt_report, loop_timing);
   }
   control.join();
   if (!s.rt_error.empty()) throw std::runtime_error(s.rt_error);
-  publisher.Finish(s.overruns.load(), s.missed_slots.load(), s.dropped.load(), s.rt_report);
+  scorer.Finish(counters());
+  encoder.Finish(scorer.Summary().loop, s.rt_report);
 
   DriveRunResult result;
-  result.summary = publisher.Summary();
-  result.fault = publisher.FirstFault();
+  result.summary = scorer.Summary();
+  result.fault = scorer.FirstFault();
   result.exit_code = result.summary.faults.empty() ? 0 : 1;
   return result;
 }

@@ -1,5 +1,8 @@
-# The drive server: command validation (unit) and the two programs as processes (integration).
+# The drive server: command validation and run scoring (unit), the two programs as processes
+# (integration).
 bldc_add_test(NAME drive_command_validation_test SOURCES command_validation_test.cpp
+              LIBS bldc::drive_server LABELS unit)
+bldc_add_test(NAME drive_run_scorer_test SOURCES run_scorer_test.cpp
               LIBS bldc::drive_server LABELS unit)
 bldc_add_test(NAME drive_processes_test SOURCES processes_test.cpp ../support/child_process.cpp
               LIBS bldc::sim bldc::report nlohmann_json::nlohmann_json LABELS integration SERIAL)

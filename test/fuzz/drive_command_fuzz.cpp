@@ -1,5 +1,5 @@
 // Fuzz target: the LCM command path of bldc-drive as its publisher thread runs it
-// (TelemetryPublisher's command handler): bytes decoded as bldc_lcm::drive_command_t, then
+// (CommandIntake's handler): bytes decoded as bldc_lcm::drive_command_t, then
 // CommandGate::Admit, ValidateCommand, CommandGate::Gate, with the last accepted seq carried
 // from command to command. Input:
 //   byte 0       limits: bits pick arm window, max age, rate and burst within bldc-drive's

@@ -1,7 +1,7 @@
 #pragma once
 /// bldc-drive's process: a SCHED_FIFO control thread running DriveController against a Driver
-/// at a fixed period, and a publisher thread that puts every signal on LCM, takes commands
-/// from LCM, and scores the run.
+/// at a fixed period, and a publisher thread that puts every signal on LCM (TelemetryEncoder),
+/// takes commands from LCM (CommandIntake) and scores the run (RunScorer).
 
 #include <cstdint>
 #include <memory>

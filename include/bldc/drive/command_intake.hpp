@@ -1,0 +1,53 @@
+#pragma once
+/// The drive's command path from LCM: every drive_command_t on BLDC_DRIVE_COMMAND passes the
+/// gate (rate limit, age, arming) and the validation (command_validation.hpp), is answered on
+/// BLDC_DRIVE_COMMAND_REPLY, and when accepted goes to the sink (the control loop's
+/// latest-value mailbox); a command the control loop refuses is answered from its cycle record.
+/// Rejections are logged to stderr, at most 5 lines a second. Publisher thread only.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "bldc/core/drive_controller.hpp"
+#include "bldc/drive/command_validation.hpp"
+#include "bldc/drive/cycle_record.hpp"
+#include "bldc_lcm/drive_command_t.hpp"
+
+namespace lcm {
+class LCM;
+}
+
+namespace bldc::drive {
+
+class CommandIntake {
+ public:
+  /// Called with every command that passed validation and is not an ARM (publisher thread).
+  using Sink = std::function<void(const core::DriveCommand&)>;
+
+  /// Subscribes to BLDC_DRIVE_COMMAND on `lcm` (not owned, must outlive this; nullptr: no
+  /// commands arrive and no replies are sent). limits must be valid (ValidateCommandLimits).
+  CommandIntake(const CommandLimits& limits, lcm::LCM* lcm, Sink sink);
+  ~CommandIntake();
+  CommandIntake(const CommandIntake&) = delete;
+  CommandIntake& operator=(const CommandIntake&) = delete;
+
+  /// One received message at now_us (CLOCK_REALTIME, µs): gate, validation, sink, reply.
+  /// Nothing escapes it (it runs inside an LCM callback): a failure is logged to stderr.
+  void Handle(const bldc_lcm::drive_command_t& msg, std::int64_t now_us);
+
+  /// Answers the command a cycle's control loop refused (in FAULT, or no plausible estimate).
+  void Add(const CycleRecord& rec);
+
+  /// Handles every message already received, without waiting.
+  void Poll();
+
+  /// Waits up to timeout_s [s] for a message and handles it; without LCM, sleeps timeout_s.
+  void Wait(double timeout_s);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace bldc::drive
