@@ -218,11 +218,6 @@ int Run(int argc, char** argv) {
   const std::string& lcm_url = bench.lcm_url;
   const bool require_rt = bench.loop.drive.require_rt;
 
-  if (fault_table) {
-    std::fputs(bldc::drive::FaultTableMarkdown().c_str(), stdout);
-    return 0;
-  }
-
   DriveServerConfig cfg;
   cfg.timing = timing == "lockstep" ? Timing::kLockstep : Timing::kRealtime;
   cfg.controller = bldc::config::MakeDriveControllerConfig(bench);
@@ -259,6 +254,13 @@ int Run(int argc, char** argv) {
                                           {"cpu", "loop.drive.cpu"},
                                           {"lockstep_timeout_s", "loop.drive.lockstep_timeout_ms"}},
                                          "loop.drive"));
+  }
+  if (fault_table) {
+    bldc::drive::FaultSettings faults = bldc::drive::FaultSettingsOf(cfg);
+    faults.can_watchdog_ms = bench.driver.can.watchdog_ms;
+    faults.can_max_e2e_failures = bench.driver.can.max_e2e_failures;
+    std::fputs(bldc::drive::FaultTableMarkdown(faults).c_str(), stdout);
+    return 0;
   }
   if (driver_kind == "can" && can_if.empty()) {
     return Fail(2, loaded.origins.Error("driver.can.interface",

@@ -20,6 +20,7 @@ constexpr double kProgressInterval_s = 0.1;
 
 struct RunScorer::Impl {
   DriveServerConfig cfg;
+  FaultSettings fault_settings = FaultSettingsOf(cfg);
   std::FILE* log;
   report::SummaryAccumulator acc;
   report::RunSummary summary;
@@ -58,7 +59,7 @@ struct RunScorer::Impl {
     if (r.state_changed && r.state == core::DriveState::kFault &&
         first_fault.code == core::FaultCode::kNone) {
       first_fault = r.fault;
-      const std::string why = DescribeFault(r.fault, cfg.controller);
+      const std::string why = DescribeFault(r.fault, fault_settings);
       // The time of the newest sample when it tripped (the telemetry of a cycle that trips is
       // not stepped, so its measurement is empty).
       summary.faults.push_back(

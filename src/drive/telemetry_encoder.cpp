@@ -29,6 +29,7 @@ void Put3(T (&dst)[3], const core::PhaseArray& src) {
 
 struct TelemetryEncoder::Impl {
   DriveServerConfig cfg;
+  FaultSettings fault_settings = FaultSettingsOf(cfg);
   lcm::LCM* lcm;
   bldc_lcm::drive_samples_t batch{};
   std::int64_t decimation = 1;
@@ -145,7 +146,7 @@ struct TelemetryEncoder::Impl {
     m.fault_name = std::string(core::ToString(last.fault.code));
     m.fault_reason = last.fault.code == core::FaultCode::kNone
                          ? std::string()
-                         : DescribeFault(last.fault, cfg.controller);
+                         : DescribeFault(last.fault, fault_settings);
     m.fault_value = last.fault.value;
     m.power_stage_enabled = last.power_enabled;
     m.last_applied_command_seq = last.last_applied_command_seq;

@@ -4,6 +4,8 @@ bldc_add_test(NAME drive_command_validation_test SOURCES command_validation_test
               LIBS bldc::drive_server LABELS unit)
 bldc_add_test(NAME drive_run_scorer_test SOURCES run_scorer_test.cpp
               LIBS bldc::drive_server LABELS unit)
+bldc_add_test(NAME drive_fault_text_test SOURCES fault_text_test.cpp
+              LIBS bldc::drive_server LABELS unit)
 bldc_add_test(NAME drive_processes_test SOURCES processes_test.cpp ../support/child_process.cpp
               LIBS bldc::sim bldc::report nlohmann_json::nlohmann_json LABELS integration SERIAL)
 target_compile_definitions(drive_processes_test PRIVATE
@@ -24,6 +26,11 @@ add_test(NAME FaultTableDocIsCurrent
          COMMAND sh -c "\"$1\" --fault-table | diff -u \"$2\" -" sh $<TARGET_FILE:bldc-drive>
                  ${PROJECT_SOURCE_DIR}/docs/faults.md)
 set_tests_properties(FaultTableDocIsCurrent PROPERTIES LABELS unit)
+# ... and it is the table of the configuration it is given, not of the defaults.
+add_test(NAME FaultTableFollowsTheConfiguration
+         COMMAND sh -c "\"$1\" --fault-table --over-current-trip-A 12 | grep -qF '`limits.over_current_trip_A` (12 A)'"
+                 sh $<TARGET_FILE:bldc-drive>)
+set_tests_properties(FaultTableFollowsTheConfiguration PROPERTIES LABELS unit)
 # Fault injection through the processes (bldc-plant --inject): each fault's safe state, reason
 # and bound; the log of a faulted run (lcm-logger from .venv) holds every sample up to it.
 file(GLOB _bldc_lcm_logger "${PROJECT_SOURCE_DIR}/.venv/lib/python3*/site-packages/bin/lcm-logger")

@@ -155,7 +155,7 @@ TEST(RunScorer, RecordsTheFirstFaultOnlyWithItsReasonAndTheNewestSampleTime) {
   const report::RunSummary& s = scorer.Summary();
   ASSERT_EQ(s.faults.size(), 1u);
   EXPECT_EQ(s.faults[0].name, "over_current");
-  EXPECT_EQ(s.faults[0].reason, DescribeFault(trip.fault, cfg.controller));
+  EXPECT_EQ(s.faults[0].reason, DescribeFault(trip.fault, FaultSettingsOf(cfg)));
   EXPECT_EQ(s.faults[0].value, 17.5);
   EXPECT_EQ(s.faults[0].t_s, 0.25);
   EXPECT_EQ(scorer.FirstFault().code, core::FaultCode::kOverCurrent);

@@ -31,17 +31,37 @@ enum class FaultCode : std::uint16_t {
 
 std::string_view ToString(FaultCode code) noexcept;
 
-/// One row of the fault table (docs/faults.md is generated from it: bldc-drive --fault-table).
+/// What a fault's value is, and so how its reason reads it.
+enum class FaultValueKind : std::uint8_t {
+  kNumber,        ///< a quantity or a count (A, rad/s, periods, samples, ...)
+  kStatusBits,    ///< the power stage's status bits (an unsigned integer)
+  kPlausibility,  ///< a PlausibilityStatus code, read as its name
+};
+
+/// One row of the fault table: docs/faults.md and every published reason are rendered from it
+/// (drive/fault_text.hpp; bldc-drive --fault-table). The three texts are templates in
+/// std::format syntax. `{name}` is a setting: a DriveControllerConfig field (max_missed_samples,
+/// over_current_trip_A, over_speed_trip_rad_s, stuck_samples, stuck_min_voltage_V,
+/// max_late_cycles_per_block, overrun_block_cycles, max_identification_restarts), a limit of
+/// its core (phase_voltage_limit_V, current_limit_A), or a setting of the drive around it
+/// (lockstep_timeout_ms, can_watchdog_ms, can_max_e2e_failures, plant_hold_periods). In the
+/// detection and the bound a setting reads as its configuration key with the effective value;
+/// in the reason as the value alone, where `{value}` is the value that tripped the fault.
 struct FaultInfo {
   FaultCode code;
   std::string_view name;       ///< as published (drive_status_t.fault_name)
-  std::string_view detection;  ///< the rule, with the configuration that sets it
+  std::string_view detection;  ///< the rule, naming the settings that set it
   std::string_view bound;      ///< how soon after the condition the drive is in FAULT
+  std::string_view reason;     ///< why it tripped (drive_status_t.fault_reason)
+  FaultValueKind value_kind;   ///< what `{value}` is in the reason
   bool latches;                ///< stays in FAULT until CLEAR_FAULT
 };
 
 /// Every fault, in code order. The reaction is the same for all: see the file comment.
 std::span<const FaultInfo> FaultTable() noexcept;
+
+/// The row of `code`; nullptr for kNone and for a code not in the table.
+const FaultInfo* FindFault(FaultCode code) noexcept;
 
 /// A latched fault and the value that tripped it.
 struct Fault {
