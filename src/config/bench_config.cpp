@@ -37,6 +37,7 @@ core::DriveControllerConfig MakeDriveControllerConfig(const BenchConfig& c) {
   cc.max_missed_samples = c.loop.timing.value_or("realtime") == "lockstep"
                               ? 0
                               : static_cast<int>(c.loop.drive.max_missed);
+  cc.max_late_cycles_per_block = static_cast<int>(c.loop.drive.max_late_per_block);
   cc.over_current_trip_A = c.limits.over_current_trip_A;
   cc.over_speed_trip_rad_s = c.limits.over_speed_trip_rad_s;
   return cc;

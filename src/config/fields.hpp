@@ -280,6 +280,14 @@ void VisitFields(C& c, V& v) {
         .bound = In(0, 100000),
         .feeds = {"max_missed_samples"}},
     c.loop.drive.max_missed);
+  v(Key{.path = "loop.drive.max_late_per_block",
+        .doc = "real time: FAULT (overrun_burst) when more cycles than this of 1000 woke a "
+               "period or more late; 0 = off",
+        .programs = kDrive,
+        .flag = "--max-late-per-block",
+        .bound = In(0, 1000000),
+        .feeds = {"max_late_cycles_per_block"}},
+    c.loop.drive.max_late_per_block);
   v(Key{.path = "loop.drive.lockstep_timeout_ms",
         .doc = "lockstep: a later reply is a fault [ms]",
         .programs = kDrive,

@@ -8,16 +8,20 @@ target_include_directories(bldc_command_validation PUBLIC
 target_link_libraries(bldc_command_validation
   PUBLIC bldc::core bldc::lcm_types PRIVATE fmt::fmt bldc_warnings)
 
-# bldc-drive, the drive server: the control thread, the publisher thread.
+# bldc-drive, the drive server: the control thread, and the publisher thread composed of the
+# telemetry encoder, the command intake and the run scorer.
 add_library(bldc_drive_server
   drive_server.cpp
-  telemetry_publisher.cpp
+  fault_text.cpp
+  command_intake.cpp
+  run_scorer.cpp
+  telemetry_encoder.cpp
 )
 add_library(bldc::drive_server ALIAS bldc_drive_server)
 target_include_directories(bldc_drive_server PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(bldc_drive_server
-  PUBLIC bldc::core bldc::command_validation bldc::drivers bldc::rt bldc::report
+  PUBLIC bldc::core bldc::config bldc::command_validation bldc::drivers bldc::rt bldc::report
          bldc::lcm_runtime
   PRIVATE fmt::fmt bldc_warnings)
 

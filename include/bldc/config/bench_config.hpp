@@ -68,6 +68,9 @@ struct DriveLoopSection {
   /// watchdog, since the power stage coasts 3 periods after the last set-point and this only
   /// decides that the link is gone.
   std::int64_t max_missed = 500;
+  /// Real time: FAULT (overrun_burst) when more cycles than this of a block of 1000 woke a
+  /// period or more late; 0 = off.
+  std::int64_t max_late_per_block = core::DriveControllerConfig{}.max_late_cycles_per_block;
   double lockstep_timeout_ms = 200.0;  ///< wall clock: must outlast a loaded machine's stalls
 };
 

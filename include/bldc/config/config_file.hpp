@@ -64,6 +64,9 @@ void ValidateBench(const LoadedConfig& loaded);
 /// itself), or "" when no key does.
 std::string_view KeyForField(std::string_view field);
 
+/// True when `path` is a key of the schema ("loop.drive.max_missed").
+bool IsKey(std::string_view path);
+
 /// `invalid` from a core validator as a ConfigError message naming its key and origin.
 std::string KeyError(const Origins& origins, const core::Invalid& invalid);
 

@@ -1,13 +1,14 @@
 #pragma once
 /// bldc-drive's process: a SCHED_FIFO control thread running DriveController against a Driver
-/// at a fixed period, and a publisher thread that puts every signal on LCM, takes commands
-/// from LCM, and scores the run.
+/// at a fixed period, and a publisher thread that puts every signal on LCM (TelemetryEncoder),
+/// takes commands from LCM (CommandIntake) and scores the run (RunScorer).
 
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "bldc/config/bench_config.hpp"
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/drive/command_validation.hpp"
 #include "bldc/drivers/driver.hpp"
@@ -27,7 +28,7 @@ struct DriveServerConfig {
   rt::RealtimeRequest realtime{};    ///< for the control thread
   bool require_rt = false;           ///< refused real-time set-up is an error, not a warning
   double lockstep_timeout_s = 0.05;  ///< a lockstep reply later than this is a fault
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string lcm_url = config::BenchConfig{}.lcm_url;
   bool lcm_enabled = true;
   double state_rate_Hz = 100.0;  ///< decimated drive_state_t for lcm-spy
   CommandLimits command_limits{};
