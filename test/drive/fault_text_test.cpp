@@ -97,8 +97,8 @@ TEST(FaultTableMarkdown, EveryKeyItNamesIsAKeyOfTheConfigurationSchema) {
   namespace keys = config_keys;
   for (const std::string_view key :
        {keys::kMaxMissed, keys::kLockstepTimeout, keys::kOverCurrentTrip, keys::kOverSpeedTrip,
-        keys::kCurrentLimit, keys::kPhaseVoltageLimit, keys::kCanWatchdog,
-        keys::kCanMaxE2eFailures, keys::kPlantHoldPeriods, keys::kMaxLatePerBlock}) {
+        keys::kCurrentLimit, keys::kPhaseVoltageLimit, keys::kCanWatchdog, keys::kCanMaxE2eFailures,
+        keys::kPlantHoldPeriods, keys::kMaxLatePerBlock}) {
     EXPECT_TRUE(config::IsKey(key)) << key;
   }
   EXPECT_FALSE(config::IsKey("loop.drive.no_such_key"));
