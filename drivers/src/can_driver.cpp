@@ -104,7 +104,7 @@ void CanDriver::Open() {
         probe_sample_ = m;
         // Lockstep: the loop's first sample. Polled: only the proof the node is there; by the
         // first Read newer Feedbacks are queued.
-        have_probe_sample_ = config_.lockstep;
+        have_probe_sample_ = config_.timing == core::Timing::kLockstep;
         health_.connected = true;
         return;
       }
@@ -278,7 +278,7 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
     have_probe_sample_ = false;
     return Deliver(probe_sample_, out, rt::MonotonicNowNs());
   }
-  return config_.lockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
 }
 
 DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {

@@ -40,13 +40,12 @@ void EmulatorDriver::Open() {
     throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" + ToString(d) +
                              ", " + std::to_string(n) + " bytes)");
   }
-  const EmulatorTiming want =
-      config_.lockstep ? EmulatorTiming::kLockstep : EmulatorTiming::kRealtime;
-  if (hello.timing != want) {
+  if (hello.timing != config_.timing) {
     socket_.Close();
-    throw std::runtime_error(std::string("emulator at ") + config_.socket_path + " runs " +
-                             ToString(hello.timing) + " timing, the drive expects " +
-                             ToString(want));
+    throw std::runtime_error("emulator at " + config_.socket_path + " runs " +
+                             std::string(core::ToString(hello.timing)) +
+                             " timing, the drive expects " +
+                             std::string(core::ToString(config_.timing)));
   }
   hello_ = hello;
   open_ = true;
@@ -84,7 +83,7 @@ DriverStatus EmulatorDriver::Disable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   enabled_ = false;
   if (link_lost_) return DriverStatus::kLinkLost;
-  if (config_.lockstep) return DriverStatus::kOk;  // the next Write carries it
+  if (config_.timing == core::Timing::kLockstep) return DriverStatus::kOk;  // the next Write carries it
   CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
@@ -134,7 +133,7 @@ DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t dea
   }
   ++health_.commands_sent;
   pending_[f.sequence % kPendingSlots] = PendingWrite{f.sequence, now_ns};
-  if (config_.lockstep && !f.shutdown) {
+  if (config_.timing == core::Timing::kLockstep && !f.shutdown) {
     last_written_sequence_ = f.sequence;
     answer_consumed_ = false;
   }
@@ -183,7 +182,7 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
 DriverStatus EmulatorDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  return config_.lockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
 }
 
 DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {

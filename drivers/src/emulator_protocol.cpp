@@ -136,16 +136,6 @@ const char* ToString(DecodeStatus s) noexcept {
   return "unknown DecodeStatus";
 }
 
-const char* ToString(EmulatorTiming t) noexcept {
-  switch (t) {
-    case EmulatorTiming::kLockstep:
-      return "lockstep";
-    case EmulatorTiming::kRealtime:
-      return "realtime";
-  }
-  return "unknown timing";
-}
-
 void Encode(const HelloFrame& f, std::span<std::byte, kHelloFrameBytes> out) noexcept {
   Writer w(out);
   WriteHeader(w, FrameType::kHello, 0);
@@ -246,11 +236,11 @@ DecodeStatus Decode(std::span<const std::byte> bytes, HelloFrame& out) noexcept 
   const std::uint8_t timing = r.U8();
   const std::uint8_t noise = r.U8();
   const bool pad_ok = r.Zeros(6);
-  if (timing > static_cast<std::uint8_t>(EmulatorTiming::kRealtime) ||
+  if (timing > static_cast<std::uint8_t>(core::Timing::kRealtime) ||
       noise > static_cast<std::uint8_t>(WireNoiseMode::kSnr) || !pad_ok) {
     return DecodeStatus::kBadField;
   }
-  f.timing = static_cast<EmulatorTiming>(timing);
+  f.timing = static_cast<core::Timing>(timing);
   f.noise_mode = static_cast<WireNoiseMode>(noise);
   f.snr_db = r.F64();
   f.sigma_i_A = r.F64();

@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
       app::PlantParamsInfo info;
       info.params = o.params;
       info.period_us = o.period_us;
-      info.timing = bldc::drivers::ToString(o.timing);
+      info.timing = bldc::core::ToString(o.timing);
       info.noise_mode = o.noise ? "snr" : "none";
       info.snr_db = o.snr_db;
       info.seed = static_cast<std::int64_t>(o.seed);
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   if (publisher) publisher->Start();
   // In real time the emulator wakes every period too: keep the CPUs out of deep idle states.
   std::unique_ptr<bldc::rt::CpuLatencyGuard> latency_guard;
-  if (o.timing == bldc::drivers::EmulatorTiming::kRealtime) {
+  if (o.timing == bldc::core::Timing::kRealtime) {
     latency_guard = std::make_unique<bldc::rt::CpuLatencyGuard>(0);
   }
   const int code = on_can ? inverter->Run() : server->Run();

@@ -55,7 +55,7 @@ void EmulatorServer::Finish(const char* reason, int exit_code) noexcept {
 }
 
 int EmulatorServer::Run() {
-  const bool realtime = options_.timing == drivers::EmulatorTiming::kRealtime;
+  const bool realtime = options_.timing == core::Timing::kRealtime;
   if (!SetUpPlantLoopThread(options_)) {
     Finish("real-time set-up refused", 1);
     return 1;

@@ -130,8 +130,8 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   o.node_id = static_cast<int>(c.driver.can.node_id);
   o.heartbeat_ms = c.plant.heartbeat_ms;
   o.bus_V = c.plant.bus_V;
-  o.timing = c.loop.timing.value_or("lockstep") == "realtime" ? drivers::EmulatorTiming::kRealtime
-                                                              : drivers::EmulatorTiming::kLockstep;
+  o.timing = c.loop.timing.value_or("lockstep") == "realtime" ? core::Timing::kRealtime
+                                                              : core::Timing::kLockstep;
   o.period_us = c.loop.period_us;
   o.noise = c.scenario.noise;
   o.snr_db = c.scenario.snr_db;
@@ -144,7 +144,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
   o.params = c.motor;
   o.watchdog_ms =
-      c.plant.watchdog_ms.value_or(o.timing == drivers::EmulatorTiming::kRealtime ? 50.0 : 500.0);
+      c.plant.watchdog_ms.value_or(o.timing == core::Timing::kRealtime ? 50.0 : 500.0);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
   o.lcm_url = c.lcm_url;
@@ -368,7 +368,7 @@ std::string ValidatePlantAppOptions(const PlantAppOptions& o) {
     while (!m.empty() && m.back() == '\n') m.pop_back();
     return "--cpu / --priority: " + m;
   }
-  if (o.priority > 0 && o.timing != drivers::EmulatorTiming::kRealtime) {
+  if (o.priority > 0 && o.timing != core::Timing::kRealtime) {
     return "--priority " + std::to_string(o.priority) + " needs --timing realtime";
   }
   return {};
@@ -393,7 +393,7 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
 bool SetUpPlantLoopThread(const PlantAppOptions& o) {
   rt::RealtimeRequest req;
   req.cpu = o.cpu;
-  req.priority = o.timing == drivers::EmulatorTiming::kRealtime ? o.priority : 0;
+  req.priority = o.timing == core::Timing::kRealtime ? o.priority : 0;
   req.lock_memory = req.priority > 0;
   const rt::RealtimeReport report = rt::ApplyRealtimeToThisThread(req);
   if (report.AllGranted(req)) return true;
@@ -409,7 +409,7 @@ bool SetUpPlantLoopThread(const PlantAppOptions& o) {
 
 std::string DescribeOptions(const PlantAppOptions& o) {
   std::ostringstream s;
-  s << drivers::ToString(o.timing) << ", period " << Number(o.period_us) << " us, ";
+  s << core::ToString(o.timing) << ", period " << Number(o.period_us) << " us, ";
   if (o.noise) {
     s << Number(o.snr_db) << " dB SNR seed " << o.seed;
   } else {
@@ -425,7 +425,7 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   } else {
     s << "off";
   }
-  if (o.timing == drivers::EmulatorTiming::kRealtime) {
+  if (o.timing == core::Timing::kRealtime) {
     s << ", set-point held <= ";
     if (o.hold_periods > 0) {
       s << o.hold_periods << " periods";

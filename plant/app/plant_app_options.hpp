@@ -8,7 +8,7 @@
 
 #include "bldc/config/bench_config.hpp"
 #include "bldc/core/motor_params.hpp"
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/core/timing.hpp"
 #include "bldc/plant/load_profile.hpp"
 #include "bldc/plant/motor_plant.hpp"
 
@@ -40,7 +40,7 @@ struct PlantAppOptions {
   int node_id = 0;              ///< the virtual inverter's CAN node id, 0..15
   double heartbeat_ms = 100.0;  ///< CAN Heartbeat period [ms]
   double bus_V = 200.0;         ///< the DC bus voltage the Feedback reports [V]
-  drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;
+  core::Timing timing = core::Timing::kLockstep;
   double period_us = 100.0;                 ///< plant period [µs]
   bool noise = true;                        ///< false: --no-noise
   double snr_db = 20.0;                     ///< the paper's 20 dB (NOTES.md definition) [dB]

@@ -330,7 +330,7 @@ int Run(int argc, char** argv) {
       }
       bldc::drivers::CanDriverConfig ccfg;
       ccfg.node_id = node;
-      ccfg.lockstep = lockstep;
+      ccfg.timing = lockstep ? bldc::core::Timing::kLockstep : bldc::core::Timing::kRealtime;
       const bldc::config::CanSection& can_cfg = bench.driver.can;
       ccfg.open_timeout_ns = static_cast<std::int64_t>(can_cfg.open_timeout_ms * 1e6);
       ccfg.reply_timeout_ns = static_cast<std::int64_t>(
@@ -345,7 +345,7 @@ int Run(int argc, char** argv) {
     } else {
       bldc::drivers::EmulatorDriverConfig ecfg;
       ecfg.socket_path = bench.driver.socket;
-      ecfg.lockstep = lockstep;
+      ecfg.timing = lockstep ? bldc::core::Timing::kLockstep : bldc::core::Timing::kRealtime;
       ecfg.connect_timeout_ns = static_cast<std::int64_t>(bench.driver.connect_timeout_s * 1e9);
       auto emulator = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
       emulator->Open();

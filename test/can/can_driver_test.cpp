@@ -328,7 +328,7 @@ TEST(CanDriver, TheFirstReadDeliversTheAnswerToTheProbe) {
 TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
   FakeCanLink link;
   CanDriverConfig c = Config();
-  c.lockstep = false;
+  c.timing = core::Timing::kRealtime;
   CanDriver driver(link.A(), c);
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);

@@ -72,7 +72,7 @@ TEST(BenchConfig, ThePaperFileGivesThePlantsDefaults) {
   const plant::app::PlantAppOptions d{};
   EXPECT_EQ(o.socket_path, d.socket_path);
   EXPECT_EQ(o.can_interface, "");
-  EXPECT_EQ(o.timing, drivers::EmulatorTiming::kLockstep);
+  EXPECT_EQ(o.timing, core::Timing::kLockstep);
   EXPECT_EQ(o.period_us, d.period_us);
   EXPECT_EQ(o.noise, d.noise);
   EXPECT_EQ(o.snr_db, d.snr_db);
@@ -284,7 +284,7 @@ TEST(PlantConfig, ThePlantReadsTheFileAndItsFlagsOverrideIt) {
   EXPECT_EQ(r.options.node_id, 5);
   EXPECT_EQ(r.options.seed, 9u);
   EXPECT_EQ(r.options.period_us, 250.0);
-  EXPECT_EQ(r.options.timing, drivers::EmulatorTiming::kRealtime);
+  EXPECT_EQ(r.options.timing, core::Timing::kRealtime);
   EXPECT_EQ(r.options.watchdog_ms, 50.0) << "the real-time default, the file setting no watchdog";
 }
 

@@ -26,7 +26,7 @@ constexpr std::int64_t kMs = 1'000'000;
 /// The emulator's side of the link, scripted by the test on its own thread.
 class FakeEmulator {
  public:
-  explicit FakeEmulator(EmulatorTiming timing, const char* tag)
+  explicit FakeEmulator(core::Timing timing, const char* tag)
       : path_("/tmp/bldc-emudrv-test-" + std::to_string(::getpid()) + "-" + tag + ".sock"),
         listener_(path_) {
     hello_.timing = timing;
@@ -107,23 +107,23 @@ EmulatorDriverConfig ConfigFor(const FakeEmulator& fake, bool lockstep) {
   EmulatorDriverConfig c;
   c.socket_path = fake.Path();
   c.connect_timeout_ns = 2000 * kMs;
-  c.lockstep = lockstep;
+  c.timing = lockstep ? core::Timing::kLockstep : core::Timing::kRealtime;
   return c;
 }
 
 TEST(EmulatorDriver, OpenReadsTheHelloAndExposesTheTrueParametersAndPeriod) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "hello");
+  FakeEmulator fake(core::Timing::kLockstep, "hello");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   EXPECT_EQ(driver.Hello().params.Rs_Ohm, 0.8);
   EXPECT_EQ(driver.Hello().period_s, 1e-4);
-  EXPECT_EQ(driver.Hello().timing, EmulatorTiming::kLockstep);
+  EXPECT_EQ(driver.Hello().timing, core::Timing::kLockstep);
   EXPECT_TRUE(driver.Health().connected);
   EXPECT_EQ(driver.Name(), "emulator");
 }
 
 TEST(EmulatorDriver, OpenRefusesAnEmulatorRunningTheOtherTiming) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "timing");
+  FakeEmulator fake(core::Timing::kRealtime, "timing");
   EmulatorDriver driver(ConfigFor(fake, true));
   try {
     fake.Connect(driver);
@@ -156,7 +156,7 @@ TEST(EmulatorDriver, CallsBeforeOpenReturnNotOpen) {
 }
 
 TEST(EmulatorDriver, InLockstepTheFirstReadReturnsTheConnectSampleWithTruth) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "first");
+  FakeEmulator fake(core::Timing::kLockstep, "first");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -170,7 +170,7 @@ TEST(EmulatorDriver, InLockstepTheFirstReadReturnsTheConnectSampleWithTruth) {
 }
 
 TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "lockstep");
+  FakeEmulator fake(core::Timing::kLockstep, "lockstep");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -209,7 +209,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
 }
 
 TEST(EmulatorDriver, InLockstepAReplyWithAnotherSequenceIsAProtocolError) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "wrongseq");
+  FakeEmulator fake(core::Timing::kLockstep, "wrongseq");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -222,7 +222,7 @@ TEST(EmulatorDriver, InLockstepAReplyWithAnotherSequenceIsAProtocolError) {
 }
 
 TEST(EmulatorDriver, InLockstepAGarbledReplyIsAProtocolError) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "garbled");
+  FakeEmulator fake(core::Timing::kLockstep, "garbled");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -235,7 +235,7 @@ TEST(EmulatorDriver, InLockstepAGarbledReplyIsAProtocolError) {
 }
 
 TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "timeout");
+  FakeEmulator fake(core::Timing::kLockstep, "timeout");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -248,7 +248,7 @@ TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
 }
 
 TEST(EmulatorDriver, APeerThatClosesMakesEveryLaterCallReturnLinkLost) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "closed");
+  FakeEmulator fake(core::Timing::kLockstep, "closed");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -262,7 +262,7 @@ TEST(EmulatorDriver, APeerThatClosesMakesEveryLaterCallReturnLinkLost) {
 }
 
 TEST(EmulatorDriver, ANonFiniteVoltageIsRefusedAndNothingIsSent) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "nan");
+  FakeEmulator fake(core::Timing::kLockstep, "nan");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   driver.Enable();
@@ -275,7 +275,7 @@ TEST(EmulatorDriver, ANonFiniteVoltageIsRefusedAndNothingIsSent) {
 }
 
 TEST(EmulatorDriver, APeerFaultBitIsReportedWithTheSampleFilledIn) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "fault");
+  FakeEmulator fake(core::Timing::kRealtime, "fault");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   Feedback fb;
@@ -288,7 +288,7 @@ TEST(EmulatorDriver, APeerFaultBitIsReportedWithTheSampleFilledIn) {
 }
 
 TEST(EmulatorDriver, InRealTimeReadDrainsTheQueueAndReturnsOnlyTheNewestSample) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "drain");
+  FakeEmulator fake(core::Timing::kRealtime, "drain");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   for (std::uint64_t k = 1; k <= 5; ++k) fake.SendSample(k, 0);
@@ -305,7 +305,7 @@ TEST(EmulatorDriver, InRealTimeReadDrainsTheQueueAndReturnsOnlyTheNewestSample) 
 }
 
 TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "full");
+  FakeEmulator fake(core::Timing::kRealtime, "full");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   driver.Enable();
@@ -327,7 +327,7 @@ TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull
 }
 
 TEST(EmulatorDriver, InRealTimeTheRoundTripIsTakenFromTheFirstSampleThatAppliedTheCommand) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "rtt");
+  FakeEmulator fake(core::Timing::kRealtime, "rtt");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   Feedback fb;
@@ -344,7 +344,7 @@ TEST(EmulatorDriver, InRealTimeTheRoundTripIsTakenFromTheFirstSampleThatAppliedT
 }
 
 TEST(EmulatorDriver, InRealTimeDisableSendsAZeroVoltageDisabledCommandAtOnce) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "disable");
+  FakeEmulator fake(core::Timing::kRealtime, "disable");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   driver.Enable();
@@ -358,7 +358,7 @@ TEST(EmulatorDriver, InRealTimeDisableSendsAZeroVoltageDisabledCommandAtOnce) {
 }
 
 TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "shutdown");
+  FakeEmulator fake(core::Timing::kLockstep, "shutdown");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
@@ -366,7 +366,7 @@ TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
 }
 
 TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "shutfull");
+  FakeEmulator fake(core::Timing::kRealtime, "shutfull");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   int sent = 0;
@@ -384,7 +384,7 @@ TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
 }
 
 TEST(EmulatorDriver, WriteAndReadDoNotAllocate) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "alloc");
+  FakeEmulator fake(core::Timing::kLockstep, "alloc");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;

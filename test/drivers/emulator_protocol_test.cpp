@@ -29,7 +29,7 @@ HelloFrame SomeHello() {
   h.params = core::MotorParams{0.71, 2.9e-3, 0.51, 2.1e-4};
   h.period_s = 1e-4;
   h.period_ns = 100'000;
-  h.timing = EmulatorTiming::kRealtime;
+  h.timing = core::Timing::kRealtime;
   h.noise_mode = WireNoiseMode::kAbsolute;
   h.snr_db = 17.5;
   h.sigma_i_A = 0.01;
@@ -337,8 +337,8 @@ TEST(EmulatorProtocol, EveryStatusHasAName) {
         DecodeStatus::kBadLength, DecodeStatus::kBadType, DecodeStatus::kBadField}) {
     EXPECT_NE(std::string(ToString(s)), "unknown DecodeStatus");
   }
-  EXPECT_STREQ(ToString(EmulatorTiming::kLockstep), "lockstep");
-  EXPECT_STREQ(ToString(EmulatorTiming::kRealtime), "realtime");
+  EXPECT_EQ(core::ToString(core::Timing::kLockstep), "lockstep");
+  EXPECT_EQ(core::ToString(core::Timing::kRealtime), "realtime");
   EXPECT_STREQ(ToString(DriverStatus::kLinkLost), "kLinkLost");
 }
 

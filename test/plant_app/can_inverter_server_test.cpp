@@ -238,7 +238,7 @@ CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) 
                             &inverter);
   drivers::CanDriverConfig dc;
   dc.node_id = kNode;
-  dc.lockstep = true;
+  dc.timing = core::Timing::kLockstep;
   dc.reply_timeout_ns = 0;  // the answer is queued before Send returns
   dc.watchdog_ns = 0;
   drivers::CanDriver driver(link.A(), dc);

@@ -32,7 +32,7 @@ PlantAppOptions Options(const char* tag) {
 drivers::EmulatorDriver Driver(const PlantAppOptions& o) {
   drivers::EmulatorDriverConfig c;
   c.socket_path = o.socket_path;
-  c.lockstep = true;
+  c.timing = core::Timing::kLockstep;
   return drivers::EmulatorDriver(c);
 }
 

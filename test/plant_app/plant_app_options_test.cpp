@@ -30,7 +30,7 @@ TEST(PlantAppOptions, TheDefaultsAreThePapersMotorLoadNoiseAndPeriodInLockstep) 
   ASSERT_LT(r.exit_code, 0) << r.message;
   const PlantAppOptions& o = r.options;
   EXPECT_EQ(o.socket_path, "/tmp/bldc-plant.sock");
-  EXPECT_EQ(o.timing, drivers::EmulatorTiming::kLockstep);
+  EXPECT_EQ(o.timing, core::Timing::kLockstep);
   EXPECT_EQ(o.Period_s(), 1e-4) << "must be exactly the in-process scenario's period";
   EXPECT_EQ(o.Period_ns(), 100'000);
   EXPECT_TRUE(o.noise);
@@ -73,7 +73,7 @@ TEST(PlantAppOptions, EveryFlagIsParsedIntoItsField) {
   ASSERT_LT(r.exit_code, 0) << r.message;
   const PlantAppOptions& o = r.options;
   EXPECT_EQ(o.socket_path, "/tmp/x.sock");
-  EXPECT_EQ(o.timing, drivers::EmulatorTiming::kRealtime);
+  EXPECT_EQ(o.timing, core::Timing::kRealtime);
   EXPECT_EQ(o.period_us, 50.0);
   EXPECT_EQ(o.snr_db, 30.0);
   EXPECT_EQ(o.seed, 99u);

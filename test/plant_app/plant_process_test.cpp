@@ -102,7 +102,7 @@ struct Plant {
     EmulatorDriverConfig c;
     c.socket_path = socket;
     c.connect_timeout_ns = 5000 * kMs;
-    c.lockstep = lockstep;
+    c.timing = lockstep ? core::Timing::kLockstep : core::Timing::kRealtime;
     return c;
   }
 };

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string_view>
 
+#include "bldc/core/timing.hpp"
 #include "bldc/drivers/can_bus.hpp"
 #include "bldc/drivers/can_inverter_protocol.hpp"
 #include "bldc/drivers/driver.hpp"
@@ -14,10 +15,10 @@ namespace bldc::drivers {
 
 struct CanDriverConfig {
   std::uint8_t node_id = 0;  ///< the inverter's node id, 0..kInverterMaxNodeId
-  /// true: Read waits for the Feedback answering the last Write (a lockstep virtual inverter,
-  /// or an inverter that samples on command). false (polled, real time): Read drains what has
-  /// arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
-  bool lockstep = true;
+  /// kLockstep: Read waits for the Feedback answering the last Write (a lockstep virtual
+  /// inverter, or an inverter that samples on command). kRealtime (polled): Read drains what
+  /// has arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
+  core::Timing timing = core::Timing::kLockstep;
   /// Open() sends a sync request and waits this long for the inverter's Feedback [ns].
   std::int64_t open_timeout_ns = 1'000'000'000;
   /// Longest wait for the Feedback answering a Write, per control period [ns]; Read waits until

@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/drivers/emulator_protocol.hpp"
 #include "bldc/drivers/unix_seqpacket.hpp"
@@ -17,7 +18,7 @@ struct EmulatorDriverConfig {
   /// How long Open() keeps retrying the connection and then waits for the Hello [ns].
   std::int64_t connect_timeout_ns = 5'000'000'000;
   /// Must match the emulator's --timing (Open() checks it against the Hello).
-  bool lockstep = true;
+  core::Timing timing = core::Timing::kLockstep;
   /// Lockstep: busy-poll this long for the answer before sleeping [ns]; 0 = sleep at once.
   /// With the drive and the emulator pinned to different CPUs (and bldc-plant --spin-us) it
   /// cuts the transport from ~90 to ~5 µs per period on a VM, where waking a sleeping CPU is
@@ -42,7 +43,7 @@ struct EmulatorLinkStats {
 
 /// Client side of the emulator link.
 ///
-/// Lockstep (config.lockstep): Write sends Command n; Read waits until its deadline for the
+/// Lockstep (config.timing): Write sends Command n; Read waits until its deadline for the
 /// Sample answering it (command_sequence == n) — any other answer is kProtocolError. Before the
 /// first Write, Read returns the Sample the emulator sent on connect (t = 0 on a fresh plant).
 /// Each Write must be followed by its Read; a second Read of the same answer is kNoNewSample.
@@ -66,7 +67,7 @@ class EmulatorDriver final : public Driver {
   explicit EmulatorDriver(EmulatorDriverConfig config);
 
   /// Connects (retrying until connect_timeout_ns), reads the Hello and checks that its timing
-  /// matches config.lockstep. Throws std::runtime_error naming the path and what failed.
+  /// matches config.timing. Throws std::runtime_error naming the path and what failed.
   void Open() override;
   DriverStatus Enable() noexcept override;
   DriverStatus Disable() noexcept override;

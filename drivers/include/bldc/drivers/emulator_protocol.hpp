@@ -22,6 +22,7 @@
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
 
 namespace bldc::drivers {
@@ -32,11 +33,11 @@ inline constexpr std::uint16_t kEmulatorProtocolVersion = 2;
 
 enum class FrameType : std::uint8_t { kHello = 1, kCommand = 2, kSample = 3 };
 
-/// How the emulator advances time.
-enum class EmulatorTiming : std::uint8_t {
-  kLockstep = 0,  ///< one period per Command, as fast as the drive answers
-  kRealtime = 1,  ///< one period per wall-clock period, commands or not
-};
+/// HelloFrame::timing is core::Timing, sent as its value: lockstep one period per Command, as
+/// fast as the drive answers; real time one period per wall-clock period, commands or not.
+static_assert(static_cast<std::uint8_t>(core::Timing::kLockstep) == 0 &&
+              static_cast<std::uint8_t>(core::Timing::kRealtime) == 1,
+              "the Hello's timing byte is core::Timing's value");
 
 /// Noise mode on the wire; same values as plant::NoiseMode (the drivers do not depend on the
 /// plant).
@@ -66,7 +67,7 @@ struct HelloFrame {
   core::MotorParams params{};        ///< true motor parameters
   double period_s = 1e-4;            ///< plant period [s] (the exact double the plant steps)
   std::int64_t period_ns = 100'000;  ///< the same period [ns], rounded
-  EmulatorTiming timing = EmulatorTiming::kLockstep;
+  core::Timing timing = core::Timing::kLockstep;
   WireNoiseMode noise_mode = WireNoiseMode::kSnr;
   double snr_db = 20.0;            ///< kSnr only [dB]
   double sigma_i_A = 0.0;          ///< kAbsolute only [A]
@@ -130,7 +131,6 @@ enum class DecodeStatus : std::uint8_t {
 };
 
 const char* ToString(DecodeStatus s) noexcept;
-const char* ToString(EmulatorTiming t) noexcept;
 
 /// Encoders: write the whole frame (header included) into out.
 void Encode(const HelloFrame& f, std::span<std::byte, kHelloFrameBytes> out) noexcept;
