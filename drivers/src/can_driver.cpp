@@ -62,12 +62,11 @@ void CanDriver::Open() {
   heartbeat_rx_.Reset();
   fault_rx_.Reset();
   open_ = true;
-  enabled_ = false;
   write_pending_ = false;
   have_probe_sample_ = false;
   consecutive_e2e_failures_ = 0;
   last_rx_ns_ = rt::MonotonicNowNs();
-  health_ = LinkHealth{};
+  link_.Reset();
 
   // The probe: a sync request (no set-point) that the inverter answers with a Feedback.
   InverterCommand probe;
@@ -82,7 +81,7 @@ void CanDriver::Open() {
     throw std::runtime_error(node + ": cannot send the start-up probe: " + ToString(sent));
   }
   ++alive_counter_;
-  ++health_.commands_sent;
+  link_.CountCommandSent();
   write_pending_ = true;
   last_write_ns_ = sent_ns;
   const std::int64_t deadline_ns = sent_ns + config_.open_timeout_ns;
@@ -105,7 +104,7 @@ void CanDriver::Open() {
         // Lockstep: the loop's first sample. Polled: only the proof the node is there; by the
         // first Read newer Feedbacks are queued.
         have_probe_sample_ = config_.timing == core::Timing::kLockstep;
-        health_.connected = true;
+        link_.SetConnected(true);
         return;
       }
       ++stats_.e2e_failures;
@@ -124,14 +123,13 @@ void CanDriver::Open() {
 
 DriverStatus CanDriver::Enable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  enabled_ = true;
-  bridge_seen_on_ = false;
+  link_.Enable();
   return DriverStatus::kOk;
 }
 
 DriverStatus CanDriver::Disable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  enabled_ = false;
+  link_.Disable();
   return SendCommand(core::PhaseArray{0.0, 0.0, 0.0}, DriveModeCode::kIdle);
 }
 
@@ -144,7 +142,7 @@ DriverStatus CanDriver::Write(const core::PhaseArray& u_V, DriveModeCode mode) n
 DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
   InverterCommand cmd;
   cmd.alive_counter = alive_counter_;
-  cmd.enable = enabled_;
+  cmd.enable = link_.enabled();
   cmd.mode = mode;
   cmd.basis_time_us = last_sample_time_us_;  // the Feedback the caller last saw
   for (std::size_t k = 0; k < 3; ++k) cmd.u_V[k] = u_V[k];
@@ -156,7 +154,7 @@ DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode m
   const CanStatus s = bus_.Send(f, now_ns + config_.send_timeout_ns);
   if (s == CanStatus::kOk || s == CanStatus::kErrorPassive) {
     ++alive_counter_;
-    ++health_.commands_sent;
+    link_.CountCommandSent();
     write_pending_ = true;
     last_write_ns_ = now_ns;
     return DriverStatus::kOk;
@@ -167,12 +165,12 @@ DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode m
 }
 
 DriverStatus CanDriver::LinkFailure(CanStatus s) noexcept {
-  health_.connected = false;
+  link_.SetConnected(false);
   return s == CanStatus::kBusOff ? DriverStatus::kBusOff : DriverStatus::kLinkLost;
 }
 
 DriverStatus CanDriver::LinkLost() noexcept {
-  health_.connected = false;
+  link_.SetConnected(false);
   return DriverStatus::kLinkLost;
 }
 
@@ -183,7 +181,7 @@ void CanDriver::OnUsableFrame(std::int64_t now_ns) noexcept {
 
 DriverStatus CanDriver::OnE2eFailure() noexcept {
   ++stats_.e2e_failures;
-  ++health_.protocol_errors;
+  link_.CountProtocolError();
   ++consecutive_e2e_failures_;
   if (config_.max_e2e_failures > 0 && consecutive_e2e_failures_ >= config_.max_e2e_failures) {
     consecutive_e2e_failures_ = 0;
@@ -212,8 +210,7 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
   out.peer_status = m.status;
   out.bridge_enabled = m.bridge_enabled;
   out.has_truth = false;
-  ++health_.samples_received;
-  NoteBridge(m.bridge_enabled, enabled_, bridge_seen_on_, health_.coasted_samples);
+  link_.CountSample(m.bridge_enabled);
   NoteRoundTrip(now_ns);
   if (m.status != 0) {
     ++stats_.peer_faults;
@@ -225,7 +222,7 @@ DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
 void CanDriver::NoteRoundTrip(std::int64_t now_ns) noexcept {
   if (!write_pending_) return;
   const double rtt_us = static_cast<double>(now_ns - last_write_ns_) * 1e-3;
-  RecordRoundTrip(rtt_us, health_, stats_.round_trips, stats_.round_trip_sum_us);
+  link_.CountRoundTrip(rtt_us);
   write_pending_ = false;
 }
 
@@ -242,7 +239,7 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
     InverterFeedback m;
     if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
       OnUsableFrame(now_ns);
-      health_.connected = true;
+      link_.SetConnected(true);
       fb = m;
       got_feedback = true;
       return DriverStatus::kOk;
@@ -291,7 +288,7 @@ DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) no
     if (IsLinkFailure(s)) return LinkFailure(s);
     if (s == CanStatus::kTimeout || s == CanStatus::kInvalidFrame) {
       if (now_ns < until_ns) continue;  // a bus that does not wait (FakeCanBus): poll on
-      ++health_.timeouts;
+      link_.CountTimeout();
       if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) {
         return LinkLost();
       }
@@ -324,9 +321,7 @@ DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
 }
 
 LinkHealth CanDriver::Health() const noexcept {
-  LinkHealth h = health_;
-  h.enabled = enabled_;
-  h.round_trip_mean_us = MeanRoundTrip_us(stats_.round_trips, stats_.round_trip_sum_us);
+  LinkHealth h = link_.Health();
   h.e2e_failures = stats_.e2e_failures;
   h.frames_lost = feedback_rx_.Counters().lost_frames;
   h.frames_ignored = stats_.frames_ignored;
@@ -344,6 +339,8 @@ LinkHealth CanDriver::Health() const noexcept {
 
 CanDriverStats CanDriver::Stats() const noexcept {
   CanDriverStats s = stats_;
+  s.round_trips = link_.round_trips();
+  s.round_trip_sum_us = link_.round_trip_sum_us();
   s.feedback_e2e = feedback_rx_.Counters();
   return s;
 }

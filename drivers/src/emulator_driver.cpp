@@ -50,7 +50,6 @@ void EmulatorDriver::Open() {
   hello_ = hello;
   open_ = true;
   link_lost_ = false;
-  enabled_ = false;
   last_mode_ = DriveModeCode::kIdle;
   next_sequence_ = 1;
   last_written_sequence_ = 0;
@@ -59,14 +58,14 @@ void EmulatorDriver::Open() {
   last_returned_sample_ = 0;
   last_timed_command_ = 0;
   pending_ = {};
-  health_ = LinkHealth{};
-  health_.connected = true;
+  link_.Reset();
+  link_.SetConnected(true);
   stats_ = EmulatorLinkStats{};
 }
 
 DriverStatus EmulatorDriver::LinkLost() noexcept {
   link_lost_ = true;
-  health_.connected = false;
+  link_.SetConnected(false);
   socket_.Close();
   return DriverStatus::kLinkLost;
 }
@@ -74,14 +73,13 @@ DriverStatus EmulatorDriver::LinkLost() noexcept {
 DriverStatus EmulatorDriver::Enable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  enabled_ = true;
-  bridge_seen_on_ = false;
+  link_.Enable();
   return DriverStatus::kOk;
 }
 
 DriverStatus EmulatorDriver::Disable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  enabled_ = false;
+  link_.Disable();
   if (link_lost_) return DriverStatus::kLinkLost;
   if (config_.timing == core::Timing::kLockstep) return DriverStatus::kOk;  // the next Write carries it
   CommandFrame f;
@@ -98,8 +96,8 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
   CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
-  f.u_V = enabled_ ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
-  f.enable = enabled_;
+  f.u_V = link_.enabled() ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  f.enable = link_.enabled();
   f.mode = mode;
   last_mode_ = mode;
   return SendCommand(f);
@@ -131,7 +129,7 @@ DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t dea
     default:
       return LinkLost();
   }
-  ++health_.commands_sent;
+  link_.CountCommandSent();
   pending_[f.sequence % kPendingSlots] = PendingWrite{f.sequence, now_ns};
   if (config_.timing == core::Timing::kLockstep && !f.shutdown) {
     last_written_sequence_ = f.sequence;
@@ -148,7 +146,7 @@ void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_n
   last_timed_command_ = c;
   const double rtt_us = static_cast<double>(received_ns - p.sent_ns) * 1e-3;
   const double transport_us = rtt_us - static_cast<double>(s.service_ns) * 1e-3;
-  RecordRoundTrip(rtt_us, health_, stats_.round_trips, stats_.round_trip_sum_us);
+  link_.CountRoundTrip(rtt_us);
   stats_.transport_last_us = transport_us;
   stats_.transport_sum_us += transport_us;
   stats_.transport_max_us = std::max(stats_.transport_max_us, transport_us);
@@ -167,11 +165,10 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   out.has_truth = true;
   out.truth = s.truth;
   out.tau_load_Nm = s.tau_load_Nm;
-  ++health_.samples_received;
+  link_.CountSample(out.bridge_enabled);
   stats_.last_sample = s;
   have_sample_ = true;
   last_returned_sample_ = s.sequence;
-  NoteBridge(out.bridge_enabled, enabled_, bridge_seen_on_, health_.coasted_samples);
   if ((s.status & kStatusFaultMask) != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;
@@ -194,10 +191,10 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
     case SocketStatus::kOk:
       break;
     case SocketStatus::kTimeout:
-      ++health_.timeouts;
+      link_.CountTimeout();
       return DriverStatus::kTimeout;
     case SocketStatus::kTruncated:
-      ++health_.protocol_errors;
+      link_.CountProtocolError();
       return DriverStatus::kProtocolError;
     default:
       return LinkLost();
@@ -206,7 +203,7 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
   SampleFrame s;
   if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk ||
       s.command_sequence != last_written_sequence_) {
-    ++health_.protocol_errors;
+    link_.CountProtocolError();
     return DriverStatus::kProtocolError;
   }
   answer_consumed_ = true;
@@ -224,7 +221,7 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
     const SocketStatus st = socket_.TryReceive(rx_, n);
     if (st == SocketStatus::kWouldBlock) break;
     if (st == SocketStatus::kTruncated) {
-      ++health_.protocol_errors;
+      link_.CountProtocolError();
       bad_frame = true;
       continue;
     }
@@ -234,7 +231,7 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
     }
     SampleFrame s;
     if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk) {
-      ++health_.protocol_errors;
+      link_.CountProtocolError();
       bad_frame = true;
       continue;
     }
@@ -251,11 +248,13 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
   return DriverStatus::kNoNewSample;
 }
 
-LinkHealth EmulatorDriver::Health() const noexcept {
-  LinkHealth h = health_;
-  h.enabled = enabled_;
-  h.round_trip_mean_us = MeanRoundTrip_us(stats_.round_trips, stats_.round_trip_sum_us);
-  return h;
+LinkHealth EmulatorDriver::Health() const noexcept { return link_.Health(); }
+
+EmulatorLinkStats EmulatorDriver::Stats() const noexcept {
+  EmulatorLinkStats s = stats_;
+  s.round_trips = link_.round_trips();
+  s.round_trip_sum_us = link_.round_trip_sum_us();
+  return s;
 }
 
 }  // namespace bldc::drivers

@@ -7,3 +7,6 @@ bldc_add_test(NAME drivers_unix_seqpacket_test SOURCES unix_seqpacket_test.cpp
 bldc_add_test(NAME drivers_emulator_driver_test
               SOURCES emulator_driver_test.cpp ../support/alloc_counter.cpp
               LIBS bldc::drivers bldc::rt LABELS integration)
+bldc_add_test(NAME drivers_link_bookkeeping_test
+              SOURCES link_bookkeeping_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::drivers LABELS unit)

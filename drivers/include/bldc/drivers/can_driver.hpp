@@ -10,6 +10,7 @@
 #include "bldc/drivers/can_bus.hpp"
 #include "bldc/drivers/can_inverter_protocol.hpp"
 #include "bldc/drivers/driver.hpp"
+#include "bldc/drivers/link_bookkeeping.hpp"
 
 namespace bldc::drivers {
 
@@ -111,8 +112,6 @@ class CanDriver final : public Driver {
   E2eReceiver heartbeat_rx_;
   E2eReceiver fault_rx_;
   bool open_ = false;
-  bool enabled_ = false;
-  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
   bool write_pending_ = false;      // a Write whose Feedback has not arrived yet
@@ -123,8 +122,8 @@ class CanDriver final : public Driver {
   bool have_sample_time_ = false;
   std::uint32_t last_sample_time_us_ = 0;
   std::int64_t sample_time_wraps_ = 0;
-  LinkHealth health_{};
-  CanDriverStats stats_{};
+  LinkBookkeeping link_;
+  CanDriverStats stats_{};  // round_trips, round_trip_sum_us and feedback_e2e filled by Stats()
 };
 
 }  // namespace bldc::drivers

@@ -2,7 +2,6 @@
 /// The one seam between the drive's control loop and a power stage: the SUNDIALS emulator over
 /// a local socket, or an inverter on a CAN bus. The control loop only ever sees this interface.
 
-#include <algorithm>
 #include <cstdint>
 #include <string_view>
 
@@ -27,18 +26,6 @@ enum class DriverStatus : std::uint8_t {
 };
 
 const char* ToString(DriverStatus s) noexcept;
-
-/// Counts LinkHealth::coasted_samples, the same for every link: a sample with the bridge open
-/// while the drive enables it, once the bridge was seen closed since the last Enable
-/// (seen_closed, the caller's state; Enable clears it).
-inline void NoteBridge(bool bridge_enabled, bool drive_enabled, bool& seen_closed,
-                       std::uint64_t& coasted_samples) noexcept {
-  if (bridge_enabled) {
-    seen_closed = drive_enabled;
-  } else if (drive_enabled && seen_closed) {
-    ++coasted_samples;
-  }
-}
 
 /// What the drive tells the power stage about itself with every command (the emulator uses it
 /// to restart its SNR statistics per stage; an inverter may use it for its own checks).
@@ -95,21 +82,6 @@ struct LinkHealth {
   std::uint8_t tx_error_count = 0;  ///< last TEC / REC an error frame reported
   std::uint8_t rx_error_count = 0;
 };
-
-/// Records one measured round trip of a link, the same for every link: last and max into
-/// health, and the count and sum the mean comes from (the caller's counters).
-inline void RecordRoundTrip(double rtt_us, LinkHealth& health, std::uint64_t& round_trips,
-                            double& round_trip_sum_us) noexcept {
-  health.round_trip_last_us = rtt_us;
-  health.round_trip_max_us = std::max(health.round_trip_max_us, rtt_us);
-  ++round_trips;
-  round_trip_sum_us += rtt_us;
-}
-
-/// The mean round trip of those recorded [µs], 0 before the first.
-inline double MeanRoundTrip_us(std::uint64_t round_trips, double round_trip_sum_us) noexcept {
-  return round_trips > 0 ? round_trip_sum_us / static_cast<double>(round_trips) : 0.0;
-}
 
 /// Implementations: EmulatorDriver and CanDriver (drivers/). Open() runs at start-up
 /// (may block, allocate and throw std::runtime_error with a clear message); every other call is

@@ -9,6 +9,7 @@
 #include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/drivers/link_bookkeeping.hpp"
 #include "bldc/drivers/unix_seqpacket.hpp"
 
 namespace bldc::drivers {
@@ -78,7 +79,7 @@ class EmulatorDriver final : public Driver {
 
   /// The emulator's Hello (true parameters, period, timing, noise) — valid after Open().
   const HelloFrame& Hello() const noexcept { return hello_; }
-  EmulatorLinkStats Stats() const noexcept { return stats_; }
+  EmulatorLinkStats Stats() const noexcept;
 
   /// Asks the emulator to exit cleanly (a Command with the shutdown flag), waiting for room in
   /// the socket until deadline_ns (the receiver queues only ~10 messages, see
@@ -104,8 +105,6 @@ class EmulatorDriver final : public Driver {
   HelloFrame hello_{};
   bool open_ = false;
   bool link_lost_ = false;
-  bool enabled_ = false;
-  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   DriveModeCode last_mode_ = DriveModeCode::kIdle;
   std::uint64_t next_sequence_ = 1;
   std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
@@ -116,8 +115,8 @@ class EmulatorDriver final : public Driver {
   std::array<PendingWrite, kPendingSlots> pending_{};
   std::array<std::byte, kMaxFrameBytes + 1> rx_{};
   CommandBuffer tx_{};
-  LinkHealth health_{};
-  EmulatorLinkStats stats_{};
+  LinkBookkeeping link_;
+  EmulatorLinkStats stats_{};  // round_trips and round_trip_sum_us are link_'s
 };
 
 }  // namespace bldc::drivers
