@@ -29,6 +29,7 @@ function(bldc_add_test)
   endif()
 endfunction()
 
+add_subdirectory(support)  # test doubles shared by several suites
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(plant)

@@ -20,18 +20,19 @@ constexpr int kMaxDrainOnOpen = 1024;
 /// the rest waits for the next period, so one Read stays bounded in time).
 constexpr int kMaxFramesPerPoll = 64;
 
-bool IsLinkFailure(CanStatus s) noexcept {
-  return s == CanStatus::kBusOff || s == CanStatus::kNoInterface || s == CanStatus::kIoError;
+bool IsLinkFailure(transport::CanStatus s) noexcept {
+  return s == transport::CanStatus::kBusOff || s == transport::CanStatus::kNoInterface ||
+         s == transport::CanStatus::kIoError;
 }
 
 }  // namespace
 
-CanDriver::CanDriver(std::unique_ptr<CanBus> bus, CanDriverConfig config) noexcept
+CanDriver::CanDriver(std::unique_ptr<transport::CanBus> bus, CanDriverConfig config) noexcept
     : CanDriver(*bus, config) {
   owned_bus_ = std::move(bus);
 }
 
-CanDriver::CanDriver(CanBus& bus, CanDriverConfig config) noexcept
+CanDriver::CanDriver(transport::CanBus& bus, CanDriverConfig config) noexcept
     : bus_(bus),
       config_(config),
       feedback_rx_(config.e2e_max_delta, kNoAgeLimit),
@@ -40,20 +41,20 @@ CanDriver::CanDriver(CanBus& bus, CanDriverConfig config) noexcept
 
 void CanDriver::Open() {
   const std::string node = "CAN inverter node " + std::to_string(config_.node_id);
-  if (config_.node_id > kInverterMaxNodeId) {
+  if (config_.node_id > wire::kInverterMaxNodeId) {
     throw std::runtime_error(node + ": node id out of range (0.." +
-                             std::to_string(kInverterMaxNodeId) + ")");
+                             std::to_string(wire::kInverterMaxNodeId) + ")");
   }
-  if (bus_.State() == CanBusState::kBusOff) {
+  if (bus_.State() == transport::CanBusState::kBusOff) {
     throw std::runtime_error(node +
                              ": the CAN controller is bus-off (restart it: "
                              "ip link set <if> type can restart, or set restart-ms)");
   }
   // Drain what was queued before start; this also probes that the interface is there.
   for (int k = 0; k < kMaxDrainOnOpen; ++k) {
-    CanFrame f{};
-    const CanStatus s = bus_.Receive(f, rt::MonotonicNowNs());
-    if (s == CanStatus::kTimeout) break;
+    wire::CanFrame f{};
+    const transport::CanStatus s = bus_.Receive(f, rt::MonotonicNowNs());
+    if (s == transport::CanStatus::kTimeout) break;
     if (IsLinkFailure(s)) {
       throw std::runtime_error(node + ": CAN bus unusable: " + ToString(s));
     }
@@ -69,14 +70,14 @@ void CanDriver::Open() {
   link_.Reset();
 
   // The probe: a sync request (no set-point) that the inverter answers with a Feedback.
-  InverterCommand probe;
+  wire::InverterCommand probe;
   probe.alive_counter = alive_counter_;
   probe.sync_request = true;
-  CanFrame tx{};
+  wire::CanFrame tx{};
   Encode(probe, config_.node_id, tx);
   const std::int64_t sent_ns = rt::MonotonicNowNs();
-  const CanStatus sent = bus_.Send(tx, sent_ns + config_.send_timeout_ns);
-  if (sent != CanStatus::kOk && sent != CanStatus::kErrorPassive) {
+  const transport::CanStatus sent = bus_.Send(tx, sent_ns + config_.send_timeout_ns);
+  if (sent != transport::CanStatus::kOk && sent != transport::CanStatus::kErrorPassive) {
     open_ = false;
     throw std::runtime_error(node + ": cannot send the start-up probe: " + ToString(sent));
   }
@@ -85,19 +86,21 @@ void CanDriver::Open() {
   write_pending_ = true;
   last_write_ns_ = sent_ns;
   const std::int64_t deadline_ns = sent_ns + config_.open_timeout_ns;
-  const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
+  const std::uint32_t feedback_id =
+      wire::InverterCanId(wire::InverterMessage::kFeedback, config_.node_id);
   for (;;) {
-    CanFrame f{};
-    const CanStatus s = bus_.Receive(f, deadline_ns);
+    wire::CanFrame f{};
+    const transport::CanStatus s = bus_.Receive(f, deadline_ns);
     const std::int64_t now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) {
       open_ = false;
       throw std::runtime_error(node +
                                ": CAN bus unusable while waiting for the inverter: " + ToString(s));
     }
-    if (s == CanStatus::kOk && !f.error_frame && !f.extended && f.id == feedback_id) {
-      InverterFeedback m;
-      if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
+    if (s == transport::CanStatus::kOk && !f.error_frame && !f.extended && f.id == feedback_id) {
+      wire::InverterFeedback m;
+      if (wire::IsUsable(
+              wire::DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
         OnUsableFrame(now_ns);
         NoteRoundTrip(now_ns);
         probe_sample_ = m;
@@ -116,7 +119,7 @@ void CanDriver::Open() {
           "0x{:03X}): is the inverter powered and on this bus, is the node id right, do the "
           "bit rates match, is the bus terminated?",
           node, feedback_id, config_.open_timeout_ns / 1'000'000,
-          InverterCanId(InverterMessage::kCommand, config_.node_id)));
+          wire::InverterCanId(wire::InverterMessage::kCommand, config_.node_id)));
     }
   }
 }
@@ -140,19 +143,19 @@ DriverStatus CanDriver::Write(const core::PhaseArray& u_V, DriveModeCode mode) n
 }
 
 DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode mode) noexcept {
-  InverterCommand cmd;
+  wire::InverterCommand cmd;
   cmd.alive_counter = alive_counter_;
   cmd.enable = link_.enabled();
   cmd.mode = mode;
   cmd.basis_time_us = last_sample_time_us_;  // the Feedback the caller last saw
   for (std::size_t k = 0; k < 3; ++k) cmd.u_V[k] = u_V[k];
-  CanFrame f{};
-  if (Encode(cmd, config_.node_id, f) != CanCodecStatus::kOk) {
+  wire::CanFrame f{};
+  if (Encode(cmd, config_.node_id, f) != wire::CanCodecStatus::kOk) {
     return DriverStatus::kInvalidArgument;  // non-finite or beyond ±327.67 V
   }
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  const CanStatus s = bus_.Send(f, now_ns + config_.send_timeout_ns);
-  if (s == CanStatus::kOk || s == CanStatus::kErrorPassive) {
+  const transport::CanStatus s = bus_.Send(f, now_ns + config_.send_timeout_ns);
+  if (s == transport::CanStatus::kOk || s == transport::CanStatus::kErrorPassive) {
     ++alive_counter_;
     link_.CountCommandSent();
     write_pending_ = true;
@@ -161,12 +164,13 @@ DriverStatus CanDriver::SendCommand(const core::PhaseArray& u_V, DriveModeCode m
   }
   ++stats_.send_failures;
   if (IsLinkFailure(s)) return LinkFailure(s);
-  return s == CanStatus::kTimeout ? DriverStatus::kTimeout : DriverStatus::kProtocolError;
+  return s == transport::CanStatus::kTimeout ? DriverStatus::kTimeout
+                                             : DriverStatus::kProtocolError;
 }
 
-DriverStatus CanDriver::LinkFailure(CanStatus s) noexcept {
+DriverStatus CanDriver::LinkFailure(transport::CanStatus s) noexcept {
   link_.SetConnected(false);
-  return s == CanStatus::kBusOff ? DriverStatus::kBusOff : DriverStatus::kLinkLost;
+  return s == transport::CanStatus::kBusOff ? DriverStatus::kBusOff : DriverStatus::kLinkLost;
 }
 
 DriverStatus CanDriver::LinkLost() noexcept {
@@ -190,7 +194,7 @@ DriverStatus CanDriver::OnE2eFailure() noexcept {
   return DriverStatus::kOk;  // keep receiving
 }
 
-DriverStatus CanDriver::Deliver(const InverterFeedback& m, Feedback& out,
+DriverStatus CanDriver::Deliver(const wire::InverterFeedback& m, Feedback& out,
                                 std::int64_t now_ns) noexcept {
   if (have_sample_time_ && m.sample_time_us < last_sample_time_us_) ++sample_time_wraps_;
   have_sample_time_ = true;
@@ -226,18 +230,23 @@ void CanDriver::NoteRoundTrip(std::int64_t now_ns) noexcept {
   write_pending_ = false;
 }
 
-DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
-                               bool& got_feedback, Feedback& out) noexcept {
-  const std::uint32_t feedback_id = InverterCanId(InverterMessage::kFeedback, config_.node_id);
-  const std::uint32_t heartbeat_id = InverterCanId(InverterMessage::kHeartbeat, config_.node_id);
-  const std::uint32_t fault_id = InverterCanId(InverterMessage::kFault, config_.node_id);
+DriverStatus CanDriver::Handle(const wire::CanFrame& f, std::int64_t now_ns,
+                               wire::InverterFeedback& fb, bool& got_feedback,
+                               Feedback& out) noexcept {
+  const std::uint32_t feedback_id =
+      wire::InverterCanId(wire::InverterMessage::kFeedback, config_.node_id);
+  const std::uint32_t heartbeat_id =
+      wire::InverterCanId(wire::InverterMessage::kHeartbeat, config_.node_id);
+  const std::uint32_t fault_id =
+      wire::InverterCanId(wire::InverterMessage::kFault, config_.node_id);
   if (f.error_frame || f.extended) {
     ++stats_.frames_ignored;  // not a frame of the inverter protocol
     return DriverStatus::kOk;
   }
   if (f.id == feedback_id) {
-    InverterFeedback m;
-    if (IsUsable(DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
+    wire::InverterFeedback m;
+    if (wire::IsUsable(
+            wire::DecodeChecked(f, config_.node_id, feedback_rx_, f.rx_timestamp_ns, m))) {
       OnUsableFrame(now_ns);
       link_.SetConnected(true);
       fb = m;
@@ -246,8 +255,9 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
     }
     return OnE2eFailure();
   } else if (f.id == heartbeat_id) {
-    InverterHeartbeat m;
-    if (IsUsable(DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m))) {
+    wire::InverterHeartbeat m;
+    if (wire::IsUsable(
+            wire::DecodeChecked(f, config_.node_id, heartbeat_rx_, f.rx_timestamp_ns, m))) {
       OnUsableFrame(now_ns);
       ++stats_.heartbeats_received;
       stats_.last_heartbeat_state = m.state;
@@ -255,8 +265,8 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
     }
     return OnE2eFailure();
   } else if (f.id == fault_id) {
-    InverterFault m;
-    if (IsUsable(DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m))) {
+    wire::InverterFault m;
+    if (wire::IsUsable(wire::DecodeChecked(f, config_.node_id, fault_rx_, f.rx_timestamp_ns, m))) {
       OnUsableFrame(now_ns);
       ++stats_.peer_faults;
       out.peer_status = m.fault_bits;
@@ -270,31 +280,33 @@ DriverStatus CanDriver::Handle(const CanFrame& f, std::int64_t now_ns, InverterF
 
 DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  if (bus_.State() == CanBusState::kBusOff) return LinkFailure(CanStatus::kBusOff);
+  if (bus_.State() == transport::CanBusState::kBusOff)
+    return LinkFailure(transport::CanStatus::kBusOff);
   if (have_probe_sample_) {  // the answer to the start-up probe: "command 0"
     have_probe_sample_ = false;
     return Deliver(probe_sample_, out, rt::MonotonicNowNs());
   }
-  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns)
+                                                   : ReadPolled(out);
 }
 
 DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
   const std::int64_t until_ns =
       std::min(deadline_ns, rt::MonotonicNowNs() + config_.reply_timeout_ns);
   for (;;) {
-    CanFrame f{};
-    const CanStatus s = bus_.Receive(f, until_ns);
+    wire::CanFrame f{};
+    const transport::CanStatus s = bus_.Receive(f, until_ns);
     const std::int64_t now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) return LinkFailure(s);
-    if (s == CanStatus::kTimeout || s == CanStatus::kInvalidFrame) {
-      if (now_ns < until_ns) continue;  // a bus that does not wait (FakeCanBus): poll on
+    if (s == transport::CanStatus::kTimeout || s == transport::CanStatus::kInvalidFrame) {
+      if (now_ns < until_ns) continue;  // a bus that does not wait (test::FakeCanBus): poll on
       link_.CountTimeout();
       if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) {
         return LinkLost();
       }
       return DriverStatus::kTimeout;
     }
-    InverterFeedback m;
+    wire::InverterFeedback m;
     bool got = false;
     const DriverStatus h = Handle(f, now_ns, m, got, out);
     if (h != DriverStatus::kOk) return h;
@@ -303,15 +315,16 @@ DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) no
 }
 
 DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
-  InverterFeedback newest;
+  wire::InverterFeedback newest;
   bool got = false;
   std::int64_t now_ns = rt::MonotonicNowNs();
   for (int k = 0; k < kMaxFramesPerPoll; ++k) {
-    CanFrame f{};
-    const CanStatus s = bus_.Receive(f, now_ns);  // deadline now: take only what is queued
+    wire::CanFrame f{};
+    const transport::CanStatus s =
+        bus_.Receive(f, now_ns);  // deadline now: take only what is queued
     now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) return LinkFailure(s);
-    if (s != CanStatus::kOk) break;
+    if (s != transport::CanStatus::kOk) break;
     const DriverStatus h = Handle(f, now_ns, newest, got, out);
     if (h != DriverStatus::kOk) return h;
   }
@@ -328,7 +341,7 @@ LinkHealth CanDriver::Health() const noexcept {
   h.peer_faults = stats_.peer_faults;
   h.heartbeats = stats_.heartbeats_received;
   h.peer_state = stats_.last_heartbeat_state;
-  const CanBusCounters c = bus_.Counters();
+  const transport::CanBusCounters c = bus_.Counters();
   h.bus_state = static_cast<std::uint8_t>(bus_.State());
   h.bus_error_frames = c.error_frames;
   h.bus_off_events = c.bus_off_events;

@@ -24,18 +24,18 @@ EmulatorDriver::EmulatorDriver(EmulatorDriverConfig config) : config_(std::move(
 
 void EmulatorDriver::Open() {
   const std::int64_t start_ns = rt::MonotonicNowNs();
-  socket_ = SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
+  socket_ = transport::SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
 
   std::size_t n = 0;
-  const SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
-  if (s != SocketStatus::kOk) {
+  const transport::SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
+  if (s != transport::SocketStatus::kOk) {
     socket_.Close();
     throw std::runtime_error("emulator at " + config_.socket_path +
                              ": no Hello after connecting (" + ToString(s) + ")");
   }
-  HelloFrame hello;
-  const DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
-  if (d != DecodeStatus::kOk) {
+  wire::HelloFrame hello;
+  const wire::DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
+  if (d != wire::DecodeStatus::kOk) {
     socket_.Close();
     throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" + ToString(d) +
                              ", " + std::to_string(n) + " bytes)");
@@ -81,8 +81,9 @@ DriverStatus EmulatorDriver::Disable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   link_.Disable();
   if (link_lost_) return DriverStatus::kLinkLost;
-  if (config_.timing == core::Timing::kLockstep) return DriverStatus::kOk;  // the next Write carries it
-  CommandFrame f;
+  if (config_.timing == core::Timing::kLockstep)
+    return DriverStatus::kOk;  // the next Write carries it
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.mode = last_mode_;
@@ -93,7 +94,7 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
   if (!AllFinite(u_V)) return DriverStatus::kInvalidArgument;
-  CommandFrame f;
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.u_V = link_.enabled() ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
@@ -106,7 +107,7 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
 DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  CommandFrame f;
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.shutdown = true;
@@ -115,15 +116,17 @@ DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept 
 }
 
 /// deadline_ns 0: never wait (the real-time calls); otherwise wait for room until then.
-DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t deadline_ns) noexcept {
+DriverStatus EmulatorDriver::SendCommand(const wire::CommandFrame& f,
+                                         std::int64_t deadline_ns) noexcept {
   Encode(f, tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  const SocketStatus sent = deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
+  const transport::SocketStatus sent =
+      deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
   switch (sent) {
-    case SocketStatus::kOk:
+    case transport::SocketStatus::kOk:
       break;
-    case SocketStatus::kWouldBlock:
-    case SocketStatus::kTimeout:
+    case transport::SocketStatus::kWouldBlock:
+    case transport::SocketStatus::kTimeout:
       ++stats_.send_drops;
       return DriverStatus::kTimeout;
     default:
@@ -138,7 +141,7 @@ DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t dea
   return DriverStatus::kOk;
 }
 
-void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept {
+void EmulatorDriver::NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept {
   const std::uint64_t c = s.command_sequence;
   if (c == 0 || c <= last_timed_command_) return;
   const PendingWrite& p = pending_[c % kPendingSlots];
@@ -152,7 +155,7 @@ void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_n
   stats_.transport_max_us = std::max(stats_.transport_max_us, transport_us);
 }
 
-DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexcept {
+DriverStatus EmulatorDriver::Deliver(const wire::SampleFrame& s, Feedback& out) noexcept {
   out.measurement = s.measured;
   // What the emulator actually held over the period ending here (a real-time command takes
   // effect at the next period start, a dropped one never): the identifier integrates this.
@@ -161,7 +164,7 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   out.sample_utime = rt::RealtimeNowUs();
   out.sequence = static_cast<std::int64_t>(s.sequence);
   out.peer_status = s.status;
-  out.bridge_enabled = (s.flags & kSampleBridgeEnabled) != 0;
+  out.bridge_enabled = (s.flags & wire::kSampleBridgeEnabled) != 0;
   out.has_truth = true;
   out.truth = s.truth;
   out.tau_load_Nm = s.tau_load_Nm;
@@ -169,7 +172,7 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   stats_.last_sample = s;
   have_sample_ = true;
   last_returned_sample_ = s.sequence;
-  if ((s.status & kStatusFaultMask) != 0) {
+  if ((s.status & wire::kStatusFaultMask) != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;
   }
@@ -179,7 +182,8 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
 DriverStatus EmulatorDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns)
+                                                   : ReadPolled(out);
 }
 
 DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
@@ -188,20 +192,20 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
   const std::int64_t spin_until_ns =
       config_.spin_ns > 0 ? rt::MonotonicNowNs() + config_.spin_ns : 0;
   switch (socket_.Receive(rx_, n, deadline_ns, spin_until_ns)) {
-    case SocketStatus::kOk:
+    case transport::SocketStatus::kOk:
       break;
-    case SocketStatus::kTimeout:
+    case transport::SocketStatus::kTimeout:
       link_.CountTimeout();
       return DriverStatus::kTimeout;
-    case SocketStatus::kTruncated:
+    case transport::SocketStatus::kTruncated:
       link_.CountProtocolError();
       return DriverStatus::kProtocolError;
     default:
       return LinkLost();
   }
   const std::int64_t received_ns = rt::MonotonicNowNs();
-  SampleFrame s;
-  if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk ||
+  wire::SampleFrame s;
+  if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk ||
       s.command_sequence != last_written_sequence_) {
     link_.CountProtocolError();
     return DriverStatus::kProtocolError;
@@ -212,25 +216,25 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
 }
 
 DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
-  SampleFrame newest;
+  wire::SampleFrame newest;
   bool have_newest = false;
   bool closed = false;
   bool bad_frame = false;
   for (int k = 0; k < kMaxDrainPerRead; ++k) {
     std::size_t n = 0;
-    const SocketStatus st = socket_.TryReceive(rx_, n);
-    if (st == SocketStatus::kWouldBlock) break;
-    if (st == SocketStatus::kTruncated) {
+    const transport::SocketStatus st = socket_.TryReceive(rx_, n);
+    if (st == transport::SocketStatus::kWouldBlock) break;
+    if (st == transport::SocketStatus::kTruncated) {
       link_.CountProtocolError();
       bad_frame = true;
       continue;
     }
-    if (st != SocketStatus::kOk) {
+    if (st != transport::SocketStatus::kOk) {
       closed = true;
       break;
     }
-    SampleFrame s;
-    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk) {
+    wire::SampleFrame s;
+    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk) {
       link_.CountProtocolError();
       bad_frame = true;
       continue;

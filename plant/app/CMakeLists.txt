@@ -1,6 +1,7 @@
 # bldc-plant, the emulator process. The server logic (options, the lockstep and real-time
 # loops, the LCM truth publisher) is a library so tests can drive it; main is only wiring.
-# Sits above the plant, the drivers (wire format + socket) and rt; nothing depends on it.
+# Sits above the plant, the wire contracts, the transports and rt (never the drive's links,
+# bldc::drivers); nothing depends on it.
 add_library(bldc_plant_app STATIC
   plant_app_options.cpp
   power_stage.cpp
@@ -12,7 +13,7 @@ add_library(bldc::plant_app ALIAS bldc_plant_app)
 target_include_directories(bldc_plant_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_link_libraries(bldc_plant_app
-  PUBLIC bldc::plant bldc::drivers bldc::rt bldc::config
+  PUBLIC bldc::plant bldc::wire bldc::transport bldc::rt bldc::config
   PRIVATE bldc::lcm_runtime CLI11::CLI11 fmt::fmt bldc_warnings)
 
 add_executable(bldc-plant bldc_plant_main.cpp)

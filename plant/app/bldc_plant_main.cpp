@@ -11,10 +11,10 @@
 #include <span>
 #include <stdexcept>
 
-#include "bldc/drivers/can_inverter_protocol.hpp"
-#include "bldc/drivers/can_socket_bus.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 #include "can_inverter_server.hpp"
 #include "emulator_server.hpp"
 #include "plant_app_options.hpp"
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<app::TruthQueue> queue;
   std::unique_ptr<app::TruthPublisher> publisher;
   std::unique_ptr<app::EmulatorServer> server;
-  std::unique_ptr<bldc::drivers::SocketCanBus> can_bus;
+  std::unique_ptr<bldc::transport::SocketCanBus> can_bus;
   std::unique_ptr<app::CanInverterServer> inverter;
   const bool on_can = !o.can_interface.empty();
   try {
@@ -55,9 +55,9 @@ int main(int argc, char** argv) {
       publisher = std::make_unique<app::TruthPublisher>(o.lcm_url, info, *queue);
     }
     if (on_can) {
-      const std::uint32_t command_id = bldc::drivers::InverterCanId(
-          bldc::drivers::InverterMessage::kCommand, static_cast<std::uint8_t>(o.node_id));
-      can_bus = std::make_unique<bldc::drivers::SocketCanBus>(
+      const std::uint32_t command_id = bldc::wire::InverterCanId(
+          bldc::wire::InverterMessage::kCommand, static_cast<std::uint8_t>(o.node_id));
+      can_bus = std::make_unique<bldc::transport::SocketCanBus>(
           o.can_interface, std::span<const std::uint32_t>(&command_id, 1));
       if (!can_bus->FdEnabled()) {
         fmt::print(stderr,

@@ -17,8 +17,8 @@
 namespace bldc::plant::app {
 namespace {
 
-using drivers::CanFrame;
-using drivers::CanStatus;
+using transport::CanStatus;
+using wire::CanFrame;
 
 /// Longest single wait, so SIGINT / SIGTERM is noticed promptly.
 constexpr std::int64_t kStopPollNs = 50 * rt::kNsPerMs;
@@ -30,7 +30,7 @@ constexpr int kMaxFramesPerPeriod = 64;
 constexpr std::uint8_t kCommandMaxDelta = 2;
 
 std::uint8_t CheckedNodeId(int node_id) {
-  if (node_id < 0 || node_id > drivers::kInverterMaxNodeId) {
+  if (node_id < 0 || node_id > wire::kInverterMaxNodeId) {
     throw std::invalid_argument("--node-id must be in [0, 15], got " + std::to_string(node_id));
   }
   return static_cast<std::uint8_t>(node_id);
@@ -42,7 +42,7 @@ bool IsInterfaceGone(CanStatus s) noexcept {
 
 }  // namespace
 
-CanInverterServer::CanInverterServer(const PlantAppOptions& options, drivers::CanBus& bus,
+CanInverterServer::CanInverterServer(const PlantAppOptions& options, transport::CanBus& bus,
                                      TruthQueue* telemetry)
     : options_(options),
       bus_(bus),
@@ -142,7 +142,7 @@ std::int64_t CanInverterServer::BasisPeriod(std::uint32_t basis_time_us) const n
 
 void CanInverterServer::SendFeedback() noexcept {
   const StageSample& x = stage_.Latest();
-  drivers::InverterFeedback m;
+  wire::InverterFeedback m;
   m.alive_counter = feedback_counter_;
   m.bridge_enabled = x.bridge_on;
   m.i_A = x.measured.i_A;
@@ -153,7 +153,7 @@ void CanInverterServer::SendFeedback() noexcept {
   m.status = stage_.StatusBits();
   m.sample_time_us = SampleTime_us(x);
   CanFrame f{};
-  if (drivers::Encode(m, node_id_, f) != drivers::CanCodecStatus::kOk) {
+  if (wire::Encode(m, node_id_, f) != wire::CanCodecStatus::kOk) {
     ++summary_.encode_failures;  // a value beyond its field (e.g. |i| > 327 A): not sent
     return;
   }
@@ -166,11 +166,11 @@ void CanInverterServer::SendFeedback() noexcept {
 void CanInverterServer::ReportFaults() noexcept {
   const std::uint32_t bits = stage_.StatusBits();
   if ((bits & ~reported_fault_bits_) != 0) {
-    drivers::InverterFault m;
+    wire::InverterFault m;
     m.alive_counter = fault_counter_++;
     m.fault_bits = bits;
     CanFrame f{};
-    drivers::Encode(m, node_id_, f);
+    wire::Encode(m, node_id_, f);
     SendFrame(f);
     ++summary_.fault_frames_sent;
   }
@@ -180,12 +180,12 @@ void CanInverterServer::ReportFaults() noexcept {
 void CanInverterServer::Housekeeping(std::int64_t now_ns) noexcept {
   if (stage_.CheckWatchdog(now_ns)) ReportFaults();
   if (now_ns >= next_heartbeat_ns_) {
-    drivers::InverterHeartbeat hb;
+    wire::InverterHeartbeat hb;
     hb.alive_counter = heartbeat_counter_++;
     hb.state = stage_.StatusBits() != 0 ? 3 : (stage_.Latest().bridge_on ? 2 : 1);
     hb.uptime_ms = static_cast<std::uint32_t>(((now_ns - start_ns_) / rt::kNsPerMs) & 0xFFFF'FFFF);
     CanFrame f{};
-    drivers::Encode(hb, node_id_, f);
+    wire::Encode(hb, node_id_, f);
     SendFrame(f);
     ++summary_.heartbeats_sent;
     next_heartbeat_ns_ = std::max(next_heartbeat_ns_ + heartbeat_ns_, now_ns);
@@ -194,13 +194,13 @@ void CanInverterServer::Housekeeping(std::int64_t now_ns) noexcept {
 
 bool CanInverterServer::OnFrame(const CanFrame& f, std::int64_t now_ns) noexcept {
   if (f.error_frame || f.extended ||
-      f.id != drivers::InverterCanId(drivers::InverterMessage::kCommand, node_id_)) {
+      f.id != wire::InverterCanId(wire::InverterMessage::kCommand, node_id_)) {
     return false;  // the kernel filter lets only our Command through; a fake bus may not
   }
-  drivers::InverterCommand c;
-  const drivers::CanCodecStatus decoded = drivers::Decode(f, node_id_, c);
-  if (decoded == drivers::CanCodecStatus::kOk && c.sync_request) command_rx_.Reset();
-  if (!drivers::IsUsable(command_rx_.Check(decoded, c.alive_counter, f.rx_timestamp_ns, now_ns))) {
+  wire::InverterCommand c;
+  const wire::CanCodecStatus decoded = wire::Decode(f, node_id_, c);
+  if (decoded == wire::CanCodecStatus::kOk && c.sync_request) command_rx_.Reset();
+  if (!wire::IsUsable(command_rx_.Check(decoded, c.alive_counter, f.rx_timestamp_ns, now_ns))) {
     ++summary_.e2e_rejected;
     return false;
   }

@@ -23,8 +23,8 @@
 
 #include <cstdint>
 
-#include "bldc/drivers/can_bus.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/transport/can_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 #include "plant_app_options.hpp"
 #include "power_stage.hpp"
 #include "truth_publisher.hpp"
@@ -58,7 +58,7 @@ class CanInverterServer {
  public:
   /// The bus is not owned and must outlive the server; telemetry may be null. Throws
   /// std::invalid_argument for a bad plant configuration or node id.
-  CanInverterServer(const PlantAppOptions& options, drivers::CanBus& bus, TruthQueue* telemetry);
+  CanInverterServer(const PlantAppOptions& options, transport::CanBus& bus, TruthQueue* telemetry);
 
   /// Applies --cpu / --priority, then serves until SIGINT/SIGTERM, --max-periods, the
   /// interface going away, or an integrator failure. Returns the exit code.
@@ -75,8 +75,8 @@ class CanInverterServer {
   void RunLockstep() noexcept;
   void RunRealtime() noexcept;
   /// One received frame: true when it was a usable set-point (applied to the stage).
-  bool OnFrame(const drivers::CanFrame& f, std::int64_t now_ns) noexcept;
-  void OnBusStatus(drivers::CanStatus s) noexcept;
+  bool OnFrame(const wire::CanFrame& f, std::int64_t now_ns) noexcept;
+  void OnBusStatus(transport::CanStatus s) noexcept;
   bool StepAndReport() noexcept;
   /// The Feedback clock of a sample: plant time in µs, wrapped to 32 bits.
   static std::uint32_t SampleTime_us(const StageSample& x) noexcept;
@@ -85,18 +85,18 @@ class CanInverterServer {
   void SendFeedback() noexcept;
   void ReportFaults() noexcept;
   void Housekeeping(std::int64_t now_ns) noexcept;
-  void SendFrame(const drivers::CanFrame& f) noexcept;
+  void SendFrame(const wire::CanFrame& f) noexcept;
   void Finish(const char* reason, int exit_code) noexcept;
 
   PlantAppOptions options_;
-  drivers::CanBus& bus_;
+  transport::CanBus& bus_;
   PowerStage stage_;
   std::uint8_t node_id_;
   std::int64_t period_ns_;
   std::int64_t heartbeat_ns_;
   std::int64_t start_ns_;
   std::int64_t next_heartbeat_ns_;
-  drivers::E2eReceiver command_rx_;
+  wire::E2eReceiver command_rx_;
   std::uint8_t feedback_counter_ = 0;
   std::uint8_t heartbeat_counter_ = 0;
   std::uint8_t fault_counter_ = 0;

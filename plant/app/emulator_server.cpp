@@ -16,7 +16,7 @@
 namespace bldc::plant::app {
 namespace {
 
-using drivers::SocketStatus;
+using transport::SocketStatus;
 
 /// Longest single wait, so SIGINT / SIGTERM is noticed promptly.
 constexpr std::int64_t kStopPollNs = 50 * rt::kNsPerMs;
@@ -25,16 +25,16 @@ constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
 constexpr int kMaxCommandsPerPeriod = 64;
 
-drivers::WireNoiseMode WireNoise(NoiseMode m) noexcept {
+wire::WireNoiseMode WireNoise(NoiseMode m) noexcept {
   switch (m) {
     case NoiseMode::kNone:
-      return drivers::WireNoiseMode::kNone;
+      return wire::WireNoiseMode::kNone;
     case NoiseMode::kAbsolute:
-      return drivers::WireNoiseMode::kAbsolute;
+      return wire::WireNoiseMode::kAbsolute;
     case NoiseMode::kSnr:
-      return drivers::WireNoiseMode::kSnr;
+      return wire::WireNoiseMode::kSnr;
   }
-  return drivers::WireNoiseMode::kNone;
+  return wire::WireNoiseMode::kNone;
 }
 
 }  // namespace
@@ -119,7 +119,7 @@ void EmulatorServer::Greet() noexcept {
   ++summary_.connections;
   last_command_seq_ = 0;
   stage_.Reset();
-  drivers::HelloFrame h;
+  wire::HelloFrame h;
   const PlantConfig& c = stage_.Plant().Config();
   h.params = c.params;
   h.period_s = period_s_;
@@ -134,7 +134,7 @@ void EmulatorServer::Greet() noexcept {
   h.load_constant_Nm = c.load.constant_Nm;
   h.watchdog_ns = watchdog_ns_;
   h.t_s = stage_.Plant().Time_s();
-  drivers::Encode(h, hello_tx_);
+  wire::Encode(h, hello_tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
   if (drive_.Send(hello_tx_, now_ns + kSendTimeoutNs) != SocketStatus::kOk) {
     Disconnect();
@@ -151,7 +151,7 @@ void EmulatorServer::Disconnect() noexcept {
   last_command_seq_ = 0;
 }
 
-void EmulatorServer::ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept {
+void EmulatorServer::ApplyCommand(const wire::CommandFrame& c, std::int64_t now_ns) noexcept {
   ++summary_.commands;
   last_command_seq_ = c.sequence;
   stage_.Apply(c.u_V, c.enable, c.mode, static_cast<std::int64_t>(c.basis_sequence), now_ns);
@@ -204,14 +204,14 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   sample_.truth = x.truth;
   sample_.tau_load_Nm = x.tau_load_Nm;
   sample_.u_V = x.u_V;
-  sample_.flags = x.bridge_on ? drivers::kSampleBridgeEnabled : std::uint8_t{0};
+  sample_.flags = x.bridge_on ? wire::kSampleBridgeEnabled : std::uint8_t{0};
   sample_.status = stage_.StatusBits();
   if (!options_.injections.empty()) InjectIntoSample();
   sample_.overruns = static_cast<std::uint64_t>(overruns_);
   sample_.command_sequence = last_command_seq_;  // the command held over the period (0: none)
   const std::int64_t now_ns = rt::MonotonicNowNs();
   sample_.service_ns = now_ns - service_start_ns;
-  drivers::Encode(sample_, sample_tx_);
+  wire::Encode(sample_, sample_tx_);
   const Injection* inject = options_.injections.empty() ? nullptr : FrameInjection();
   int copies = 1;
   if (inject != nullptr) {
@@ -272,9 +272,8 @@ void EmulatorServer::ServeLockstep() noexcept {
     }
     const std::int64_t received_ns = rt::MonotonicNowNs();
     stage_.CheckWatchdog(received_ns);  // a command after a long gap still counts as a trip
-    drivers::CommandFrame c;
-    if (drivers::Decode(std::span<const std::byte>(rx_.data(), n), c) !=
-        drivers::DecodeStatus::kOk) {
+    wire::CommandFrame c;
+    if (wire::Decode(std::span<const std::byte>(rx_.data(), n), c) != wire::DecodeStatus::kOk) {
       ++summary_.protocol_errors;
       continue;
     }
@@ -294,7 +293,7 @@ void EmulatorServer::ServeLockstep() noexcept {
 }
 
 void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
-  drivers::CommandFrame newest;
+  wire::CommandFrame newest;
   bool have = false;
   for (int k = 0; k < kMaxCommandsPerPeriod; ++k) {
     std::size_t n = 0;
@@ -308,9 +307,8 @@ void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
       Disconnect();
       return;
     }
-    drivers::CommandFrame c;
-    if (drivers::Decode(std::span<const std::byte>(rx_.data(), n), c) !=
-        drivers::DecodeStatus::kOk) {
+    wire::CommandFrame c;
+    if (wire::Decode(std::span<const std::byte>(rx_.data(), n), c) != wire::DecodeStatus::kOk) {
       ++summary_.protocol_errors;
       continue;
     }

@@ -1,6 +1,6 @@
 #pragma once
 /// The emulator's server loop: the SUNDIALS plant behind an AF_UNIX SOCK_SEQPACKET socket,
-/// speaking the drivers' emulator protocol to one drive at a time.
+/// speaking the wire's emulator protocol to one drive at a time.
 ///
 /// On connect: Hello, then the Sample at the current plant time (t = 0 on a fresh plant).
 ///
@@ -25,9 +25,9 @@
 #include <cstdint>
 #include <string>
 
-#include "bldc/drivers/emulator_protocol.hpp"
-#include "bldc/drivers/unix_seqpacket.hpp"
 #include "bldc/plant/motor_plant.hpp"
+#include "bldc/transport/unix_seqpacket.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 #include "plant_app_options.hpp"
 #include "power_stage.hpp"
 #include "truth_publisher.hpp"
@@ -77,10 +77,10 @@ class EmulatorServer {
   void ServeLockstep() noexcept;
   void RunRealtime() noexcept;
   void DrainCommands(std::int64_t now_ns) noexcept;
-  void ApplyCommand(const drivers::CommandFrame& c, std::int64_t now_ns) noexcept;
+  void ApplyCommand(const wire::CommandFrame& c, std::int64_t now_ns) noexcept;
   bool StepPeriod() noexcept;
   void Disconnect() noexcept;
-  drivers::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
+  transport::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
   void Finish(const char* reason, int exit_code) noexcept;
   /// --inject: measurement faults into sample_ (before encoding), the frame fault to apply.
   void InjectIntoSample() noexcept;
@@ -88,8 +88,8 @@ class EmulatorServer {
 
   PlantAppOptions options_;
   PowerStage stage_;
-  drivers::SeqpacketListener listener_;
-  drivers::SeqpacketSocket drive_;
+  transport::SeqpacketListener listener_;
+  transport::SeqpacketSocket drive_;
   bool connected_ = false;
   double period_s_;
   std::int64_t period_ns_;
@@ -100,10 +100,10 @@ class EmulatorServer {
   bool stuck_ = false;  // --inject stuck: reporting stuck_measured_ from now on
   core::Measurement stuck_measured_{};
 
-  drivers::SampleFrame sample_{};  // the newest Sample as sent
-  drivers::SampleBuffer sample_tx_{};
-  drivers::HelloBuffer hello_tx_{};
-  std::array<std::byte, drivers::kMaxFrameBytes + 1> rx_{};
+  wire::SampleFrame sample_{};  // the newest Sample as sent
+  wire::SampleBuffer sample_tx_{};
+  wire::HelloBuffer hello_tx_{};
+  std::array<std::byte, wire::kMaxFrameBytes + 1> rx_{};
 
   bool done_ = false;
   ServerSummary summary_{};

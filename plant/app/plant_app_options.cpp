@@ -143,8 +143,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
   o.params = c.motor;
-  o.watchdog_ms =
-      c.plant.watchdog_ms.value_or(o.timing == core::Timing::kRealtime ? 50.0 : 500.0);
+  o.watchdog_ms = c.plant.watchdog_ms.value_or(o.timing == core::Timing::kRealtime ? 50.0 : 500.0);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
   o.lcm_url = c.lcm_url;

@@ -23,7 +23,7 @@ PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
   TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
 }
 
-bool PowerStage::Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
+bool PowerStage::Apply(const core::PhaseArray& u_V, bool enable, wire::DriveModeCode mode,
                        std::int64_t basis_period, std::int64_t now_ns) noexcept {
   // Switching off is always timely: only a set-point that drives the bridge can be stale.
   const std::int64_t age = sample_.period - basis_period;
@@ -120,10 +120,10 @@ bool PowerStage::Step() noexcept {
 
 std::uint32_t PowerStage::StatusBits() const noexcept {
   std::uint32_t status = 0;
-  if (tripped_ || watchdog_unreported_) status |= drivers::kStatusWatchdogTripped;
-  if (integrator_failed_) status |= drivers::kStatusIntegratorFailed;
-  if (bad_setpoint_) status |= drivers::kStatusBadCommand;
-  if (over_current_) status |= drivers::kStatusOverCurrent;
+  if (tripped_ || watchdog_unreported_) status |= wire::kStatusWatchdogTripped;
+  if (integrator_failed_) status |= wire::kStatusIntegratorFailed;
+  if (bad_setpoint_) status |= wire::kStatusBadCommand;
+  if (over_current_) status |= wire::kStatusOverCurrent;
   return status;
 }
 

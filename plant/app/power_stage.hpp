@@ -32,8 +32,8 @@
 
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
-#include "bldc/drivers/driver.hpp"
 #include "bldc/plant/motor_plant.hpp"
+#include "bldc/wire/power_stage_codes.hpp"
 #include "plant_app_options.hpp"
 #include "truth_publisher.hpp"
 
@@ -70,7 +70,7 @@ class PowerStage {
   /// basis_period: held from now until the next one or the end of its lifetime (zero while the
   /// bridge is off: enable false, an over-current latch, or non-finite voltages). False when
   /// refused as stale (older than its lifetime, or from a period not sampled yet).
-  bool Apply(const core::PhaseArray& u_V, bool enable, drivers::DriveModeCode mode,
+  bool Apply(const core::PhaseArray& u_V, bool enable, wire::DriveModeCode mode,
              std::int64_t basis_period, std::int64_t now_ns) noexcept;
   /// Trips the watchdog after watchdog_ms without a set-point. True when it tripped now.
   bool CheckWatchdog(std::int64_t now_ns) noexcept;
@@ -118,7 +118,7 @@ class PowerStage {
   std::int64_t held_basis_ = 0;  // basis period of the held set-point
   bool coasting_ = false;
   plant::Status plant_status_ = plant::Status::kOk;
-  drivers::DriveModeCode mode_ = drivers::DriveModeCode::kIdle;  // of the last set-point
+  wire::DriveModeCode mode_ = wire::DriveModeCode::kIdle;  // of the last set-point
   bool restart_noise_ = false;
   StageSample sample_{};
   StageCounters counters_{};

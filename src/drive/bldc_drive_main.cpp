@@ -16,11 +16,11 @@
 #include "bldc/config/cli_overrides.hpp"
 #include "bldc/drive/drive_server.hpp"
 #include "bldc/drivers/can_driver.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
-#include "bldc/drivers/can_socket_bus.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace {
 
@@ -318,10 +318,10 @@ int Run(int argc, char** argv) {
     if (driver_kind == "can") {
       const auto node = static_cast<std::uint8_t>(node_id);
       const std::uint32_t ids[] = {
-          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFault, node),
-          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFeedback, node),
-          bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kHeartbeat, node)};
-      auto bus = std::make_unique<bldc::drivers::SocketCanBus>(can_if, ids);
+          bldc::wire::InverterCanId(bldc::wire::InverterMessage::kFault, node),
+          bldc::wire::InverterCanId(bldc::wire::InverterMessage::kFeedback, node),
+          bldc::wire::InverterCanId(bldc::wire::InverterMessage::kHeartbeat, node)};
+      auto bus = std::make_unique<bldc::transport::SocketCanBus>(can_if, ids);
       if (!bus->FdEnabled()) {
         return Fail(1, fmt::format("CAN interface '{}' carries classic CAN only (MTU 16); the "
                                    "inverter protocol needs CAN FD: ip link set {} up type can "

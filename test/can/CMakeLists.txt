@@ -1,12 +1,13 @@
 # CAN: the bus seam (FakeCanBus, SocketCanBus start-up errors) and the inverter protocol codec
 # with its E2E checks (unit); the DBC consistency check decodes codec output with cantools.
-bldc_add_test(NAME can_bus_test SOURCES can_bus_test.cpp LIBS bldc::drivers LABELS unit)
+bldc_add_test(NAME can_bus_test SOURCES can_bus_test.cpp
+              LIBS bldc::transport bldc::test_fake_can_bus LABELS unit)
 bldc_add_test(NAME can_inverter_protocol_test SOURCES can_inverter_protocol_test.cpp
-              LIBS bldc::drivers LABELS unit)
+              LIBS bldc::wire bldc::test_fake_can_bus LABELS unit)
 
 # Test-only program: prints encoded frames (candump -L) and their values (JSON).
 add_executable(can_codec_dump can_codec_dump.cpp)
-target_link_libraries(can_codec_dump PRIVATE bldc::drivers bldc_warnings)
+target_link_libraries(can_codec_dump PRIVATE bldc::wire bldc_warnings)
 set(BLDC_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
 add_test(NAME CanDbcMatchesCodec
          COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/dbc_check.py
@@ -14,9 +15,9 @@ add_test(NAME CanDbcMatchesCodec
                  --dbc ${PROJECT_SOURCE_DIR}/drivers/can/bldc_inverter.dbc
                  --workdir ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(CanDbcMatchesCodec PROPERTIES LABELS unit)
-# CanDriver over FakeCanLink with a fake inverter on the other endpoint (unit).
+# CanDriver over FakeCanLink (test/support) with a fake inverter on the other endpoint (unit).
 bldc_add_test(NAME can_driver_test SOURCES can_driver_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::drivers bldc::rt LABELS unit)
+              LIBS bldc::drivers bldc::rt bldc::test_fake_can_bus LABELS unit)
 # SocketCanBus and CanDriver on vcan0 (label socketcan): skips where the kernel has no AF_CAN.
 bldc_add_test(NAME can_socketcan_vcan_test SOURCES socketcan_vcan_test.cpp
               LIBS bldc::drivers LABELS socketcan)

@@ -7,14 +7,14 @@
 #include <stdexcept>
 #include <string>
 
-#include "bldc/drivers/can_fake_bus.hpp"
-#include "bldc/drivers/can_socket_bus.hpp"
+#include "../support/fake_can_bus.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 namespace {
 
-CanFrame FdFrame(std::uint32_t id, std::uint8_t first) {
-  CanFrame f{};
+wire::CanFrame FdFrame(std::uint32_t id, std::uint8_t first) {
+  wire::CanFrame f{};
   f.id = id;
   f.fd = true;
   f.len = 16;
@@ -23,10 +23,10 @@ CanFrame FdFrame(std::uint32_t id, std::uint8_t first) {
 }
 
 TEST(FakeCanBus, DeliversWhatOneEndSendsToTheOtherEndStampedWithTheSendTime) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   link.SetNow(1'000);
   ASSERT_EQ(link.A().Send(FdFrame(0x101, 7), 0), CanStatus::kOk);
-  CanFrame got{};
+  wire::CanFrame got{};
   ASSERT_EQ(link.B().Receive(got, 0), CanStatus::kOk);
   EXPECT_EQ(got.id, 0x101u);
   EXPECT_EQ(got.data[0], 7);
@@ -36,8 +36,8 @@ TEST(FakeCanBus, DeliversWhatOneEndSendsToTheOtherEndStampedWithTheSendTime) {
 }
 
 TEST(FakeCanBus, DropsDuplicatesCorruptsAndDelaysFramesAsPlanned) {
-  FakeCanLink link;
-  CanFrame got{};
+  test::FakeCanLink link;
+  wire::CanFrame got{};
   link.A().Faults().drop_next = 1;
   ASSERT_EQ(link.A().Send(FdFrame(0x101, 1), 0), CanStatus::kOk);
   EXPECT_EQ(link.B().Receive(got, 0), CanStatus::kTimeout);
@@ -66,9 +66,9 @@ TEST(FakeCanBus, DropsDuplicatesCorruptsAndDelaysFramesAsPlanned) {
 }
 
 TEST(FakeCanBus, ReportsBusOffOnSendAndReceiveAndCountsTheRestart) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   link.A().SetState(CanBusState::kBusOff);
-  CanFrame got{};
+  wire::CanFrame got{};
   EXPECT_EQ(link.A().Send(FdFrame(0x101, 1), 0), CanStatus::kBusOff);
   EXPECT_EQ(link.A().Receive(got, 0), CanStatus::kBusOff);
   link.A().SetState(CanBusState::kErrorActive);
@@ -78,8 +78,8 @@ TEST(FakeCanBus, ReportsBusOffOnSendAndReceiveAndCountsTheRestart) {
 }
 
 TEST(FakeCanBus, RejectsAClassicFrameLongerThanEightBytes) {
-  FakeCanLink link;
-  CanFrame f = FdFrame(0x101, 1);
+  test::FakeCanLink link;
+  wire::CanFrame f = FdFrame(0x101, 1);
   f.fd = false;
   EXPECT_EQ(link.A().Send(f, 0), CanStatus::kInvalidFrame);
   f.fd = true;
@@ -107,4 +107,4 @@ TEST(SocketCanBus, FailsWithAClearMessageWhenTheKernelOrInterfaceIsMissing) {
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

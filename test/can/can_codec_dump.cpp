@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <string>
 
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace {
 
-using namespace bldc::drivers;
+using namespace bldc::wire;
 
 void PrintFrame(std::FILE* log, const CanFrame& f, int index) {
   std::fprintf(log, "(%d.000000) vcan0 %03X##%d", index + 1, static_cast<unsigned>(f.id),

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "../support/alloc_counter.hpp"
-#include "bldc/drivers/can_fake_bus.hpp"
+#include "../support/fake_can_bus.hpp"
 #include "bldc/rt/clock.hpp"
 
 namespace bldc::drivers {
@@ -32,17 +32,17 @@ CanDriverConfig Config() {
 /// The inverter on endpoint B: answers each Command it receives with one Feedback.
 class FakeInverter {
  public:
-  explicit FakeInverter(FakeCanBus& bus) : bus_(bus) {}
+  explicit FakeInverter(test::FakeCanBus& bus) : bus_(bus) {}
 
   /// Receives one Command; returns false when none is there or it does not decode.
   bool ReceiveCommand() {
-    CanFrame f{};
-    if (bus_.Receive(f, 0) != CanStatus::kOk) return false;
-    return Decode(f, kNode, last_command) == CanCodecStatus::kOk;
+    wire::CanFrame f{};
+    if (bus_.Receive(f, 0) != transport::CanStatus::kOk) return false;
+    return Decode(f, kNode, last_command) == wire::CanCodecStatus::kOk;
   }
 
-  InverterFeedback NextFeedback() {
-    InverterFeedback m;
+  wire::InverterFeedback NextFeedback() {
+    wire::InverterFeedback m;
     m.alive_counter = counter_++;
     m.bridge_enabled = last_command.enable;
     m.i_A = {1.25, -0.5, -0.75};
@@ -55,10 +55,10 @@ class FakeInverter {
     return m;
   }
 
-  void Send(const InverterFeedback& m, std::uint8_t node = kNode) {
-    CanFrame f{};
-    ASSERT_EQ(Encode(m, node, f), CanCodecStatus::kOk);
-    ASSERT_EQ(bus_.Send(f, 0), CanStatus::kOk);
+  void Send(const wire::InverterFeedback& m, std::uint8_t node = kNode) {
+    wire::CanFrame f{};
+    ASSERT_EQ(Encode(m, node, f), wire::CanCodecStatus::kOk);
+    ASSERT_EQ(bus_.Send(f, 0), transport::CanStatus::kOk);
   }
 
   /// Receives a Command and answers it.
@@ -79,10 +79,10 @@ class FakeInverter {
         this);
   }
 
-  InverterCommand last_command{};
+  wire::InverterCommand last_command{};
 
  private:
-  FakeCanBus& bus_;
+  test::FakeCanBus& bus_;
   std::uint8_t counter_ = 0;
   std::uint32_t sample_time_us_ = 1'000;
 };
@@ -96,7 +96,7 @@ void OpenAgainst(CanDriver& driver, FakeInverter& inverter) {
 }
 
 TEST(CanDriver, ARoundTripDeliversTheInvertersValues) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -136,7 +136,7 @@ TEST(CanDriver, ARoundTripDeliversTheInvertersValues) {
 }
 
 TEST(CanDriver, DisableSendsAZeroVoltageDisabledCommandAtOnce) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -149,7 +149,7 @@ TEST(CanDriver, DisableSendsAZeroVoltageDisabledCommandAtOnce) {
 }
 
 TEST(CanDriver, ADroppedFeedbackIsATimeout) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -162,7 +162,7 @@ TEST(CanDriver, ADroppedFeedbackIsATimeout) {
 }
 
 TEST(CanDriver, NonFiniteVoltagesAreRejected) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -172,7 +172,7 @@ TEST(CanDriver, NonFiniteVoltagesAreRejected) {
 }
 
 TEST(CanDriver, CorruptedDuplicatedAndMisaddressedFramesAreNeverDeliveredAndAreCounted) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -199,10 +199,10 @@ TEST(CanDriver, CorruptedDuplicatedAndMisaddressedFramesAreNeverDeliveredAndAreC
 
   // Misaddressed: encoded for node 4 but sent with this node's ID (E2E data ID mismatch).
   {
-    CanFrame f{};
-    ASSERT_EQ(Encode(inverter.NextFeedback(), 4, f), CanCodecStatus::kOk);
-    f.id = InverterCanId(InverterMessage::kFeedback, kNode);
-    ASSERT_EQ(link.B().Send(f, 0), CanStatus::kOk);
+    wire::CanFrame f{};
+    ASSERT_EQ(Encode(inverter.NextFeedback(), 4, f), wire::CanCodecStatus::kOk);
+    f.id = wire::InverterCanId(wire::InverterMessage::kFeedback, kNode);
+    ASSERT_EQ(link.B().Send(f, 0), transport::CanStatus::kOk);
   }
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kTimeout);
 
@@ -218,7 +218,7 @@ TEST(CanDriver, CorruptedDuplicatedAndMisaddressedFramesAreNeverDeliveredAndAreC
 }
 
 TEST(CanDriver, ConsecutiveE2eFailuresAreAnE2eFailure) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriverConfig c = Config();
   c.max_e2e_failures = 2;
   CanDriver driver(link.A(), c);
@@ -234,20 +234,20 @@ TEST(CanDriver, ConsecutiveE2eFailuresAreAnE2eFailure) {
 }
 
 TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
   ASSERT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
-  CanFrame f{};
-  InverterHeartbeat hb;
+  wire::CanFrame f{};
+  wire::InverterHeartbeat hb;
   hb.state = 2;
-  ASSERT_EQ(Encode(hb, kNode, f), CanCodecStatus::kOk);
-  ASSERT_EQ(link.B().Send(f, 0), CanStatus::kOk);
-  InverterFault fault;
+  ASSERT_EQ(Encode(hb, kNode, f), wire::CanCodecStatus::kOk);
+  ASSERT_EQ(link.B().Send(f, 0), transport::CanStatus::kOk);
+  wire::InverterFault fault;
   fault.fault_bits = 0x00A5'0001u;
-  ASSERT_EQ(Encode(fault, kNode, f), CanCodecStatus::kOk);
-  ASSERT_EQ(link.B().Send(f, 0), CanStatus::kOk);
+  ASSERT_EQ(Encode(fault, kNode, f), wire::CanCodecStatus::kOk);
+  ASSERT_EQ(link.B().Send(f, 0), transport::CanStatus::kOk);
 
   Feedback fb;
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kPeerFault);
@@ -258,11 +258,11 @@ TEST(CanDriver, HeartbeatsAreNotedAndAFaultFrameIsAPeerFault) {
 }
 
 TEST(CanDriver, BusOffIsReportedAsSuch) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
-  link.A().SetState(CanBusState::kBusOff);
+  link.A().SetState(transport::CanBusState::kBusOff);
   Feedback fb;
   EXPECT_EQ(driver.Write({0.0, 0.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kBusOff);
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kBusOff);
@@ -270,8 +270,8 @@ TEST(CanDriver, BusOffIsReportedAsSuch) {
 }
 
 TEST(CanDriver, OpenThrowsWhenTheBusIsOffOrTheNodeIdIsInvalid) {
-  FakeCanLink link;
-  link.A().SetState(CanBusState::kBusOff);
+  test::FakeCanLink link;
+  link.A().SetState(transport::CanBusState::kBusOff);
   CanDriver driver(link.A(), Config());
   EXPECT_THROW(driver.Open(), std::runtime_error);
   CanDriverConfig c = Config();
@@ -283,7 +283,7 @@ TEST(CanDriver, OpenThrowsWhenTheBusIsOffOrTheNodeIdIsInvalid) {
 }
 
 TEST(CanDriver, TheWatchdogTurnsALongSilenceIntoALostLink) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriverConfig c = Config();
   c.watchdog_ns = 1;
   CanDriver driver(link.A(), c);
@@ -295,7 +295,7 @@ TEST(CanDriver, TheWatchdogTurnsALongSilenceIntoALostLink) {
 }
 
 TEST(CanDriver, OpenNamesTheNodeAndTheIdsWhenNoInverterAnswers) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriverConfig c = Config();
   c.open_timeout_ns = 20'000'000;
   CanDriver driver(link.A(), c);
@@ -313,7 +313,7 @@ TEST(CanDriver, OpenNamesTheNodeAndTheIdsWhenNoInverterAnswers) {
 }
 
 TEST(CanDriver, TheFirstReadDeliversTheAnswerToTheProbe) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -326,7 +326,7 @@ TEST(CanDriver, TheFirstReadDeliversTheAnswerToTheProbe) {
 }
 
 TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriverConfig c = Config();
   c.timing = core::Timing::kRealtime;
   CanDriver driver(link.A(), c);
@@ -345,7 +345,7 @@ TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
 }
 
 TEST(CanDriver, HealthCarriesTheE2eAndBusCounters) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
@@ -358,16 +358,16 @@ TEST(CanDriver, HealthCarriesTheE2eAndBusCounters) {
   ASSERT_EQ(driver.Read(fb, Deadline()), DriverStatus::kOk);
   inverter.Send(inverter.NextFeedback(), 7);  // another node's
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kTimeout);
-  link.A().SetState(CanBusState::kErrorPassive);
+  link.A().SetState(transport::CanBusState::kErrorPassive);
   const LinkHealth h = driver.Health();
   EXPECT_EQ(h.e2e_failures, 1u);
   EXPECT_EQ(h.frames_lost, 1u);
   EXPECT_EQ(h.frames_ignored, 1u);
-  EXPECT_EQ(h.bus_state, static_cast<std::uint8_t>(CanBusState::kErrorPassive));
+  EXPECT_EQ(h.bus_state, static_cast<std::uint8_t>(transport::CanBusState::kErrorPassive));
 }
 
 TEST(CanDriver, WriteAndReadDoNotAllocate) {
-  FakeCanLink link;
+  test::FakeCanLink link;
   CanDriver driver(link.A(), Config());
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);

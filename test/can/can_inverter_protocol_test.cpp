@@ -1,13 +1,13 @@
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "bldc/drivers/can_fake_bus.hpp"
+#include "../support/fake_can_bus.hpp"
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 constexpr std::uint8_t kNode = 3;
@@ -160,17 +160,18 @@ class CanE2eOverFakeBus : public ::testing::Test {
   E2eStatus SendAndCheck(std::uint8_t counter, std::int64_t receive_at_ns) {
     CanFrame f{};
     EXPECT_EQ(Encode(SomeFeedback(counter), kNode, f), CanCodecStatus::kOk);
-    EXPECT_EQ(link_.A().Send(f, 0), CanStatus::kOk);
+    EXPECT_EQ(link_.A().Send(f, 0), transport::CanStatus::kOk);
     return ReceiveAndCheck(receive_at_ns);
   }
   E2eStatus ReceiveAndCheck(std::int64_t receive_at_ns) {
     link_.SetNow(receive_at_ns);
     CanFrame got{};
-    if (link_.B().Receive(got, 0) != CanStatus::kOk) return E2eStatus::kStale;  // nothing came
+    if (link_.B().Receive(got, 0) != transport::CanStatus::kOk)
+      return E2eStatus::kStale;  // nothing came
     InverterFeedback fb{};
     return DecodeChecked(got, kNode, rx_, receive_at_ns, fb);
   }
-  FakeCanLink link_;
+  test::FakeCanLink link_;
   E2eReceiver rx_{3, kMaxAge_ns};
 };
 
@@ -186,7 +187,7 @@ TEST_F(CanE2eOverFakeBus, ADroppedFrameIsCountedAsLostAndTheNextIsStillUsable) {
   link_.A().Faults().drop_next = 1;
   CanFrame f{};
   ASSERT_EQ(Encode(SomeFeedback(2), kNode, f), CanCodecStatus::kOk);
-  ASSERT_EQ(link_.A().Send(f, 0), CanStatus::kOk);
+  ASSERT_EQ(link_.A().Send(f, 0), transport::CanStatus::kOk);
   EXPECT_EQ(SendAndCheck(3, 0), E2eStatus::kOkSomeLost);
   EXPECT_EQ(rx_.Counters().lost_frames, 1u);
 }
@@ -243,4 +244,4 @@ TEST(CanInverterProtocol, DecodeCheckedLeavesTheOutputUntouchedWhenTheFrameIsRej
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

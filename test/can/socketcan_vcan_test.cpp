@@ -21,8 +21,8 @@
 #include <thread>
 
 #include "bldc/drivers/can_driver.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
-#include "bldc/drivers/can_socket_bus.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace bldc::drivers {
 namespace {
@@ -93,8 +93,8 @@ bool SetMtu(int mtu) {
   return IfIoctl(SIOCSIFFLAGS, ifr) && set;
 }
 
-CanFrame Frame(std::uint32_t id, bool fd, std::uint8_t len) {
-  CanFrame f{};
+wire::CanFrame Frame(std::uint32_t id, bool fd, std::uint8_t len) {
+  wire::CanFrame f{};
   f.id = id;
   f.fd = fd;
   f.brs = fd;
@@ -105,24 +105,24 @@ CanFrame Frame(std::uint32_t id, bool fd, std::uint8_t len) {
 
 TEST(SocketCanVcan, OpensTheInterface) {
   BLDC_REQUIRE_VCAN();
-  SocketCanBus bus(kIf, {});
-  EXPECT_EQ(bus.State(), CanBusState::kErrorActive);
+  transport::SocketCanBus bus(kIf, {});
+  EXPECT_EQ(bus.State(), transport::CanBusState::kErrorActive);
   EXPECT_EQ(bus.Counters().tx_frames, 0u);
-  EXPECT_THROW(SocketCanBus("bldcnocan0", {}), std::runtime_error);
+  EXPECT_THROW(transport::SocketCanBus("bldcnocan0", {}), std::runtime_error);
 }
 
 TEST(SocketCanVcan, AnFdFrameArrivesOnASecondBusWithItsKernelTimestamp) {
   BLDC_REQUIRE_VCAN();
   ASSERT_EQ(Mtu(), static_cast<int>(CANFD_MTU)) << "vcan0 must be CAN FD (vmrun --mtu 72)";
-  SocketCanBus tx(kIf, {});
-  SocketCanBus rx(kIf, {});
+  transport::SocketCanBus tx(kIf, {});
+  transport::SocketCanBus rx(kIf, {});
   ASSERT_TRUE(tx.FdEnabled());
   ASSERT_TRUE(rx.FdEnabled());
   const std::int64_t before = NowNs(CLOCK_REALTIME);
-  const CanFrame sent = Frame(0x123, true, 64);
-  ASSERT_EQ(tx.Send(sent, DeadlineIn(100'000'000)), CanStatus::kOk);
-  CanFrame got{};
-  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), CanStatus::kOk);
+  const wire::CanFrame sent = Frame(0x123, true, 64);
+  ASSERT_EQ(tx.Send(sent, DeadlineIn(100'000'000)), transport::CanStatus::kOk);
+  wire::CanFrame got{};
+  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), transport::CanStatus::kOk);
   const std::int64_t after = NowNs(CLOCK_REALTIME);
   EXPECT_EQ(got.id, 0x123u);
   EXPECT_TRUE(got.fd);
@@ -135,7 +135,7 @@ TEST(SocketCanVcan, AnFdFrameArrivesOnASecondBusWithItsKernelTimestamp) {
   EXPECT_EQ(tx.Counters().tx_frames, 1u);
   EXPECT_EQ(rx.Counters().rx_frames, 1u);
   // A socket does not get its own frames back (no CAN_RAW_RECV_OWN_MSGS).
-  EXPECT_EQ(tx.Receive(got, DeadlineIn(20'000'000)), CanStatus::kTimeout);
+  EXPECT_EQ(tx.Receive(got, DeadlineIn(20'000'000)), transport::CanStatus::kTimeout);
 }
 
 TEST(SocketCanVcan, AClassicOnlyInterfaceCarriesClassicFramesAndRefusesFdFrames) {
@@ -152,47 +152,48 @@ TEST(SocketCanVcan, AClassicOnlyInterfaceCarriesClassicFramesAndRefusesFdFrames)
     }
   } restore{old_mtu};
   ASSERT_EQ(Mtu(), static_cast<int>(CAN_MTU));
-  SocketCanBus tx(kIf, {});
-  SocketCanBus rx(kIf, {});
-  const CanFrame classic = Frame(0x181, false, 8);
-  ASSERT_EQ(tx.Send(classic, DeadlineIn(100'000'000)), CanStatus::kOk);
-  CanFrame got{};
-  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), CanStatus::kOk);
+  transport::SocketCanBus tx(kIf, {});
+  transport::SocketCanBus rx(kIf, {});
+  const wire::CanFrame classic = Frame(0x181, false, 8);
+  ASSERT_EQ(tx.Send(classic, DeadlineIn(100'000'000)), transport::CanStatus::kOk);
+  wire::CanFrame got{};
+  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), transport::CanStatus::kOk);
   EXPECT_FALSE(got.fd);
   EXPECT_EQ(got.id, 0x181u);
   EXPECT_EQ(got.len, 8);
   EXPECT_EQ(got.data[7], classic.data[7]);
   // The kernel refuses a CAN FD frame on a 16-byte MTU interface; nothing reaches rx.
-  EXPECT_NE(tx.Send(Frame(0x182, true, 16), DeadlineIn(100'000'000)), CanStatus::kOk);
-  EXPECT_EQ(rx.Receive(got, DeadlineIn(50'000'000)), CanStatus::kTimeout);
+  EXPECT_NE(tx.Send(Frame(0x182, true, 16), DeadlineIn(100'000'000)), transport::CanStatus::kOk);
+  EXPECT_EQ(rx.Receive(got, DeadlineIn(50'000'000)), transport::CanStatus::kTimeout);
 }
 
 TEST(SocketCanVcan, TheIdFilterDropsOtherIds) {
   BLDC_REQUIRE_VCAN();
-  SocketCanBus tx(kIf, {});
+  transport::SocketCanBus tx(kIf, {});
   const std::array<std::uint32_t, 2> ids{0x201, 0x202};
-  SocketCanBus rx(kIf, ids);
+  transport::SocketCanBus rx(kIf, ids);
   for (const std::uint32_t id : {0x200u, 0x201u, 0x7FFu, 0x202u, 0x203u}) {
-    ASSERT_EQ(tx.Send(Frame(id, false, 4), DeadlineIn(100'000'000)), CanStatus::kOk) << id;
+    ASSERT_EQ(tx.Send(Frame(id, false, 4), DeadlineIn(100'000'000)), transport::CanStatus::kOk)
+        << id;
   }
   // An extended frame whose low bits match is dropped too.
-  CanFrame ext = Frame(0x201, false, 4);
+  wire::CanFrame ext = Frame(0x201, false, 4);
   ext.extended = true;
-  ASSERT_EQ(tx.Send(ext, DeadlineIn(100'000'000)), CanStatus::kOk);
-  CanFrame got{};
-  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), CanStatus::kOk);
+  ASSERT_EQ(tx.Send(ext, DeadlineIn(100'000'000)), transport::CanStatus::kOk);
+  wire::CanFrame got{};
+  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), transport::CanStatus::kOk);
   EXPECT_EQ(got.id, 0x201u);
   EXPECT_FALSE(got.extended);
-  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), CanStatus::kOk);
+  ASSERT_EQ(rx.Receive(got, DeadlineIn(1'000'000'000)), transport::CanStatus::kOk);
   EXPECT_EQ(got.id, 0x202u);
-  EXPECT_EQ(rx.Receive(got, DeadlineIn(50'000'000)), CanStatus::kTimeout);
+  EXPECT_EQ(rx.Receive(got, DeadlineIn(50'000'000)), transport::CanStatus::kTimeout);
 }
 
 TEST(SocketCanVcan, CanDriverRoundTripsWithAnInverterThread) {
   BLDC_REQUIRE_VCAN();
   ASSERT_EQ(Mtu(), static_cast<int>(CANFD_MTU)) << "vcan0 must be CAN FD (vmrun --mtu 72)";
-  SocketCanBus drive_bus(kIf, {});
-  SocketCanBus inverter_bus(kIf, {});
+  transport::SocketCanBus drive_bus(kIf, {});
+  transport::SocketCanBus inverter_bus(kIf, {});
   std::atomic<bool> stop{false};
   std::atomic<int> answered{0};
   // The inverter: answers every Command for kNode with a Feedback echoing its voltages.
@@ -200,11 +201,11 @@ TEST(SocketCanVcan, CanDriverRoundTripsWithAnInverterThread) {
     std::uint8_t counter = 0;
     std::uint32_t sample_time_us = 5'000;
     while (!stop.load()) {
-      CanFrame f{};
-      if (inverter_bus.Receive(f, DeadlineIn(10'000'000)) != CanStatus::kOk) continue;
-      InverterCommand cmd{};
-      if (Decode(f, kNode, cmd) != CanCodecStatus::kOk) continue;
-      InverterFeedback m{};
+      wire::CanFrame f{};
+      if (inverter_bus.Receive(f, DeadlineIn(10'000'000)) != transport::CanStatus::kOk) continue;
+      wire::InverterCommand cmd{};
+      if (Decode(f, kNode, cmd) != wire::CanCodecStatus::kOk) continue;
+      wire::InverterFeedback m{};
       m.alive_counter = counter++;
       m.bridge_enabled = cmd.enable;
       m.i_A = {2.0, -1.0, -1.0};
@@ -214,9 +215,9 @@ TEST(SocketCanVcan, CanDriverRoundTripsWithAnInverterThread) {
       m.u_V = cmd.u_V;
       m.sample_time_us = sample_time_us;
       sample_time_us += 100;
-      CanFrame out{};
-      if (Encode(m, kNode, out) != CanCodecStatus::kOk) continue;
-      if (inverter_bus.Send(out, DeadlineIn(10'000'000)) == CanStatus::kOk) ++answered;
+      wire::CanFrame out{};
+      if (Encode(m, kNode, out) != wire::CanCodecStatus::kOk) continue;
+      if (inverter_bus.Send(out, DeadlineIn(10'000'000)) == transport::CanStatus::kOk) ++answered;
     }
   });
 

@@ -14,7 +14,8 @@ add_dependencies(drive_lcm_commands_test bldc-plant bldc-drive)
 # The drive server over CAN in one process (CanDriver on FakeCanLink against the virtual
 # inverter): the paper's run with the CAN counters on LCM, and each CAN fault's safe state.
 bldc_add_test(NAME drive_can_server_test SOURCES can_drive_server_test.cpp
-              LIBS bldc::drive_server bldc::plant_app bldc::lcm_runtime LABELS integration SERIAL)
+              LIBS bldc::drive_server bldc::plant_app bldc::lcm_runtime bldc::test_fake_can_bus
+              LABELS integration SERIAL)
 # docs/faults.md is bldc-drive --fault-table's output: the documented table cannot drift from
 # the code's (regenerate: build/src/drive/bldc-drive --fault-table > docs/faults.md).
 add_test(NAME FaultTableDocIsCurrent

@@ -14,10 +14,10 @@
 #include <optional>
 #include <thread>
 
+#include "../support/fake_can_bus.hpp"
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/drive/drive_server.hpp"
 #include "bldc/drivers/can_driver.hpp"
-#include "bldc/drivers/can_fake_bus.hpp"
 #include "bldc_lcm/link_stats_t.hpp"
 #include "can_inverter_server.hpp"
 
@@ -39,16 +39,16 @@ struct Bench {
   static void OnFrame(void* self) {
     auto* b = static_cast<Bench*>(self);
     if (++b->frames == b->inject_after) {
-      if (b->inject == Inject::kBusOff) b->link.A().SetState(drivers::CanBusState::kBusOff);
+      if (b->inject == Inject::kBusOff) b->link.A().SetState(transport::CanBusState::kBusOff);
       if (b->inject == Inject::kE2eBurst) {
         // Three Feedbacks on this node's ID encoded for another node (wrong data ID), queued
         // ahead of the inverter's answer: three E2E failures in a row.
         for (int k = 0; k < 3; ++k) {
-          drivers::InverterFeedback m;
+          wire::InverterFeedback m;
           m.alive_counter = static_cast<std::uint8_t>(k);
-          drivers::CanFrame f{};
-          drivers::Encode(m, kNode + 1, f);
-          f.id = drivers::InverterCanId(drivers::InverterMessage::kFeedback, kNode);
+          wire::CanFrame f{};
+          wire::Encode(m, kNode + 1, f);
+          f.id = wire::InverterCanId(wire::InverterMessage::kFeedback, kNode);
           b->link.B().Send(f, 0);
         }
       }
@@ -56,7 +56,7 @@ struct Bench {
     b->inverter.Poll();
   }
 
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   plant::app::CanInverterServer inverter;
   Inject inject = Inject::kNone;
   std::int64_t inject_after = 0;
@@ -158,7 +158,7 @@ TEST(CanDriveServer, AnInverterFaultReportIsAPeerFault) {
   EXPECT_EQ(out.result.exit_code, 1);
   EXPECT_EQ(out.result.fault.code, core::FaultCode::kPeerFault);
   EXPECT_EQ(FirstFaultName(out.result), "peer_fault");
-  EXPECT_NE(static_cast<std::uint32_t>(out.result.fault.value) & drivers::kStatusOverCurrent, 0u);
+  EXPECT_NE(static_cast<std::uint32_t>(out.result.fault.value) & wire::kStatusOverCurrent, 0u);
   EXPECT_FALSE(bench.inverter.Stage().Latest().bridge_on);
 }
 

@@ -35,13 +35,14 @@ class FakeEmulator {
   }
 
   const std::string& Path() const { return path_; }
-  HelloFrame& Hello() { return hello_; }
+  wire::HelloFrame& Hello() { return hello_; }
 
   /// Opens driver while this side accepts and sends the Hello and the connect Sample.
   void Connect(EmulatorDriver& driver) {
     std::thread server([this] {
-      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kMs) != SocketStatus::kOk) return;
-      HelloBuffer h{};
+      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kMs) != transport::SocketStatus::kOk)
+        return;
+      wire::HelloBuffer h{};
       Encode(hello_, h);
       conn_.Send(h, MonotonicNowNs() + 1000 * kMs);
       // Not asserted: a driver that refuses the Hello may have closed the link already.
@@ -60,12 +61,12 @@ class FakeEmulator {
                   std::uint32_t status = 0) {
     ASSERT_EQ(conn_.Send(EncodedSample(sequence, command_sequence, status),
                          MonotonicNowNs() + 1000 * kMs),
-              SocketStatus::kOk);
+              transport::SocketStatus::kOk);
   }
 
-  static SampleBuffer EncodedSample(std::uint64_t sequence, std::uint64_t command_sequence,
-                                    std::uint32_t status) {
-    SampleFrame s;
+  static wire::SampleBuffer EncodedSample(std::uint64_t sequence, std::uint64_t command_sequence,
+                                          std::uint32_t status) {
+    wire::SampleFrame s;
     s.sequence = sequence;
     s.command_sequence = command_sequence;
     s.measured.t_s = 1e-4 * static_cast<double>(sequence);
@@ -74,33 +75,33 @@ class FakeEmulator {
     s.tau_load_Nm = 0.01;
     s.u_V = {0.5, 0.0, -0.5};
     s.status = status;
-    SampleBuffer b{};
+    wire::SampleBuffer b{};
     Encode(s, b);
     return b;
   }
 
   /// Receives the next Command (fails the test if none within 1 s).
-  CommandFrame ReceiveCommand() {
-    std::array<std::byte, kMaxFrameBytes + 1> buf{};
+  wire::CommandFrame ReceiveCommand() {
+    std::array<std::byte, wire::kMaxFrameBytes + 1> buf{};
     std::size_t n = 0;
-    CommandFrame c;
-    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), SocketStatus::kOk);
-    EXPECT_EQ(Decode(std::span<const std::byte>(buf.data(), n), c), DecodeStatus::kOk);
+    wire::CommandFrame c;
+    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), transport::SocketStatus::kOk);
+    EXPECT_EQ(Decode(std::span<const std::byte>(buf.data(), n), c), wire::DecodeStatus::kOk);
     return c;
   }
   bool NothingQueued() {
-    std::array<std::byte, kMaxFrameBytes + 1> buf{};
+    std::array<std::byte, wire::kMaxFrameBytes + 1> buf{};
     std::size_t n = 0;
-    return conn_.TryReceive(buf, n) == SocketStatus::kWouldBlock;
+    return conn_.TryReceive(buf, n) == transport::SocketStatus::kWouldBlock;
   }
   void SendRaw(std::span<const std::byte> bytes) { conn_.TrySend(bytes); }
   void Close() { conn_.Close(); }
 
  private:
   std::string path_;
-  SeqpacketListener listener_;
-  SeqpacketSocket conn_;
-  HelloFrame hello_;
+  transport::SeqpacketListener listener_;
+  transport::SeqpacketSocket conn_;
+  wire::HelloFrame hello_;
 };
 
 EmulatorDriverConfig ConfigFor(const FakeEmulator& fake, bool lockstep) {
@@ -178,7 +179,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
 
   // Disabled: the command carries zero voltage and no enable flag.
   ASSERT_EQ(driver.Write({5.0, -5.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
-  CommandFrame c = fake.ReceiveCommand();
+  wire::CommandFrame c = fake.ReceiveCommand();
   EXPECT_EQ(c.sequence, 1u);
   EXPECT_FALSE(c.enable);
   EXPECT_EQ(c.u_V[0], 0.0);
@@ -280,10 +281,10 @@ TEST(EmulatorDriver, APeerFaultBitIsReportedWithTheSampleFilledIn) {
   fake.Connect(driver);
   Feedback fb;
   ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
-  fake.SendSample(1, 0, kStatusIntegratorFailed);
+  fake.SendSample(1, 0, wire::kStatusIntegratorFailed);
   ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kPeerFault);
   EXPECT_EQ(fb.sequence, 1);
-  EXPECT_EQ(fb.peer_status, kStatusIntegratorFailed);
+  EXPECT_EQ(fb.peer_status, wire::kStatusIntegratorFailed);
   EXPECT_EQ(driver.Stats().peer_faults, 1u);
 }
 
@@ -351,7 +352,7 @@ TEST(EmulatorDriver, InRealTimeDisableSendsAZeroVoltageDisabledCommandAtOnce) {
   ASSERT_EQ(driver.Write({3, 3, 3}, DriveModeCode::kControl), DriverStatus::kOk);
   fake.ReceiveCommand();
   ASSERT_EQ(driver.Disable(), DriverStatus::kOk);
-  const CommandFrame c = fake.ReceiveCommand();
+  const wire::CommandFrame c = fake.ReceiveCommand();
   EXPECT_FALSE(c.enable);
   EXPECT_EQ(c.u_V[0], 0.0);
   EXPECT_EQ(c.mode, DriveModeCode::kControl);

@@ -1,7 +1,7 @@
 // The emulator wire format: every frame survives a round trip bit for bit, every malformed
 // frame is rejected with its own status, and random bytes never crash the decoder.
 
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <random>
 #include <vector>
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 template <std::size_t N>
@@ -339,8 +339,7 @@ TEST(EmulatorProtocol, EveryStatusHasAName) {
   }
   EXPECT_EQ(core::ToString(core::Timing::kLockstep), "lockstep");
   EXPECT_EQ(core::ToString(core::Timing::kRealtime), "realtime");
-  EXPECT_STREQ(ToString(DriverStatus::kLinkLost), "kLinkLost");
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

@@ -1,7 +1,7 @@
 // The AF_UNIX SOCK_SEQPACKET wrapper: message boundaries, deadlines, EOF and reset reported as
 // kClosed (never SIGPIPE), truncation, a full queue, and the listener's socket-file hygiene.
 
-#include "bldc/drivers/unix_seqpacket.hpp"
+#include "bldc/transport/unix_seqpacket.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>
@@ -18,7 +18,7 @@
 
 #include "bldc/rt/clock.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 namespace {
 
 using rt::MonotonicNowNs;
@@ -232,4 +232,4 @@ TEST(UnixSeqpacket, APathTooLongForSunPathIsRefusedAtSetUp) {
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

@@ -6,8 +6,8 @@
 # A new target: add its file and its corpus folder to the list below (name, source, libraries);
 # scripts/fuzz picks it up from bldc_fuzz_targets.txt.
 set(_fuzz_targets
-  "can_codec_fuzz|can_codec_fuzz.cpp|bldc::drivers"
-  "emulator_protocol_fuzz|emulator_protocol_fuzz.cpp|bldc::drivers"
+  "can_codec_fuzz|can_codec_fuzz.cpp|bldc::wire"
+  "emulator_protocol_fuzz|emulator_protocol_fuzz.cpp|bldc::wire"
   "drive_command_fuzz|drive_command_fuzz.cpp|bldc::command_validation"
   "config_parser_fuzz|config_parser_fuzz.cpp|bldc::config"
 )

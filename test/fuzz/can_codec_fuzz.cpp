@@ -1,4 +1,4 @@
-// Fuzz target: the CAN FD inverter codec (drivers/can_inverter_protocol.hpp). The first byte
+// Fuzz target: the CAN FD inverter codec (bldc/wire/can_inverter_protocol.hpp). The first byte
 // picks one of three parts:
 //   0  a raw frame, decoded as every message type: a frame that decodes re-encodes to the very
 //      same bytes, and decoded values are finite and in their field's range;
@@ -14,10 +14,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 #include "fuzz_support.hpp"
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 using fuzz::ByteReader;
@@ -265,19 +265,19 @@ void E2eSequence(ByteReader& in) {
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::wire
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   bldc::fuzz::ByteReader in(data, size);
   switch (in.Take<std::uint8_t>() % 3) {
     case 0:
-      bldc::drivers::RawFrame(in);
+      bldc::wire::RawFrame(in);
       break;
     case 1:
-      bldc::drivers::EncodeDecode(in);
+      bldc::wire::EncodeDecode(in);
       break;
     default:
-      bldc::drivers::E2eSequence(in);
+      bldc::wire::E2eSequence(in);
       break;
   }
   return 0;

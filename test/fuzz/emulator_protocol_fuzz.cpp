@@ -1,4 +1,4 @@
-// Fuzz target: the emulator wire format (drivers/emulator_protocol.hpp). The input is one
+// Fuzz target: the emulator wire format (bldc/wire/emulator_protocol.hpp). The input is one
 // received SOCK_SEQPACKET message, decoded as a header and as each frame type. Decode must
 // never read outside the message; a message that decodes as a type re-encodes to the very same
 // bytes (the format carries doubles bit for bit, so nothing may be normalised on the way); at
@@ -12,10 +12,10 @@
 #include <type_traits>
 #include <vector>
 
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 #include "fuzz_support.hpp"
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 template <typename Frame, std::size_t N>
@@ -36,10 +36,10 @@ bool DecodeReencode(std::span<const std::byte> bytes) {
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::wire
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace bldc::drivers;
+  using namespace bldc::wire;
   // An exact-size heap copy: ASan then catches a read one byte past the message.
   const std::vector<std::byte> copy(reinterpret_cast<const std::byte*>(data),
                                     reinterpret_cast<const std::byte*>(data) + size);

@@ -12,7 +12,8 @@ bldc_add_test(NAME plant_app_truth_publisher_test SOURCES truth_publisher_test.c
               LIBS bldc::plant_app bldc::lcm_runtime LABELS integration)
 bldc_add_test(NAME plant_app_emulator_server_test
               SOURCES emulator_server_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::plant_app LABELS integration)
+              LIBS bldc::plant_app bldc::drivers LABELS integration)
 bldc_add_test(NAME plant_app_can_inverter_server_test
               SOURCES can_inverter_server_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::plant_app bldc::sim bldc::report LABELS integration)
+              LIBS bldc::plant_app bldc::drivers bldc::sim bldc::report bldc::test_fake_can_bus
+              LABELS integration)

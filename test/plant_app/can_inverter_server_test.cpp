@@ -14,9 +14,9 @@
 #include <thread>
 
 #include "../support/alloc_counter.hpp"
+#include "../support/fake_can_bus.hpp"
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/drivers/can_driver.hpp"
-#include "bldc/drivers/can_fake_bus.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/clock.hpp"
 #include "bldc/sim/scenario.hpp"
@@ -24,10 +24,10 @@
 namespace bldc::plant::app {
 namespace {
 
-using drivers::CanFrame;
-using drivers::CanStatus;
-using drivers::DriveModeCode;
 using drivers::DriverStatus;
+using transport::CanStatus;
+using wire::CanFrame;
+using wire::DriveModeCode;
 constexpr std::uint8_t kNode = 5;
 
 PlantAppOptions Options() {
@@ -42,12 +42,12 @@ PlantAppOptions Options() {
 
 /// The drive's end of the link, by hand: sends Commands, collects the inverter's frames.
 struct Drive {
-  explicit Drive(drivers::FakeCanBus& b) : bus(b) {}
+  explicit Drive(test::FakeCanBus& b) : bus(b) {}
   /// basis_age_us: how much older than the newest Feedback collected the set-point claims to
   /// be (0: computed from it, as CanDriver does).
   void Command(const core::PhaseArray& u, bool enable, bool sync = false,
                DriveModeCode mode = DriveModeCode::kIdentify, std::uint32_t basis_age_us = 0) {
-    drivers::InverterCommand c;
+    wire::InverterCommand c;
     c.alive_counter = counter++;
     c.basis_time_us = feedback.sample_time_us - basis_age_us;
     c.enable = enable;
@@ -55,32 +55,32 @@ struct Drive {
     c.mode = mode;
     c.u_V = {u[0], u[1], u[2]};
     CanFrame f{};
-    ASSERT_EQ(drivers::Encode(c, kNode, f), drivers::CanCodecStatus::kOk);
+    ASSERT_EQ(wire::Encode(c, kNode, f), wire::CanCodecStatus::kOk);
     ASSERT_EQ(bus.Send(f, 0), CanStatus::kOk);
   }
   /// Takes every queued frame; counts and keeps the newest of each kind.
   void Collect() {
     CanFrame f{};
     while (bus.Receive(f, 0) == CanStatus::kOk) {
-      if (drivers::Decode(f, kNode, feedback) == drivers::CanCodecStatus::kOk) {
+      if (wire::Decode(f, kNode, feedback) == wire::CanCodecStatus::kOk) {
         ++feedbacks;
-      } else if (drivers::Decode(f, kNode, fault) == drivers::CanCodecStatus::kOk) {
+      } else if (wire::Decode(f, kNode, fault) == wire::CanCodecStatus::kOk) {
         ++faults;
-      } else if (drivers::Decode(f, kNode, heartbeat) == drivers::CanCodecStatus::kOk) {
+      } else if (wire::Decode(f, kNode, heartbeat) == wire::CanCodecStatus::kOk) {
         ++heartbeats;
       }
     }
   }
-  drivers::FakeCanBus& bus;
+  test::FakeCanBus& bus;
   std::uint8_t counter = 0;
-  drivers::InverterFeedback feedback{};
-  drivers::InverterFault fault{};
-  drivers::InverterHeartbeat heartbeat{};
+  wire::InverterFeedback feedback{};
+  wire::InverterFault fault{};
+  wire::InverterHeartbeat heartbeat{};
   int feedbacks = 0, faults = 0, heartbeats = 0;
 };
 
 TEST(CanInverterServer, AProbeIsAnsweredWithoutSteppingAndEachSetPointStepsOnePeriod) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   CanInverterServer inverter(Options(), link.B(), nullptr);
   Drive drive(link.A());
   drive.Command({0.0, 0.0, 0.0}, false, /*sync=*/true);
@@ -108,7 +108,7 @@ TEST(CanInverterServer, AProbeIsAnsweredWithoutSteppingAndEachSetPointStepsOnePe
 }
 
 TEST(CanInverterServer, ASetPointOlderThanItsLifetimeIsRefusedAndADisableNever) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   CanInverterServer inverter(Options(), link.B(), nullptr);  // lifetime: 3 periods
   Drive drive(link.A());
   drive.Command({0.0, 0.0, 0.0}, false, /*sync=*/true);
@@ -135,7 +135,7 @@ TEST(CanInverterServer, ASetPointOlderThanItsLifetimeIsRefusedAndADisableNever) 
 }
 
 TEST(CanInverterServer, CorruptedRepeatedAndMisaddressedCommandsAreNeverActedOn) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   CanInverterServer inverter(Options(), link.B(), nullptr);
   Drive drive(link.A());
   drive.Command({1.0, 0.0, -1.0}, true);
@@ -150,13 +150,13 @@ TEST(CanInverterServer, CorruptedRepeatedAndMisaddressedCommandsAreNeverActedOn)
   drive.Command({2.0, 0.0, -2.0}, true);  // the first copy steps, the second is a repeat
   inverter.Poll();
   {  // encoded for node 6, sent on node 5's ID: the data ID in the CRC does not match
-    drivers::InverterCommand c;
+    wire::InverterCommand c;
     c.alive_counter = drive.counter++;
     c.enable = true;
     c.u_V = {100.0, 0.0, -100.0};
     CanFrame f{};
-    ASSERT_EQ(drivers::Encode(c, 6, f), drivers::CanCodecStatus::kOk);
-    f.id = drivers::InverterCanId(drivers::InverterMessage::kCommand, kNode);
+    ASSERT_EQ(wire::Encode(c, 6, f), wire::CanCodecStatus::kOk);
+    f.id = wire::InverterCanId(wire::InverterMessage::kCommand, kNode);
     ASSERT_EQ(link.A().Send(f, 0), CanStatus::kOk);
   }
   inverter.Poll();
@@ -166,7 +166,7 @@ TEST(CanInverterServer, CorruptedRepeatedAndMisaddressedCommandsAreNeverActedOn)
 }
 
 TEST(CanInverterServer, TheWatchdogZeroesTheVoltageAndSendsOneFaultFrame) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   PlantAppOptions o = Options();
   o.watchdog_ms = 5.0;
   CanInverterServer inverter(o, link.B(), nullptr);
@@ -180,14 +180,13 @@ TEST(CanInverterServer, TheWatchdogZeroesTheVoltageAndSendsOneFaultFrame) {
   inverter.Poll();
   drive.Collect();
   EXPECT_EQ(drive.faults, 1);
-  EXPECT_EQ(drive.fault.fault_bits & drivers::kStatusWatchdogTripped,
-            drivers::kStatusWatchdogTripped);
+  EXPECT_EQ(drive.fault.fault_bits & wire::kStatusWatchdogTripped, wire::kStatusWatchdogTripped);
   EXPECT_EQ(inverter.Summary().fault_frames_sent, 1u);
   // The next set-point re-arms it; its Feedback still carries the bit so the drive learns.
   drive.Command({20.0, -20.0, 0.0}, true);
   inverter.Poll();
   drive.Collect();
-  EXPECT_NE(drive.feedback.status & drivers::kStatusWatchdogTripped, 0u);
+  EXPECT_NE(drive.feedback.status & wire::kStatusWatchdogTripped, 0u);
   drive.Command({20.0, -20.0, 0.0}, true);
   inverter.Poll();
   drive.Collect();
@@ -195,7 +194,7 @@ TEST(CanInverterServer, TheWatchdogZeroesTheVoltageAndSendsOneFaultFrame) {
 }
 
 TEST(CanInverterServer, AnOverCurrentTripLatchesUntilADisabledCommand) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   PlantAppOptions o = Options();
   o.trip_current_A = 2.0;
   CanInverterServer inverter(o, link.B(), nullptr);
@@ -206,18 +205,18 @@ TEST(CanInverterServer, AnOverCurrentTripLatchesUntilADisabledCommand) {
     drive.Collect();
   }
   ASSERT_EQ(drive.faults, 1) << "no over-current trip";
-  EXPECT_NE(drive.fault.fault_bits & drivers::kStatusOverCurrent, 0u);
+  EXPECT_NE(drive.fault.fault_bits & wire::kStatusOverCurrent, 0u);
   EXPECT_FALSE(drive.feedback.bridge_enabled);
   drive.Command({100.0, -100.0, 0.0}, true);  // still latched
   inverter.Poll();
   drive.Collect();
   EXPECT_FALSE(drive.feedback.bridge_enabled);
-  EXPECT_NE(drive.feedback.status & drivers::kStatusOverCurrent, 0u);
+  EXPECT_NE(drive.feedback.status & wire::kStatusOverCurrent, 0u);
   EXPECT_EQ(drive.faults, 1);             // a Fault frame per new condition, not per period
   drive.Command({0.0, 0.0, 0.0}, false);  // the fault reset
   inverter.Poll();
   drive.Collect();
-  EXPECT_EQ(drive.feedback.status & drivers::kStatusOverCurrent, 0u);
+  EXPECT_EQ(drive.feedback.status & wire::kStatusOverCurrent, 0u);
 }
 
 /// The paper's scenario through CanDriver against the virtual inverter, both in this thread:
@@ -232,7 +231,7 @@ struct CanRun {
 };
 
 CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) {
-  drivers::FakeCanLink link;
+  test::FakeCanLink link;
   CanInverterServer inverter(o, link.B(), nullptr);
   link.B().SetOnFrameQueued([](void* self) { static_cast<CanInverterServer*>(self)->Poll(); },
                             &inverter);

@@ -17,8 +17,8 @@
 namespace bldc::plant::app {
 namespace {
 
-using drivers::DriveModeCode;
 using drivers::DriverStatus;
+using wire::DriveModeCode;
 constexpr std::int64_t kS = 1'000'000'000;
 
 PlantAppOptions Options(const char* tag) {
@@ -83,7 +83,7 @@ TEST(EmulatorServer, AnIntegratorFailureIsAnsweredWithItsStatusBitAndEndsTheRunW
   // Finite, so the driver sends it, but di/dt = u/L overflows: CVODE cannot integrate it.
   ASSERT_EQ(driver.Write({1.7e308, -1.7e308, 0.0}, DriveModeCode::kIdentify), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs() + kS), DriverStatus::kPeerFault);
-  EXPECT_NE(fb.peer_status & drivers::kStatusIntegratorFailed, 0u);
+  EXPECT_NE(fb.peer_status & wire::kStatusIntegratorFailed, 0u);
   EXPECT_EQ(fb.measurement.t_s, 0.0) << "the failed step left the plant where it was";
   loop.join();
   EXPECT_EQ(code, 1);

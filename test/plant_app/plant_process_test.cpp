@@ -32,13 +32,13 @@
 namespace bldc::plant::app {
 namespace {
 
-using drivers::DriveModeCode;
 using drivers::DriverStatus;
 using drivers::EmulatorDriver;
 using drivers::EmulatorDriverConfig;
 using drivers::Feedback;
 using rt::MonotonicNowNs;
 using test::ChildProcess;
+using wire::DriveModeCode;
 constexpr std::int64_t kMs = 1'000'000;
 using namespace std::chrono_literals;
 
@@ -236,11 +236,11 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
   while (MonotonicNowNs() - written_ns < 80 * kMs) {
     const DriverStatus s = driver.Read(fb, 0);
     if (s == DriverStatus::kOk || s == DriverStatus::kPeerFault) {
-      const drivers::SampleFrame& f = driver.Stats().last_sample;
+      const wire::SampleFrame& f = driver.Stats().last_sample;
       const double i = std::abs(fb.truth.i_A[0]);
-      if ((fb.peer_status & drivers::kStatusWatchdogTripped) != 0) {
+      if ((fb.peer_status & wire::kStatusWatchdogTripped) != 0) {
         if (tripped_after_ns < 0) tripped_after_ns = MonotonicNowNs() - written_ns;
-        if (f.u_V[0] != 0.0 || (f.flags & drivers::kSampleBridgeEnabled) != 0) {
+        if (f.u_V[0] != 0.0 || (f.flags & wire::kSampleBridgeEnabled) != 0) {
           zero_after_trip = false;
         }
       } else {
@@ -290,9 +290,9 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
       const DriverStatus s = driver.Read(fb, 0);
       EXPECT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
       if (s == DriverStatus::kOk) {
-        const drivers::SampleFrame& f = driver.Stats().last_sample;
+        const wire::SampleFrame& f = driver.Stats().last_sample;
         const auto period = static_cast<std::int64_t>(f.sequence);
-        if ((f.flags & drivers::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
+        if ((f.flags & wire::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
           if (w.first_driven < 0) w.first_driven = period;
           w.last_driven = period;
           if (w.coasted > 0) w.driven_after_coast = true;
@@ -351,8 +351,8 @@ TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
   const std::int64_t start_ns = MonotonicNowNs();
   while (MonotonicNowNs() - start_ns < 10 * kMs) {
     if (driver.Read(fb, 0) == DriverStatus::kOk) {
-      const drivers::SampleFrame& f = driver.Stats().last_sample;
-      ASSERT_EQ(f.flags & drivers::kSampleBridgeEnabled, 0) << "a stale set-point drove it";
+      const wire::SampleFrame& f = driver.Stats().last_sample;
+      ASSERT_EQ(f.flags & wire::kSampleBridgeEnabled, 0) << "a stale set-point drove it";
       ASSERT_EQ(f.u_V[0], 0.0);
     }
     std::this_thread::sleep_for(50us);
@@ -375,7 +375,7 @@ TEST(PlantProcess, InLockstepACommandAfterAStallIsAnsweredWithTheWatchdogBit) {
   std::this_thread::sleep_for(100ms);  // the drive stalls past the watchdog
   ASSERT_EQ(driver.Write({1, 1, 1}, DriveModeCode::kIdentify), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kPeerFault);
-  EXPECT_NE(fb.peer_status & drivers::kStatusWatchdogTripped, 0u);
+  EXPECT_NE(fb.peer_status & wire::kStatusWatchdogTripped, 0u);
   ASSERT_EQ(driver.Write({1, 1, 1}, DriveModeCode::kIdentify), DriverStatus::kOk);
   EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk)
       << "a timely command re-arms the watchdog and clears the bit";

@@ -1,16 +1,17 @@
 #pragma once
 /// The Driver for an inverter on a CAN FD bus (docs/inverter_protocol.md) over the CanBus seam:
-/// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is can_inverter_protocol.hpp.
+/// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is
+/// bldc/wire/can_inverter_protocol.hpp.
 
 #include <cstdint>
 #include <memory>
 #include <string_view>
 
 #include "bldc/core/timing.hpp"
-#include "bldc/drivers/can_bus.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/drivers/link_bookkeeping.hpp"
+#include "bldc/transport/can_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace bldc::drivers {
 
@@ -47,7 +48,7 @@ struct CanDriverStats {
   std::uint64_t round_trips = 0;          ///< Write → Feedback round trips measured
   double round_trip_sum_us = 0.0;         ///< their sum [µs]
   std::uint64_t send_failures = 0;        ///< Writes the bus refused (full, bus-off)
-  E2eCounters feedback_e2e{};             ///< the Feedback receiver's E2E counters
+  wire::E2eCounters feedback_e2e{};       ///< the Feedback receiver's E2E counters
 };
 
 /// Client side of the inverter link. Open() probes the node: a sync-request Command (no
@@ -70,9 +71,9 @@ struct CanDriverStats {
 /// Open() are noexcept and allocation-free. A borrowed bus must outlive the driver.
 class CanDriver final : public Driver {
  public:
-  CanDriver(CanBus& bus, CanDriverConfig config) noexcept;
+  CanDriver(transport::CanBus& bus, CanDriverConfig config) noexcept;
   /// The same, owning the bus (bldc-drive: the SocketCanBus lives as long as the driver).
-  CanDriver(std::unique_ptr<CanBus> bus, CanDriverConfig config) noexcept;
+  CanDriver(std::unique_ptr<transport::CanBus> bus, CanDriverConfig config) noexcept;
 
   /// Checks the node id and the bus (not bus-off, interface present) and drains frames queued
   /// before start. Throws std::runtime_error naming what failed.
@@ -92,31 +93,32 @@ class CanDriver final : public Driver {
   DriverStatus OnE2eFailure() noexcept;
   /// A usable frame from the inverter: resets the E2E failure run and the silence watchdog.
   void OnUsableFrame(std::int64_t now_ns) noexcept;
-  DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
+  DriverStatus Deliver(const wire::InverterFeedback& m, Feedback& out,
+                       std::int64_t now_ns) noexcept;
   DriverStatus LinkLost() noexcept;
   /// kBusOff for a bus-off bus, kLinkLost for an interface that is gone or failing.
-  DriverStatus LinkFailure(CanStatus s) noexcept;
+  DriverStatus LinkFailure(transport::CanStatus s) noexcept;
   void NoteRoundTrip(std::int64_t now_ns) noexcept;
   /// One received frame of this node's IDs: kOk and got_feedback when it was a usable
   /// Feedback (into fb), kOk when it was absorbed (heartbeat, ignored, tolerated E2E failure),
   /// otherwise the status Read must return.
-  DriverStatus Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
+  DriverStatus Handle(const wire::CanFrame& f, std::int64_t now_ns, wire::InverterFeedback& fb,
                       bool& got_feedback, Feedback& out) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
 
-  std::unique_ptr<CanBus> owned_bus_;  // null when the bus is borrowed
-  CanBus& bus_;
+  std::unique_ptr<transport::CanBus> owned_bus_;  // null when the bus is borrowed
+  transport::CanBus& bus_;
   CanDriverConfig config_;
-  E2eReceiver feedback_rx_;
-  E2eReceiver heartbeat_rx_;
-  E2eReceiver fault_rx_;
+  wire::E2eReceiver feedback_rx_;
+  wire::E2eReceiver heartbeat_rx_;
+  wire::E2eReceiver fault_rx_;
   bool open_ = false;
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
   bool write_pending_ = false;      // a Write whose Feedback has not arrived yet
   bool have_probe_sample_ = false;  // Open()'s Feedback, not yet handed to Read
-  InverterFeedback probe_sample_{};
+  wire::InverterFeedback probe_sample_{};
   std::int64_t last_write_ns_ = 0;
   std::int64_t last_rx_ns_ = 0;  // newest usable frame of this node (watchdog)
   bool have_sample_time_ = false;

@@ -7,6 +7,7 @@
 
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
+#include "bldc/wire/power_stage_codes.hpp"
 
 namespace bldc::drivers {
 
@@ -27,25 +28,15 @@ enum class DriverStatus : std::uint8_t {
 
 const char* ToString(DriverStatus s) noexcept;
 
-/// What the drive tells the power stage about itself with every command (the emulator uses it
-/// to restart its SNR statistics per stage; an inverter may use it for its own checks).
-enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
-
-/// Status / fault bits a power stage reports (Feedback::peer_status; 0 = healthy): the
-/// emulator's Sample::status and the CAN inverter's Feedback status and Fault bits alike.
-inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;   ///< no command in time: off
-inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1;  ///< emulator: plant stopped
-inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;   ///< unusable set-point: zero held
-inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;  ///< |ik| over the trip: off
-inline constexpr std::uint32_t kStatusFaultMask =
-    kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
+/// The mode code every Write carries (a wire contract, shared with the power stage).
+using wire::DriveModeCode;
 
 /// One sample from the power stage.
 struct Feedback {
   core::Measurement measurement{};  ///< t_s on the power stage's time base
   std::int64_t sample_utime = 0;    ///< host time the sample was received [µs since epoch]
   std::int64_t sequence = 0;        ///< the peer's sample counter
-  std::uint32_t peer_status = 0;    ///< peer status / fault bits (0 = healthy)
+  std::uint32_t peer_status = 0;    ///< wire::kStatus* bits of the peer (0 = healthy)
   /// The power stage's bridge over the period ending at this sample: false when it was open
   /// (disabled, coasting through a late set-point, or tripped).
   bool bridge_enabled = false;
@@ -76,7 +67,7 @@ struct LinkHealth {
   std::uint64_t coasted_samples = 0;
   std::uint64_t heartbeats = 0;        ///< usable heartbeats from the peer
   std::uint8_t peer_state = 0;         ///< the peer's state from its newest heartbeat
-  std::uint8_t bus_state = 0;          ///< CanBusState: 0 error active .. 3 bus-off
+  std::uint8_t bus_state = 0;          ///< transport::CanBusState: 0 error active .. 3 bus-off
   std::uint64_t bus_error_frames = 0;  ///< error frames the controller reported
   std::uint64_t bus_off_events = 0;
   std::uint8_t tx_error_count = 0;  ///< last TEC / REC an error frame reported

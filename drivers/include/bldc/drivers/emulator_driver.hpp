@@ -8,9 +8,9 @@
 
 #include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
-#include "bldc/drivers/emulator_protocol.hpp"
 #include "bldc/drivers/link_bookkeeping.hpp"
-#include "bldc/drivers/unix_seqpacket.hpp"
+#include "bldc/transport/unix_seqpacket.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 
 namespace bldc::drivers {
 
@@ -39,7 +39,7 @@ struct EmulatorLinkStats {
   double transport_last_us = 0.0;
   double transport_sum_us = 0.0;
   double transport_max_us = 0.0;
-  SampleFrame last_sample{};  ///< the newest valid Sample received (all fields)
+  wire::SampleFrame last_sample{};  ///< the newest valid Sample received (all fields)
 };
 
 /// Client side of the emulator link.
@@ -78,7 +78,7 @@ class EmulatorDriver final : public Driver {
   std::string_view Name() const noexcept override { return "emulator"; }
 
   /// The emulator's Hello (true parameters, period, timing, noise) — valid after Open().
-  const HelloFrame& Hello() const noexcept { return hello_; }
+  const wire::HelloFrame& Hello() const noexcept { return hello_; }
   EmulatorLinkStats Stats() const noexcept;
 
   /// Asks the emulator to exit cleanly (a Command with the shutdown flag), waiting for room in
@@ -87,11 +87,11 @@ class EmulatorDriver final : public Driver {
   DriverStatus RequestShutdown(std::int64_t deadline_ns) noexcept;
 
  private:
-  DriverStatus SendCommand(const CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
+  DriverStatus SendCommand(const wire::CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
-  DriverStatus Deliver(const SampleFrame& s, Feedback& out) noexcept;
-  void NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept;
+  DriverStatus Deliver(const wire::SampleFrame& s, Feedback& out) noexcept;
+  void NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept;
   DriverStatus LinkLost() noexcept;
 
   static constexpr std::size_t kPendingSlots = 16;  // outstanding Writes kept for round trips
@@ -101,8 +101,8 @@ class EmulatorDriver final : public Driver {
   };
 
   EmulatorDriverConfig config_;
-  SeqpacketSocket socket_;
-  HelloFrame hello_{};
+  transport::SeqpacketSocket socket_;
+  wire::HelloFrame hello_{};
   bool open_ = false;
   bool link_lost_ = false;
   DriveModeCode last_mode_ = DriveModeCode::kIdle;
@@ -113,8 +113,8 @@ class EmulatorDriver final : public Driver {
   std::uint64_t last_returned_sample_ = 0;  // period index of the last Sample returned
   std::uint64_t last_timed_command_ = 0;    // newest command whose round trip was taken
   std::array<PendingWrite, kPendingSlots> pending_{};
-  std::array<std::byte, kMaxFrameBytes + 1> rx_{};
-  CommandBuffer tx_{};
+  std::array<std::byte, wire::kMaxFrameBytes + 1> rx_{};
+  wire::CommandBuffer tx_{};
   LinkBookkeeping link_;
   EmulatorLinkStats stats_{};  // round_trips and round_trip_sum_us are link_'s
 };

@@ -4,7 +4,7 @@
 #include <array>
 #include <cstdint>
 
-namespace bldc::drivers {
+namespace bldc::wire {
 
 inline constexpr std::uint8_t kCanClassicMaxBytes = 8;
 inline constexpr std::uint8_t kCanFdMaxBytes = 64;
@@ -26,4 +26,4 @@ constexpr bool IsValidFdLength(std::uint8_t len) noexcept {
          len == 64;
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

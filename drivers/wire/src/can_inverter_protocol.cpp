@@ -1,8 +1,8 @@
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 #include <cmath>
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 void PutU16(CanFrame& f, std::size_t at, std::uint16_t v) noexcept {
@@ -315,4 +315,4 @@ E2eStatus E2eReceiver::Check(CanCodecStatus decoded, std::uint8_t counter,
   return E2eStatus::kOkSomeLost;
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

@@ -1,4 +1,4 @@
-#include "bldc/drivers/can_socket_bus.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
 
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -16,7 +16,12 @@
 #include <system_error>
 #include <vector>
 
-namespace bldc::drivers {
+namespace bldc::transport {
+
+using wire::CanFrame;
+using wire::IsValidFdLength;
+using wire::kCanClassicMaxBytes;
+using wire::kCanFdMaxBytes;
 namespace {
 
 std::int64_t MonotonicNowNs() noexcept {
@@ -221,4 +226,4 @@ CanStatus SocketCanBus::Receive(CanFrame& out, std::int64_t deadline_ns) noexcep
   }
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

@@ -19,10 +19,10 @@
 #include <array>
 #include <cstdint>
 
-#include "bldc/drivers/can_frame.hpp"
-#include "bldc/drivers/driver.hpp"
+#include "bldc/wire/can_frame.hpp"
+#include "bldc/wire/power_stage_codes.hpp"
 
-namespace bldc::drivers {
+namespace bldc::wire {
 
 inline constexpr std::uint8_t kInverterMaxNodeId = 15;
 inline constexpr std::uint32_t kFaultBaseId = 0x080;
@@ -180,4 +180,4 @@ E2eStatus DecodeChecked(const CanFrame& f, std::uint8_t node_id, E2eReceiver& rx
   return s;
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

@@ -1,10 +1,10 @@
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 
 #include <bit>
 #include <cstdio>
 #include <cstdlib>
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 static_assert(kMaxFrameBytes >= kHelloFrameBytes && kMaxFrameBytes >= kCommandFrameBytes &&
@@ -308,4 +308,4 @@ DecodeStatus Decode(std::span<const std::byte> bytes, SampleFrame& out) noexcept
   return DecodeStatus::kOk;
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

@@ -1,4 +1,4 @@
-#include "bldc/drivers/unix_seqpacket.hpp"
+#include "bldc/transport/unix_seqpacket.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -16,7 +16,7 @@
 
 #include "bldc/rt/clock.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 namespace {
 
 std::string ErrnoText(int err) { return std::generic_category().message(err); }
@@ -334,4 +334,4 @@ SocketStatus SeqpacketListener::Accept(SeqpacketSocket& out, std::int64_t deadli
   }
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

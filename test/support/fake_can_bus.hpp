@@ -1,15 +1,16 @@
 #pragma once
-/// In-memory CAN bus for tests: a FakeCanLink owns two endpoints wired to each other (what one
-/// sends the other receives), with fault injection on each direction. Fixed-size queues: no
-/// allocation after construction. Time is a manual clock (SetNow) so tests are deterministic.
+/// In-memory CAN bus, the test double of transport::CanBus: a FakeCanLink owns two endpoints
+/// wired to each other (what one sends the other receives), with fault injection on each
+/// direction. Fixed-size queues: no allocation after construction. Time is a manual clock
+/// (SetNow) so tests are deterministic.
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 
-#include "bldc/drivers/can_bus.hpp"
+#include "bldc/transport/can_bus.hpp"
 
-namespace bldc::drivers {
+namespace bldc::test {
 
 /// Faults applied to frames an endpoint sends (each "next" count is used up frame by frame).
 struct CanFaultPlan {
@@ -23,18 +24,19 @@ struct CanFaultPlan {
 
 class FakeCanLink;
 
-class FakeCanBus final : public CanBus {
+class FakeCanBus final : public transport::CanBus {
  public:
-  CanStatus Send(const CanFrame& frame, std::int64_t deadline_ns) noexcept override;
+  transport::CanStatus Send(const wire::CanFrame& frame,
+                            std::int64_t deadline_ns) noexcept override;
   /// Never waits: kTimeout when no frame is receivable at the link's current time.
-  CanStatus Receive(CanFrame& out, std::int64_t deadline_ns) noexcept override;
-  CanBusState State() const noexcept override { return state_; }
-  CanBusCounters Counters() const noexcept override { return counters_; }
+  transport::CanStatus Receive(wire::CanFrame& out, std::int64_t deadline_ns) noexcept override;
+  transport::CanBusState State() const noexcept override { return state_; }
+  transport::CanBusCounters Counters() const noexcept override { return counters_; }
 
   /// Faults for frames this endpoint sends from now on.
   CanFaultPlan& Faults() noexcept { return faults_; }
   /// Forces the controller state (kBusOff makes Send and Receive return kBusOff).
-  void SetState(CanBusState s) noexcept;
+  void SetState(transport::CanBusState s) noexcept;
   /// Calls fn(ctx) after the peer's Send queued frames here (nullptr: none): a node that
   /// answers at once, such as a virtual inverter, in a single-threaded test. fn may Receive
   /// and Send on this endpoint.
@@ -46,19 +48,19 @@ class FakeCanBus final : public CanBus {
  private:
   friend class FakeCanLink;
   static constexpr std::size_t kQueueFrames = 64;
-  bool Push(const CanFrame& f, std::int64_t ready_ns) noexcept;
+  bool Push(const wire::CanFrame& f, std::int64_t ready_ns) noexcept;
 
   FakeCanLink* link_ = nullptr;
   FakeCanBus* peer_ = nullptr;
-  std::array<CanFrame, kQueueFrames> rx_queue_{};
+  std::array<wire::CanFrame, kQueueFrames> rx_queue_{};
   std::array<std::int64_t, kQueueFrames> rx_ready_ns_{};
   std::size_t rx_head_ = 0;
   std::size_t rx_count_ = 0;
   CanFaultPlan faults_{};
   void (*on_queued_)(void*) = nullptr;
   void* on_queued_ctx_ = nullptr;
-  CanBusState state_ = CanBusState::kErrorActive;
-  CanBusCounters counters_{};
+  transport::CanBusState state_ = transport::CanBusState::kErrorActive;
+  transport::CanBusCounters counters_{};
 };
 
 class FakeCanLink {
@@ -79,4 +81,4 @@ class FakeCanLink {
   std::int64_t now_ns_ = 0;
 };
 
-}  // namespace bldc::drivers
+}  // namespace bldc::test

@@ -1,12 +1,13 @@
 #pragma once
-/// The one seam for a CAN bus: SocketCanBus (Linux raw socket) and FakeCanBus (tests) implement
-/// it. The inverter codec (can_inverter_protocol.hpp) never sees it.
+/// The one seam for a CAN bus: SocketCanBus (Linux raw socket) and FakeCanBus (the test double
+/// in test/support) implement it. The inverter codec (bldc/wire/can_inverter_protocol.hpp)
+/// never sees it.
 
 #include <cstdint>
 
-#include "bldc/drivers/can_frame.hpp"
+#include "bldc/wire/can_frame.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 
 /// Banded results (moteus style): 0 ok; 1–9 nothing yet (not an error); 2x bus state faults;
 /// 3x interface / socket faults; 4x bad calls.
@@ -52,12 +53,12 @@ class CanBus {
   virtual ~CanBus() = default;
   /// Queues one frame for transmission, waiting for room until deadline_ns (CLOCK_MONOTONIC).
   /// kBusOff while the controller is bus-off.
-  virtual CanStatus Send(const CanFrame& frame, std::int64_t deadline_ns) noexcept = 0;
+  virtual CanStatus Send(const wire::CanFrame& frame, std::int64_t deadline_ns) noexcept = 0;
   /// The next data frame, waiting until deadline_ns (CLOCK_MONOTONIC). Error frames are consumed
   /// here and update State(); kBusOff is returned as soon as one reports bus-off.
-  virtual CanStatus Receive(CanFrame& out, std::int64_t deadline_ns) noexcept = 0;
+  virtual CanStatus Receive(wire::CanFrame& out, std::int64_t deadline_ns) noexcept = 0;
   virtual CanBusState State() const noexcept = 0;
   virtual CanBusCounters Counters() const noexcept = 0;
 };
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

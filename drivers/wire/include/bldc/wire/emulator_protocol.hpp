@@ -23,9 +23,9 @@
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/timing.hpp"
-#include "bldc/drivers/driver.hpp"
+#include "bldc/wire/power_stage_codes.hpp"
 
-namespace bldc::drivers {
+namespace bldc::wire {
 
 inline constexpr std::uint32_t kEmulatorMagic = 0x45444C42;  ///< "BLDE" on the wire
 /// 2: Command carries basis_sequence (the set-point lifetime of bldc-plant --hold-periods).
@@ -36,14 +36,14 @@ enum class FrameType : std::uint8_t { kHello = 1, kCommand = 2, kSample = 3 };
 /// HelloFrame::timing is core::Timing, sent as its value: lockstep one period per Command, as
 /// fast as the drive answers; real time one period per wall-clock period, commands or not.
 static_assert(static_cast<std::uint8_t>(core::Timing::kLockstep) == 0 &&
-              static_cast<std::uint8_t>(core::Timing::kRealtime) == 1,
+                  static_cast<std::uint8_t>(core::Timing::kRealtime) == 1,
               "the Hello's timing byte is core::Timing's value");
 
-/// Noise mode on the wire; same values as plant::NoiseMode (the drivers do not depend on the
+/// Noise mode on the wire; same values as plant::NoiseMode (the wire does not depend on the
 /// plant).
 enum class WireNoiseMode : std::uint8_t { kNone = 0, kAbsolute = 1, kSnr = 2 };
 
-/// Sample::status carries the power-stage status bits of driver.hpp (kStatus*).
+/// Sample::status carries the power-stage status bits of power_stage_codes.hpp (kStatus*).
 
 /// Info bits of Sample::flags.
 inline constexpr std::uint8_t kSampleBridgeEnabled = 1u << 0;  ///< the last period had power on
@@ -147,4 +147,4 @@ DecodeStatus Decode(std::span<const std::byte> bytes, HelloFrame& out) noexcept;
 DecodeStatus Decode(std::span<const std::byte> bytes, CommandFrame& out) noexcept;
 DecodeStatus Decode(std::span<const std::byte> bytes, SampleFrame& out) noexcept;
 
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

@@ -18,7 +18,7 @@
 #include <string>
 #include <utility>
 
-namespace bldc::drivers {
+namespace bldc::transport {
 
 enum class SocketStatus : std::uint8_t {
   kOk = 0,
@@ -118,4 +118,4 @@ class SeqpacketListener {
   unsigned long long device_ = 0;
 };
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

@@ -8,9 +8,9 @@
 #include <span>
 #include <string>
 
-#include "bldc/drivers/can_bus.hpp"
+#include "bldc/transport/can_bus.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 
 /// Owns one AF_CAN socket descriptor; closes it in the destructor.
 class CanSocket {
@@ -34,14 +34,14 @@ class SocketCanBus final : public CanBus {
   /// "no CAN interface 'can0'", or naming the socket call that failed.
   SocketCanBus(const std::string& interface, std::span<const std::uint32_t> accept_ids);
 
-  CanStatus Send(const CanFrame& frame, std::int64_t deadline_ns) noexcept override;
-  CanStatus Receive(CanFrame& out, std::int64_t deadline_ns) noexcept override;
+  CanStatus Send(const wire::CanFrame& frame, std::int64_t deadline_ns) noexcept override;
+  CanStatus Receive(wire::CanFrame& out, std::int64_t deadline_ns) noexcept override;
   CanBusState State() const noexcept override { return state_; }
   CanBusCounters Counters() const noexcept override { return counters_; }
   bool FdEnabled() const noexcept { return fd_enabled_; }
 
  private:
-  void ApplyErrorFrame(const CanFrame& f) noexcept;
+  void ApplyErrorFrame(const wire::CanFrame& f) noexcept;
 
   CanSocket socket_;
   bool fd_enabled_ = false;
@@ -49,4 +49,4 @@ class SocketCanBus final : public CanBus {
   CanBusCounters counters_{};
 };
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport

@@ -1,6 +1,6 @@
-#include "bldc/drivers/can_bus.hpp"
+#include "bldc/transport/can_bus.hpp"
 
-namespace bldc::drivers {
+namespace bldc::transport {
 
 const char* ToString(CanStatus s) noexcept {
   switch (s) {
@@ -36,4 +36,4 @@ const char* ToString(CanBusState s) noexcept {
   return "unknown";
 }
 
-}  // namespace bldc::drivers
+}  // namespace bldc::transport
