@@ -1,10 +1,11 @@
-# bldc-plant, the emulator process. The server logic (options, the lockstep and real-time
-# loops, the LCM truth publisher) is a library so tests can drive it; main is only wiring.
+# bldc-plant, the emulator process. The server logic (options, the one lockstep / real-time
+# loop with its two transports, the LCM truth publisher) is a library so tests can drive it.
 # Sits above the plant, the wire contracts, the transports and rt (never the drive's links,
 # bldc::drivers); nothing depends on it.
 add_library(bldc_plant_app STATIC
   plant_app_options.cpp
   power_stage.cpp
+  plant_loop.cpp
   emulator_server.cpp
   can_inverter_server.cpp
   truth_publisher.cpp

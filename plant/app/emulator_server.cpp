@@ -9,8 +9,6 @@
 #include <limits>
 
 #include "bldc/rt/clock.hpp"
-#include "bldc/rt/periodic_timer.hpp"
-#include "bldc/rt/realtime_setup.hpp"
 #include "bldc/rt/stop_flag.hpp"
 
 namespace bldc::plant::app {
@@ -18,8 +16,6 @@ namespace {
 
 using transport::SocketStatus;
 
-/// Longest single wait, so SIGINT / SIGTERM is noticed promptly.
-constexpr std::int64_t kStopPollNs = 50 * rt::kNsPerMs;
 /// Bound on blocking sends to the drive (Hello, lockstep answers).
 constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
@@ -40,91 +36,51 @@ wire::WireNoiseMode WireNoise(NoiseMode m) noexcept {
 }  // namespace
 
 EmulatorServer::EmulatorServer(const PlantAppOptions& options, TruthQueue* telemetry)
-    : options_(options),
-      stage_(options, telemetry),
+    : loop_(options, telemetry),
       listener_(options.socket_path),
       period_s_(options.Period_s()),
       period_ns_(options.Period_ns()),
       watchdog_ns_(options.Watchdog_ns()),
       spin_ns_(options.Spin_ns()) {}
 
-void EmulatorServer::Finish(const char* reason, int exit_code) noexcept {
-  done_ = true;
-  summary_.exit_reason = reason;
-  summary_.exit_code = exit_code;
-}
-
-int EmulatorServer::Run() {
-  const bool realtime = options_.timing == core::Timing::kRealtime;
-  if (!SetUpPlantLoopThread(options_)) {
-    Finish("real-time set-up refused", 1);
-    return 1;
-  }
-
-  if (realtime) {
-    RunRealtime();
-  } else {
-    while (!done_) {
-      if (!WaitForDrive()) break;
-      Greet();
-      ServeLockstep();
-    }
-  }
-  if (!done_) Finish("stop signal", 0);
-  summary_.periods = stage_.Latest().period;
-  summary_.overruns = overruns_;
-  summary_.plant_status = stage_.plant_status();
-  summary_.watchdog_trips = stage_.Counters().watchdog_trips;
-  summary_.telemetry_drops = stage_.Counters().telemetry_drops;
-  summary_.coast_events = stage_.Counters().coast_events;
-  summary_.coast_periods = stage_.Counters().coast_periods;
-  summary_.stale_setpoints = stage_.Counters().stale_setpoints;
-  summary_.bad_commands = stage_.Counters().bad_setpoints;
-  if (stage_.failed()) {
-    fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
-               stage_.Plant().Time_s(), ToString(summary_.plant_status),
-               stage_.Plant().LastCvodeFlag());
-  }
-  return summary_.exit_code;
-}
-
 std::string EmulatorServer::SummaryLine() const {
-  return fmt::format(
-      "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {} connections, {} commands, "
-      "{} watchdog trips, {} telemetry drops, {} send drops, {} protocol errors, "
-      "{} bad commands, {} injected faults, {} late set-points coasted ({} periods), {} stale "
-      "set-points refused, {} overruns, "
-      "max wake latency {:.1f} us",
-      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), summary_.connections,
-      summary_.commands, summary_.watchdog_trips, summary_.telemetry_drops, summary_.send_drops,
-      summary_.protocol_errors, summary_.bad_commands, summary_.injected, summary_.coast_events,
-      summary_.coast_periods, summary_.stale_setpoints, summary_.overruns,
-      static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
+  const PlantLoopSummary& s = loop_.Summary();
+  return loop_.SummaryLine(fmt::format(
+      "{} connections, {} commands, {} watchdog trips, {} telemetry drops, {} send drops, {} "
+      "protocol errors, {} bad commands, {} injected faults, ",
+      counters_.connections, counters_.commands, s.watchdog_trips, s.telemetry_drops,
+      counters_.send_drops, counters_.protocol_errors, s.bad_commands, counters_.injected));
 }
 
 bool EmulatorServer::WaitForDrive() noexcept {
   while (!rt::StopRequested()) {
-    const SocketStatus s = listener_.Accept(drive_, rt::MonotonicNowNs() + kStopPollNs);
+    const SocketStatus s = listener_.Accept(drive_, rt::MonotonicNowNs() + PlantLoop::kStopPollNs);
     if (s == SocketStatus::kOk) return true;
     if (s == SocketStatus::kError) {
-      Finish("accept failed", 1);
+      loop_.Finish("accept failed", 1);
       return false;
     }
   }
   return false;
 }
 
+bool EmulatorServer::StartRealtime() noexcept {
+  if (!WaitForDrive()) return false;
+  Greet();
+  return true;
+}
+
 void EmulatorServer::Greet() noexcept {
   connected_ = true;
-  ++summary_.connections;
+  ++counters_.connections;
   last_command_seq_ = 0;
-  stage_.Reset();
+  loop_.Stage().Reset();
   wire::HelloFrame h;
-  const PlantConfig& c = stage_.Plant().Config();
+  const PlantConfig& c = loop_.Stage().Plant().Config();
   h.params = c.params;
   h.period_s = period_s_;
   h.period_ns = period_ns_;
-  h.timing = options_.timing;
+  h.timing = loop_.Options().timing;
   h.noise_mode = WireNoise(c.noise.mode);
   h.snr_db = c.noise.snr_db;
   h.sigma_i_A = c.noise.sigma_i_A;
@@ -133,7 +89,7 @@ void EmulatorServer::Greet() noexcept {
   h.seed = c.noise.seed;
   h.load_constant_Nm = c.load.constant_Nm;
   h.watchdog_ns = watchdog_ns_;
-  h.t_s = stage_.Plant().Time_s();
+  h.t_s = loop_.Stage().Plant().Time_s();
   wire::Encode(h, hello_tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
   if (drive_.Send(hello_tx_, now_ns + kSendTimeoutNs) != SocketStatus::kOk) {
@@ -147,39 +103,31 @@ void EmulatorServer::Greet() noexcept {
 void EmulatorServer::Disconnect() noexcept {
   drive_.Close();
   connected_ = false;
-  stage_.Reset();
+  loop_.Stage().Reset();
   last_command_seq_ = 0;
 }
 
 void EmulatorServer::ApplyCommand(const wire::CommandFrame& c, std::int64_t now_ns) noexcept {
-  ++summary_.commands;
+  ++counters_.commands;
   last_command_seq_ = c.sequence;
-  stage_.Apply(c.u_V, c.enable, c.mode, static_cast<std::int64_t>(c.basis_sequence), now_ns);
-}
-
-bool EmulatorServer::StepPeriod() noexcept {
-  const bool ok = stage_.Step();
-  if (ok && options_.max_periods > 0 && stage_.Latest().period >= options_.max_periods) {
-    Finish("max periods", 0);
-  }
-  return ok;
+  loop_.Stage().Apply(c.u_V, c.enable, c.mode, static_cast<std::int64_t>(c.basis_sequence), now_ns);
 }
 
 void EmulatorServer::InjectIntoSample() noexcept {
   const auto period = static_cast<std::int64_t>(sample_.sequence);
-  for (const Injection& in : options_.injections) {
+  for (const Injection& in : loop_.Options().injections) {
     if (in.kind == Injection::Kind::kStuck && period == in.period && !stuck_) {
       stuck_ = true;
       stuck_measured_ = sample_.measured;
-      ++summary_.injected;
+      ++counters_.injected;
     }
     if (period != in.period) continue;
     if (in.kind == Injection::Kind::kNan) {
       sample_.measured.i_A[0] = std::numeric_limits<double>::quiet_NaN();
-      ++summary_.injected;
+      ++counters_.injected;
     } else if (in.kind == Injection::Kind::kSpike) {
       sample_.measured.i_A[0] += in.value;
-      ++summary_.injected;
+      ++counters_.injected;
     }
   }
   if (stuck_) sample_.measured = stuck_measured_;
@@ -187,7 +135,7 @@ void EmulatorServer::InjectIntoSample() noexcept {
 
 const Injection* EmulatorServer::FrameInjection() const noexcept {
   const auto period = static_cast<std::int64_t>(sample_.sequence);
-  for (const Injection& in : options_.injections) {
+  for (const Injection& in : loop_.Options().injections) {
     if (in.period != period) continue;
     if (in.kind == Injection::Kind::kDrop || in.kind == Injection::Kind::kDuplicate ||
         in.kind == Injection::Kind::kDelay || in.kind == Injection::Kind::kCorrupt) {
@@ -198,24 +146,24 @@ const Injection* EmulatorServer::FrameInjection() const noexcept {
 }
 
 SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait) noexcept {
-  const StageSample& x = stage_.Latest();
+  const StageSample& x = loop_.Stage().Latest();
   sample_.sequence = static_cast<std::uint64_t>(x.period);
   sample_.measured = x.measured;
   sample_.truth = x.truth;
   sample_.tau_load_Nm = x.tau_load_Nm;
   sample_.u_V = x.u_V;
   sample_.flags = x.bridge_on ? wire::kSampleBridgeEnabled : std::uint8_t{0};
-  sample_.status = stage_.StatusBits();
-  if (!options_.injections.empty()) InjectIntoSample();
-  sample_.overruns = static_cast<std::uint64_t>(overruns_);
+  sample_.status = loop_.Stage().StatusBits();
+  if (!loop_.Options().injections.empty()) InjectIntoSample();
+  sample_.overruns = static_cast<std::uint64_t>(loop_.Summary().overruns);
   sample_.command_sequence = last_command_seq_;  // the command held over the period (0: none)
   const std::int64_t now_ns = rt::MonotonicNowNs();
   sample_.service_ns = now_ns - service_start_ns;
   wire::Encode(sample_, sample_tx_);
-  const Injection* inject = options_.injections.empty() ? nullptr : FrameInjection();
+  const Injection* inject = loop_.Options().injections.empty() ? nullptr : FrameInjection();
   int copies = 1;
   if (inject != nullptr) {
-    ++summary_.injected;
+    ++counters_.injected;
     switch (inject->kind) {
       case Injection::Kind::kDrop:
         return SocketStatus::kOk;  // "sent", never arrives
@@ -242,54 +190,56 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
     s = wait ? drive_.Send(sample_tx_, t_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
   }
   if (s == SocketStatus::kOk) {
-    stage_.Reported();
+    loop_.Stage().Reported();
   } else if (s == SocketStatus::kWouldBlock || s == SocketStatus::kTimeout) {
-    ++summary_.send_drops;
+    ++counters_.send_drops;
   }
   return s;
 }
 
-void EmulatorServer::ServeLockstep() noexcept {
-  while (connected_ && !done_) {
-    if (rt::StopRequested()) return;
-    const std::int64_t now_ns = rt::MonotonicNowNs();
-    std::int64_t deadline_ns = now_ns + kStopPollNs;
-    deadline_ns = std::min(deadline_ns, stage_.WatchdogDeadline_ns());
-    std::size_t n = 0;
-    const SocketStatus s =
-        drive_.Receive(rx_, n, deadline_ns, spin_ns_ > 0 ? now_ns + spin_ns_ : 0);
-    if (s == SocketStatus::kTimeout) {
-      stage_.CheckWatchdog(rt::MonotonicNowNs());
-      continue;
+void EmulatorServer::ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns) noexcept {
+  if (!connected_) {
+    const SocketStatus s = listener_.Accept(drive_, deadline_ns);
+    if (s == SocketStatus::kOk) {
+      Greet();
+    } else if (s == SocketStatus::kError) {
+      loop_.Finish("accept failed", 1);
     }
-    if (s == SocketStatus::kTruncated) {
-      ++summary_.protocol_errors;
-      continue;
-    }
-    if (s != SocketStatus::kOk) {
-      Disconnect();
-      return;
-    }
-    const std::int64_t received_ns = rt::MonotonicNowNs();
-    stage_.CheckWatchdog(received_ns);  // a command after a long gap still counts as a trip
-    wire::CommandFrame c;
-    if (wire::Decode(std::span<const std::byte>(rx_.data(), n), c) != wire::DecodeStatus::kOk) {
-      ++summary_.protocol_errors;
-      continue;
-    }
-    if (c.shutdown) {
-      Finish("shutdown command", 0);
-      return;
-    }
-    ApplyCommand(c, received_ns);
-    const bool ok = StepPeriod();
-    const SocketStatus sent = SendSample(received_ns, true);
-    if (!ok) {
-      Finish("integrator failure", 1);
-      return;
-    }
-    if (sent == SocketStatus::kClosed || sent == SocketStatus::kError) Disconnect();
+    return;
   }
+  std::size_t n = 0;
+  const SocketStatus s = drive_.Receive(rx_, n, deadline_ns, spin_ns_ > 0 ? now_ns + spin_ns_ : 0);
+  if (s == SocketStatus::kTimeout) {
+    loop_.Stage().CheckWatchdog(rt::MonotonicNowNs());
+    return;
+  }
+  if (s == SocketStatus::kTruncated) {
+    ++counters_.protocol_errors;
+    return;
+  }
+  if (s != SocketStatus::kOk) {
+    Disconnect();
+    return;
+  }
+  const std::int64_t received_ns = rt::MonotonicNowNs();
+  loop_.Stage().CheckWatchdog(received_ns);  // a command after a long gap still counts as a trip
+  wire::CommandFrame c;
+  if (wire::Decode(std::span<const std::byte>(rx_.data(), n), c) != wire::DecodeStatus::kOk) {
+    ++counters_.protocol_errors;
+    return;
+  }
+  if (c.shutdown) {
+    loop_.Finish("shutdown command", 0);
+    return;
+  }
+  ApplyCommand(c, received_ns);
+  loop_.StepAndReport(*this, received_ns, true);
+}
+
+void EmulatorServer::Report(std::int64_t service_start_ns, bool wait) noexcept {
+  if (!connected_) return;
+  const SocketStatus sent = SendSample(service_start_ns, wait);
+  if (sent == SocketStatus::kClosed || sent == SocketStatus::kError) Disconnect();
 }
 
 void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
@@ -300,7 +250,7 @@ void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
     const SocketStatus s = drive_.TryReceive(rx_, n);
     if (s == SocketStatus::kWouldBlock) break;
     if (s == SocketStatus::kTruncated) {
-      ++summary_.protocol_errors;
+      ++counters_.protocol_errors;
       continue;
     }
     if (s != SocketStatus::kOk) {
@@ -309,15 +259,15 @@ void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
     }
     wire::CommandFrame c;
     if (wire::Decode(std::span<const std::byte>(rx_.data(), n), c) != wire::DecodeStatus::kOk) {
-      ++summary_.protocol_errors;
+      ++counters_.protocol_errors;
       continue;
     }
     if (c.shutdown) {
-      Finish("shutdown command", 0);
+      loop_.Finish("shutdown command", 0);
       return;
     }
     if (c.sequence <= last_command_seq_) {
-      ++summary_.protocol_errors;  // out of order or repeated
+      ++counters_.protocol_errors;  // out of order or repeated
       continue;
     }
     if (!have || c.sequence > newest.sequence) newest = c;
@@ -326,31 +276,11 @@ void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
   if (have) ApplyCommand(newest, now_ns);
 }
 
-void EmulatorServer::RunRealtime() noexcept {
-  if (!WaitForDrive()) return;
-  Greet();
-  rt::PeriodicTimer timer(period_ns_);
-  timer.Start(rt::MonotonicNowNs() + period_ns_);
-  while (!done_ && !rt::StopRequested()) {
-    const rt::WakeInfo wake = timer.WaitNext();
-    overruns_ = timer.overruns();
-    summary_.max_wake_latency_ns = std::max(summary_.max_wake_latency_ns, wake.latency_ns);
-    if (!connected_) {
-      if (listener_.TryAccept(drive_) == SocketStatus::kOk) Greet();
-    } else {
-      DrainCommands(wake.woke_ns);
-      if (done_) return;
-    }
-    stage_.CheckWatchdog(rt::MonotonicNowNs());
-    const bool ok = StepPeriod();
-    if (connected_) {
-      const SocketStatus sent = SendSample(wake.woke_ns, false);
-      if (sent == SocketStatus::kClosed || sent == SocketStatus::kError) Disconnect();
-    }
-    if (!ok) {
-      Finish("integrator failure", 1);
-      return;
-    }
+void EmulatorServer::TakeCommands(std::int64_t woke_ns) noexcept {
+  if (!connected_) {
+    if (listener_.TryAccept(drive_) == SocketStatus::kOk) Greet();
+  } else {
+    DrainCommands(woke_ns);
   }
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-/// The emulator's server loop: the SUNDIALS plant behind an AF_UNIX SOCK_SEQPACKET socket,
-/// speaking the wire's emulator protocol to one drive at a time.
+/// The emulator socket as a PlantTransport: the SUNDIALS plant (PlantLoop) behind an AF_UNIX
+/// SOCK_SEQPACKET socket, speaking the wire's emulator protocol to one drive at a time.
 ///
 /// On connect: Hello, then the Sample at the current plant time (t = 0 on a fresh plant).
 ///
@@ -8,14 +8,16 @@
 /// period and the Sample taken at its end answers the command. Nothing advances between
 /// commands, so runs reproduce src/sim/scenario.cpp's RunScenario sample for sample.
 ///
-/// Real time: a PeriodicTimer at the period; each period drains the queued commands (the
-/// newest wins), steps one period with the held voltage and sends the Sample without blocking
-/// (a full socket drops it and counts). The clock starts with the first connection; after a
+/// Real time: each period of the PlantLoop drains the queued commands (the newest wins), steps
+/// one period with the held voltage and sends the Sample without blocking (a full socket drops
+/// it and counts). The clock starts with the first connection; after a
 /// disconnect the plant runs on with zero voltage until a drive connects again.
 ///
 /// The power stage (held voltage, bridge, watchdog, over-current trip, SNR window restarts)
 /// is PowerStage, shared with the CAN virtual inverter; the watchdog re-arms per connection
 /// and an over-current trip latches until the next connection.
+///
+/// --inject: measurement and frame faults in the Samples sent (for the drive's fault tests).
 ///
 /// Integrator failure: the bit kStatusIntegratorFailed answers, zero voltage is held and Run()
 /// returns 1. Threading: Run() on the thread that becomes the plant loop; the loop never
@@ -25,69 +27,60 @@
 #include <cstdint>
 #include <string>
 
-#include "bldc/plant/motor_plant.hpp"
 #include "bldc/transport/unix_seqpacket.hpp"
 #include "bldc/wire/emulator_protocol.hpp"
 #include "plant_app_options.hpp"
-#include "power_stage.hpp"
+#include "plant_loop.hpp"
 #include "truth_publisher.hpp"
 
 namespace bldc::plant::app {
 
-/// What a run did, for the exit summary.
-struct ServerSummary {
-  std::int64_t periods = 0;  ///< periods stepped
+/// The emulator socket's own counters.
+struct EmulatorCounters {
   std::uint64_t connections = 0;
-  std::uint64_t commands = 0;  ///< valid Commands received
-  std::uint64_t watchdog_trips = 0;
-  std::uint64_t telemetry_drops = 0;  ///< TruthQueue full
-  std::uint64_t coast_events = 0;     ///< set-points that outlived --hold-periods (bridge coasted)
-  std::uint64_t coast_periods = 0;    ///< periods coasted for that
-  std::uint64_t stale_setpoints = 0;  ///< refused: older than --hold-periods
+  std::uint64_t commands = 0;         ///< valid Commands received
   std::uint64_t send_drops = 0;       ///< Samples not sent (socket full / send timeout)
   std::uint64_t protocol_errors = 0;  ///< malformed or unexpected frames received
-  std::uint64_t bad_commands = 0;     ///< non-finite voltages (zero held instead)
   std::uint64_t injected = 0;         ///< --inject faults applied
-  std::int64_t overruns = 0;          ///< real time: periods that started ≥ 1 period late
-  std::int64_t max_wake_latency_ns = 0;  ///< real time: worst timer wake-up latency
-  Status plant_status = Status::kOk;     ///< the integrator failure, if any
-  const char* exit_reason = "running";   ///< a literal: set on the loop, so no std::string
-  int exit_code = 0;
 };
 
-class EmulatorServer {
+/// What a run did, for the exit summary.
+struct EmulatorServerSummary : PlantLoopSummary, EmulatorCounters {};
+
+class EmulatorServer final : public PlantTransport {
  public:
   /// Builds the plant from the options, binds the socket and takes the sample at t = 0.
   /// Throws std::invalid_argument (bad plant config) or std::runtime_error (socket) with a
   /// message naming the bad value. telemetry may be null (no LCM); it must outlive the server.
   EmulatorServer(const PlantAppOptions& options, TruthQueue* telemetry);
 
-  /// Applies --cpu / --priority to the calling thread (warnings on stderr; with --require-rt a
-  /// refusal returns 1), then serves drives until SIGINT/SIGTERM (rt::StopRequested), a
-  /// shutdown Command, --max-periods or an integrator failure. Returns the exit code.
-  int Run();
+  /// Runs the PlantLoop over this socket (PlantLoop::Run): serves drives until SIGINT/SIGTERM
+  /// (rt::StopRequested), a shutdown Command, --max-periods or an integrator failure. Returns
+  /// the exit code.
+  int Run() { return loop_.Run(*this); }
 
-  const ServerSummary& Summary() const noexcept { return summary_; }
+  EmulatorServerSummary Summary() const noexcept { return {loop_.Summary(), counters_}; }
   /// One line for stderr: periods, drops, watchdog trips, ...
   std::string SummaryLine() const;
 
  private:
+  // PlantTransport: called by loop_ on the plant-loop thread.
+  void ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns) noexcept override;
+  bool StartRealtime() noexcept override;
+  void TakeCommands(std::int64_t woke_ns) noexcept override;
+  void Report(std::int64_t service_start_ns, bool wait) noexcept override;
+
   bool WaitForDrive() noexcept;
   void Greet() noexcept;
-  void ServeLockstep() noexcept;
-  void RunRealtime() noexcept;
   void DrainCommands(std::int64_t now_ns) noexcept;
   void ApplyCommand(const wire::CommandFrame& c, std::int64_t now_ns) noexcept;
-  bool StepPeriod() noexcept;
   void Disconnect() noexcept;
   transport::SocketStatus SendSample(std::int64_t service_start_ns, bool wait) noexcept;
-  void Finish(const char* reason, int exit_code) noexcept;
   /// --inject: measurement faults into sample_ (before encoding), the frame fault to apply.
   void InjectIntoSample() noexcept;
   const Injection* FrameInjection() const noexcept;
 
-  PlantAppOptions options_;
-  PowerStage stage_;
+  PlantLoop loop_;
   transport::SeqpacketListener listener_;
   transport::SeqpacketSocket drive_;
   bool connected_ = false;
@@ -96,8 +89,7 @@ class EmulatorServer {
   std::int64_t watchdog_ns_;
   std::int64_t spin_ns_;
   std::uint64_t last_command_seq_ = 0;  // newest Command of this connection
-  std::int64_t overruns_ = 0;
-  bool stuck_ = false;  // --inject stuck: reporting stuck_measured_ from now on
+  bool stuck_ = false;                  // --inject stuck: reporting stuck_measured_ from now on
   core::Measurement stuck_measured_{};
 
   wire::SampleFrame sample_{};  // the newest Sample as sent
@@ -105,8 +97,7 @@ class EmulatorServer {
   wire::HelloBuffer hello_tx_{};
   std::array<std::byte, wire::kMaxFrameBytes + 1> rx_{};
 
-  bool done_ = false;
-  ServerSummary summary_{};
+  EmulatorCounters counters_{};
 };
 
 }  // namespace bldc::plant::app
