@@ -24,34 +24,32 @@ EmulatorDriver::EmulatorDriver(EmulatorDriverConfig config) : config_(std::move(
 
 void EmulatorDriver::Open() {
   const std::int64_t start_ns = rt::MonotonicNowNs();
-  socket_ = SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
+  socket_ = transport::SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
 
   std::size_t n = 0;
-  const SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
-  if (s != SocketStatus::kOk) {
+  const transport::SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
+  if (s != transport::SocketStatus::kOk) {
     socket_.Close();
     throw std::runtime_error("emulator at " + config_.socket_path +
                              ": no Hello after connecting (" + ToString(s) + ")");
   }
-  HelloFrame hello;
-  const DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
-  if (d != DecodeStatus::kOk) {
+  wire::HelloFrame hello;
+  const wire::DecodeStatus d = Decode(std::span<const std::byte>(rx_.data(), n), hello);
+  if (d != wire::DecodeStatus::kOk) {
     socket_.Close();
     throw std::runtime_error("emulator at " + config_.socket_path + ": bad Hello (" + ToString(d) +
                              ", " + std::to_string(n) + " bytes)");
   }
-  const EmulatorTiming want =
-      config_.lockstep ? EmulatorTiming::kLockstep : EmulatorTiming::kRealtime;
-  if (hello.timing != want) {
+  if (hello.timing != config_.timing) {
     socket_.Close();
-    throw std::runtime_error(std::string("emulator at ") + config_.socket_path + " runs " +
-                             ToString(hello.timing) + " timing, the drive expects " +
-                             ToString(want));
+    throw std::runtime_error("emulator at " + config_.socket_path + " runs " +
+                             std::string(core::ToString(hello.timing)) +
+                             " timing, the drive expects " +
+                             std::string(core::ToString(config_.timing)));
   }
   hello_ = hello;
   open_ = true;
   link_lost_ = false;
-  enabled_ = false;
   last_mode_ = DriveModeCode::kIdle;
   next_sequence_ = 1;
   last_written_sequence_ = 0;
@@ -60,14 +58,14 @@ void EmulatorDriver::Open() {
   last_returned_sample_ = 0;
   last_timed_command_ = 0;
   pending_ = {};
-  health_ = LinkHealth{};
-  health_.connected = true;
+  link_.Reset();
+  link_.SetConnected(true);
   stats_ = EmulatorLinkStats{};
 }
 
 DriverStatus EmulatorDriver::LinkLost() noexcept {
   link_lost_ = true;
-  health_.connected = false;
+  link_.SetConnected(false);
   socket_.Close();
   return DriverStatus::kLinkLost;
 }
@@ -75,17 +73,17 @@ DriverStatus EmulatorDriver::LinkLost() noexcept {
 DriverStatus EmulatorDriver::Enable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  enabled_ = true;
-  bridge_seen_on_ = false;
+  link_.Enable();
   return DriverStatus::kOk;
 }
 
 DriverStatus EmulatorDriver::Disable() noexcept {
   if (!open_) return DriverStatus::kNotOpen;
-  enabled_ = false;
+  link_.Disable();
   if (link_lost_) return DriverStatus::kLinkLost;
-  if (config_.lockstep) return DriverStatus::kOk;  // the next Write carries it
-  CommandFrame f;
+  if (config_.timing == core::Timing::kLockstep)
+    return DriverStatus::kOk;  // the next Write carries it
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.mode = last_mode_;
@@ -96,11 +94,11 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
   if (!AllFinite(u_V)) return DriverStatus::kInvalidArgument;
-  CommandFrame f;
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
-  f.u_V = enabled_ ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
-  f.enable = enabled_;
+  f.u_V = link_.enabled() ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  f.enable = link_.enabled();
   f.mode = mode;
   last_mode_ = mode;
   return SendCommand(f);
@@ -109,7 +107,7 @@ DriverStatus EmulatorDriver::Write(const core::PhaseArray& u_V, DriveModeCode mo
 DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  CommandFrame f;
+  wire::CommandFrame f;
   f.sequence = next_sequence_++;
   f.basis_sequence = last_returned_sample_;  // what the caller last saw
   f.shutdown = true;
@@ -118,30 +116,32 @@ DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept 
 }
 
 /// deadline_ns 0: never wait (the real-time calls); otherwise wait for room until then.
-DriverStatus EmulatorDriver::SendCommand(const CommandFrame& f, std::int64_t deadline_ns) noexcept {
+DriverStatus EmulatorDriver::SendCommand(const wire::CommandFrame& f,
+                                         std::int64_t deadline_ns) noexcept {
   Encode(f, tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  const SocketStatus sent = deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
+  const transport::SocketStatus sent =
+      deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
   switch (sent) {
-    case SocketStatus::kOk:
+    case transport::SocketStatus::kOk:
       break;
-    case SocketStatus::kWouldBlock:
-    case SocketStatus::kTimeout:
+    case transport::SocketStatus::kWouldBlock:
+    case transport::SocketStatus::kTimeout:
       ++stats_.send_drops;
       return DriverStatus::kTimeout;
     default:
       return LinkLost();
   }
-  ++health_.commands_sent;
+  link_.CountCommandSent();
   pending_[f.sequence % kPendingSlots] = PendingWrite{f.sequence, now_ns};
-  if (config_.lockstep && !f.shutdown) {
+  if (config_.timing == core::Timing::kLockstep && !f.shutdown) {
     last_written_sequence_ = f.sequence;
     answer_consumed_ = false;
   }
   return DriverStatus::kOk;
 }
 
-void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept {
+void EmulatorDriver::NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept {
   const std::uint64_t c = s.command_sequence;
   if (c == 0 || c <= last_timed_command_) return;
   const PendingWrite& p = pending_[c % kPendingSlots];
@@ -149,13 +149,13 @@ void EmulatorDriver::NoteRoundTrip(const SampleFrame& s, std::int64_t received_n
   last_timed_command_ = c;
   const double rtt_us = static_cast<double>(received_ns - p.sent_ns) * 1e-3;
   const double transport_us = rtt_us - static_cast<double>(s.service_ns) * 1e-3;
-  RecordRoundTrip(rtt_us, health_, stats_.round_trips, stats_.round_trip_sum_us);
+  link_.CountRoundTrip(rtt_us);
   stats_.transport_last_us = transport_us;
   stats_.transport_sum_us += transport_us;
   stats_.transport_max_us = std::max(stats_.transport_max_us, transport_us);
 }
 
-DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexcept {
+DriverStatus EmulatorDriver::Deliver(const wire::SampleFrame& s, Feedback& out) noexcept {
   out.measurement = s.measured;
   // What the emulator actually held over the period ending here (a real-time command takes
   // effect at the next period start, a dropped one never): the identifier integrates this.
@@ -164,16 +164,15 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
   out.sample_utime = rt::RealtimeNowUs();
   out.sequence = static_cast<std::int64_t>(s.sequence);
   out.peer_status = s.status;
-  out.bridge_enabled = (s.flags & kSampleBridgeEnabled) != 0;
+  out.bridge_enabled = (s.flags & wire::kSampleBridgeEnabled) != 0;
   out.has_truth = true;
   out.truth = s.truth;
   out.tau_load_Nm = s.tau_load_Nm;
-  ++health_.samples_received;
+  link_.CountSample(out.bridge_enabled);
   stats_.last_sample = s;
   have_sample_ = true;
   last_returned_sample_ = s.sequence;
-  NoteBridge(out.bridge_enabled, enabled_, bridge_seen_on_, health_.coasted_samples);
-  if ((s.status & kStatusFaultMask) != 0) {
+  if ((s.status & wire::kStatusFaultMask) != 0) {
     ++stats_.peer_faults;
     return DriverStatus::kPeerFault;
   }
@@ -183,7 +182,8 @@ DriverStatus EmulatorDriver::Deliver(const SampleFrame& s, Feedback& out) noexce
 DriverStatus EmulatorDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
-  return config_.lockstep ? ReadLockstep(out, deadline_ns) : ReadPolled(out);
+  return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns)
+                                                   : ReadPolled(out);
 }
 
 DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
@@ -192,22 +192,22 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
   const std::int64_t spin_until_ns =
       config_.spin_ns > 0 ? rt::MonotonicNowNs() + config_.spin_ns : 0;
   switch (socket_.Receive(rx_, n, deadline_ns, spin_until_ns)) {
-    case SocketStatus::kOk:
+    case transport::SocketStatus::kOk:
       break;
-    case SocketStatus::kTimeout:
-      ++health_.timeouts;
+    case transport::SocketStatus::kTimeout:
+      link_.CountTimeout();
       return DriverStatus::kTimeout;
-    case SocketStatus::kTruncated:
-      ++health_.protocol_errors;
+    case transport::SocketStatus::kTruncated:
+      link_.CountProtocolError();
       return DriverStatus::kProtocolError;
     default:
       return LinkLost();
   }
   const std::int64_t received_ns = rt::MonotonicNowNs();
-  SampleFrame s;
-  if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk ||
+  wire::SampleFrame s;
+  if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk ||
       s.command_sequence != last_written_sequence_) {
-    ++health_.protocol_errors;
+    link_.CountProtocolError();
     return DriverStatus::kProtocolError;
   }
   answer_consumed_ = true;
@@ -216,26 +216,26 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
 }
 
 DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
-  SampleFrame newest;
+  wire::SampleFrame newest;
   bool have_newest = false;
   bool closed = false;
   bool bad_frame = false;
   for (int k = 0; k < kMaxDrainPerRead; ++k) {
     std::size_t n = 0;
-    const SocketStatus st = socket_.TryReceive(rx_, n);
-    if (st == SocketStatus::kWouldBlock) break;
-    if (st == SocketStatus::kTruncated) {
-      ++health_.protocol_errors;
+    const transport::SocketStatus st = socket_.TryReceive(rx_, n);
+    if (st == transport::SocketStatus::kWouldBlock) break;
+    if (st == transport::SocketStatus::kTruncated) {
+      link_.CountProtocolError();
       bad_frame = true;
       continue;
     }
-    if (st != SocketStatus::kOk) {
+    if (st != transport::SocketStatus::kOk) {
       closed = true;
       break;
     }
-    SampleFrame s;
-    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != DecodeStatus::kOk) {
-      ++health_.protocol_errors;
+    wire::SampleFrame s;
+    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk) {
+      link_.CountProtocolError();
       bad_frame = true;
       continue;
     }
@@ -252,11 +252,13 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
   return DriverStatus::kNoNewSample;
 }
 
-LinkHealth EmulatorDriver::Health() const noexcept {
-  LinkHealth h = health_;
-  h.enabled = enabled_;
-  h.round_trip_mean_us = MeanRoundTrip_us(stats_.round_trips, stats_.round_trip_sum_us);
-  return h;
+LinkHealth EmulatorDriver::Health() const noexcept { return link_.Health(); }
+
+EmulatorLinkStats EmulatorDriver::Stats() const noexcept {
+  EmulatorLinkStats s = stats_;
+  s.round_trips = link_.round_trips();
+  s.round_trip_sum_us = link_.round_trip_sum_us();
+  return s;
 }
 
 }  // namespace bldc::drivers

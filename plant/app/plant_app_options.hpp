@@ -8,7 +8,7 @@
 
 #include "bldc/config/bench_config.hpp"
 #include "bldc/core/motor_params.hpp"
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/core/timing.hpp"
 #include "bldc/plant/load_profile.hpp"
 #include "bldc/plant/motor_plant.hpp"
 
@@ -42,8 +42,8 @@ struct PlantAppOptions {
   int node_id = static_cast<int>(config::BenchConfig{}.driver.can.node_id);  ///< 0..15
   double heartbeat_ms = config::BenchConfig{}.plant.heartbeat_ms;  ///< CAN Heartbeat period
   double bus_V = config::BenchConfig{}.plant.bus_V;  ///< the DC bus voltage the Feedback reports
-  drivers::EmulatorTiming timing = drivers::EmulatorTiming::kLockstep;  ///< bldc-plant's default
-  double period_us = config::BenchConfig{}.loop.period_us;              ///< plant period [µs]
+  core::Timing timing = core::Timing::kLockstep;     ///< bldc-plant's default
+  double period_us = config::BenchConfig{}.loop.period_us;  ///< plant period [µs]
   bool noise = config::BenchConfig{}.scenario.noise;
   double snr_db = config::BenchConfig{}.scenario.snr_db;  ///< NOTES.md definition [dB]
   std::uint64_t seed = static_cast<std::uint64_t>(config::BenchConfig{}.scenario.seed);

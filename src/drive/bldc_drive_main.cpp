@@ -19,11 +19,11 @@
 #include "bldc/drive/drive_server.hpp"
 #include "bldc/drive/fault_text.hpp"
 #include "bldc/drivers/can_driver.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
-#include "bldc/drivers/can_socket_bus.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "bldc/transport/can_socket_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace {
 
@@ -98,7 +98,7 @@ void CheckDriveKeys(const bldc::config::LoadedConfig& loaded,
 /// session's.
 DriveServerConfig MakeServerConfig(const bldc::config::BenchConfig& bench, const Session& s) {
   DriveServerConfig cfg;
-  cfg.timing = bench.loop.timing == "lockstep" ? Timing::kLockstep : Timing::kRealtime;
+  cfg.timing = *bldc::core::ParseTiming(bench.loop.timing.value_or("realtime"));
   cfg.controller = bldc::config::MakeDriveControllerConfig(bench);
   cfg.realtime.cpu = static_cast<int>(bench.loop.drive.cpu);  // pinning helps lockstep too
   if (cfg.timing == Timing::kRealtime) {
@@ -137,14 +137,14 @@ struct OpenedDriver {
 
 /// Opens the inverter on CAN the configuration names and probes its node. Throws StartError
 /// or the driver's std::runtime_error naming what did not answer.
-OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bool lockstep) {
+OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bldc::core::Timing timing) {
   const bldc::config::CanSection& can_cfg = bench.driver.can;
   const auto node = static_cast<std::uint8_t>(can_cfg.node_id);
   const std::uint32_t ids[] = {
-      bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFault, node),
-      bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kFeedback, node),
-      bldc::drivers::InverterCanId(bldc::drivers::InverterMessage::kHeartbeat, node)};
-  auto bus = std::make_unique<bldc::drivers::SocketCanBus>(can_cfg.interface, ids);
+      bldc::wire::InverterCanId(bldc::wire::InverterMessage::kFault, node),
+      bldc::wire::InverterCanId(bldc::wire::InverterMessage::kFeedback, node),
+      bldc::wire::InverterCanId(bldc::wire::InverterMessage::kHeartbeat, node)};
+  auto bus = std::make_unique<bldc::transport::SocketCanBus>(can_cfg.interface, ids);
   if (!bus->FdEnabled()) {
     throw StartError(1, fmt::format("CAN interface '{}' carries classic CAN only (MTU 16); the "
                                     "inverter protocol needs CAN FD: ip link set {} up type can "
@@ -153,7 +153,7 @@ OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bool lockstep
   }
   bldc::drivers::CanDriverConfig ccfg;
   ccfg.node_id = node;
-  ccfg.lockstep = lockstep;
+  ccfg.timing = timing;
   ccfg.open_timeout_ns = static_cast<std::int64_t>(can_cfg.open_timeout_ms * 1e6);
   ccfg.reply_timeout_ns = static_cast<std::int64_t>(
       can_cfg.reply_timeout_us > 0.0 ? can_cfg.reply_timeout_us * 1e3
@@ -168,10 +168,10 @@ OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bool lockstep
 
 /// Connects to the emulator and checks that it steps the drive's period. Throws StartError
 /// or the driver's std::runtime_error.
-OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bool lockstep) {
+OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bldc::core::Timing timing) {
   bldc::drivers::EmulatorDriverConfig ecfg;
   ecfg.socket_path = bench.driver.socket;
-  ecfg.lockstep = lockstep;
+  ecfg.timing = timing;
   ecfg.connect_timeout_ns = static_cast<std::int64_t>(bench.driver.connect_timeout_s * 1e9);
   auto emulator = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
   emulator->Open();
@@ -188,9 +188,10 @@ OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bool loc
 /// The power stage driver.kind names, open, with the parameters to score against
 /// (scenario.true_params).
 OpenedDriver OpenDriver(const bldc::config::BenchConfig& bench) {
-  const bool lockstep = bench.loop.timing == "lockstep";
-  OpenedDriver opened = bench.driver.kind == "can" ? OpenCanDriver(bench, lockstep)
-                                                   : OpenEmulatorDriver(bench, lockstep);
+  const bldc::core::Timing timing =
+      *bldc::core::ParseTiming(bench.loop.timing.value_or("realtime"));
+  OpenedDriver opened =
+      bench.driver.kind == "can" ? OpenCanDriver(bench, timing) : OpenEmulatorDriver(bench, timing);
   const std::string& true_params = bench.scenario.true_params;
   if (true_params == "paper") opened.truth = bldc::core::PaperMotor();
   if (true_params == "motor") opened.truth = bench.motor;

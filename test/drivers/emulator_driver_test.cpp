@@ -26,7 +26,7 @@ constexpr std::int64_t kMs = 1'000'000;
 /// The emulator's side of the link, scripted by the test on its own thread.
 class FakeEmulator {
  public:
-  explicit FakeEmulator(EmulatorTiming timing, const char* tag)
+  explicit FakeEmulator(core::Timing timing, const char* tag)
       : path_("/tmp/bldc-emudrv-test-" + std::to_string(::getpid()) + "-" + tag + ".sock"),
         listener_(path_) {
     hello_.timing = timing;
@@ -35,13 +35,14 @@ class FakeEmulator {
   }
 
   const std::string& Path() const { return path_; }
-  HelloFrame& Hello() { return hello_; }
+  wire::HelloFrame& Hello() { return hello_; }
 
   /// Opens driver while this side accepts and sends the Hello and the connect Sample.
   void Connect(EmulatorDriver& driver) {
     std::thread server([this] {
-      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kMs) != SocketStatus::kOk) return;
-      HelloBuffer h{};
+      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kMs) != transport::SocketStatus::kOk)
+        return;
+      wire::HelloBuffer h{};
       Encode(hello_, h);
       conn_.Send(h, MonotonicNowNs() + 1000 * kMs);
       // Not asserted: a driver that refuses the Hello may have closed the link already.
@@ -60,12 +61,12 @@ class FakeEmulator {
                   std::uint32_t status = 0) {
     ASSERT_EQ(conn_.Send(EncodedSample(sequence, command_sequence, status),
                          MonotonicNowNs() + 1000 * kMs),
-              SocketStatus::kOk);
+              transport::SocketStatus::kOk);
   }
 
-  static SampleBuffer EncodedSample(std::uint64_t sequence, std::uint64_t command_sequence,
-                                    std::uint32_t status) {
-    SampleFrame s;
+  static wire::SampleBuffer EncodedSample(std::uint64_t sequence, std::uint64_t command_sequence,
+                                          std::uint32_t status) {
+    wire::SampleFrame s;
     s.sequence = sequence;
     s.command_sequence = command_sequence;
     s.measured.t_s = 1e-4 * static_cast<double>(sequence);
@@ -74,56 +75,56 @@ class FakeEmulator {
     s.tau_load_Nm = 0.01;
     s.u_V = {0.5, 0.0, -0.5};
     s.status = status;
-    SampleBuffer b{};
+    wire::SampleBuffer b{};
     Encode(s, b);
     return b;
   }
 
   /// Receives the next Command (fails the test if none within 1 s).
-  CommandFrame ReceiveCommand() {
-    std::array<std::byte, kMaxFrameBytes + 1> buf{};
+  wire::CommandFrame ReceiveCommand() {
+    std::array<std::byte, wire::kMaxFrameBytes + 1> buf{};
     std::size_t n = 0;
-    CommandFrame c;
-    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), SocketStatus::kOk);
-    EXPECT_EQ(Decode(std::span<const std::byte>(buf.data(), n), c), DecodeStatus::kOk);
+    wire::CommandFrame c;
+    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), transport::SocketStatus::kOk);
+    EXPECT_EQ(Decode(std::span<const std::byte>(buf.data(), n), c), wire::DecodeStatus::kOk);
     return c;
   }
   bool NothingQueued() {
-    std::array<std::byte, kMaxFrameBytes + 1> buf{};
+    std::array<std::byte, wire::kMaxFrameBytes + 1> buf{};
     std::size_t n = 0;
-    return conn_.TryReceive(buf, n) == SocketStatus::kWouldBlock;
+    return conn_.TryReceive(buf, n) == transport::SocketStatus::kWouldBlock;
   }
   void SendRaw(std::span<const std::byte> bytes) { conn_.TrySend(bytes); }
   void Close() { conn_.Close(); }
 
  private:
   std::string path_;
-  SeqpacketListener listener_;
-  SeqpacketSocket conn_;
-  HelloFrame hello_;
+  transport::SeqpacketListener listener_;
+  transport::SeqpacketSocket conn_;
+  wire::HelloFrame hello_;
 };
 
 EmulatorDriverConfig ConfigFor(const FakeEmulator& fake, bool lockstep) {
   EmulatorDriverConfig c;
   c.socket_path = fake.Path();
   c.connect_timeout_ns = 2000 * kMs;
-  c.lockstep = lockstep;
+  c.timing = lockstep ? core::Timing::kLockstep : core::Timing::kRealtime;
   return c;
 }
 
 TEST(EmulatorDriver, OpenReadsTheHelloAndExposesTheTrueParametersAndPeriod) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "hello");
+  FakeEmulator fake(core::Timing::kLockstep, "hello");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   EXPECT_EQ(driver.Hello().params.Rs_Ohm, 0.8);
   EXPECT_EQ(driver.Hello().period_s, 1e-4);
-  EXPECT_EQ(driver.Hello().timing, EmulatorTiming::kLockstep);
+  EXPECT_EQ(driver.Hello().timing, core::Timing::kLockstep);
   EXPECT_TRUE(driver.Health().connected);
   EXPECT_EQ(driver.Name(), "emulator");
 }
 
 TEST(EmulatorDriver, OpenRefusesAnEmulatorRunningTheOtherTiming) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "timing");
+  FakeEmulator fake(core::Timing::kRealtime, "timing");
   EmulatorDriver driver(ConfigFor(fake, true));
   try {
     fake.Connect(driver);
@@ -156,7 +157,7 @@ TEST(EmulatorDriver, CallsBeforeOpenReturnNotOpen) {
 }
 
 TEST(EmulatorDriver, InLockstepTheFirstReadReturnsTheConnectSampleWithTruth) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "first");
+  FakeEmulator fake(core::Timing::kLockstep, "first");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -170,7 +171,7 @@ TEST(EmulatorDriver, InLockstepTheFirstReadReturnsTheConnectSampleWithTruth) {
 }
 
 TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "lockstep");
+  FakeEmulator fake(core::Timing::kLockstep, "lockstep");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -178,7 +179,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
 
   // Disabled: the command carries zero voltage and no enable flag.
   ASSERT_EQ(driver.Write({5.0, -5.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
-  CommandFrame c = fake.ReceiveCommand();
+  wire::CommandFrame c = fake.ReceiveCommand();
   EXPECT_EQ(c.sequence, 1u);
   EXPECT_FALSE(c.enable);
   EXPECT_EQ(c.u_V[0], 0.0);
@@ -209,7 +210,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
 }
 
 TEST(EmulatorDriver, InLockstepAReplyWithAnotherSequenceIsAProtocolError) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "wrongseq");
+  FakeEmulator fake(core::Timing::kLockstep, "wrongseq");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -222,7 +223,7 @@ TEST(EmulatorDriver, InLockstepAReplyWithAnotherSequenceIsAProtocolError) {
 }
 
 TEST(EmulatorDriver, InLockstepAGarbledReplyIsAProtocolError) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "garbled");
+  FakeEmulator fake(core::Timing::kLockstep, "garbled");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -235,7 +236,7 @@ TEST(EmulatorDriver, InLockstepAGarbledReplyIsAProtocolError) {
 }
 
 TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "timeout");
+  FakeEmulator fake(core::Timing::kLockstep, "timeout");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -248,7 +249,7 @@ TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
 }
 
 TEST(EmulatorDriver, APeerThatClosesMakesEveryLaterCallReturnLinkLost) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "closed");
+  FakeEmulator fake(core::Timing::kLockstep, "closed");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
@@ -262,7 +263,7 @@ TEST(EmulatorDriver, APeerThatClosesMakesEveryLaterCallReturnLinkLost) {
 }
 
 TEST(EmulatorDriver, ANonFiniteVoltageIsRefusedAndNothingIsSent) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "nan");
+  FakeEmulator fake(core::Timing::kLockstep, "nan");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   driver.Enable();
@@ -275,20 +276,20 @@ TEST(EmulatorDriver, ANonFiniteVoltageIsRefusedAndNothingIsSent) {
 }
 
 TEST(EmulatorDriver, APeerFaultBitIsReportedWithTheSampleFilledIn) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "fault");
+  FakeEmulator fake(core::Timing::kRealtime, "fault");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   Feedback fb;
   ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
-  fake.SendSample(1, 0, kStatusIntegratorFailed);
+  fake.SendSample(1, 0, wire::kStatusIntegratorFailed);
   ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kPeerFault);
   EXPECT_EQ(fb.sequence, 1);
-  EXPECT_EQ(fb.peer_status, kStatusIntegratorFailed);
+  EXPECT_EQ(fb.peer_status, wire::kStatusIntegratorFailed);
   EXPECT_EQ(driver.Stats().peer_faults, 1u);
 }
 
 TEST(EmulatorDriver, InRealTimeReadDrainsTheQueueAndReturnsOnlyTheNewestSample) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "drain");
+  FakeEmulator fake(core::Timing::kRealtime, "drain");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   for (std::uint64_t k = 1; k <= 5; ++k) fake.SendSample(k, 0);
@@ -305,7 +306,7 @@ TEST(EmulatorDriver, InRealTimeReadDrainsTheQueueAndReturnsOnlyTheNewestSample) 
 }
 
 TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "full");
+  FakeEmulator fake(core::Timing::kRealtime, "full");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   driver.Enable();
@@ -327,7 +328,7 @@ TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull
 }
 
 TEST(EmulatorDriver, InRealTimeTheRoundTripIsTakenFromTheFirstSampleThatAppliedTheCommand) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "rtt");
+  FakeEmulator fake(core::Timing::kRealtime, "rtt");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   Feedback fb;
@@ -344,21 +345,21 @@ TEST(EmulatorDriver, InRealTimeTheRoundTripIsTakenFromTheFirstSampleThatAppliedT
 }
 
 TEST(EmulatorDriver, InRealTimeDisableSendsAZeroVoltageDisabledCommandAtOnce) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "disable");
+  FakeEmulator fake(core::Timing::kRealtime, "disable");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   driver.Enable();
   ASSERT_EQ(driver.Write({3, 3, 3}, DriveModeCode::kControl), DriverStatus::kOk);
   fake.ReceiveCommand();
   ASSERT_EQ(driver.Disable(), DriverStatus::kOk);
-  const CommandFrame c = fake.ReceiveCommand();
+  const wire::CommandFrame c = fake.ReceiveCommand();
   EXPECT_FALSE(c.enable);
   EXPECT_EQ(c.u_V[0], 0.0);
   EXPECT_EQ(c.mode, DriveModeCode::kControl);
 }
 
 TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "shutdown");
+  FakeEmulator fake(core::Timing::kLockstep, "shutdown");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
@@ -366,7 +367,7 @@ TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
 }
 
 TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
-  FakeEmulator fake(EmulatorTiming::kRealtime, "shutfull");
+  FakeEmulator fake(core::Timing::kRealtime, "shutfull");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   int sent = 0;
@@ -384,7 +385,7 @@ TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
 }
 
 TEST(EmulatorDriver, WriteAndReadDoNotAllocate) {
-  FakeEmulator fake(EmulatorTiming::kLockstep, "alloc");
+  FakeEmulator fake(core::Timing::kLockstep, "alloc");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;

@@ -1,7 +1,7 @@
 // The emulator wire format: every frame survives a round trip bit for bit, every malformed
 // frame is rejected with its own status, and random bytes never crash the decoder.
 
-#include "bldc/drivers/emulator_protocol.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <random>
 #include <vector>
 
-namespace bldc::drivers {
+namespace bldc::wire {
 namespace {
 
 template <std::size_t N>
@@ -29,7 +29,7 @@ HelloFrame SomeHello() {
   h.params = core::MotorParams{0.71, 2.9e-3, 0.51, 2.1e-4};
   h.period_s = 1e-4;
   h.period_ns = 100'000;
-  h.timing = EmulatorTiming::kRealtime;
+  h.timing = core::Timing::kRealtime;
   h.noise_mode = WireNoiseMode::kAbsolute;
   h.snr_db = 17.5;
   h.sigma_i_A = 0.01;
@@ -337,10 +337,9 @@ TEST(EmulatorProtocol, EveryStatusHasAName) {
         DecodeStatus::kBadLength, DecodeStatus::kBadType, DecodeStatus::kBadField}) {
     EXPECT_NE(std::string(ToString(s)), "unknown DecodeStatus");
   }
-  EXPECT_STREQ(ToString(EmulatorTiming::kLockstep), "lockstep");
-  EXPECT_STREQ(ToString(EmulatorTiming::kRealtime), "realtime");
-  EXPECT_STREQ(ToString(DriverStatus::kLinkLost), "kLinkLost");
+  EXPECT_EQ(core::ToString(core::Timing::kLockstep), "lockstep");
+  EXPECT_EQ(core::ToString(core::Timing::kRealtime), "realtime");
 }
 
 }  // namespace
-}  // namespace bldc::drivers
+}  // namespace bldc::wire

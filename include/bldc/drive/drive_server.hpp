@@ -10,6 +10,7 @@
 
 #include "bldc/config/bench_config.hpp"
 #include "bldc/core/drive_controller.hpp"
+#include "bldc/core/timing.hpp"
 #include "bldc/drive/command_validation.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/report/run_summary.hpp"
@@ -17,10 +18,9 @@
 
 namespace bldc::drive {
 
-enum class Timing {
-  kRealtime,  ///< sleep to absolute deadlines; the driver is polled for its newest sample
-  kLockstep,  ///< no sleeping: each cycle waits for the power stage's reply (emulator only)
-};
+/// Real time: the control thread sleeps to absolute deadlines and polls the driver for its
+/// newest sample. Lockstep: no sleeping, each cycle waits for the power stage's reply.
+using Timing = core::Timing;
 
 struct DriveServerConfig {
   core::DriveControllerConfig controller{};

@@ -1,23 +1,26 @@
 #pragma once
 /// The Driver for an inverter on a CAN FD bus (docs/inverter_protocol.md) over the CanBus seam:
-/// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is can_inverter_protocol.hpp.
+/// SocketCanBus on hardware, FakeCanBus in tests. The frame codec is
+/// bldc/wire/can_inverter_protocol.hpp.
 
 #include <cstdint>
 #include <memory>
 #include <string_view>
 
-#include "bldc/drivers/can_bus.hpp"
-#include "bldc/drivers/can_inverter_protocol.hpp"
+#include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
+#include "bldc/drivers/link_bookkeeping.hpp"
+#include "bldc/transport/can_bus.hpp"
+#include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace bldc::drivers {
 
 struct CanDriverConfig {
   std::uint8_t node_id = 0;  ///< the inverter's node id, 0..kInverterMaxNodeId
-  /// true: Read waits for the Feedback answering the last Write (a lockstep virtual inverter,
-  /// or an inverter that samples on command). false (polled, real time): Read drains what has
-  /// arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
-  bool lockstep = true;
+  /// kLockstep: Read waits for the Feedback answering the last Write (a lockstep virtual
+  /// inverter, or an inverter that samples on command). kRealtime (polled): Read drains what
+  /// has arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
+  core::Timing timing = core::Timing::kLockstep;
   /// Open() sends a sync request and waits this long for the inverter's Feedback [ns].
   std::int64_t open_timeout_ns = 1'000'000'000;
   /// Longest wait for the Feedback answering a Write, per control period [ns]; Read waits until
@@ -45,7 +48,7 @@ struct CanDriverStats {
   std::uint64_t round_trips = 0;          ///< Write → Feedback round trips measured
   double round_trip_sum_us = 0.0;         ///< their sum [µs]
   std::uint64_t send_failures = 0;        ///< Writes the bus refused (full, bus-off)
-  E2eCounters feedback_e2e{};             ///< the Feedback receiver's E2E counters
+  wire::E2eCounters feedback_e2e{};       ///< the Feedback receiver's E2E counters
 };
 
 /// Client side of the inverter link. Open() probes the node: a sync-request Command (no
@@ -68,9 +71,9 @@ struct CanDriverStats {
 /// Open() are noexcept and allocation-free. A borrowed bus must outlive the driver.
 class CanDriver final : public Driver {
  public:
-  CanDriver(CanBus& bus, CanDriverConfig config) noexcept;
+  CanDriver(transport::CanBus& bus, CanDriverConfig config) noexcept;
   /// The same, owning the bus (bldc-drive: the SocketCanBus lives as long as the driver).
-  CanDriver(std::unique_ptr<CanBus> bus, CanDriverConfig config) noexcept;
+  CanDriver(std::unique_ptr<transport::CanBus> bus, CanDriverConfig config) noexcept;
 
   /// Checks the node id and the bus (not bus-off, interface present) and drains frames queued
   /// before start. Throws std::runtime_error naming what failed.
@@ -90,40 +93,39 @@ class CanDriver final : public Driver {
   DriverStatus OnE2eFailure() noexcept;
   /// A usable frame from the inverter: resets the E2E failure run and the silence watchdog.
   void OnUsableFrame(std::int64_t now_ns) noexcept;
-  DriverStatus Deliver(const InverterFeedback& m, Feedback& out, std::int64_t now_ns) noexcept;
+  DriverStatus Deliver(const wire::InverterFeedback& m, Feedback& out,
+                       std::int64_t now_ns) noexcept;
   DriverStatus LinkLost() noexcept;
   /// kBusOff for a bus-off bus, kLinkLost for an interface that is gone or failing.
-  DriverStatus LinkFailure(CanStatus s) noexcept;
+  DriverStatus LinkFailure(transport::CanStatus s) noexcept;
   void NoteRoundTrip(std::int64_t now_ns) noexcept;
   /// One received frame of this node's IDs: kOk and got_feedback when it was a usable
   /// Feedback (into fb), kOk when it was absorbed (heartbeat, ignored, tolerated E2E failure),
   /// otherwise the status Read must return.
-  DriverStatus Handle(const CanFrame& f, std::int64_t now_ns, InverterFeedback& fb,
+  DriverStatus Handle(const wire::CanFrame& f, std::int64_t now_ns, wire::InverterFeedback& fb,
                       bool& got_feedback, Feedback& out) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
 
-  std::unique_ptr<CanBus> owned_bus_;  // null when the bus is borrowed
-  CanBus& bus_;
+  std::unique_ptr<transport::CanBus> owned_bus_;  // null when the bus is borrowed
+  transport::CanBus& bus_;
   CanDriverConfig config_;
-  E2eReceiver feedback_rx_;
-  E2eReceiver heartbeat_rx_;
-  E2eReceiver fault_rx_;
+  wire::E2eReceiver feedback_rx_;
+  wire::E2eReceiver heartbeat_rx_;
+  wire::E2eReceiver fault_rx_;
   bool open_ = false;
-  bool enabled_ = false;
-  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   std::uint8_t alive_counter_ = 0;
   std::uint32_t consecutive_e2e_failures_ = 0;
   bool write_pending_ = false;      // a Write whose Feedback has not arrived yet
   bool have_probe_sample_ = false;  // Open()'s Feedback, not yet handed to Read
-  InverterFeedback probe_sample_{};
+  wire::InverterFeedback probe_sample_{};
   std::int64_t last_write_ns_ = 0;
   std::int64_t last_rx_ns_ = 0;  // newest usable frame of this node (watchdog)
   bool have_sample_time_ = false;
   std::uint32_t last_sample_time_us_ = 0;
   std::int64_t sample_time_wraps_ = 0;
-  LinkHealth health_{};
-  CanDriverStats stats_{};
+  LinkBookkeeping link_;
+  CanDriverStats stats_{};  // round_trips, round_trip_sum_us and feedback_e2e filled by Stats()
 };
 
 }  // namespace bldc::drivers

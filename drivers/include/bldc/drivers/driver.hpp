@@ -2,12 +2,12 @@
 /// The one seam between the drive's control loop and a power stage: the SUNDIALS emulator over
 /// a local socket, or an inverter on a CAN bus. The control loop only ever sees this interface.
 
-#include <algorithm>
 #include <cstdint>
 #include <string_view>
 
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
+#include "bldc/wire/power_stage_codes.hpp"
 
 namespace bldc::drivers {
 
@@ -28,37 +28,15 @@ enum class DriverStatus : std::uint8_t {
 
 const char* ToString(DriverStatus s) noexcept;
 
-/// Counts LinkHealth::coasted_samples, the same for every link: a sample with the bridge open
-/// while the drive enables it, once the bridge was seen closed since the last Enable
-/// (seen_closed, the caller's state; Enable clears it).
-inline void NoteBridge(bool bridge_enabled, bool drive_enabled, bool& seen_closed,
-                       std::uint64_t& coasted_samples) noexcept {
-  if (bridge_enabled) {
-    seen_closed = drive_enabled;
-  } else if (drive_enabled && seen_closed) {
-    ++coasted_samples;
-  }
-}
-
-/// What the drive tells the power stage about itself with every command (the emulator uses it
-/// to restart its SNR statistics per stage; an inverter may use it for its own checks).
-enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
-
-/// Status / fault bits a power stage reports (Feedback::peer_status; 0 = healthy): the
-/// emulator's Sample::status and the CAN inverter's Feedback status and Fault bits alike.
-inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;   ///< no command in time: off
-inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1;  ///< emulator: plant stopped
-inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;   ///< unusable set-point: zero held
-inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;  ///< |ik| over the trip: off
-inline constexpr std::uint32_t kStatusFaultMask =
-    kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
+/// The mode code every Write carries (a wire contract, shared with the power stage).
+using wire::DriveModeCode;
 
 /// One sample from the power stage.
 struct Feedback {
   core::Measurement measurement{};  ///< t_s on the power stage's time base
   std::int64_t sample_utime = 0;    ///< host time the sample was received [µs since epoch]
   std::int64_t sequence = 0;        ///< the peer's sample counter
-  std::uint32_t peer_status = 0;    ///< peer status / fault bits (0 = healthy)
+  std::uint32_t peer_status = 0;    ///< wire::kStatus* bits of the peer (0 = healthy)
   /// The power stage's bridge over the period ending at this sample: false when it was open
   /// (disabled, coasting through a late set-point, or tripped).
   bool bridge_enabled = false;
@@ -89,27 +67,12 @@ struct LinkHealth {
   std::uint64_t coasted_samples = 0;
   std::uint64_t heartbeats = 0;        ///< usable heartbeats from the peer
   std::uint8_t peer_state = 0;         ///< the peer's state from its newest heartbeat
-  std::uint8_t bus_state = 0;          ///< CanBusState: 0 error active .. 3 bus-off
+  std::uint8_t bus_state = 0;          ///< transport::CanBusState: 0 error active .. 3 bus-off
   std::uint64_t bus_error_frames = 0;  ///< error frames the controller reported
   std::uint64_t bus_off_events = 0;
   std::uint8_t tx_error_count = 0;  ///< last TEC / REC an error frame reported
   std::uint8_t rx_error_count = 0;
 };
-
-/// Records one measured round trip of a link, the same for every link: last and max into
-/// health, and the count and sum the mean comes from (the caller's counters).
-inline void RecordRoundTrip(double rtt_us, LinkHealth& health, std::uint64_t& round_trips,
-                            double& round_trip_sum_us) noexcept {
-  health.round_trip_last_us = rtt_us;
-  health.round_trip_max_us = std::max(health.round_trip_max_us, rtt_us);
-  ++round_trips;
-  round_trip_sum_us += rtt_us;
-}
-
-/// The mean round trip of those recorded [µs], 0 before the first.
-inline double MeanRoundTrip_us(std::uint64_t round_trips, double round_trip_sum_us) noexcept {
-  return round_trips > 0 ? round_trip_sum_us / static_cast<double>(round_trips) : 0.0;
-}
 
 /// Implementations: EmulatorDriver and CanDriver (drivers/). Open() runs at start-up
 /// (may block, allocate and throw std::runtime_error with a clear message); every other call is

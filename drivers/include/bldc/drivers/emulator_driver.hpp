@@ -6,9 +6,11 @@
 #include <string>
 #include <string_view>
 
+#include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
-#include "bldc/drivers/emulator_protocol.hpp"
-#include "bldc/drivers/unix_seqpacket.hpp"
+#include "bldc/drivers/link_bookkeeping.hpp"
+#include "bldc/transport/unix_seqpacket.hpp"
+#include "bldc/wire/emulator_protocol.hpp"
 
 namespace bldc::drivers {
 
@@ -17,7 +19,7 @@ struct EmulatorDriverConfig {
   /// How long Open() keeps retrying the connection and then waits for the Hello [ns].
   std::int64_t connect_timeout_ns = 5'000'000'000;
   /// Must match the emulator's --timing (Open() checks it against the Hello).
-  bool lockstep = true;
+  core::Timing timing = core::Timing::kLockstep;
   /// Lockstep: busy-poll this long for the answer before sleeping [ns]; 0 = sleep at once.
   /// With the drive and the emulator pinned to different CPUs (and bldc-plant --spin-us) it
   /// cuts the transport from ~90 to ~5 µs per period on a VM, where waking a sleeping CPU is
@@ -37,12 +39,12 @@ struct EmulatorLinkStats {
   double transport_last_us = 0.0;
   double transport_sum_us = 0.0;
   double transport_max_us = 0.0;
-  SampleFrame last_sample{};  ///< the newest valid Sample received (all fields)
+  wire::SampleFrame last_sample{};  ///< the newest valid Sample received (all fields)
 };
 
 /// Client side of the emulator link.
 ///
-/// Lockstep (config.lockstep): Write sends Command n; Read waits until its deadline for the
+/// Lockstep (config.timing): Write sends Command n; Read waits until its deadline for the
 /// Sample answering it (command_sequence == n) — any other answer is kProtocolError. Before the
 /// first Write, Read returns the Sample the emulator sent on connect (t = 0 on a fresh plant).
 /// Each Write must be followed by its Read; a second Read of the same answer is kNoNewSample.
@@ -66,7 +68,7 @@ class EmulatorDriver final : public Driver {
   explicit EmulatorDriver(EmulatorDriverConfig config);
 
   /// Connects (retrying until connect_timeout_ns), reads the Hello and checks that its timing
-  /// matches config.lockstep. Throws std::runtime_error naming the path and what failed.
+  /// matches config.timing. Throws std::runtime_error naming the path and what failed.
   void Open() override;
   DriverStatus Enable() noexcept override;
   DriverStatus Disable() noexcept override;
@@ -76,8 +78,8 @@ class EmulatorDriver final : public Driver {
   std::string_view Name() const noexcept override { return "emulator"; }
 
   /// The emulator's Hello (true parameters, period, timing, noise) — valid after Open().
-  const HelloFrame& Hello() const noexcept { return hello_; }
-  EmulatorLinkStats Stats() const noexcept { return stats_; }
+  const wire::HelloFrame& Hello() const noexcept { return hello_; }
+  EmulatorLinkStats Stats() const noexcept;
 
   /// Asks the emulator to exit cleanly (a Command with the shutdown flag), waiting for room in
   /// the socket until deadline_ns (the receiver queues only ~10 messages, see
@@ -85,11 +87,11 @@ class EmulatorDriver final : public Driver {
   DriverStatus RequestShutdown(std::int64_t deadline_ns) noexcept;
 
  private:
-  DriverStatus SendCommand(const CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
+  DriverStatus SendCommand(const wire::CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
-  DriverStatus Deliver(const SampleFrame& s, Feedback& out) noexcept;
-  void NoteRoundTrip(const SampleFrame& s, std::int64_t received_ns) noexcept;
+  DriverStatus Deliver(const wire::SampleFrame& s, Feedback& out) noexcept;
+  void NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept;
   DriverStatus LinkLost() noexcept;
 
   static constexpr std::size_t kPendingSlots = 16;  // outstanding Writes kept for round trips
@@ -99,12 +101,10 @@ class EmulatorDriver final : public Driver {
   };
 
   EmulatorDriverConfig config_;
-  SeqpacketSocket socket_;
-  HelloFrame hello_{};
+  transport::SeqpacketSocket socket_;
+  wire::HelloFrame hello_{};
   bool open_ = false;
   bool link_lost_ = false;
-  bool enabled_ = false;
-  bool bridge_seen_on_ = false;  // since the last Enable: a later open bridge is a coast
   DriveModeCode last_mode_ = DriveModeCode::kIdle;
   std::uint64_t next_sequence_ = 1;
   std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
@@ -113,10 +113,10 @@ class EmulatorDriver final : public Driver {
   std::uint64_t last_returned_sample_ = 0;  // period index of the last Sample returned
   std::uint64_t last_timed_command_ = 0;    // newest command whose round trip was taken
   std::array<PendingWrite, kPendingSlots> pending_{};
-  std::array<std::byte, kMaxFrameBytes + 1> rx_{};
-  CommandBuffer tx_{};
-  LinkHealth health_{};
-  EmulatorLinkStats stats_{};
+  std::array<std::byte, wire::kMaxFrameBytes + 1> rx_{};
+  wire::CommandBuffer tx_{};
+  LinkBookkeeping link_;
+  EmulatorLinkStats stats_{};  // round_trips and round_trip_sum_us are link_'s
 };
 
 }  // namespace bldc::drivers
