@@ -96,6 +96,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   o.period_us = c.loop.period_us;
   o.noise = c.scenario.noise;
   o.snr_db = c.scenario.snr_db;
+  o.encoder_counts_per_rev = c.sensor.encoder_counts_per_rev;
   o.seed = static_cast<std::uint64_t>(c.scenario.seed);
   o.load_Nm = c.scenario.load_Nm;
   o.load_steps.clear();
@@ -242,6 +243,7 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   c.integrator = o.integrator;
   c.load.steps = o.load_steps;
   c.noise.seed = o.seed;
+  c.noise.encoder_counts_per_rev = o.encoder_counts_per_rev;
   if (o.noise) {
     c.noise.mode = plant::NoiseMode::kSnr;
     c.noise.snr_db = o.snr_db;

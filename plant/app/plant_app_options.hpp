@@ -46,6 +46,8 @@ struct PlantAppOptions {
   double period_us = config::BenchConfig{}.loop.period_us;  ///< plant period [µs]
   bool noise = config::BenchConfig{}.scenario.noise;
   double snr_db = config::BenchConfig{}.scenario.snr_db;  ///< NOTES.md definition [dB]
+  /// The encoder's counts per revolution; 0: the exact angle.
+  std::int64_t encoder_counts_per_rev = config::BenchConfig{}.sensor.encoder_counts_per_rev;
   std::uint64_t seed = static_cast<std::uint64_t>(config::BenchConfig{}.scenario.seed);
   double load_Nm = config::BenchConfig{}.scenario.load_Nm;  ///< constant load torque [N·m]
   std::vector<plant::LoadStep> load_steps;                  ///< sorted by time

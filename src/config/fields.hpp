@@ -511,6 +511,15 @@ void VisitFields(C& c, V& v) {
         .feeds = {"reference.paper.frequency_rad_s"}},
     c.scenario.reference.paper.frequency_rad_s);
 
+  v.Section("sensor", "The sensors the drive reads, as the emulator models them.");
+  v(Key{.path = "sensor.encoder_counts_per_rev",
+        .doc = "encoder counts per revolution: the measured angle is the count it falls in; "
+               "0 = the exact angle",
+        .programs = kPlantUsers,
+        .flag = "--encoder-counts",
+        .bound = In(0, 16777216)},
+    c.sensor.encoder_counts_per_rev);
+
   v.Section("lcm", "Telemetry.");
   v(Key{.path = "lcm.url",
         .doc = "LCM URL (the default's ttl=0 stays on this host)",

@@ -103,6 +103,15 @@ TEST(PlantAppOptions, NoNoiseAndNoLcmSwitchThemOff) {
   EXPECT_EQ(MakePlantConfig(r.options).noise.mode, NoiseMode::kNone);
 }
 
+TEST(PlantAppOptions, TheEncoderResolutionReachesThePlantsSensorModel) {
+  EXPECT_EQ(MakePlantConfig(Parse({}).options).noise.encoder_counts_per_rev, 0)
+      << "the exact angle unless asked";
+  const ParseOutcome r = Parse({"--encoder-counts", "4096"});
+  ASSERT_LT(r.exit_code, 0) << r.message;
+  EXPECT_EQ(MakePlantConfig(r.options).noise.encoder_counts_per_rev, 4096);
+  ExpectRejected({"--encoder-counts", "-1"}, "--encoder-counts", "-1");
+}
+
 TEST(PlantAppOptions, ThePlantConfigCarriesMotorLoadNoiseAndSeed) {
   const ParseOutcome r = Parse({"--seed", "5", "--snr-db", "15", "--load-step", "0.3:0.02"});
   ASSERT_LT(r.exit_code, 0);

@@ -143,6 +143,11 @@ struct ScenarioSection {
   std::int64_t seed = 1;
 };
 
+/// What the drive's sensors report of the motor (the emulator models them).
+struct SensorSection {
+  std::int64_t encoder_counts_per_rev = 0;  ///< angle resolution; 0: the exact angle
+};
+
 struct BenchConfig {
   core::MotorParams motor = core::PaperMotor();
   LimitsSection limits{};
@@ -152,6 +157,7 @@ struct BenchConfig {
   DriverSection driver{};
   PlantSection plant{};
   ScenarioSection scenario{};
+  SensorSection sensor{};
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
 };
 
