@@ -8,3 +8,5 @@ bldc_add_test(NAME core_drive_core_test SOURCES drive_core_test.cpp ../support/a
               LIBS bldc::core LABELS unit)
 bldc_add_test(NAME core_drive_controller_test SOURCES drive_controller_test.cpp ../support/alloc_counter.cpp
               LIBS bldc::core LABELS unit)
+bldc_add_test(NAME core_check_test SOURCES check_test.cpp
+              LIBS bldc::core LABELS unit)
