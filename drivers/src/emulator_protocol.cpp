@@ -1,8 +1,8 @@
 #include "bldc/drivers/emulator_protocol.hpp"
 
 #include <bit>
-#include <cstdio>
-#include <cstdlib>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::drivers {
 namespace {
@@ -25,10 +25,7 @@ class Writer {
 
  private:
   void Put(std::uint64_t v, std::size_t n) noexcept {
-    if (pos_ + n > out_.size()) {
-      std::fprintf(stderr, "%s:%d: frame encoder overflow\n", __FILE__, __LINE__);
-      std::abort();
-    }
+    BLDC_CHECK(pos_ + n <= out_.size(), "frame encoder overflow");
     for (std::size_t k = 0; k < n; ++k) {
       out_[pos_ + k] = k < 8 ? static_cast<std::byte>((v >> (8 * k)) & 0xFFu) : std::byte{0};
     }
@@ -93,11 +90,7 @@ void WriteHeader(Writer& w, FrameType type, std::uint64_t sequence) noexcept {
 }
 
 void CheckEnd(const Writer& w, std::size_t expected) noexcept {
-  if (w.Position() != expected) {
-    std::fprintf(stderr, "%s:%d: frame layout is %zu bytes, expected %zu\n", __FILE__, __LINE__,
-                 w.Position(), expected);
-    std::abort();
-  }
+  BLDC_CHECK(w.Position() == expected, "frame layout differs from the frame's size");
 }
 
 void WritePhases(Writer& w, const core::PhaseArray& a) noexcept {

@@ -8,12 +8,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
+#include "bldc/core/check.hpp"
 #include "integrator_checks.hpp"
 
 namespace bldc::plant {
@@ -58,11 +58,7 @@ ARKODE_ERKTableID TableOf(ErkMethod m) noexcept {
   return ARKODE_ERK_NONE;
 }
 
-// A bug (use after move), not an input error: abort with file and line.
-[[noreturn]] void DieMovedFrom(const char* file, int line) noexcept {
-  std::fprintf(stderr, "%s:%d: ArkodeErkIntegrator used after move\n", file, line);
-  std::abort();
-}
+constexpr const char* kMovedFrom = "ArkodeErkIntegrator used after move";
 
 }  // namespace
 
@@ -205,7 +201,7 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(ArkodeErkIntegrator&&) noexcept = defau
 ArkodeErkIntegrator& ArkodeErkIntegrator::operator=(ArkodeErkIntegrator&&) noexcept = default;
 
 Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   Impl& m = *impl_;
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
   if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
@@ -226,7 +222,7 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
 }
 
 Status ArkodeErkIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   Impl& m = *impl_;
   if (x.size() != static_cast<std::size_t>(m.n) || !AllFinite(x.data(), m.n)) {
     return Status::kInvalidInput;
@@ -259,22 +255,22 @@ Status ArkodeErkIntegrator::Reinit(double t_s, std::span<const double> x) noexce
 }
 
 std::span<const double> ArkodeErkIntegrator::State() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return {N_VGetArrayPointer(impl_->y), static_cast<std::size_t>(impl_->n)};
 }
 
 double ArkodeErkIntegrator::Time_s() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->t_s;
 }
 
 int ArkodeErkIntegrator::Size() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->n;
 }
 
 IntegratorCounters ArkodeErkIntegrator::Counters() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   const IntegratorCounters run = impl_->CurrentRun();
   IntegratorCounters c = impl_->done;
   c.steps += run.steps;
@@ -284,12 +280,12 @@ IntegratorCounters ArkodeErkIntegrator::Counters() const noexcept {
 }
 
 int ArkodeErkIntegrator::LastFlag() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->last_flag;
 }
 
 std::string ArkodeErkIntegrator::LastErrorMessage() const {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return std::string(impl_->last_message.data());
 }
 

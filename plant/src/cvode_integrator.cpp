@@ -10,12 +10,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
+#include "bldc/core/check.hpp"
 #include "integrator_checks.hpp"
 
 namespace bldc::plant {
@@ -82,11 +82,7 @@ Status StatusFromFlag(int flag) noexcept {
   }
 }
 
-// A bug (use after move), not an input error: abort with file and line.
-[[noreturn]] void DieMovedFrom(const char* file, int line) noexcept {
-  std::fprintf(stderr, "%s:%d: CvodeIntegrator used after move\n", file, line);
-  std::abort();
-}
+constexpr const char* kMovedFrom = "CvodeIntegrator used after move";
 
 }  // namespace
 
@@ -243,7 +239,7 @@ CvodeIntegrator::CvodeIntegrator(CvodeIntegrator&&) noexcept = default;
 CvodeIntegrator& CvodeIntegrator::operator=(CvodeIntegrator&&) noexcept = default;
 
 Status CvodeIntegrator::AdvanceTo(double t_s) noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   Impl& m = *impl_;
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
   if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
@@ -264,7 +260,7 @@ Status CvodeIntegrator::AdvanceTo(double t_s) noexcept {
 }
 
 Status CvodeIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   Impl& m = *impl_;
   if (x.size() != static_cast<std::size_t>(m.n) || !AllFinite(x.data(), m.n)) {
     return Status::kInvalidInput;
@@ -289,22 +285,22 @@ Status CvodeIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
 }
 
 std::span<const double> CvodeIntegrator::State() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return {N_VGetArrayPointer(impl_->y), static_cast<std::size_t>(impl_->n)};
 }
 
 double CvodeIntegrator::Time_s() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->t_s;
 }
 
 int CvodeIntegrator::Size() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->n;
 }
 
 IntegratorCounters CvodeIntegrator::Counters() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   const IntegratorCounters run = impl_->CurrentRun();
   IntegratorCounters c = impl_->done;
   c.steps += run.steps;
@@ -315,12 +311,12 @@ IntegratorCounters CvodeIntegrator::Counters() const noexcept {
 }
 
 int CvodeIntegrator::LastFlag() const noexcept {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return impl_->last_flag;
 }
 
 std::string CvodeIntegrator::LastErrorMessage() const {
-  if (!impl_) DieMovedFrom(__FILE__, __LINE__);
+  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
   return std::string(impl_->last_message.data());
 }
 

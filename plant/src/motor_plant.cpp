@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -12,6 +10,8 @@
 #include <type_traits>
 #include <utility>
 #include <variant>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::plant {
 
@@ -24,10 +24,7 @@ template <typename Variant, typename F>
 decltype(auto) VisitIntegrator(Variant& v, F&& f) noexcept {
   if (auto* cvode = std::get_if<CvodeIntegrator>(&v)) return f(*cvode);
   auto* erk = std::get_if<ArkodeErkIntegrator>(&v);
-  if (erk == nullptr) {
-    std::fprintf(stderr, "%s:%d: MotorPlant has no integrator\n", __FILE__, __LINE__);
-    std::abort();
-  }
+  BLDC_CHECK(erk != nullptr, "MotorPlant has no integrator");
   return f(*erk);
 }
 }  // namespace

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::core {
 
@@ -55,11 +55,8 @@ Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
 
 namespace {
 const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
-  if (const std::string msg = ValidateDriveControllerConfig(c).Message(); !msg.empty()) {
-    std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__, __LINE__,
-                 msg.c_str());
-    std::abort();
-  }
+  const std::string config_error = ValidateDriveControllerConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
   return c;
 }
 

@@ -1,8 +1,8 @@
 #include "bldc/core/drive_core.hpp"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::core {
 
@@ -42,11 +42,8 @@ Invalid ValidateDriveCoreConfig(const DriveCoreConfig& c) {
 
 namespace {
 DriveCoreConfig WithLimits(DriveCoreConfig c) {
-  if (const std::string msg = ValidateDriveCoreConfig(c).Message(); !msg.empty()) {
-    std::fprintf(stderr, "%s:%d: DriveCore given an invalid config: %s\n", __FILE__, __LINE__,
-                 msg.c_str());
-    std::abort();
-  }
+  const std::string config_error = ValidateDriveCoreConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
   c.velocity.ip_limit_A = c.limits.current_limit_A;
   c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
   c.excitation.current_limit_A = c.limits.current_limit_A;

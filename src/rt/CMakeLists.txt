@@ -1,6 +1,7 @@
 # Real-time primitives: clock reads, the SPSC telemetry queue, the latest-value command mailbox,
 # the absolute-deadline periodic timer, RT thread set-up, the latency histogram, the stop flag.
-# Standard library and POSIX only; nothing here depends on the core, the plant or LCM.
+# Standard library and POSIX only; nothing here links the core, the plant or LCM (the header-only
+# defect check bldc/core/check.hpp is the one core header used).
 find_package(Threads REQUIRED)
 
 add_library(bldc_rt

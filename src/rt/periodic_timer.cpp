@@ -1,10 +1,9 @@
 #include "bldc/rt/periodic_timer.hpp"
 
 #include <cerrno>
-#include <cstdio>
-#include <cstdlib>
 #include <ctime>
 
+#include "bldc/core/check.hpp"
 #include "bldc/rt/clock.hpp"
 
 namespace bldc::rt {
@@ -32,11 +31,7 @@ SlotPlan PlanNextSlot(std::int64_t deadline_ns, std::int64_t now_ns,
 }
 
 PeriodicTimer::PeriodicTimer(std::int64_t period_ns) noexcept : period_ns_(period_ns) {
-  if (period_ns <= 0) {
-    std::fprintf(stderr, "%s:%d: PeriodicTimer period_ns must be > 0, got %lld\n", __FILE__,
-                 __LINE__, static_cast<long long>(period_ns));
-    std::abort();
-  }
+  BLDC_CHECK(period_ns > 0, "PeriodicTimer needs a positive period");
 }
 
 void PeriodicTimer::Start(std::int64_t first_deadline_ns) noexcept {
