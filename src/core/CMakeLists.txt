@@ -12,6 +12,7 @@ add_library(bldc_core
   velocity_gpi.cpp
   current_gpi.cpp
   identified_params.cpp
+  drive_state.cpp
   drive_core.cpp
   drive_controller.cpp
   fault.cpp

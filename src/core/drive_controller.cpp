@@ -7,20 +7,6 @@
 
 namespace bldc::core {
 
-std::string_view ToString(DriveState s) noexcept {
-  switch (s) {
-    case DriveState::kIdle:
-      return "IDLE";
-    case DriveState::kIdentify:
-      return "IDENTIFY";
-    case DriveState::kControl:
-      return "CONTROL";
-    case DriveState::kFault:
-      return "FAULT";
-  }
-  return "UNKNOWN";
-}
-
 Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   if (auto m = ValidateDriveCoreConfig(c.core); !m.empty()) return m;
   if (c.max_missed_samples < 0) {

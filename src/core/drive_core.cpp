@@ -60,7 +60,7 @@ DriveCore::DriveCore(const DriveCoreConfig& config)
       current_(config_.current) {}
 
 void DriveCore::Stop() noexcept {
-  mode_ = DriveMode::kIdle;
+  stage_ = DriveState::kIdle;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
 }
@@ -71,7 +71,7 @@ void DriveCore::StartIdentification() noexcept {
   excitation_.Reset();
   estimate_ = {};
   identify_samples_ = 0;
-  mode_ = DriveMode::kIdentify;
+  stage_ = DriveState::kIdentify;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
 }
@@ -91,7 +91,7 @@ void DriveCore::UpdateEstimate() noexcept {
 }
 
 PlausibilityStatus DriveCore::StartControl() noexcept {
-  if (mode_ == DriveMode::kIdentify) UpdateEstimate();
+  if (stage_ == DriveState::kIdentify) UpdateEstimate();
   return StartControlWith(estimate_);
 }
 
@@ -103,7 +103,7 @@ PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) n
   velocity_.SetEpOverJ(params.ep_over_J);
   current_.Reset();
   current_.SetParams(params.params);
-  mode_ = DriveMode::kControl;
+  stage_ = DriveState::kControl;
   stage_started_ = false;
   return status;
 }
@@ -120,20 +120,22 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
   const double t = m.t_s - stage_origin_s_;
   if (tel != nullptr) {
     *tel = StepTelemetry{};
-    tel->mode = mode_;
+    tel->stage = stage_;
     tel->stage_time_s = t;
     tel->measurement = m;
   }
-  switch (mode_) {
-    case DriveMode::kIdle:
+  switch (stage_) {
+    case DriveState::kIdle:
       u_V_ = {0.0, 0.0, 0.0};
       break;
-    case DriveMode::kIdentify:
+    case DriveState::kIdentify:
       StepIdentify(m, t, dt, tel);
       break;
-    case DriveMode::kControl:
+    case DriveState::kControl:
       StepControl(m, t, dt, tel);
       break;
+    case DriveState::kFault:
+      BLDC_ABORT("DriveCore's stage is never FAULT");
   }
   if (tel != nullptr) {
     tel->u_V = u_V_;
@@ -189,18 +191,6 @@ void DriveCore::StepControl(const Measurement& m, double t, double dt,
     }
     tel->saturation_mask = mask;
   }
-}
-
-std::string_view ToString(DriveMode m) noexcept {
-  switch (m) {
-    case DriveMode::kIdle:
-      return "IDLE";
-    case DriveMode::kIdentify:
-      return "IDENTIFY";
-    case DriveMode::kControl:
-      return "CONTROL";
-  }
-  return "UNKNOWN";
 }
 
 }  // namespace bldc::core

@@ -35,18 +35,18 @@ TEST(DriveCore, IdleCommandsZeroVoltage) {
   Bench bench;
   const PhaseArray u = core.Step(bench.Sample());
   EXPECT_EQ(u, (PhaseArray{0.0, 0.0, 0.0}));
-  EXPECT_EQ(core.mode(), DriveMode::kIdle);
+  EXPECT_EQ(core.stage(), DriveState::kIdle);
 }
 
 TEST(DriveCore, RefusesControlBeforeAConditionedIdentification) {
   DriveCore core(DriveCoreConfig{});
   EXPECT_EQ(core.StartControl(), PlausibilityStatus::kNotConditioned);
-  EXPECT_EQ(core.mode(), DriveMode::kIdle);
+  EXPECT_EQ(core.stage(), DriveState::kIdle);
   core.StartIdentification();
   Bench bench;
   bench.Run(core, 2);
   EXPECT_EQ(core.StartControl(), PlausibilityStatus::kNotConditioned);
-  EXPECT_EQ(core.mode(), DriveMode::kIdentify);
+  EXPECT_EQ(core.stage(), DriveState::kIdentify);
 }
 
 TEST(DriveCore, RefusesImplausibleParametersAndNamesTheField) {
@@ -66,7 +66,7 @@ TEST(DriveCore, RefusesImplausibleParametersAndNamesTheField) {
   id.params.J_kgm2 = 50.0;
   EXPECT_EQ(CheckPlausible(id, PlausibilityBounds{}, &field), PlausibilityStatus::kOutOfBounds);
   EXPECT_EQ(field, "J_kgm2");
-  EXPECT_EQ(core.mode(), DriveMode::kIdle);
+  EXPECT_EQ(core.stage(), DriveState::kIdle);
 }
 
 TEST(DriveCore, IdentifiesThenTracksTheFirstReferenceStep) {
@@ -82,7 +82,7 @@ TEST(DriveCore, IdentifiesThenTracksTheFirstReferenceStep) {
   EXPECT_NEAR(est.params.J_kgm2, 2e-4, 2e-4 * 3e-3);
   StepTelemetry tel;
   bench.Run(core, 2000, &tel);  // 0.2 s at ω* = 300 rad/s
-  EXPECT_EQ(tel.mode, DriveMode::kControl);
+  EXPECT_EQ(tel.stage, DriveState::kControl);
   EXPECT_NEAR(bench.Sample().omega_rad_s, 300.0, 3.0);
   EXPECT_LE(std::abs(tel.ip_A), 10.0);
 }

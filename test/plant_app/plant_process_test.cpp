@@ -204,8 +204,9 @@ TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenar
     if (HasFatalFailure()) return;
     const core::PhaseArray u = drive.Step(fb.measurement);
     for (std::size_t k = 0; k < 3; ++k) ASSERT_TRUE(SameBits(u[k], want.telemetry.u_V[k])) << n;
-    const DriveModeCode mode = drive.mode() == core::DriveMode::kControl ? DriveModeCode::kControl
-                                                                         : DriveModeCode::kIdentify;
+    const DriveModeCode mode = drive.stage() == core::DriveState::kControl
+                                   ? DriveModeCode::kControl
+                                   : DriveModeCode::kIdentify;
     ASSERT_EQ(driver.Write(u, mode), DriverStatus::kOk);
     if (static_cast<int>(n) + 1 == n_identify) {
       ASSERT_EQ(drive.StartControl(), core::PlausibilityStatus::kOk);

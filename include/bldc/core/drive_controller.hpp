@@ -7,15 +7,13 @@
 #include <cstdint>
 
 #include "bldc/core/drive_core.hpp"
+#include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
 
 namespace bldc::core {
 
-/// Numbering shared with bldc_lcm (drive_samples_t.mode, drive_status_t.mode).
-enum class DriveState : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
-std::string_view ToString(DriveState s) noexcept;
-
-/// Numbering shared with bldc_lcm::drive_command_t.command.
+/// Numbering of the LCM wire (bldc_lcm::drive_command_t.command; static_assert in
+/// src/drive/lcm_contract.cpp). ARM and DISARM are the command gate's (DISARM arrives as kStop).
 enum class CommandType : std::uint8_t {
   kNone = 0,
   kStartIdentification = 1,

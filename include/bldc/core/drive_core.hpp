@@ -6,6 +6,7 @@
 #include <string>
 
 #include "bldc/core/current_gpi.hpp"
+#include "bldc/core/drive_state.hpp"
 #include "bldc/core/electrical_identifier.hpp"
 #include "bldc/core/excitation.hpp"
 #include "bldc/core/identified_params.hpp"
@@ -17,8 +18,6 @@
 #include "bldc/core/velocity_gpi.hpp"
 
 namespace bldc::core {
-
-enum class DriveMode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2 };
 
 struct DriveCoreConfig {
   double period_s = 1e-4;  ///< nominal control period (used for the first sample of a stage)
@@ -42,8 +41,8 @@ Invalid ValidateDriveCoreConfig(const DriveCoreConfig& config);
 
 /// Everything one step computed, for telemetry (filled in place; no allocation).
 struct StepTelemetry {
-  DriveMode mode = DriveMode::kIdle;
-  double stage_time_s = 0.0;  ///< time since the current stage's first sample
+  DriveState stage = DriveState::kIdle;  ///< the stage stepped: IDLE, IDENTIFY or CONTROL
+  double stage_time_s = 0.0;             ///< time since the current stage's first sample
   Measurement measurement{};
   PhaseArray u_V{0.0, 0.0, 0.0};  ///< voltages to hold over the next period
   ReferenceSample reference{};    ///< ω* and derivatives (control)
@@ -72,7 +71,7 @@ class DriveCore {
   /// IDENTIFY: resets both identifiers and the excitation.
   void StartIdentification() noexcept;
   /// CONTROL with the latest identified estimate, if plausible; otherwise stays in the current
-  /// mode and returns why.
+  /// stage and returns why.
   PlausibilityStatus StartControl() noexcept;
   /// CONTROL with given parameters (known motor, or a replayed estimate).
   PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
@@ -83,7 +82,8 @@ class DriveCore {
   /// One sample: returns the voltages to hold until the next sample.
   const PhaseArray& Step(const Measurement& m, StepTelemetry* telemetry = nullptr) noexcept;
 
-  DriveMode mode() const noexcept { return mode_; }
+  /// IDLE, IDENTIFY or CONTROL; never FAULT (faults are DriveController's).
+  DriveState stage() const noexcept { return stage_; }
   /// Solves both identifiers with the data so far (identify) / the estimate in use (control).
   const IdentifiedParams& estimate() const noexcept { return estimate_; }
   const DriveCoreConfig& config() const noexcept { return config_; }
@@ -99,7 +99,7 @@ class DriveCore {
   IdentificationExcitation excitation_;
   VelocityGpi velocity_;
   CurrentGpi current_;
-  DriveMode mode_ = DriveMode::kIdle;
+  DriveState stage_ = DriveState::kIdle;
   bool stage_started_ = false;
   double stage_origin_s_ = 0.0;
   double prev_t_s_ = 0.0;
@@ -107,7 +107,5 @@ class DriveCore {
   PhaseArray u_V_{0.0, 0.0, 0.0};
   IdentifiedParams estimate_{};
 };
-
-std::string_view ToString(DriveMode m) noexcept;
 
 }  // namespace bldc::core
