@@ -15,7 +15,7 @@ ValidatedCommand Reject(std::string reason) {
 bool ParseReference(const bldc_lcm::drive_command_t& m, const CommandLimits& limits,
                     core::DriveCommand& out, std::string& reason) {
   using T = bldc_lcm::drive_command_t;
-  if (m.reference_kind == 0) return true;  // none given
+  if (m.reference_kind == T::REFERENCE_NONE) return true;
   if (m.reference_kind == T::REFERENCE_PAPER) {
     out.has_reference = true;
     out.reference.kind = core::ReferenceKind::kPaper;
@@ -61,7 +61,9 @@ ValidatedCommand ValidateCommand(const bldc_lcm::drive_command_t& m, const Comma
       break;
     case T::SET_REFERENCE:
       cmd.type = core::CommandType::kSetReference;
-      if (m.reference_kind == 0) return Reject("SET_REFERENCE needs a reference_kind");
+      if (m.reference_kind == T::REFERENCE_NONE) {
+        return Reject("SET_REFERENCE needs a reference_kind");
+      }
       break;
     case T::STOP:
       cmd.type = core::CommandType::kStop;

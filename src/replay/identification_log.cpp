@@ -20,8 +20,7 @@ namespace {
 constexpr const char* kSamples = "BLDC_DRIVE_SAMPLES";  // channel names of the drive and emulator
 constexpr const char* kIdentified = "BLDC_IDENTIFIED_PARAMS";
 constexpr const char* kPlantParams = "BLDC_PLANT_PARAMS";
-constexpr std::int8_t kModeIdentify = 1;  // drive_samples_t.mode
-constexpr std::int8_t kModeControl = 2;
+using Samples = bldc_lcm::drive_samples_t;
 
 template <typename M>
 M Decode(const lcm::LogEvent& ev, const std::string& path, const char* type) {
@@ -62,13 +61,13 @@ IdentificationLog ReadIdentificationLog(const std::string& path) {
     ++out.events;
     ++channels[ev->channel];
     if (ev->channel == kSamples) {
-      const auto m = Decode<bldc_lcm::drive_samples_t>(*ev, path, "drive_samples_t");
+      const auto m = Decode<Samples>(*ev, path, "drive_samples_t");
       ++out.sample_messages;
       for (int n = 0; n < std::clamp<int>(m.count, 0, 20); ++n) {
         const auto k = static_cast<std::size_t>(n);
         const std::int8_t mode = m.mode[k];
-        if (mode == kModeIdentify) {
-          if (!in_stage || previous_mode != kModeIdentify || m.stage_time_s[k] == 0.0) {
+        if (mode == Samples::MODE_IDENTIFY) {
+          if (!in_stage || previous_mode != Samples::MODE_IDENTIFY || m.stage_time_s[k] == 0.0) {
             out.stages.emplace_back();
             stage_start_utime.push_back(m.first_sample_utime);
             in_stage = true;
@@ -84,7 +83,7 @@ IdentificationLog ReadIdentificationLog(const std::string& path) {
           s.u_applied_valid = m.u_applied_valid[k];
           out.stages.back().samples.push_back(s);
         } else if (in_stage) {
-          out.stages.back().ended_in_control = mode == kModeControl;
+          out.stages.back().ended_in_control = mode == Samples::MODE_CONTROL;
           in_stage = false;
         }
         previous_mode = mode;

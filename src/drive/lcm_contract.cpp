@@ -1,0 +1,59 @@
+// The LCM wire values of the drive's int-coded fields are the constants declared in
+// lcm_types/*.lcm; the C++ enums behind them are defined in the core and the drivers. This file
+// ties each pair at compile time, so neither side can be renumbered alone. It has no code.
+
+#include <type_traits>
+
+#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state.hpp"
+#include "bldc/core/fault.hpp"
+#include "bldc/drivers/can_bus.hpp"
+#include "bldc_lcm/drive_command_t.hpp"
+#include "bldc_lcm/drive_samples_t.hpp"
+#include "bldc_lcm/drive_state_t.hpp"
+#include "bldc_lcm/drive_status_t.hpp"
+#include "bldc_lcm/link_stats_t.hpp"
+
+namespace bldc::drive {
+namespace {
+
+template <typename Enum>
+constexpr auto Wire(Enum e) noexcept {
+  return static_cast<std::underlying_type_t<Enum>>(e);
+}
+
+// core::DriveState <-> the MODE_* of every message that carries the drive's state.
+template <typename Message>
+constexpr bool ModesMatch() noexcept {
+  using S = core::DriveState;
+  return Message::MODE_IDLE == Wire(S::kIdle) && Message::MODE_IDENTIFY == Wire(S::kIdentify) &&
+         Message::MODE_CONTROL == Wire(S::kControl) && Message::MODE_FAULT == Wire(S::kFault);
+}
+static_assert(ModesMatch<bldc_lcm::drive_samples_t>());
+static_assert(ModesMatch<bldc_lcm::drive_state_t>());
+static_assert(ModesMatch<bldc_lcm::drive_status_t>());
+
+// core::FaultCode::kNone <-> FAULT_NONE (the other codes are the fault table's, published with
+// their names).
+static_assert(bldc_lcm::drive_state_t::FAULT_NONE == Wire(core::FaultCode::kNone));
+static_assert(bldc_lcm::drive_status_t::FAULT_NONE == Wire(core::FaultCode::kNone));
+
+// core::CommandType <-> drive_command_t's commands (ARM, DISARM: the command gate's alone).
+using Command = bldc_lcm::drive_command_t;
+using core::CommandType;
+static_assert(Command::START_IDENTIFICATION == Wire(CommandType::kStartIdentification));
+static_assert(Command::START_CONTROL == Wire(CommandType::kStartControl));
+static_assert(Command::SET_REFERENCE == Wire(CommandType::kSetReference));
+static_assert(Command::STOP == Wire(CommandType::kStop));
+static_assert(Command::CLEAR_FAULT == Wire(CommandType::kClearFault));
+
+// drivers::CanBusState <-> link_stats_t.bus_state.
+using Link = bldc_lcm::link_stats_t;
+using drivers::CanBusState;
+static_assert(Link::BUS_ERROR_ACTIVE == Wire(CanBusState::kErrorActive));
+static_assert(Link::BUS_ERROR_WARNING == Wire(CanBusState::kErrorWarning));
+static_assert(Link::BUS_ERROR_PASSIVE == Wire(CanBusState::kErrorPassive));
+static_assert(Link::BUS_OFF == Wire(CanBusState::kBusOff));
+
+}  // namespace
+}  // namespace bldc::drive
