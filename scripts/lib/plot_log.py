@@ -29,7 +29,6 @@ CH_SAMPLES = "BLDC_DRIVE_SAMPLES"
 CH_PLANT_PARAMS = "BLDC_PLANT_PARAMS"
 CH_TRUTH = "BLDC_PLANT_TRUTH"
 CH_LOOP = "BLDC_LOOP_STATS"
-MODE_IDENTIFY, MODE_CONTROL = 1, 2
 # Control-time windows in which the run summary scores tracking (src/report/run_summary.cpp).
 TRACKING_WINDOWS_S = ((0.15, 0.25), (0.40, 0.50), (0.60, 1.00))
 PHASE_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -206,9 +205,10 @@ def save(fig, out_dir: Path, name: str, written: list[Path]) -> None:
 
 def fig_parameters(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
     import numpy as np
+    from bldc_lcm import drive_samples_t  # on sys.path since read_log
 
     d = run.drive
-    sel = d["mode"] == MODE_IDENTIFY
+    sel = d["mode"] == drive_samples_t.MODE_IDENTIFY
     if not sel.any():
         note(f"Fig. 2 skipped: no IDENTIFY samples in {CH_SAMPLES}")
         return
@@ -264,23 +264,25 @@ class Timeline:
 
 def timeline(run: Run) -> Timeline | None:
     import numpy as np
+    from bldc_lcm import drive_samples_t  # on sys.path since read_log
 
     d = run.drive
-    ctrl = d["mode"] == MODE_CONTROL
+    ctrl = d["mode"] == drive_samples_t.MODE_CONTROL
     if not ctrl.any():
         return None
     t0 = float(d["t_s"][int(np.argmax(ctrl))])
-    has_id = (d["mode"] == MODE_IDENTIFY).any()
+    has_id = (d["mode"] == drive_samples_t.MODE_IDENTIFY).any()
     return Timeline(d["t_s"] - t0, t0, 0.0 if has_id else None)
 
 
 def fig_velocity(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
     import numpy as np
+    from bldc_lcm import drive_samples_t  # on sys.path since read_log
 
     d = run.drive
     t = tl.t
     truth = align_truth(run, d["t_s"])
-    ctrl = d["mode"] == MODE_CONTROL
+    ctrl = d["mode"] == drive_samples_t.MODE_CONTROL
     w_meas = d["omega_rad_s"]
     w_true = truth["omega_rad_s"] if truth is not None else None
     w = w_true if w_true is not None else w_meas
@@ -357,11 +359,12 @@ def zoom_window(t, ctrl):
 
 def fig_currents(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
     import numpy as np
+    from bldc_lcm import drive_samples_t  # on sys.path since read_log
 
     d = run.drive
     t = tl.t
     truth = align_truth(run, d["t_s"])
-    ctrl = d["mode"] == MODE_CONTROL
+    ctrl = d["mode"] == drive_samples_t.MODE_CONTROL
     zoom = zoom_window(t, ctrl)
     fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharey="col", constrained_layout=True,
                              gridspec_kw={"width_ratios": [2.2, 1]})

@@ -81,7 +81,8 @@ def read_log(lcm_mod, path: Path, types) -> dict:
             seqs.update(range(m.first_sequence, m.first_sequence + m.count))
         elif ev.channel == "BLDC_DRIVE_STATUS":
             m = status_t.decode(ev.data)
-            if m.fault_code != 0 and (not faults or faults[-1]["name"] != m.fault_name):
+            new_fault = not faults or faults[-1]["name"] != m.fault_name
+            if m.fault_code != status_t.FAULT_NONE and new_fault:
                 faults.append({"code": m.fault_code, "name": m.fault_name,
                                "reason": m.fault_reason, "value": m.fault_value})
         elif ev.channel == "BLDC_LOOP_STATS":
