@@ -111,13 +111,13 @@ def main() -> int:
                          ["--cpu", str(args.plant_cpu), "--priority", str(args.priority - 10),
                           "--integrator", "arkode-erk"],
                          # A stall limit of 0.1 s: this run measures the loop, it is not a
-                         # fault test (the VM stalls for milliseconds now and then).
+                         # fault test, so a stall of the host of a few ms must not end it.
                          ["--cpu", str(args.cpu), "--priority", str(args.priority),
                           "--max-missed", "1000"])
         lockstep = {}
         for integrator in ("arkode-erk", "cvode"):
             # Both ends of the lockstep link on one CPU: a hand-off across CPUs costs a
-            # wake-up of the other vCPU (~35 us here), on one CPU a few us.
+            # wake-up of the other CPU (tens of us), on one CPU a few us.
             summ, wall = run_pair(tmp, "lockstep", args.period_us, 5.0,
                                   ["--integrator", integrator, "--cpu", str(args.cpu)],
                                   ["--cpu", str(args.cpu)])

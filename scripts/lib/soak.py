@@ -38,10 +38,9 @@ class Subscriber:
     """Counts every message per channel and the drive samples by sequence, like a monitor.
 
     Constant work per message: the samples seen are counted as the newest sequence moves on
-    (a message that repeats older sequences adds nothing). Its receive buffer is the logger's,
-    4 MiB. Before, with a set of every sequence and the default buffer, one 10-minute soak's
-    subscriber missed about 1.2 s of every channel while the log missed nothing: a stall of the
-    subscriber (the set's rehash of millions of entries is the likely one) overflowed the buffer."""
+    (a message that repeats older sequences adds nothing), so no per-message cost grows with the
+    run's length. Its receive buffer is the logger's, 4 MiB: the live count must not lose
+    messages the log keeps."""
 
     def __init__(self, lcm_mod, url: str, samples_type):
         self.lc = lcm_mod.LCM(with_big_receive_buffer(url))
