@@ -2,24 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::core {
-
-std::string_view ToString(DriveState s) noexcept {
-  switch (s) {
-    case DriveState::kIdle:
-      return "IDLE";
-    case DriveState::kIdentify:
-      return "IDENTIFY";
-    case DriveState::kControl:
-      return "CONTROL";
-    case DriveState::kFault:
-      return "FAULT";
-  }
-  return "UNKNOWN";
-}
 
 Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
   if (auto m = ValidateDriveCoreConfig(c.core); !m.empty()) return m;
@@ -55,11 +41,8 @@ Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
 
 namespace {
 const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
-  if (const std::string msg = ValidateDriveControllerConfig(c).Message(); !msg.empty()) {
-    std::fprintf(stderr, "%s:%d: DriveController given an invalid config: %s\n", __FILE__, __LINE__,
-                 msg.c_str());
-    std::abort();
-  }
+  const std::string config_error = ValidateDriveControllerConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
   return c;
 }
 

@@ -1,8 +1,8 @@
 #include "bldc/core/drive_core.hpp"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+
+#include "bldc/core/check.hpp"
 
 namespace bldc::core {
 
@@ -42,11 +42,8 @@ Invalid ValidateDriveCoreConfig(const DriveCoreConfig& c) {
 
 namespace {
 DriveCoreConfig WithLimits(DriveCoreConfig c) {
-  if (const std::string msg = ValidateDriveCoreConfig(c).Message(); !msg.empty()) {
-    std::fprintf(stderr, "%s:%d: DriveCore given an invalid config: %s\n", __FILE__, __LINE__,
-                 msg.c_str());
-    std::abort();
-  }
+  const std::string config_error = ValidateDriveCoreConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
   c.velocity.ip_limit_A = c.limits.current_limit_A;
   c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
   c.excitation.current_limit_A = c.limits.current_limit_A;
@@ -63,7 +60,7 @@ DriveCore::DriveCore(const DriveCoreConfig& config)
       current_(config_.current) {}
 
 void DriveCore::Stop() noexcept {
-  mode_ = DriveMode::kIdle;
+  stage_ = DriveState::kIdle;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
 }
@@ -74,7 +71,7 @@ void DriveCore::StartIdentification() noexcept {
   excitation_.Reset();
   estimate_ = {};
   identify_samples_ = 0;
-  mode_ = DriveMode::kIdentify;
+  stage_ = DriveState::kIdentify;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
 }
@@ -94,7 +91,7 @@ void DriveCore::UpdateEstimate() noexcept {
 }
 
 PlausibilityStatus DriveCore::StartControl() noexcept {
-  if (mode_ == DriveMode::kIdentify) UpdateEstimate();
+  if (stage_ == DriveState::kIdentify) UpdateEstimate();
   return StartControlWith(estimate_);
 }
 
@@ -106,7 +103,7 @@ PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) n
   velocity_.SetEpOverJ(params.ep_over_J);
   current_.Reset();
   current_.SetParams(params.params);
-  mode_ = DriveMode::kControl;
+  stage_ = DriveState::kControl;
   stage_started_ = false;
   return status;
 }
@@ -123,20 +120,22 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
   const double t = m.t_s - stage_origin_s_;
   if (tel != nullptr) {
     *tel = StepTelemetry{};
-    tel->mode = mode_;
+    tel->stage = stage_;
     tel->stage_time_s = t;
     tel->measurement = m;
   }
-  switch (mode_) {
-    case DriveMode::kIdle:
+  switch (stage_) {
+    case DriveState::kIdle:
       u_V_ = {0.0, 0.0, 0.0};
       break;
-    case DriveMode::kIdentify:
+    case DriveState::kIdentify:
       StepIdentify(m, t, dt, tel);
       break;
-    case DriveMode::kControl:
+    case DriveState::kControl:
       StepControl(m, t, dt, tel);
       break;
+    case DriveState::kFault:
+      BLDC_ABORT("DriveCore's stage is never FAULT");
   }
   if (tel != nullptr) {
     tel->u_V = u_V_;
@@ -192,18 +191,6 @@ void DriveCore::StepControl(const Measurement& m, double t, double dt,
     }
     tel->saturation_mask = mask;
   }
-}
-
-std::string_view ToString(DriveMode m) noexcept {
-  switch (m) {
-    case DriveMode::kIdle:
-      return "IDLE";
-    case DriveMode::kIdentify:
-      return "IDENTIFY";
-    case DriveMode::kControl:
-      return "CONTROL";
-  }
-  return "UNKNOWN";
 }
 
 }  // namespace bldc::core
