@@ -65,20 +65,6 @@ core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
   return core::SampleStatus::kLinkLost;
 }
 
-drivers::DriveModeCode ToModeCode(core::DriveState s) noexcept {
-  switch (s) {
-    case core::DriveState::kIdle:
-      return drivers::DriveModeCode::kIdle;
-    case core::DriveState::kIdentify:
-      return drivers::DriveModeCode::kIdentify;
-    case core::DriveState::kControl:
-      return drivers::DriveModeCode::kControl;
-    case core::DriveState::kFault:
-      return drivers::DriveModeCode::kFault;
-  }
-  return drivers::DriveModeCode::kFault;
-}
-
 constexpr std::size_t kQueueCapacity = 1u << 15;  // 3.3 s of samples at 10 kHz
 
 /// The LCM the publisher thread publishes and receives commands on (nullptr: LCM disabled).
@@ -173,7 +159,7 @@ void DriveServer::Impl::ControlThread() noexcept {
       }
       enabled = out.power_enabled;
     }
-    driver->Write(out.u_V, ToModeCode(out.state));
+    driver->Write(out.u_V, wire::ToModeCode(out.state));
     const std::int64_t t1_ns = rt::MonotonicNowNs();
 
     rec.sequence = sequence;
@@ -213,7 +199,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     }
   }
   driver->Disable();
-  driver->Write({0.0, 0.0, 0.0}, drivers::DriveModeCode::kIdle);
+  driver->Write({0.0, 0.0, 0.0}, wire::DriveModeCode::kIdle);
   rt_done.store(true, std::memory_order_release);
 }
 

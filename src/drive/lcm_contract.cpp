@@ -1,13 +1,14 @@
 // The LCM wire values of the drive's int-coded fields are the constants declared in
 // lcm_types/*.lcm; the C++ enums behind them are defined in the core and the drivers. This file
-// ties each pair at compile time, so neither side can be renumbered alone. It has no code.
+// ties each pair at compile time (the drive state to the power-stage wire code is tied in
+// bldc/wire/power_stage_codes.hpp), so neither side can be renumbered alone. It has no code.
 
 #include <type_traits>
 
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
-#include "bldc/drivers/can_bus.hpp"
+#include "bldc/transport/can_bus.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/drive_state_t.hpp"
@@ -47,9 +48,9 @@ static_assert(Command::SET_REFERENCE == Wire(CommandType::kSetReference));
 static_assert(Command::STOP == Wire(CommandType::kStop));
 static_assert(Command::CLEAR_FAULT == Wire(CommandType::kClearFault));
 
-// drivers::CanBusState <-> link_stats_t.bus_state.
+// transport::CanBusState <-> link_stats_t.bus_state.
 using Link = bldc_lcm::link_stats_t;
-using drivers::CanBusState;
+using transport::CanBusState;
 static_assert(Link::BUS_ERROR_ACTIVE == Wire(CanBusState::kErrorActive));
 static_assert(Link::BUS_ERROR_WARNING == Wire(CanBusState::kErrorWarning));
 static_assert(Link::BUS_ERROR_PASSIVE == Wire(CanBusState::kErrorPassive));

@@ -5,11 +5,23 @@
 
 #include <cstdint>
 
+#include "bldc/core/drive_state.hpp"
+
 namespace bldc::wire {
 
 /// What the drive tells the power stage about itself with every command (the emulator uses it
-/// to restart its SNR statistics per stage; an inverter may use it for its own checks).
+/// to restart its SNR statistics per stage; an inverter may use it for its own checks): the
+/// drive's state, with the numbers of core::DriveState (tied below).
 enum class DriveModeCode : std::uint8_t { kIdle = 0, kIdentify = 1, kControl = 2, kFault = 3 };
+
+/// The code of a drive state on the wire.
+constexpr DriveModeCode ToModeCode(core::DriveState s) noexcept {
+  return static_cast<DriveModeCode>(static_cast<std::uint8_t>(s));
+}
+static_assert(ToModeCode(core::DriveState::kIdle) == DriveModeCode::kIdle);
+static_assert(ToModeCode(core::DriveState::kIdentify) == DriveModeCode::kIdentify);
+static_assert(ToModeCode(core::DriveState::kControl) == DriveModeCode::kControl);
+static_assert(ToModeCode(core::DriveState::kFault) == DriveModeCode::kFault);
 
 /// Status / fault bits a power stage reports (0 = healthy): the emulator's Sample::status and
 /// the CAN inverter's Feedback status and Fault bits alike.
