@@ -25,6 +25,9 @@ BLDC_APT_PACKAGES=(
   # scripts/lint (clang-format, clang-tidy) and scripts/fuzz (clang with libFuzzer and the
   # sanitizer runtimes; libomp-dev because SUNDIALS' CMake config wants OpenMP for clang too)
   clang clang-format clang-tidy libclang-rt-14-dev libomp-dev
+  # compiler cache of every build tree (bldc_ccache_args): a repeat run on the same machine
+  # recompiles only what changed
+  ccache
 )
 
 bldc_log() { printf '[%s] %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2; }
@@ -128,6 +131,20 @@ bldc_ensure_venv() {
     bldc_die "${site}/lib/lcm/cmake/lcmConfig.cmake is missing: is lcm==1.5.3 in requirements.txt?"
 }
 
+# The compiler cache, outside the clone so that every clone and CI run on this machine shares
+# it: prints the CMake option that makes a build tree compile through ccache (nothing when
+# BLDC_CCACHE=0 or ccache is missing: then the option that clears it), its settings in the launcher itself so that a plain
+# `cmake --build` uses them too. Depend mode: no preprocessor run on a miss, so a cold build
+# costs next to nothing extra; BASEDIR + NOHASHDIR: two clones of the tree share entries.
+bldc_ccache_args() {
+  if [[ ${BLDC_CCACHE:-1} == 0 ]] || ! command -v ccache >/dev/null 2>&1; then
+    printf '%s\n' "-DCMAKE_CXX_COMPILER_LAUNCHER="
+    return 0
+  fi
+  local dir="${BLDC_CCACHE_DIR:-${XDG_CACHE_HOME:-${HOME}/.cache}/bldc/ccache}"
+  printf '%s\n' "-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DIR=${dir};CCACHE_BASEDIR=${BLDC_ROOT};CCACHE_NOHASHDIR=1;CCACHE_DEPEND=1;CCACHE_MAXSIZE=5G;ccache"
+}
+
 # Configures build/ with Ninja when it has never been configured or when the configure options
 # changed (CI=true toggles BLDC_WERROR; BLDC_CMAKE_ARGS adds options). Later edits to any
 # CMakeLists.txt are picked up by Ninja's own re-run of CMake during the build.
@@ -142,6 +159,7 @@ bldc_ensure_configured() {
     "-Dlcm_DIR=${site}/lib/lcm/cmake"
     "-DBLDC_WERROR=${werror}"
   )
+  args+=("$(bldc_ccache_args)")
   # Word splitting is intended: BLDC_CMAKE_ARGS is a space-separated list of -D options.
   # shellcheck disable=SC2206
   [[ -n ${BLDC_CMAKE_ARGS:-} ]] && args+=(${BLDC_CMAKE_ARGS})
