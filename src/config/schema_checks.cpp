@@ -56,7 +56,7 @@ std::optional<std::vector<std::int64_t>> ParseIntList(std::string_view text) {
   }
 }
 
-std::string ParseLoadStep(const std::string& text, LoadStep& out) {
+std::string ParseLoadStep(const std::string& text, LoadStep& step) {
   const std::string bad = "'" + text + "': expected T_S:TAU_NM";
   const auto colon = text.find(':');
   if (colon == std::string::npos) return bad + " (no ':')";
@@ -71,7 +71,7 @@ std::string ParseLoadStep(const std::string& text, LoadStep& out) {
   double tau_Nm = 0.0;
   if (!parse(text.substr(0, colon), t_s) || t_s < 0.0) return bad + " with a finite T_S >= 0";
   if (!parse(text.substr(colon + 1), tau_Nm)) return bad + " with a finite TAU_NM";
-  out = LoadStep{t_s, tau_Nm};
+  step = LoadStep{t_s, tau_Nm};
   return {};
 }
 
