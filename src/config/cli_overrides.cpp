@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <type_traits>
+#include <utility>
 
 #include "fields.hpp"
 #include "schema_checks.hpp"
@@ -83,14 +84,11 @@ class Declarer {
     } else {
       static_assert(sizeof(T) == 0, "a schema key of a type without a flag spelling");
     }
-    bindings_.push_back({o, std::string(k.path)});
+    declared_.emplace_back(o, std::string(k.path));
   }
 
-  struct Bound_ {
-    CLI::Option* option;
-    std::string key;
-  };
-  std::vector<Bound_> bindings_;
+  /// Each flag declared, with its key.
+  std::vector<std::pair<CLI::Option*, std::string>> declared_;
 
  private:
   static CLI::Validator Member(const Key& k) {
@@ -132,7 +130,7 @@ void CliOverrides::AddConfigFlags() {
 void CliOverrides::DeclareFlags(Programs programs) {
   Declarer declarer(app_, programs, load_steps_);
   detail::VisitFields(loaded_.config, declarer);
-  for (const auto& b : declarer.bindings_) bindings_.push_back({b.option, {b.key}});
+  for (auto& [option, key] : declarer.declared_) bindings_.push_back({option, {std::move(key)}});
   for (const detail::Preset& p : detail::Presets()) {
     if ((p.programs & programs) == 0) continue;
     auto apply = p.apply;

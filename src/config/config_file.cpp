@@ -433,12 +433,7 @@ std::string_view KeyForField(std::string_view field) {
   return finder.found();
 }
 
-bool IsKey(std::string_view path) {
-  const BenchConfig defaults;
-  FieldFinder finder(path);
-  VisitFields(defaults, finder);
-  return finder.found() == path;
-}
+bool IsKey(std::string_view path) { return KeyForField(path) == path; }
 
 std::string KeyError(const Origins& origins, const core::Invalid& invalid) {
   const std::string_view key = KeyForField(invalid.field());
