@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(bldc_drive VERSION 0.1.0 DESCRIPTION "BLDC hardware-in-the-loop drive server" LANGUAGES CXX)
+project(bldc_drive VERSION 0.1.0 DESCRIPTION "BLDC hardware-in-the-loop drive server" LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +22,12 @@ target_compile_options(bldc_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wnon-virtual-dtor
   -Wold-style-cast -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion
   $<$<BOOL:${BLDC_WERROR}>:-Werror>)
+# The same for the C of firmware/ (C11).
+add_library(bldc_c_warnings INTERFACE)
+target_compile_options(bldc_c_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wdouble-promotion
+  -Wstrict-prototypes -Wmissing-prototypes -Wcast-qual -Wnull-dereference
+  $<$<BOOL:${BLDC_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode arkode nvecserial sunlinsoldense sunmatrixdense)
@@ -31,6 +37,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)  # bldc::config
 find_package(lcm 1.5 REQUIRED)  # from the project's .venv (pip install lcm==1.5.3)
 
+add_subdirectory(firmware/inverter)  # the inverter's half of the CAN protocol, portable C11
 add_subdirectory(src/core)     # pure core: Eigen + std only
 add_subdirectory(src/config)   # the bench configuration file (TOML), for bldc-drive and bldc-plant
 add_subdirectory(plant)        # SUNDIALS plant, depends on core

@@ -35,147 +35,205 @@ bool IsInterfaceGone(CanStatus s) noexcept {
   return s == CanStatus::kNoInterface || s == CanStatus::kIoError;
 }
 
-}  // namespace
-
-CanInverterServer::CanInverterServer(const PlantAppOptions& options, transport::CanBus& bus,
-                                     TruthQueue* telemetry)
-    : loop_(options, telemetry),
-      bus_(bus),
-      node_id_(CheckedNodeId(options.node_id)),
-      heartbeat_ns_(static_cast<std::int64_t>(std::llround(options.heartbeat_ms * 1e6))),
-      start_ns_(rt::MonotonicNowNs()),
-      next_heartbeat_ns_(start_ns_),
-      command_rx_(kCommandMaxDelta, std::numeric_limits<std::int64_t>::max()) {}
-
-std::string CanInverterServer::SummaryLine() const {
-  const PlantLoopSummary& s = loop_.Summary();
-  return loop_.SummaryLine(fmt::format(
-      "CAN node {}: {} commands ({} sync requests), {} rejected by E2E, {} feedbacks, {} fault "
-      "frames, {} heartbeats sent, {} send failures, {} encode failures, {} bus-off events, {} "
-      "watchdog trips, {} over-current trips, {} telemetry drops, ",
-      node_id_, counters_.commands, counters_.sync_requests, counters_.e2e_rejected,
-      counters_.feedbacks_sent, counters_.fault_frames_sent, counters_.heartbeats_sent,
-      counters_.send_failures, counters_.encode_failures, counters_.bus_off_events,
-      s.watchdog_trips, s.over_current_trips, s.telemetry_drops));
-}
-
-void CanInverterServer::SendFrame(const CanFrame& f) noexcept {
-  const CanStatus s = bus_.Send(f, rt::MonotonicNowNs() + kSendTimeoutNs);
-  if (s != CanStatus::kOk && s != CanStatus::kErrorPassive) {
-    ++counters_.send_failures;
-    OnBusStatus(s);
+/// A whole number of µs in [1, 2^32): the library counts set-point ages in periods of it.
+std::uint32_t CheckedPeriod_us(double period_us) {
+  if (!(period_us >= 1.0 && period_us < 4294967296.0) || period_us != std::floor(period_us)) {
+    throw std::invalid_argument(
+        fmt::format("a CAN inverter's period must be a whole number of µs, got {}", period_us));
   }
+  return static_cast<std::uint32_t>(period_us);
 }
 
-void CanInverterServer::OnBusStatus(CanStatus s) noexcept {
-  if (s == CanStatus::kBusOff) {
-    if (!bus_off_) ++counters_.bus_off_events;
-    bus_off_ = true;
-    loop_.Stage().Reset();  // off the bus, no set-points can arrive: the safe state
-  } else if (IsInterfaceGone(s)) {
-    loop_.Stage().Reset();
-    loop_.Finish("CAN interface lost", 1);
-  }
+/// Microseconds of a duration in ms, clamped to what the library's config holds.
+std::uint32_t Ms_to_us(double ms) {
+  const double us = std::round(ms * 1e3);
+  return us <= 0.0 ? 0u : static_cast<std::uint32_t>(std::min(us, 4294967295.0));
 }
 
-std::uint32_t CanInverterServer::SampleTime_us(const StageSample& x) noexcept {
+bldc_inv_config LibraryConfig(const PlantAppOptions& o, std::uint8_t node_id) {
+  bldc_inv_config c{};
+  bldc_inv_default_config(&c, node_id);
+  c.period_us = CheckedPeriod_us(o.period_us);
+  c.hold_periods = static_cast<std::uint32_t>(std::clamp<std::int64_t>(o.hold_periods, 0, 1 << 30));
+  c.watchdog_us = static_cast<std::uint32_t>(
+      std::clamp<std::int64_t>(o.Watchdog_ns() / 1000, 0, std::numeric_limits<std::uint32_t>::max()));
+  c.trip_current_A = static_cast<float>(o.trip_current_A);
+  c.heartbeat_us = Ms_to_us(o.heartbeat_ms);
+  c.command_max_delta = kCommandMaxDelta;
+  return c;
+}
+
+/// The Feedback clock of a sample: plant time in µs, wrapped to 32 bits.
+std::uint32_t SampleTime_us(const StageSample& x) noexcept {
   const double t_us = std::round(x.measured.t_s * 1e6);
   return static_cast<std::uint32_t>(static_cast<std::uint64_t>(static_cast<std::int64_t>(t_us)) &
                                     0xFFFF'FFFFu);
 }
 
-std::int64_t CanInverterServer::BasisPeriod(std::uint32_t basis_time_us) const noexcept {
-  // The Feedback clock wraps: the age is the unsigned difference (a basis from the future is
-  // a huge age, and refused as stale).
-  const StageSample& x = loop_.Stage().Latest();
-  const std::uint32_t age_us = SampleTime_us(x) - basis_time_us;
-  const auto age_periods = static_cast<std::int64_t>(
-      std::llround(static_cast<double>(age_us) / loop_.Options().period_us));
-  return x.period - age_periods;
+bldc_inv_frame ToLibrary(const CanFrame& f) noexcept {
+  bldc_inv_frame out{};
+  out.id = f.id;
+  out.extended = f.extended;
+  out.fd = f.fd;
+  out.brs = f.brs;
+  out.len = std::min<std::uint8_t>(f.len, BLDC_INV_FRAME_MAX_BYTES);
+  std::copy_n(f.data.begin(), out.len, out.data);
+  return out;
 }
 
-void CanInverterServer::SendFeedback() noexcept {
-  const StageSample& x = loop_.Stage().Latest();
-  wire::InverterFeedback m;
-  m.alive_counter = feedback_counter_;
-  m.bridge_enabled = x.bridge_on;
-  m.i_A = x.measured.i_A;
-  m.theta_rad = x.measured.theta_rad;
-  m.omega_rad_s = x.measured.omega_rad_s;
-  m.bus_V = loop_.Options().bus_V;
-  m.u_V = x.u_V;
-  m.status = loop_.Stage().StatusBits();
-  m.sample_time_us = SampleTime_us(x);
-  CanFrame f{};
-  if (wire::Encode(m, node_id_, f) != wire::CanCodecStatus::kOk) {
-    ++counters_.encode_failures;  // a value beyond its field (e.g. |i| > 327 A): not sent
-    return;
-  }
-  ++feedback_counter_;
-  SendFrame(f);
-  ++counters_.feedbacks_sent;
-  loop_.Stage().Reported();
+CanFrame FromLibrary(const bldc_inv_frame& f) noexcept {
+  CanFrame out{};
+  out.id = f.id;
+  out.extended = f.extended;
+  out.fd = f.fd;
+  out.brs = f.brs;
+  out.len = f.len;
+  std::copy_n(f.data, f.len, out.data.begin());
+  return out;
 }
 
-void CanInverterServer::ReportFaults() noexcept {
-  const std::uint32_t bits = loop_.Stage().StatusBits();
-  if ((bits & ~reported_fault_bits_) != 0) {
-    wire::InverterFault m;
-    m.alive_counter = fault_counter_++;
-    m.fault_bits = bits;
-    CanFrame f{};
-    wire::Encode(m, node_id_, f);
-    SendFrame(f);
-    ++counters_.fault_frames_sent;
-  }
-  reported_fault_bits_ = bits;
+}  // namespace
+
+PlantAppOptions CanInverterServer::StageOptions(const PlantAppOptions& options) {
+  PlantAppOptions o = options;
+  o.watchdog_ms = 0.0;
+  o.trip_current_A = 0.0;
+  o.hold_periods = 0;
+  return o;
 }
 
-void CanInverterServer::CheckAndHousekeep(std::int64_t now_ns) noexcept {
-  Housekeeping(now_ns, loop_.Stage().CheckWatchdog(now_ns));
-}
-
-void CanInverterServer::Housekeeping(std::int64_t now_ns, bool watchdog_tripped) noexcept {
-  if (watchdog_tripped) ReportFaults();
-  if (now_ns >= next_heartbeat_ns_) {
-    wire::InverterHeartbeat hb;
-    hb.alive_counter = heartbeat_counter_++;
-    hb.state = loop_.Stage().StatusBits() != 0 ? 3 : (loop_.Stage().Latest().bridge_on ? 2 : 1);
-    hb.uptime_ms = static_cast<std::uint32_t>(((now_ns - start_ns_) / rt::kNsPerMs) & 0xFFFF'FFFF);
-    CanFrame f{};
-    wire::Encode(hb, node_id_, f);
-    SendFrame(f);
-    ++counters_.heartbeats_sent;
-    next_heartbeat_ns_ = std::max(next_heartbeat_ns_ + heartbeat_ns_, now_ns);
+CanInverterServer::CanInverterServer(const PlantAppOptions& options, transport::CanBus& bus,
+                                     TruthQueue* telemetry)
+    : loop_(StageOptions(options), telemetry), bus_(bus), node_id_(CheckedNodeId(options.node_id)) {
+  const bldc_inv_config config = LibraryConfig(options, node_id_);
+  bldc_inv_port port{};
+  port.ctx = this;
+  port.send = &CanInverterServer::PortSend;
+  port.now_us = &CanInverterServer::PortNow_us;
+  port.set_bridge = &CanInverterServer::PortSetBridge;
+  port.read_sample = &CanInverterServer::PortReadSample;
+  if (bldc_inv_init(&inverter_, &config, &port) != BLDC_INV_INIT_OK) {
+    throw std::invalid_argument(fmt::format(
+        "the inverter library refused its configuration (node {}, period {} µs, trip {} A)",
+        config.node_id, config.period_us, config.trip_current_A));
   }
 }
 
-bool CanInverterServer::OnFrame(const CanFrame& f, std::int64_t now_ns) noexcept {
-  if (f.error_frame || f.extended ||
-      f.id != wire::InverterCanId(wire::InverterMessage::kCommand, node_id_)) {
-    return false;  // the kernel filter lets only our Command through; a fake bus may not
+bool CanInverterServer::PortSend(void* ctx, const bldc_inv_frame* frame) {
+  auto* self = static_cast<CanInverterServer*>(ctx);
+  const CanStatus s = self->bus_.Send(FromLibrary(*frame), rt::MonotonicNowNs() + kSendTimeoutNs);
+  if (s == CanStatus::kOk || s == CanStatus::kErrorPassive) return true;
+  if (self->pending_bus_status_ == CanStatus::kOk) self->pending_bus_status_ = s;
+  return false;
+}
+
+std::uint64_t CanInverterServer::PortNow_us(void* /*ctx*/) {
+  return static_cast<std::uint64_t>(rt::MonotonicNowNs() / 1000);
+}
+
+void CanInverterServer::PortSetBridge(void* ctx, const bldc_inv_bridge* bridge) {
+  auto* self = static_cast<CanInverterServer*>(ctx);
+  PowerStage& stage = self->loop_.Stage();
+  const core::PhaseArray u_V{bridge->u_V[0], bridge->u_V[1], bridge->u_V[2]};
+  // The stage's protections are off: this only holds the voltage (or opens the bridge) and
+  // restarts the noise statistics on a change of the drive's mode.
+  stage.Apply(u_V, bridge->closed, static_cast<wire::DriveModeCode>(bridge->drive_mode),
+              stage.Latest().period, rt::MonotonicNowNs());
+}
+
+void CanInverterServer::PortReadSample(void* ctx, bldc_inv_sample* out) {
+  const auto* self = static_cast<const CanInverterServer*>(ctx);
+  const PowerStage& stage = self->loop_.Stage();
+  const StageSample& x = stage.Latest();
+  constexpr double kTwoPi = 6.283185307179586;
+  double theta = std::fmod(x.measured.theta_rad, kTwoPi);  // in double, before the float
+  if (theta < 0.0) theta += kTwoPi;
+  for (std::size_t k = 0; k < 3; ++k) out->i_A[k] = static_cast<float>(x.measured.i_A[k]);
+  out->theta_rad = static_cast<float>(theta);
+  out->omega_rad_s = static_cast<float>(x.measured.omega_rad_s);
+  out->bus_V = static_cast<float>(self->loop_.Options().bus_V);
+  out->sample_time_us = SampleTime_us(x);
+  out->hw_fault_bits = stage.failed() ? BLDC_INV_STATUS_HW_FAULT : 0u;
+}
+
+CanInverterSummary CanInverterServer::Summary() const noexcept {
+  CanInverterSummary s{};
+  static_cast<PlantLoopSummary&>(s) = loop_.Summary();
+  FillProtectionCounters(s);
+  const bldc_inv_counters& c = *bldc_inv_get_counters(&inverter_);
+  s.commands = c.commands;
+  s.sync_requests = c.sync_requests;
+  s.e2e_rejected = c.e2e_rejected;
+  s.feedbacks_sent = c.feedbacks_sent;
+  s.fault_frames_sent = c.fault_frames_sent;
+  s.heartbeats_sent = c.heartbeats_sent;
+  s.send_failures = c.send_failures;
+  s.encode_failures = c.encode_failures;
+  s.bus_off_events = bus_off_events_;
+  return s;
+}
+
+void CanInverterServer::FillProtectionCounters(PlantLoopSummary& s) const noexcept {
+  const bldc_inv_counters& c = *bldc_inv_get_counters(&inverter_);
+  s.watchdog_trips = c.watchdog_trips;
+  s.over_current_trips = c.over_current_trips;
+  s.coast_events = c.coast_events;
+  s.coast_periods = c.coast_periods;
+  s.stale_setpoints = c.stale_setpoints;
+}
+
+std::string CanInverterServer::SummaryLine() const {
+  const CanInverterSummary s = Summary();
+  return loop_.SummaryLine(fmt::format(
+      "CAN node {}: {} commands ({} sync requests), {} rejected by E2E, {} feedbacks, {} fault "
+      "frames, {} heartbeats sent, {} send failures, {} encode failures, {} bus-off events, {} "
+      "watchdog trips, {} over-current trips, {} telemetry drops, ",
+      node_id_, s.commands, s.sync_requests, s.e2e_rejected, s.feedbacks_sent, s.fault_frames_sent,
+      s.heartbeats_sent, s.send_failures, s.encode_failures, s.bus_off_events, s.watchdog_trips,
+      s.over_current_trips, s.telemetry_drops));
+}
+
+void CanInverterServer::OnBusStatus(CanStatus s) noexcept {
+  if (s == CanStatus::kBusOff) {
+    if (!bus_off_) ++bus_off_events_;
+    bus_off_ = true;
+    bldc_inv_link_lost(&inverter_);  // off the bus, no set-points can arrive: the safe state
+  } else if (IsInterfaceGone(s)) {
+    bldc_inv_link_lost(&inverter_);
+    loop_.Finish("CAN interface lost", 1);
   }
-  wire::InverterCommand c;
-  const wire::CanCodecStatus decoded = wire::Decode(f, node_id_, c);
-  if (decoded == wire::CanCodecStatus::kOk && c.sync_request) command_rx_.Reset();
-  if (!wire::IsUsable(command_rx_.Check(decoded, c.alive_counter, f.rx_timestamp_ns, now_ns))) {
-    ++counters_.e2e_rejected;
-    return false;
-  }
-  ++counters_.commands;
-  if (c.sync_request) {
-    ++counters_.sync_requests;
-    SendFeedback();  // the newest sample, unchanged: answers the probe
-    return false;
-  }
-  if (!c.enable) loop_.Stage().ClearLatchedFaults();  // the drive's fault reset
-  loop_.Stage().Apply(c.u_V, c.enable, c.mode, BasisPeriod(c.basis_time_us), now_ns);
-  return true;
+}
+
+void CanInverterServer::AfterLibraryCall() noexcept {
+  const CanStatus s = pending_bus_status_;
+  pending_bus_status_ = CanStatus::kOk;
+  if (s != CanStatus::kOk) OnBusStatus(s);
+}
+
+std::int64_t CanInverterServer::NextDeadline_ns() const noexcept {
+  const std::uint64_t t_us = bldc_inv_next_deadline_us(&inverter_);
+  constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max() / 1000);
+  return t_us >= kMax ? std::numeric_limits<std::int64_t>::max()
+                      : static_cast<std::int64_t>(t_us) * 1000;
+}
+
+void CanInverterServer::Housekeeping(std::int64_t /*now_ns*/,
+                                     bool /*stage_watchdog_tripped*/) noexcept {
+  bldc_inv_service(&inverter_);
+  AfterLibraryCall();
 }
 
 void CanInverterServer::Report(std::int64_t /*service_start_ns*/, bool /*wait*/) noexcept {
-  SendFeedback();
-  ReportFaults();
+  bldc_inv_on_period(&inverter_);
+  AfterLibraryCall();
+}
+
+bool CanInverterServer::OnFrame(const CanFrame& f) noexcept {
+  if (f.error_frame) return false;
+  const bldc_inv_frame frame = ToLibrary(f);
+  const bldc_inv_rx rx = bldc_inv_on_frame(&inverter_, &frame);
+  AfterLibraryCall();
+  return rx == BLDC_INV_RX_SETPOINT || rx == BLDC_INV_RX_STALE;
 }
 
 void CanInverterServer::Poll() noexcept {
@@ -187,19 +245,18 @@ void CanInverterServer::Poll() noexcept {
       break;
     }
     bus_off_ = false;
-    if (OnFrame(f, rt::MonotonicNowNs())) loop_.StepAndReport(*this, 0, true);
+    if (OnFrame(f)) loop_.StepAndReport(*this, 0, true);
   }
-  CheckAndHousekeep(rt::MonotonicNowNs());
+  Housekeeping(rt::MonotonicNowNs(), false);
 }
 
 void CanInverterServer::ServeLockstep(std::int64_t /*now_ns*/, std::int64_t deadline_ns) noexcept {
   CanFrame f{};
   const CanStatus s = bus_.Receive(f, deadline_ns);
-  const std::int64_t received_ns = rt::MonotonicNowNs();
   if (s == CanStatus::kOk) {
     bus_off_ = false;
-    loop_.Stage().CheckWatchdog(received_ns);  // a set-point after a long gap still trips
-    if (OnFrame(f, received_ns)) loop_.StepAndReport(*this, received_ns, true);
+    const std::int64_t received_ns = rt::MonotonicNowNs();
+    if (OnFrame(f)) loop_.StepAndReport(*this, received_ns, true);
   } else if (s != CanStatus::kTimeout && s != CanStatus::kInvalidFrame) {
     OnBusStatus(s);
     if (s == CanStatus::kBusOff) {
@@ -207,7 +264,7 @@ void CanInverterServer::ServeLockstep(std::int64_t /*now_ns*/, std::int64_t dead
       nanosleep(&pause, nullptr);
     }
   }
-  CheckAndHousekeep(rt::MonotonicNowNs());
+  Housekeeping(rt::MonotonicNowNs(), false);
 }
 
 void CanInverterServer::TakeCommands(std::int64_t woke_ns) noexcept {
@@ -219,7 +276,7 @@ void CanInverterServer::TakeCommands(std::int64_t woke_ns) noexcept {
       break;
     }
     bus_off_ = false;
-    OnFrame(f, rt::MonotonicNowNs());  // the newest set-point stays applied
+    OnFrame(f);  // the newest set-point stays applied
   }
 }
 

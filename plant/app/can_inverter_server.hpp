@@ -1,23 +1,23 @@
 #pragma once
-/// bldc-plant as a virtual inverter, a PlantTransport: the PlantLoop's PowerStage on a CAN FD
-/// bus, speaking the inverter's side of docs/inverter_protocol.md, so the drive's CanDriver can be
-/// brought up against it before any motor is wired (on a bench, or in CI on a VM's vcan0).
+/// bldc-plant as a virtual inverter, a PlantTransport: the inverter firmware library
+/// (firmware/inverter, bldc_inv/inverter.h) run through a port onto the PlantLoop's
+/// PowerStage, on a CAN FD bus, so the drive's CanDriver is brought up against the code a real
+/// inverter runs (on a bench, or in CI on a VM's vcan0). Everything the inverter does with a
+/// frame — the E2E check, the sync-request probe, the set-point lifetime and coast, the command
+/// watchdog, the latched over-current trip and its reset, the Feedback, Fault and Heartbeat
+/// frames — is the library's; this class moves frames, maps the library's port onto the
+/// emulator and decides when periods happen.
 ///
-/// Receives only its node's Command ID; each Command is E2E-checked (CRC with the data ID,
-/// alive counter) and a rejected one is counted and never acted on. A sync request (the
-/// drive's start-up probe) starts a new E2E session and is answered with a Feedback of the
-/// newest sample; it is no set-point and does not arm the watchdog.
+/// The port: send → CanBus::Send (bounded wait); the clock → the monotonic clock; set_bridge →
+/// PowerStage::Apply with the stage's own protections off (the library has them); the sample →
+/// the stage's newest measurement (angle wrapped to [0, 2π)), the plant time in µs as the
+/// sample clock, an integrator failure as the hardware fault bit.
 ///
-/// Lockstep: each set-point is applied, the plant steps exactly one period and the Feedback
-/// sampled at its end answers it. Real time: each period of the PlantLoop takes the queued
-/// Commands (the newest set-point wins), steps, and sends one Feedback whether or not a drive
-/// is there (a cyclic inverter).
-///
-/// Protection: the PowerStage's watchdog (no valid set-point within --watchdog-ms: zero
-/// voltage, bridge off) and over-current trip. Each new fault condition sends a Fault frame
-/// with the Feedback's status bits, once; the bits stay in every Feedback while they hold.
-/// An over-current trip latches until a disabled Command arrives (the drive's fault reset).
-/// A Heartbeat (state 1 ready, 2 running, 3 fault; uptime) every --heartbeat-ms.
+/// Lockstep: each set-point the library takes (applied, or refused as stale) steps the plant
+/// exactly one period and the period's call sends the Feedback sampled at its end. Real time:
+/// each period of the PlantLoop hands the queued Commands to the library, steps, and makes the
+/// period's call (a cyclic inverter). Between periods the library's service call runs the
+/// watchdog and the Heartbeat.
 ///
 /// Threading: Run() or Poll() on the plant-loop thread; neither allocates, logs or throws.
 
@@ -25,6 +25,7 @@
 
 #include "bldc/transport/can_bus.hpp"
 #include "bldc/wire/can_inverter_protocol.hpp"
+#include "bldc_inv/inverter.h"
 #include "plant_app_options.hpp"
 #include "plant_loop.hpp"
 #include "power_stage.hpp"
@@ -32,7 +33,7 @@
 
 namespace bldc::plant::app {
 
-/// The virtual inverter's own counters.
+/// The virtual inverter's counters: the library's (bldc_inv_counters) and the bus's.
 struct CanInverterCounters {
   std::uint64_t commands = 0;  ///< usable Commands (set-points and sync requests)
   std::uint64_t sync_requests = 0;
@@ -61,46 +62,44 @@ class CanInverterServer final : public PlantTransport {
   /// watchdog and the heartbeat: for single-threaded tests over FakeCanBus.
   void Poll() noexcept;
 
-  CanInverterSummary Summary() const noexcept { return {loop_.Summary(), counters_}; }
+  CanInverterSummary Summary() const noexcept;
   const PowerStage& Stage() const noexcept { return loop_.Stage(); }
   std::string SummaryLine() const;
 
  private:
   // PlantTransport: called by loop_ on the plant-loop thread.
   void ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns) noexcept override;
-  std::int64_t NextDeadline_ns() const noexcept override { return next_heartbeat_ns_; }
+  std::int64_t NextDeadline_ns() const noexcept override;
   void TakeCommands(std::int64_t woke_ns) noexcept override;
-  /// Sends a Fault frame when the watchdog tripped, and the Heartbeat when it is due.
-  void Housekeeping(std::int64_t now_ns, bool watchdog_tripped) noexcept override;
-  /// Sends the Feedback, and a Fault frame for each new fault condition.
+  /// The library's service call: the watchdog and the Heartbeat.
+  void Housekeeping(std::int64_t now_ns, bool stage_watchdog_tripped) noexcept override;
+  /// The library's period call: the Feedback of the sample just taken, Faults, the coast.
   void Report(std::int64_t service_start_ns, bool wait) noexcept override;
+  void FillProtectionCounters(PlantLoopSummary& s) const noexcept override;
 
-  /// One received frame: true when it was a usable set-point (applied to the stage).
-  bool OnFrame(const wire::CanFrame& f, std::int64_t now_ns) noexcept;
+  /// One received frame: true when the library took it as a set-point (applied or refused as
+  /// stale), which a lockstep drive waits on a period for.
+  bool OnFrame(const wire::CanFrame& f) noexcept;
   void OnBusStatus(transport::CanStatus s) noexcept;
-  /// The watchdog check and Housekeeping at now_ns (lockstep and Poll).
-  void CheckAndHousekeep(std::int64_t now_ns) noexcept;
-  /// The Feedback clock of a sample: plant time in µs, wrapped to 32 bits.
-  static std::uint32_t SampleTime_us(const StageSample& x) noexcept;
-  /// The period of the sample a Command names by its Feedback time (basis_time_us).
-  std::int64_t BasisPeriod(std::uint32_t basis_time_us) const noexcept;
-  void SendFeedback() noexcept;
-  void ReportFaults() noexcept;
-  void SendFrame(const wire::CanFrame& f) noexcept;
+  /// Acts on a bus failure a send inside a library call met (never re-enters the library).
+  void AfterLibraryCall() noexcept;
+
+  // The port (bldc_inv_port), ctx = this.
+  static bool PortSend(void* ctx, const bldc_inv_frame* frame);
+  static std::uint64_t PortNow_us(void* ctx);
+  static void PortSetBridge(void* ctx, const bldc_inv_bridge* bridge);
+  static void PortReadSample(void* ctx, bldc_inv_sample* out);
+
+  /// The options with the stage's own protections off: the library has them.
+  static PlantAppOptions StageOptions(const PlantAppOptions& options);
 
   PlantLoop loop_;
   transport::CanBus& bus_;
   std::uint8_t node_id_;
-  std::int64_t heartbeat_ns_;
-  std::int64_t start_ns_;
-  std::int64_t next_heartbeat_ns_;
-  wire::E2eReceiver command_rx_;
-  std::uint8_t feedback_counter_ = 0;
-  std::uint8_t heartbeat_counter_ = 0;
-  std::uint8_t fault_counter_ = 0;
-  std::uint32_t reported_fault_bits_ = 0;
+  bldc_inv inverter_{};
+  transport::CanStatus pending_bus_status_ = transport::CanStatus::kOk;
   bool bus_off_ = false;
-  CanInverterCounters counters_{};
+  std::uint64_t bus_off_events_ = 0;
 };
 
 }  // namespace bldc::plant::app

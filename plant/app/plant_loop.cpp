@@ -40,6 +40,7 @@ int PlantLoop::Run(PlantTransport& transport) {
   summary_.stale_setpoints = c.stale_setpoints;
   summary_.bad_commands = c.bad_setpoints;
   summary_.plant_status = stage_.plant_status();
+  transport.FillProtectionCounters(summary_);
   if (stage_.failed()) {
     fmt::print(stderr, "bldc-plant: integrator failed at t = {} s: {} (CVODE flag {})\n",
                stage_.Plant().Time_s(), ToString(summary_.plant_status),

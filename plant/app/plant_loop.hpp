@@ -71,6 +71,9 @@ class PlantTransport {
   /// Sends the stage's newest sample to the drive: blocking (bounded) when wait, else not.
   /// service_start_ns: when the period's work began (the command's arrival, or the wake-up).
   virtual void Report(std::int64_t service_start_ns, bool wait) noexcept = 0;
+  /// A transport that runs the inverter's protections itself (the CAN inverter's firmware
+  /// library) puts its counters of them into s; by default they are the stage's.
+  virtual void FillProtectionCounters(PlantLoopSummary& /*s*/) const noexcept {}
 };
 
 class PlantLoop {

@@ -28,6 +28,9 @@ BLDC_APT_PACKAGES=(
   # compiler cache of every build tree (bldc_ccache_args): a repeat run on the same machine
   # recompiles only what changed
   ccache
+  # firmware/inverter for a Cortex-M4F: the cross compiler with newlib's libc (memset), and
+  # the emulated Cortex-M (mps2-an386) its tests run on under semihosting
+  gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 )
 
 bldc_log() { printf '[%s] %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2; }
@@ -136,13 +139,14 @@ bldc_ensure_venv() {
 # BLDC_CCACHE=0 or ccache is missing: then the option that clears it), its settings in the launcher itself so that a plain
 # `cmake --build` uses them too. Depend mode: no preprocessor run on a miss, so a cold build
 # costs next to nothing extra; BASEDIR + NOHASHDIR: two clones of the tree share entries.
-bldc_ccache_args() {
+bldc_ccache_args() {  # bldc_ccache_args [LANG]: LANG is CXX (the default) or C
+  local lang="${1:-CXX}"
   if [[ ${BLDC_CCACHE:-1} == 0 ]] || ! command -v ccache >/dev/null 2>&1; then
-    printf '%s\n' "-DCMAKE_CXX_COMPILER_LAUNCHER="
+    printf '%s\n' "-DCMAKE_${lang}_COMPILER_LAUNCHER="
     return 0
   fi
   local dir="${BLDC_CCACHE_DIR:-${XDG_CACHE_HOME:-${HOME}/.cache}/bldc/ccache}"
-  printf '%s\n' "-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DIR=${dir};CCACHE_BASEDIR=${BLDC_ROOT};CCACHE_NOHASHDIR=1;CCACHE_DEPEND=1;CCACHE_MAXSIZE=5G;ccache"
+  printf '%s\n' "-DCMAKE_${lang}_COMPILER_LAUNCHER=env;CCACHE_DIR=${dir};CCACHE_BASEDIR=${BLDC_ROOT};CCACHE_NOHASHDIR=1;CCACHE_DEPEND=1;CCACHE_MAXSIZE=5G;ccache"
 }
 
 # Configures build/ with Ninja when it has never been configured or when the configure options
@@ -159,7 +163,7 @@ bldc_ensure_configured() {
     "-Dlcm_DIR=${site}/lib/lcm/cmake"
     "-DBLDC_WERROR=${werror}"
   )
-  args+=("$(bldc_ccache_args)")
+  args+=("$(bldc_ccache_args)" "$(bldc_ccache_args C)")
   # Word splitting is intended: BLDC_CMAKE_ARGS is a space-separated list of -D options.
   # shellcheck disable=SC2206
   [[ -n ${BLDC_CMAKE_ARGS:-} ]] && args+=(${BLDC_CMAKE_ARGS})

@@ -121,16 +121,16 @@ TEST(CanInverterServer, ASetPointOlderThanItsLifetimeIsRefusedAndADisableNever) 
   drive.Command({50.0, 0.0, -50.0}, true, false, DriveModeCode::kIdentify, 300);  // 3: stale
   inverter.Poll();
   drive.Collect();
-  EXPECT_EQ(inverter.Stage().Counters().stale_setpoints, 1u);
+  EXPECT_EQ(inverter.Summary().stale_setpoints, 1u);
   // The stale 50 V never reached the bridge, and the 1 V set-point, 3 periods old by now,
   // has outlived its lifetime: the bridge coasted over the period.
   EXPECT_EQ(drive.feedback.u_V[0], 0.0);
   EXPECT_FALSE(drive.feedback.bridge_enabled);
-  EXPECT_EQ(inverter.Stage().Counters().coast_events, 1u);
+  EXPECT_EQ(inverter.Summary().coast_events, 1u);
   drive.Command({0.0, 0.0, 0.0}, false, false, DriveModeCode::kIdle, 100'000);  // a disable
   inverter.Poll();
   drive.Collect();
-  EXPECT_EQ(inverter.Stage().Counters().stale_setpoints, 1u) << "switching off is always timely";
+  EXPECT_EQ(inverter.Summary().stale_setpoints, 1u) << "switching off is always timely";
   EXPECT_FALSE(drive.feedback.bridge_enabled);
 }
 

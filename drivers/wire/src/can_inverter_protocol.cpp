@@ -131,18 +131,7 @@ std::uint16_t E2eDataId(InverterMessage m, std::uint8_t node_id) noexcept {
 }
 
 std::uint16_t E2eCrc16(std::uint16_t data_id, const std::uint8_t* bytes, std::size_t n) noexcept {
-  std::uint16_t crc = 0xFFFF;
-  const auto step = [&crc](std::uint8_t b) {
-    crc = static_cast<std::uint16_t>(crc ^ (static_cast<unsigned>(b) << 8u));
-    for (int k = 0; k < 8; ++k) {
-      const unsigned shifted = static_cast<unsigned>(crc) << 1u;
-      crc = static_cast<std::uint16_t>((crc & 0x8000u) != 0 ? shifted ^ 0x1021u : shifted);
-    }
-  };
-  step(static_cast<std::uint8_t>(data_id & 0xFFu));
-  step(static_cast<std::uint8_t>(data_id >> 8));
-  for (std::size_t k = 0; k < n; ++k) step(bytes[k]);
-  return crc;
+  return bldc_inv_crc16(data_id, bytes, static_cast<std::uint32_t>(n));
 }
 
 CanCodecStatus Encode(const InverterCommand& m, std::uint8_t node_id, CanFrame& out) noexcept {
@@ -271,48 +260,39 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFault& ou
 
 E2eStatus E2eReceiver::Check(CanCodecStatus decoded, std::uint8_t counter,
                              std::int64_t rx_timestamp_ns, std::int64_t now_ns) noexcept {
-  switch (decoded) {
-    case CanCodecStatus::kOk:
-      break;
-    case CanCodecStatus::kWrongId:
-      ++counters_.wrong_data_id;
-      return E2eStatus::kWrongDataId;
-    case CanCodecStatus::kBadNodeId:
-      return E2eStatus::kBadNodeId;
-    default:  // length, CRC, reserved bits: the frame is corrupted
-      ++counters_.crc_errors;
-      return E2eStatus::kCrcError;
-  }
-  if (now_ns - rx_timestamp_ns > max_age_ns_) {
+  // The age check comes first for a good frame: a stale one never moves the counter.
+  if (decoded == CanCodecStatus::kOk && now_ns - rx_timestamp_ns > max_age_ns_) {
     ++counters_.stale;
     return E2eStatus::kStale;
   }
-  if (!synced_) {
-    synced_ = true;
-    last_counter_ = counter;
-    ++counters_.ok;
-    return E2eStatus::kOk;
+  std::uint8_t lost = 0;
+  const auto s = static_cast<E2eStatus>(
+      bldc_inv_e2e_check(&rx_, static_cast<bldc_inv_codec_status>(decoded), counter, &lost));
+  switch (s) {
+    case E2eStatus::kOk:
+      ++counters_.ok;
+      break;
+    case E2eStatus::kOkSomeLost:
+      ++counters_.ok;
+      counters_.lost_frames += lost;
+      break;
+    case E2eStatus::kRepeated:
+      ++counters_.repeated;
+      break;
+    case E2eStatus::kWrongSequence:
+      ++counters_.wrong_sequence;
+      break;
+    case E2eStatus::kCrcError:
+      ++counters_.crc_errors;
+      break;
+    case E2eStatus::kWrongDataId:
+      ++counters_.wrong_data_id;
+      break;
+    case E2eStatus::kStale:
+    case E2eStatus::kBadNodeId:
+      break;
   }
-  const auto delta = static_cast<std::uint8_t>(counter - last_counter_);
-  if (delta == 0) {
-    ++counters_.repeated;
-    return E2eStatus::kRepeated;
-  }
-  if (delta > max_delta_) {
-    // Too far (or backwards): reject, and take this counter as the new reference so the
-    // next in-order frame is accepted again.
-    ++counters_.wrong_sequence;
-    last_counter_ = counter;
-    return E2eStatus::kWrongSequence;
-  }
-  last_counter_ = counter;
-  if (delta == 1) {
-    ++counters_.ok;
-    return E2eStatus::kOk;
-  }
-  counters_.lost_frames += static_cast<std::uint64_t>(delta - 1);
-  ++counters_.ok;
-  return E2eStatus::kOkSomeLost;
+  return s;
 }
 
 }  // namespace bldc::wire

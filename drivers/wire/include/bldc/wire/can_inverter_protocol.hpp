@@ -1,6 +1,8 @@
 #pragma once
 /// The drive ↔ inverter CAN FD protocol (docs/inverter_protocol.md, drivers/can/
-/// bldc_inverter.dbc): pure functions, no I/O, no allocation, no exceptions.
+/// bldc_inverter.dbc): the drive's codec, in double precision; pure functions, no I/O, no
+/// allocation, no exceptions. The protocol's constants and its CRC are the inverter library's
+/// (firmware/inverter, bldc_inv/protocol.h), the one definition both sides build from.
 ///
 /// 11-bit IDs = base + node_id (node_id 0..15). All fields little-endian. Every frame starts
 /// with an E2E header in the manner of AUTOSAR E2E Profile 5: bytes 0–1 CRC-16/CCITT-FALSE
@@ -21,36 +23,47 @@
 
 #include "bldc/wire/can_frame.hpp"
 #include "bldc/wire/power_stage_codes.hpp"
+#include "bldc_inv/e2e.h"
+#include "bldc_inv/protocol.h"
 
 namespace bldc::wire {
 
-inline constexpr std::uint8_t kInverterMaxNodeId = 15;
-inline constexpr std::uint32_t kFaultBaseId = 0x080;
-inline constexpr std::uint32_t kCommandBaseId = 0x100;
-inline constexpr std::uint32_t kFeedbackBaseId = 0x180;
-inline constexpr std::uint32_t kHeartbeatBaseId = 0x700;
-inline constexpr std::uint8_t kFaultFrameBytes = 8;
-inline constexpr std::uint8_t kCommandFrameBytesCan = 16;
-inline constexpr std::uint8_t kFeedbackFrameBytesCan = 32;
-inline constexpr std::uint8_t kHeartbeatFrameBytes = 8;
-inline constexpr std::uint16_t kE2eDataIdPrefix = 0xB000;
+inline constexpr std::uint8_t kInverterMaxNodeId = BLDC_INV_MAX_NODE_ID;
+inline constexpr std::uint32_t kFaultBaseId = BLDC_INV_FAULT_BASE_ID;
+inline constexpr std::uint32_t kCommandBaseId = BLDC_INV_COMMAND_BASE_ID;
+inline constexpr std::uint32_t kFeedbackBaseId = BLDC_INV_FEEDBACK_BASE_ID;
+inline constexpr std::uint32_t kHeartbeatBaseId = BLDC_INV_HEARTBEAT_BASE_ID;
+inline constexpr std::uint8_t kFaultFrameBytes = BLDC_INV_FAULT_BYTES;
+inline constexpr std::uint8_t kCommandFrameBytesCan = BLDC_INV_COMMAND_BYTES;
+inline constexpr std::uint8_t kFeedbackFrameBytesCan = BLDC_INV_FEEDBACK_BYTES;
+inline constexpr std::uint8_t kHeartbeatFrameBytes = BLDC_INV_HEARTBEAT_BYTES;
+inline constexpr std::uint16_t kE2eDataIdPrefix = BLDC_INV_E2E_DATA_ID_PREFIX;
 
+/// The field scales in double precision: the library's float ones, rounded.
 inline constexpr double kVoltScale_V = 0.01;
 inline constexpr double kCurrentScale_A = 0.01;
 inline constexpr double kOmegaScale_rad_s = 0.001;
-inline constexpr double kThetaScale_rad = 6.283185307179586 / 65536.0;
+inline constexpr double kThetaScale_rad = 6.283185307179586 / static_cast<double>(BLDC_INV_THETA_COUNTS_PER_TURN);
+static_assert(static_cast<float>(kVoltScale_V) == BLDC_INV_VOLT_SCALE_V);
+static_assert(static_cast<float>(kCurrentScale_A) == BLDC_INV_CURRENT_SCALE_A);
+static_assert(static_cast<float>(kOmegaScale_rad_s) == BLDC_INV_OMEGA_SCALE_RAD_S);
 
-enum class InverterMessage : std::uint8_t { kFault, kCommand, kFeedback, kHeartbeat };
+enum class InverterMessage : std::uint8_t {
+  kFault = BLDC_INV_MSG_FAULT,
+  kCommand = BLDC_INV_MSG_COMMAND,
+  kFeedback = BLDC_INV_MSG_FEEDBACK,
+  kHeartbeat = BLDC_INV_MSG_HEARTBEAT,
+};
 
 /// Encode / decode results. Bands: 0 ok; 1x bad input to Encode; 2x frame rejected by Decode.
 enum class CanCodecStatus : std::uint8_t {
-  kOk = 0,
-  kBadNodeId = 10,   ///< node_id above kInverterMaxNodeId
-  kOutOfRange = 11,  ///< a value is non-finite or does not fit its field
-  kWrongId = 20,     ///< another message type, node, extended ID, or not an FD data frame
-  kBadLength = 21,   ///< len is not the message's size
-  kCrcError = 22,    ///< E2E CRC mismatch (corrupted)
-  kBadField = 23,    ///< reserved bits set or an enumerated field out of range
+  kOk = BLDC_INV_CODEC_OK,
+  kBadNodeId = BLDC_INV_CODEC_BAD_NODE_ID,    ///< node_id above kInverterMaxNodeId
+  kOutOfRange = BLDC_INV_CODEC_OUT_OF_RANGE,  ///< a value is non-finite or does not fit its field
+  kWrongId = BLDC_INV_CODEC_WRONG_ID,  ///< another message type, node, extended ID, or not FD
+  kBadLength = BLDC_INV_CODEC_BAD_LENGTH,  ///< len is not the message's size
+  kCrcError = BLDC_INV_CODEC_CRC_ERROR,    ///< E2E CRC mismatch (corrupted)
+  kBadField = BLDC_INV_CODEC_BAD_FIELD,  ///< reserved bits set or an enumerated field out of range
 };
 
 const char* ToString(CanCodecStatus s) noexcept;
@@ -62,11 +75,11 @@ std::uint16_t E2eDataId(InverterMessage m, std::uint8_t node_id) noexcept;
 /// CRC-16/CCITT-FALSE over the data ID (little-endian) and then bytes.
 std::uint16_t E2eCrc16(std::uint16_t data_id, const std::uint8_t* bytes, std::size_t n) noexcept;
 
-inline constexpr std::uint8_t kInverterEnable = 1u << 0;
+inline constexpr std::uint8_t kInverterEnable = BLDC_INV_FLAG_ENABLE;
 /// Command flag: "answer with a Feedback of your newest sample; this frame is no set-point"
 /// (the drive's start-up probe, CanDriver::Open). A lockstep virtual inverter does not advance
 /// its plant for it; a real inverter, which sends a Feedback every period anyway, ignores it.
-inline constexpr std::uint8_t kInverterSyncRequest = 1u << 1;
+inline constexpr std::uint8_t kInverterSyncRequest = BLDC_INV_FLAG_SYNC_REQUEST;
 
 /// Drive → inverter, once per control period.
 struct InverterCommand {
@@ -120,14 +133,14 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFault& ou
 
 /// E2E check result of one received frame. Only kOk and kOkSomeLost may be acted on.
 enum class E2eStatus : std::uint8_t {
-  kOk = 0,             ///< counter = last + 1
-  kOkSomeLost = 1,     ///< counter jumped by 2..max_delta: data good, frames lost in between
-  kRepeated = 2,       ///< same counter as the last accepted frame (duplicate)
-  kWrongSequence = 3,  ///< counter jumped by more than max_delta (or went back)
-  kCrcError = 4,       ///< CRC mismatch or wrong length: corrupted
-  kWrongDataId = 5,    ///< for another node / message (misaddressed)
-  kStale = 6,          ///< older than max_age_ns when checked
-  kBadNodeId = 7,      ///< the receiver's own node id is invalid
+  kOk = BLDC_INV_E2E_OK,                 ///< counter = last + 1
+  kOkSomeLost = BLDC_INV_E2E_OK_SOME_LOST,  ///< jumped by 2..max_delta: data good, frames lost
+  kRepeated = BLDC_INV_E2E_REPEATED,     ///< same counter as the last accepted frame (duplicate)
+  kWrongSequence = BLDC_INV_E2E_WRONG_SEQUENCE,  ///< jumped by more than max_delta (or back)
+  kCrcError = BLDC_INV_E2E_CRC_ERROR,            ///< CRC mismatch or wrong length: corrupted
+  kWrongDataId = BLDC_INV_E2E_WRONG_DATA_ID,     ///< for another node / message (misaddressed)
+  kStale = BLDC_INV_E2E_STALE,                   ///< older than max_age_ns when checked
+  kBadNodeId = BLDC_INV_E2E_BAD_NODE_ID,         ///< the receiver's own node id is invalid
 };
 
 const char* ToString(E2eStatus s) noexcept;
@@ -145,26 +158,27 @@ struct E2eCounters {
   std::uint64_t stale = 0;
 };
 
-/// Per-message receiver state (one per message type and node). Real-time thread only.
+/// Per-message receiver state (one per message type and node): the library's counter check
+/// (bldc_inv_e2e_check) with the age check and the counters added. Real-time thread only.
 class E2eReceiver {
  public:
   /// max_delta: the largest counter jump still accepted (frames lost in between);
   /// max_age_ns: how old (now − rx timestamp) a frame may be when checked.
   E2eReceiver(std::uint8_t max_delta, std::int64_t max_age_ns) noexcept
-      : max_delta_(max_delta), max_age_ns_(max_age_ns) {}
+      : max_age_ns_(max_age_ns) {
+    bldc_inv_e2e_init(&rx_, max_delta);
+  }
 
   /// Classifies one frame from the decoder's result and its counter. The first usable frame
   /// synchronises the counter. A rejected frame never moves the accepted counter.
   E2eStatus Check(CanCodecStatus decoded, std::uint8_t counter, std::int64_t rx_timestamp_ns,
                   std::int64_t now_ns) noexcept;
   const E2eCounters& Counters() const noexcept { return counters_; }
-  void Reset() noexcept { synced_ = false; }
+  void Reset() noexcept { bldc_inv_e2e_reset(&rx_); }
 
  private:
-  std::uint8_t max_delta_;
+  bldc_inv_e2e_receiver rx_{};
   std::int64_t max_age_ns_;
-  bool synced_ = false;
-  std::uint8_t last_counter_ = 0;
   E2eCounters counters_{};
 };
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "bldc/core/drive_state.hpp"
+#include "bldc_inv/protocol.h"
 
 namespace bldc::wire {
 
@@ -22,13 +23,18 @@ static_assert(ToModeCode(core::DriveState::kIdle) == DriveModeCode::kIdle);
 static_assert(ToModeCode(core::DriveState::kIdentify) == DriveModeCode::kIdentify);
 static_assert(ToModeCode(core::DriveState::kControl) == DriveModeCode::kControl);
 static_assert(ToModeCode(core::DriveState::kFault) == DriveModeCode::kFault);
+static_assert(static_cast<unsigned>(DriveModeCode::kIdle) == BLDC_INV_MODE_IDLE);
+static_assert(static_cast<unsigned>(DriveModeCode::kIdentify) == BLDC_INV_MODE_IDENTIFY);
+static_assert(static_cast<unsigned>(DriveModeCode::kControl) == BLDC_INV_MODE_CONTROL);
+static_assert(static_cast<unsigned>(DriveModeCode::kFault) == BLDC_INV_MODE_FAULT);
 
 /// Status / fault bits a power stage reports (0 = healthy): the emulator's Sample::status and
 /// the CAN inverter's Feedback status and Fault bits alike.
-inline constexpr std::uint32_t kStatusWatchdogTripped = 1u << 0;   ///< no command in time: off
-inline constexpr std::uint32_t kStatusIntegratorFailed = 1u << 1;  ///< emulator: plant stopped
-inline constexpr std::uint32_t kStatusBadCommand = 1u << 2;   ///< unusable set-point: zero held
-inline constexpr std::uint32_t kStatusOverCurrent = 1u << 3;  ///< |ik| over the trip: off
+/// The numbers are the CAN protocol's (bldc_inv/protocol.h).
+inline constexpr std::uint32_t kStatusWatchdogTripped = BLDC_INV_STATUS_WATCHDOG;  ///< no command
+inline constexpr std::uint32_t kStatusIntegratorFailed = BLDC_INV_STATUS_HW_FAULT;  ///< plant died
+inline constexpr std::uint32_t kStatusBadCommand = BLDC_INV_STATUS_BAD_COMMAND;  ///< zero held
+inline constexpr std::uint32_t kStatusOverCurrent = BLDC_INV_STATUS_OVER_CURRENT;  ///< |ik| > trip
 inline constexpr std::uint32_t kStatusFaultMask =
     kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
 
