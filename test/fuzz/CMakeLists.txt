@@ -10,6 +10,7 @@ set(_fuzz_targets
   "emulator_protocol_fuzz|emulator_protocol_fuzz.cpp|bldc::wire"
   "drive_command_fuzz|drive_command_fuzz.cpp|bldc::command_validation"
   "config_parser_fuzz|config_parser_fuzz.cpp|bldc::config"
+  "inverter_firmware_fuzz|inverter_firmware_fuzz.cpp|bldc::inv"
 )
 
 if(BLDC_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

@@ -36,7 +36,8 @@ const bldc_inv_frame* fake_port_last(const fake_port* p, uint32_t base_id) {
   for (int k = p->n_sent - 1; k >= 0; --k) {
     if ((p->sent[k].id & ~0xFu) == base_id) return &p->sent[k];
   }
-  return 0;
+  static const bldc_inv_frame kNone; /* id 0, len 0: fails every check on it */
+  return &kNone;
 }
 
 void fake_port_clear(fake_port* p) { p->n_sent = 0; }

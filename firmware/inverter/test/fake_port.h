@@ -17,7 +17,8 @@ typedef struct {
 } fake_port;
 
 void fake_port_init(fake_port* p, bldc_inv_port* port);
-/* Frames of one message type sent since the last clear, and the newest of them (or NULL). */
+/* Frames of one message type sent since the last clear, and the newest of them (an all-zero
+ * frame when there is none). */
 int fake_port_count(const fake_port* p, uint32_t base_id);
 const bldc_inv_frame* fake_port_last(const fake_port* p, uint32_t base_id);
 void fake_port_clear(fake_port* p);

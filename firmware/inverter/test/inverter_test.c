@@ -176,7 +176,7 @@ static void test_a_probe_is_answered_and_a_set_point_closes_the_bridge(void) {
   CHECK(b.fake.bridge.drive_mode == BLDC_INV_MODE_IDENTIFY);
   period(&b);
   const bldc_inv_frame* fb = fake_port_last(&b.fake, BLDC_INV_FEEDBACK_BASE_ID);
-  CHECK(fb != 0 && crc_ok(fb, BLDC_INV_MSG_FEEDBACK));
+  CHECK(fb->len == BLDC_INV_FEEDBACK_BYTES && crc_ok(fb, BLDC_INV_MSG_FEEDBACK));
   CHECK(fb->data[2] == 1u && fb->data[3] == 1u && (int16_t)u16_at(fb, 18) == 1000);
   CHECK(u32_at(fb, 24) == 0u && u32_at(fb, 28) == 100u);
   CHECK(bldc_inv_get_state(&b.inv) == BLDC_INV_STATE_RUNNING);
