@@ -39,7 +39,7 @@ add_subdirectory(src/sim)      # in-process closed-loop scenario + the bldc-sim 
 add_subdirectory(lcm_types)    # bldc_lcm message types
 add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic timer, RT set-up
 add_subdirectory(drivers)      # wire contracts, transports, the drive's links (emulator, CAN)
-add_subdirectory(src/drive)    # bldc-drive, the drive server
+add_subdirectory(src/server)    # bldc-drive, the drive server
 add_subdirectory(src/replay)   # bldc-replay: the identifiers over a recorded log
 add_subdirectory(packaging)    # cmake --install: programs, files, bldcConfig.cmake, systemd unit
 

@@ -197,7 +197,7 @@ bldc_run_setup() {
 # The LCM URL the programs use by default: lcm.url of the configuration, as bldc-drive
 # --print-config prints it, so that the scripts never restate it. Needs the build.
 bldc_default_lcm_url() {
-  local drive="${BLDC_BUILD_DIR}/src/drive/bldc-drive" url
+  local drive="${BLDC_BUILD_DIR}/src/server/bldc-drive" url
   [[ -x ${drive} ]] || bldc_die "${drive} is not built: run scripts/setup"
   url="$("${drive}" --print-config | sed -n '/^\[lcm\]/,/^\[/s/^url = "\([^"]*\)".*/\1/p')"
   [[ -n ${url} ]] || bldc_die "bldc-drive --print-config printed no [lcm] url"

@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = ROOT / "build"
 PLANT = BUILD / "plant" / "app" / "bldc-plant"
-DRIVE = BUILD / "src" / "drive" / "bldc-drive"
+DRIVE = BUILD / "src" / "server" / "bldc-drive"
 
 
 def wait_for(path: Path, timeout_s: float) -> None:

@@ -134,7 +134,7 @@ def main() -> int:
                        "realtime", "--period-us", str(args.period_us), "--cpu", "0",
                        "--priority", "70", "--lcm-url", args.lcm_url] + noise, "plant.txt")
         time.sleep(0.3)
-        drive = start([str(build / "src/drive/bldc-drive"), "--socket", sock, "--timing",
+        drive = start([str(build / "src/server/bldc-drive"), "--socket", sock, "--timing",
                        "realtime", "--period-us", str(args.period_us), "--cpu", "1",
                        "--priority", "80", "--lcm-url", args.lcm_url, "--run", "paper",
                        "--control-s", str(duration_s), "--exit-when-done",

@@ -2,9 +2,9 @@
 
 namespace bldc::config {
 
-core::DriveControllerConfig MakeDriveControllerConfig(const BenchConfig& c) {
-  core::DriveControllerConfig cc;
-  core::DriveCoreConfig& core = cc.core;
+core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) {
+  core::DriveStateMachineConfig cc;
+  core::ControlCoreConfig& core = cc.core;
   core.period_s = c.loop.period_us / 1e6;  // division: 100 / 1e6 is exactly the double 1e-4
   core.limits = c.limits.motor;
   const IdentificationSection& id = c.identification;

@@ -467,7 +467,7 @@ void ValidateBench(const LoadedConfig& loaded) {
                                 fmt::format("phases are 1, 2 or 3, each once; got {}", phases[k])));
     }
   }
-  if (const core::Invalid m = core::ValidateDriveControllerConfig(MakeDriveControllerConfig(c));
+  if (const core::Invalid m = core::ValidateDriveStateMachineConfig(MakeDriveStateMachineConfig(c));
       !m.empty()) {
     throw ConfigError(KeyError(o, m));
   }

@@ -44,7 +44,7 @@ struct Key {
   std::vector<std::string_view> choices = {};  ///< strings: the accepted values
   /// Booleans: the value the flag sets (a flag such as --no-noise takes no value).
   bool flag_sets = true;
-  /// Fields of the core's configurations this key fills (core::DriveControllerConfig paths as
+  /// Fields of the core's configurations this key fills (core::DriveStateMachineConfig paths as
   /// its validators name them), when they differ from the key's path.
   std::vector<std::string_view> feeds = {};
 };

@@ -13,8 +13,8 @@ add_library(bldc_core
   current_gpi.cpp
   identified_params.cpp
   drive_state.cpp
-  drive_core.cpp
-  drive_controller.cpp
+  control_core.cpp
+  drive_state_machine.cpp
   fault.cpp
 )
 add_library(bldc::core ALIAS bldc_core)

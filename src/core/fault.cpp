@@ -56,7 +56,7 @@ constexpr std::array<FaultInfo, 14> kTable{{
     {FaultCode::kVoltageCommandOutOfRange, "voltage_command_out_of_range",
      "a computed phase voltage not finite or beyond the bus limit {phase_voltage_limit_V}. A "
      "guard against a defect: the cascade clamps to the limit and an excitation above it is "
-     "refused at start (ValidateDriveCoreConfig), so no input or configuration reaches it; the "
+     "refused at start (ValidateControlCoreConfig), so no input or configuration reaches it; the "
      "output is zeroed instead of sent",
      "the cycle it is computed",
      "computed phase voltage {value} V beyond the bus limit {phase_voltage_limit_V} V (not sent)",

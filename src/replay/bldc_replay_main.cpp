@@ -104,8 +104,8 @@ int Run(int argc, char** argv) {
   }
 
   bldc::replay::ReplayConfig cfg;
-  const bldc::core::DriveCoreConfig core =
-      bldc::config::MakeDriveControllerConfig(loaded.config).core;
+  const bldc::core::ControlCoreConfig core =
+      bldc::config::MakeDriveStateMachineConfig(loaded.config).core;
   cfg.electrical = core.electrical;
   cfg.mechanical = core.mechanical;
   cfg.window_s = window_s;

@@ -9,10 +9,10 @@
 namespace bldc::replay {
 
 std::string ValidateReplayConfig(const ReplayConfig& c) {
-  core::DriveCoreConfig core;
+  core::ControlCoreConfig core;
   core.electrical = c.electrical;
   core.mechanical = c.mechanical;
-  if (auto m = core::ValidateDriveCoreConfig(core); !m.empty()) return m.Message();
+  if (auto m = core::ValidateControlCoreConfig(core); !m.empty()) return m.Message();
   if (!(std::isfinite(c.window_s) && c.window_s >= 0.0)) {
     return "window_s must be >= 0 (0: the whole stage), got " + std::to_string(c.window_s);
   }
@@ -50,11 +50,11 @@ ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,
         config.window_s * 1e3, logged_s * 1e3));
   }
 
-  core::DriveCoreConfig cc;
+  core::ControlCoreConfig cc;
   cc.period_s = period_s;
   cc.electrical = config.electrical;
   cc.mechanical = config.mechanical;
-  core::DriveCore drive(cc);
+  core::ControlCore drive(cc);
   drive.StartIdentification();
 
   ReplayResult r;
@@ -67,7 +67,7 @@ ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,
     m.i_A = s.i_A;
     m.omega_rad_s = s.omega_rad_s;
     m.theta_rad = s.theta_rad;
-    // Always hand DriveCore the voltage explicitly: its own excitation output (what it falls
+    // Always hand ControlCore the voltage explicitly: its own excitation output (what it falls
     // back to otherwise) need not be what the live drive commanded.
     m.u_applied_valid = true;
     if (config.voltage == VoltageSource::kApplied && s.u_applied_valid) {

@@ -26,7 +26,7 @@ using bldc::sim::ScenarioResult;
 ScenarioConfig MakeScenario(bldc::config::BenchConfig bench) {
   bench.loop.timing = "lockstep";
   ScenarioConfig cfg;
-  cfg.drive = bldc::config::MakeDriveControllerConfig(bench);
+  cfg.drive = bldc::config::MakeDriveStateMachineConfig(bench);
   cfg.plant = bldc::plant::app::MakePlantConfig(bldc::plant::app::MakePlantAppOptions(bench));
   cfg.identification_s = bench.identification.duration_s;
   cfg.control_s = bench.scenario.control_s;

@@ -16,7 +16,7 @@ ScenarioConfig PaperScenario() {
 }
 
 std::string ValidateScenario(const ScenarioConfig& c) {
-  if (auto m = core::ValidateDriveControllerConfig(c.drive); !m.empty()) {
+  if (auto m = core::ValidateDriveStateMachineConfig(c.drive); !m.empty()) {
     return m.Within("drive").Message();
   }
   if (auto m = plant::ValidatePlantConfig(c.plant); !m.empty()) return "plant." + m;
@@ -37,7 +37,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   plant::MotorPlant motor(config.plant);
   // The drive's own state machine, as bldc-drive runs it: the timed sequence, the stage
   // boundaries and every fault check on every sample.
-  core::DriveController drive(config.drive);
+  core::DriveStateMachine drive(config.drive);
   ScenarioResult result;
   result.true_params = config.plant.params;
   report::SummaryAccumulator acc;

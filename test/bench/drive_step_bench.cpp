@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "../support/rk4_motor.hpp"
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 
 namespace {
 
@@ -23,7 +23,7 @@ struct Recording {
 const Recording& Record() {
   static const Recording rec = [] {
     Recording r;
-    core::DriveCore drive{core::DriveCoreConfig{}};
+    core::ControlCore drive{core::ControlCoreConfig{}};
     const core::MotorParams motor = core::PaperMotor();
     core::MotorStateVector x{};
     double t = 0.0;
@@ -49,9 +49,9 @@ const Recording& Record() {
 
 void BM_IdentifyStep(benchmark::State& state) {
   const Recording& rec = Record();
-  core::DriveCoreConfig cfg;
+  core::ControlCoreConfig cfg;
   cfg.solve_every = static_cast<int>(state.range(0));
-  core::DriveCore drive(cfg);
+  core::ControlCore drive(cfg);
   std::size_t i = 0;
   for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): benchmark's idiom
     if (i == 0) drive.StartIdentification();
@@ -64,7 +64,7 @@ BENCHMARK(BM_IdentifyStep)->Arg(1)->Arg(1000);
 
 void BM_ControlStep(benchmark::State& state) {
   const Recording& rec = Record();
-  core::DriveCore drive{core::DriveCoreConfig{}};
+  core::ControlCore drive{core::ControlCoreConfig{}};
   drive.StartControlWith(rec.estimate);
   core::StepTelemetry tel;
   std::size_t i = 0;

@@ -1,6 +1,6 @@
 // Cost of MotorPlant::Step for one 100 µs period, per integrator at its default tolerances,
 // on two inputs recorded once: the paper's open-loop identification input (50 ms) and the
-// voltages DriveCore applies in closed loop (50 ms identification, then 0.45 s of control up
+// voltages ControlCore applies in closed loop (50 ms identification, then 0.45 s of control up
 // the reference). The plant replays the recording from its start and is rebuilt (untimed) at
 // the end, so every iteration integrates a period of the recorded trajectory.
 // Counters: RHS evaluations and internal steps per period.
@@ -11,7 +11,7 @@
 #include <memory>
 #include <vector>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/motor_plant.hpp"
 
@@ -47,7 +47,7 @@ const std::vector<core::PhaseArray>& PaperInput() {
 const std::vector<core::PhaseArray>& ClosedLoopInput() {
   static const std::vector<core::PhaseArray> u = [] {
     plant::MotorPlant motor(Config(plant::IntegratorKind::kCvodeBdf, 1e-12));
-    core::DriveCore drive{core::DriveCoreConfig{}};
+    core::ControlCore drive{core::ControlCoreConfig{}};
     std::vector<core::PhaseArray> v;
     drive.StartIdentification();
     for (int n = 0; n < 5000; ++n) {

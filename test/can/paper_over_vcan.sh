@@ -13,7 +13,7 @@ out="$2"
 python="$3"
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 plant="${build}/plant/app/bldc-plant"
-drive="${build}/src/drive/bldc-drive"
+drive="${build}/src/server/bldc-drive"
 dbc="${src}/../../drivers/can/bldc_inverter.dbc"
 node=3
 mkdir -p "${out}"

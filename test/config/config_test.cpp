@@ -42,9 +42,9 @@ TEST(BenchConfig, TheShippedPaperFileGivesExactlyTheDefaults) {
 }
 
 TEST(BenchConfig, ThePaperFileGivesTheDrivesControllerDefaults) {
-  const core::DriveControllerConfig c =
-      MakeDriveControllerConfig(LoadConfigFile(kPaper, {}).config);
-  const core::DriveControllerConfig d{};
+  const core::DriveStateMachineConfig c =
+      MakeDriveStateMachineConfig(LoadConfigFile(kPaper, {}).config);
+  const core::DriveStateMachineConfig d{};
   EXPECT_EQ(c.core.period_s, 1e-4) << "exactly the in-process scenario's period";
   EXPECT_EQ(c.core.limits.phase_voltage_limit_V, d.core.limits.phase_voltage_limit_V);
   EXPECT_EQ(c.core.limits.current_limit_A, d.core.limits.current_limit_A);

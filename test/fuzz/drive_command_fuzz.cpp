@@ -16,11 +16,11 @@
 #include <cstring>
 #include <string>
 
-#include "bldc/drive/command_validation.hpp"
+#include "bldc/server/command_validation.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
 #include "fuzz_support.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 using bldc_lcm::drive_command_t;
@@ -83,10 +83,10 @@ void CheckAccepted(const ValidatedCommand& v, const drive_command_t& m, const Co
 }
 
 }  // namespace
-}  // namespace bldc::drive
+}  // namespace bldc::server
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace bldc::drive;
+  using namespace bldc::server;
   ByteReader in(data, size);
   const CommandLimits limits = LimitsFrom(in.Take<std::uint8_t>());
   CommandGate gate(limits);

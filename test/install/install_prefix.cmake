@@ -16,7 +16,7 @@ set(expected
   ${LIBDIR}/cmake/bldc/bldcConfig.cmake
   ${LIBDIR}/cmake/bldc/bldcConfigVersion.cmake
   ${LIBDIR}/cmake/bldc/bldcTargets.cmake
-  ${INCLUDEDIR}/bldc/core/drive_core.hpp
+  ${INCLUDEDIR}/bldc/core/control_core.hpp
   ${INCLUDEDIR}/bldc_lcm/drive_samples_t.hpp
   ${DATADIR}/java/bldc_lcm_types.jar
   ${DATADIR}/bldc/python/bldc_lcm/drive_samples_t.py

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/motor_plant.hpp"
@@ -49,12 +49,12 @@ PlantConfig Erk(PlantConfig c = Reference()) {
   return c;
 }
 
-// The voltages DriveCore applies in closed loop with the reference plant: 50 ms of
+// The voltages ControlCore applies in closed loop with the reference plant: 50 ms of
 // identification, then 0.35 s of control up the reference (to ~300 rad/s, past hundreds of
 // corners of e(θ)).
 std::vector<core::PhaseArray> ClosedLoop_V() {
   MotorPlant plant(Reference());
-  core::DriveCore drive{core::DriveCoreConfig{}};
+  core::ControlCore drive{core::ControlCoreConfig{}};
   std::vector<core::PhaseArray> u;
   drive.StartIdentification();
   for (int n = 0; n < 4000; ++n) {
@@ -118,7 +118,7 @@ TEST(ErkMotorPlant, MatchesTheTightCvodeReferenceOnTheDrivesClosedLoopVoltages) 
 TEST(ErkMotorPlant, GivesTheSameClosedLoopIdentificationAsTheReferencePlant) {
   const auto identify = [](const PlantConfig& c) {
     MotorPlant plant(c);
-    core::DriveCore drive{core::DriveCoreConfig{}};
+    core::ControlCore drive{core::ControlCoreConfig{}};
     drive.StartIdentification();
     for (int n = 0; n < 500; ++n) {
       EXPECT_EQ(plant.Step(drive.Step(plant.Sample()), kPeriod_s), Status::kOk);

@@ -2,7 +2,7 @@
 // the protocol (probe, lockstep stepping, E2E rejection, watchdog and over-current Fault
 // frames, the fault reset, heartbeats), and the paper's scenario through CanDriver against it,
 // scored against the in-process simulation (the emulator link gives the same numbers as that
-// simulation bit for bit: test/drive/processes_test.cpp).
+// simulation bit for bit: test/server/processes_test.cpp).
 
 #include "can_inverter_server.hpp"
 
@@ -15,7 +15,7 @@
 
 #include "../support/alloc_counter.hpp"
 #include "../support/fake_can_bus.hpp"
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/drivers/can_driver.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/clock.hpp"
@@ -243,10 +243,10 @@ CanRun RunPaperOverCan(const sim::ScenarioConfig& sc, const PlantAppOptions& o) 
   drivers::CanDriver driver(link.A(), dc);
   driver.Open();
 
-  core::DriveControllerConfig cc;
+  core::DriveStateMachineConfig cc;
   cc = sc.drive;
   cc.max_missed_samples = 0;
-  core::DriveController controller(cc);
+  core::DriveStateMachine controller(cc);
   core::DriveCommand start;
   start.type = core::CommandType::kStartIdentification;
   start.seq = 0;

@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/plant/motor_plant.hpp"
 #include "bldc/rt/clock.hpp"
@@ -176,7 +176,7 @@ TEST(PlantProcess, LockstepSamplesAreBitIdenticalToAnInProcessPlantIncludingTheN
   EXPECT_FALSE(PathExists(plant.socket));
 }
 
-TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenario) {
+TEST(PlantProcess, TheControlCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenario) {
   sim::ScenarioConfig cfg = sim::PaperScenario();
   cfg.plant.noise.mode = NoiseMode::kSnr;
   cfg.plant.noise.snr_db = 20.0;
@@ -192,7 +192,7 @@ TEST(PlantProcess, TheDriveCoreThroughTheProcessSeesExactlyTheSamplesOfRunScenar
   Plant plant("scenario", {"--seed", "11"});
   EmulatorDriver driver(plant.Driver(true));
   driver.Open();
-  core::DriveCore drive(cfg.drive.core);
+  core::ControlCore drive(cfg.drive.core);
   drive.StartIdentification();
   driver.Enable();
   for (std::size_t n = 0; n < expected.trace.size(); ++n) {

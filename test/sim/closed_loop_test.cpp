@@ -1,4 +1,4 @@
-// Closed loop, in process: DriveCore against the SUNDIALS plant through the paper's experiment
+// Closed loop, in process: ControlCore against the SUNDIALS plant through the paper's experiment
 // (identification 50 ms, then the reference to t = 1 s of control time). The bounds are what the
 // method was measured to achieve (see the closing note), with a margin.
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/motor_params.hpp"
 
 namespace bldc::config {
@@ -29,8 +29,8 @@ struct LoadStep {
 
 struct LimitsSection {
   core::MotorLimits motor{};  ///< phase_voltage_limit_V (the bus clamp), current_limit_A
-  double over_current_trip_A = core::DriveControllerConfig{}.over_current_trip_A;
-  double over_speed_trip_rad_s = core::DriveControllerConfig{}.over_speed_trip_rad_s;
+  double over_current_trip_A = core::DriveStateMachineConfig{}.over_current_trip_A;
+  double over_speed_trip_rad_s = core::DriveStateMachineConfig{}.over_speed_trip_rad_s;
 };
 
 struct IdentificationSection {
@@ -55,7 +55,7 @@ struct LoopGains {
 struct GainsSection {
   LoopGains velocity{core::VelocityLoopConfig{}.zeta, core::VelocityLoopConfig{}.omega_n_rad_s};
   LoopGains current{core::CurrentLoopConfig{}.zeta, core::CurrentLoopConfig{}.omega_n_rad_s};
-  double emf_advance_periods = core::DriveCoreConfig{}.emf_advance_periods;
+  double emf_advance_periods = core::ControlCoreConfig{}.emf_advance_periods;
 };
 
 struct DriveLoopSection {
@@ -70,7 +70,7 @@ struct DriveLoopSection {
   std::int64_t max_missed = 500;
   /// Real time: FAULT (overrun_burst) when more cycles than this of a block of 1000 woke a
   /// period or more late; 0 = off.
-  std::int64_t max_late_per_block = core::DriveControllerConfig{}.max_late_cycles_per_block;
+  std::int64_t max_late_per_block = core::DriveStateMachineConfig{}.max_late_cycles_per_block;
   double lockstep_timeout_ms = 200.0;  ///< wall clock: must outlast a loaded machine's stalls
 };
 
@@ -165,6 +165,6 @@ struct BenchConfig {
 /// excitation, identifiers, gains, reference). max_missed_samples is loop.drive.max_missed
 /// in real time (loop.timing unset counts as real time, the drive's default) and 0 (off) in
 /// lockstep.
-core::DriveControllerConfig MakeDriveControllerConfig(const BenchConfig& c);
+core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c);
 
 }  // namespace bldc::config

@@ -54,7 +54,7 @@ bool SameValues(const BenchConfig& a, const BenchConfig& b);
 
 /// The checks every program runs on the effective configuration (after the flags): every
 /// key's range from the schema, then the rules across keys and the core's own validators
-/// (ValidateMotorParams, ValidateDriveControllerConfig), whose refused field is mapped to the
+/// (ValidateMotorParams, ValidateDriveStateMachineConfig), whose refused field is mapped to the
 /// key that fills it. Throws ConfigError "ORIGIN: KEY: problem", the origin being the file's
 /// line, the flag, or the default.
 void ValidateBench(const LoadedConfig& loaded);

@@ -1,9 +1,9 @@
 #pragma once
-/// The drive's state: the one type for it in the tree. DriveController moves through all four
-/// (FAULT latched from any state); DriveCore's stage is one of the first three, never kFault
+/// The drive's state: the one type for it in the tree. DriveStateMachine moves through all four
+/// (FAULT latched from any state); ControlCore's stage is one of the first three, never kFault
 /// (faults are the state machine's, the control core knows none). The numbering is the LCM
 /// wire value (drive_samples_t / drive_state_t / drive_status_t MODE_*), tied to it by
-/// static_assert in src/drive/lcm_contract.cpp.
+/// static_assert in src/server/lcm_contract.cpp.
 
 #include <cstdint>
 #include <string_view>

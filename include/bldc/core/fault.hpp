@@ -40,7 +40,7 @@ enum class FaultValueKind : std::uint8_t {
 
 /// One row of the fault table: docs/faults.md and every published reason are rendered from it
 /// (drive/fault_text.hpp; bldc-drive --fault-table). The three texts are templates in
-/// std::format syntax. `{name}` is a setting: a DriveControllerConfig field (max_missed_samples,
+/// std::format syntax. `{name}` is a setting: a DriveStateMachineConfig field (max_missed_samples,
 /// over_current_trip_A, over_speed_trip_rad_s, stuck_samples, stuck_min_voltage_V,
 /// max_late_cycles_per_block, overrun_block_cycles, max_identification_restarts), a limit of
 /// its core (phase_voltage_limit_V, current_limit_A), or a setting of the drive around it

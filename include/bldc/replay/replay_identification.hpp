@@ -1,11 +1,11 @@
 #pragma once
-/// Runs the on-line identifiers of DriveCore over the samples of a recorded identification
+/// Runs the on-line identifiers of ControlCore over the samples of a recorded identification
 /// stage, offline and with settings of one's own. Pure: core only, no LCM.
 
 #include <string>
 #include <vector>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 #include "bldc/replay/logged_sample.hpp"
 
 namespace bldc::replay {
@@ -44,8 +44,8 @@ struct ReplayResult {
 };
 
 /// Feeds samples (one identification stage, in order, the first being the stage's origin) to
-/// a DriveCore in IDENTIFY, exactly as the drive does, and returns its estimate. The voltage
-/// of each period is the one `config.voltage` selects, so DriveCore's own excitation output
+/// a ControlCore in IDENTIFY, exactly as the drive does, and returns its estimate. The voltage
+/// of each period is the one `config.voltage` selects, so ControlCore's own excitation output
 /// is never used. Throws std::invalid_argument for an invalid config, no samples, or a window
 /// longer than the logged stage.
 ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,

@@ -1,5 +1,5 @@
 #pragma once
-/// The paper's experiment run in one process: the drive's state machine (core::DriveController,
+/// The paper's experiment run in one process: the drive's state machine (core::DriveStateMachine,
 /// as bldc-drive runs it) against the SUNDIALS plant in lockstep, sample by sample: the timed
 /// sequence identify-then-control with the drive's fault checks. This is the reference the
 /// multi-process runs are checked against, and what the closed-loop tests run.
@@ -8,18 +8,18 @@
 #include <string>
 #include <vector>
 
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/plant/motor_plant.hpp"
 #include "bldc/report/run_summary.hpp"
 
 namespace bldc::sim {
 
 struct ScenarioConfig {
-  core::DriveControllerConfig drive{};  ///< drive.core.period_s is the control period
-  plant::PlantConfig plant{};           ///< the true motor, load and noise
-  double identification_s = 0.05;       ///< identification stage length (paper: 0.05 s)
-  double control_s = 1.0;               ///< control stage length, control time runs from 0
-  bool record_trace = false;            ///< keep every sample in ScenarioResult::trace
+  core::DriveStateMachineConfig drive{};  ///< drive.core.period_s is the control period
+  plant::PlantConfig plant{};             ///< the true motor, load and noise
+  double identification_s = 0.05;         ///< identification stage length (paper: 0.05 s)
+  double control_s = 1.0;                 ///< control stage length, control time runs from 0
+  bool record_trace = false;              ///< keep every sample in ScenarioResult::trace
 };
 
 /// The paper's section V set-up: its motor, τL = 0.01 N·m, gains, reference, 10 kHz; noise as

@@ -8,15 +8,15 @@
 #include <optional>
 #include <string>
 
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/fault.hpp"
-#include "bldc/drive/drive_server.hpp"
+#include "bldc/server/drive_server.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 /// The effective settings the fault rules are set by: the values the texts show.
 struct FaultSettings {
-  core::DriveControllerConfig controller{};
+  core::DriveStateMachineConfig controller{};
   double lockstep_timeout_s = DriveServerConfig{}.lockstep_timeout_s;  ///< [s]
   /// The CAN driver's: no usable frame for this long is link_lost [ms]. Unset: the texts name
   /// the key without a value.
@@ -36,4 +36,4 @@ std::string DescribeFault(const core::Fault& fault, const FaultSettings& setting
 /// docs/faults.md for these settings: the reaction every fault shares, then the table.
 std::string FaultTableMarkdown(const FaultSettings& settings);
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -19,7 +19,7 @@
 
 namespace bldc::core {
 
-struct DriveCoreConfig {
+struct ControlCoreConfig {
   double period_s = 1e-4;  ///< nominal control period (used for the first sample of a stage)
   MotorLimits limits{};    ///< copied into the loops and the excitation by the constructor
   ExcitationConfig excitation{};
@@ -37,7 +37,7 @@ struct DriveCoreConfig {
 };
 
 /// Valid (empty) when the whole configuration is, else the first bad field and why.
-Invalid ValidateDriveCoreConfig(const DriveCoreConfig& config);
+Invalid ValidateControlCoreConfig(const ControlCoreConfig& config);
 
 /// Everything one step computed, for telemetry (filled in place; no allocation).
 struct StepTelemetry {
@@ -60,11 +60,11 @@ struct StepTelemetry {
 /// Owns the identifiers, the excitation and the cascade. Stage changes are requested between
 /// steps; the next Step() is the stage's first sample (its time origin). Single-threaded:
 /// only the control thread calls it. Step() is noexcept and never allocates.
-class DriveCore {
+class ControlCore {
  public:
-  /// config must have passed ValidateDriveCoreConfig (checked again here: a bad config is a
+  /// config must have passed ValidateControlCoreConfig (checked again here: a bad config is a
   /// programming error at this point and aborts).
-  explicit DriveCore(const DriveCoreConfig& config);
+  explicit ControlCore(const ControlCoreConfig& config);
 
   /// IDLE: zero voltage from the next step on.
   void Stop() noexcept;
@@ -82,18 +82,18 @@ class DriveCore {
   /// One sample: returns the voltages to hold until the next sample.
   const PhaseArray& Step(const Measurement& m, StepTelemetry* telemetry = nullptr) noexcept;
 
-  /// IDLE, IDENTIFY or CONTROL; never FAULT (faults are DriveController's).
+  /// IDLE, IDENTIFY or CONTROL; never FAULT (faults are DriveStateMachine's).
   DriveState stage() const noexcept { return stage_; }
   /// Solves both identifiers with the data so far (identify) / the estimate in use (control).
   const IdentifiedParams& estimate() const noexcept { return estimate_; }
-  const DriveCoreConfig& config() const noexcept { return config_; }
+  const ControlCoreConfig& config() const noexcept { return config_; }
 
  private:
   void UpdateEstimate() noexcept;
   void StepIdentify(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
   void StepControl(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
 
-  DriveCoreConfig config_;
+  ControlCoreConfig config_;
   ElectricalIdentifier electrical_;
   MechanicalIdentifier mechanical_;
   IdentificationExcitation excitation_;

@@ -1,4 +1,4 @@
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 namespace bldc::core {
 namespace {
 
-/// Closes the loop between DriveCore and the RK4 motor for `samples` periods.
+/// Closes the loop between ControlCore and the RK4 motor for `samples` periods.
 struct Bench {
   MotorParams motor = PaperMotor();
   MotorStateVector x{};
@@ -21,7 +21,7 @@ struct Bench {
     const MotorState s = FromVector(x);
     return Measurement{t_s, s.i_A, s.omega_rad_s, s.theta_rad};
   }
-  void Run(DriveCore& core, int samples, StepTelemetry* tel = nullptr) {
+  void Run(ControlCore& core, int samples, StepTelemetry* tel = nullptr) {
     for (int n = 0; n < samples; ++n) {
       const PhaseArray u = core.Step(Sample(), tel);
       test::Rk4Advance(motor, x, u, 0.01, period_s, 4);
@@ -30,16 +30,16 @@ struct Bench {
   }
 };
 
-TEST(DriveCore, IdleCommandsZeroVoltage) {
-  DriveCore core(DriveCoreConfig{});
+TEST(ControlCore, IdleCommandsZeroVoltage) {
+  ControlCore core(ControlCoreConfig{});
   Bench bench;
   const PhaseArray u = core.Step(bench.Sample());
   EXPECT_EQ(u, (PhaseArray{0.0, 0.0, 0.0}));
   EXPECT_EQ(core.stage(), DriveState::kIdle);
 }
 
-TEST(DriveCore, RefusesControlBeforeAConditionedIdentification) {
-  DriveCore core(DriveCoreConfig{});
+TEST(ControlCore, RefusesControlBeforeAConditionedIdentification) {
+  ControlCore core(ControlCoreConfig{});
   EXPECT_EQ(core.StartControl(), PlausibilityStatus::kNotConditioned);
   EXPECT_EQ(core.stage(), DriveState::kIdle);
   core.StartIdentification();
@@ -49,8 +49,8 @@ TEST(DriveCore, RefusesControlBeforeAConditionedIdentification) {
   EXPECT_EQ(core.stage(), DriveState::kIdentify);
 }
 
-TEST(DriveCore, RefusesImplausibleParametersAndNamesTheField) {
-  DriveCore core(DriveCoreConfig{});
+TEST(ControlCore, RefusesImplausibleParametersAndNamesTheField) {
+  ControlCore core(ControlCoreConfig{});
   IdentifiedParams id;
   id.params = PaperMotor();
   id.ep_over_J = id.params.ep_Nm_A / id.params.J_kgm2;
@@ -69,8 +69,8 @@ TEST(DriveCore, RefusesImplausibleParametersAndNamesTheField) {
   EXPECT_EQ(core.stage(), DriveState::kIdle);
 }
 
-TEST(DriveCore, IdentifiesThenTracksTheFirstReferenceStep) {
-  DriveCore core(DriveCoreConfig{});
+TEST(ControlCore, IdentifiesThenTracksTheFirstReferenceStep) {
+  ControlCore core(ControlCoreConfig{});
   Bench bench;
   core.StartIdentification();
   bench.Run(core, 501);
@@ -87,8 +87,8 @@ TEST(DriveCore, IdentifiesThenTracksTheFirstReferenceStep) {
   EXPECT_LE(std::abs(tel.ip_A), 10.0);
 }
 
-TEST(DriveCore, StepDoesNotAllocateInAnyMode) {
-  DriveCore core(DriveCoreConfig{});
+TEST(ControlCore, StepDoesNotAllocateInAnyMode) {
+  ControlCore core(ControlCoreConfig{});
   Bench bench;
   StepTelemetry tel;
   {
@@ -108,20 +108,20 @@ TEST(DriveCore, StepDoesNotAllocateInAnyMode) {
   EXPECT_GE(scope.allocations(), 1u);
 }
 
-TEST(ValidateDriveCoreConfig, NamesTheBadField) {
-  DriveCoreConfig c;
+TEST(ValidateControlCoreConfig, NamesTheBadField) {
+  ControlCoreConfig c;
   c.period_s = -1.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("period_s"), std::string::npos);
+  EXPECT_NE(ValidateControlCoreConfig(c).Message().find("period_s"), std::string::npos);
   c = {};
   c.current.zeta = 0.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("current.zeta"), std::string::npos);
+  EXPECT_NE(ValidateControlCoreConfig(c).Message().find("current.zeta"), std::string::npos);
   c = {};
   c.electrical.use_phase = {false, false, false};
-  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("use_phase"), std::string::npos);
+  EXPECT_NE(ValidateControlCoreConfig(c).Message().find("use_phase"), std::string::npos);
   c = {};
   c.limits.current_limit_A = 0.0;
-  EXPECT_NE(ValidateDriveCoreConfig(c).Message().find("current_limit_A"), std::string::npos);
-  EXPECT_TRUE(ValidateDriveCoreConfig(DriveCoreConfig{}).empty());
+  EXPECT_NE(ValidateControlCoreConfig(c).Message().find("current_limit_A"), std::string::npos);
+  EXPECT_TRUE(ValidateControlCoreConfig(ControlCoreConfig{}).empty());
 }
 
 }  // namespace
@@ -130,13 +130,13 @@ TEST(ValidateDriveCoreConfig, NamesTheBadField) {
 namespace bldc::core {
 namespace {
 
-TEST(ValidateDriveCoreConfig, RefusesAnExcitationAboveTheBusLimit) {
-  DriveCoreConfig c;
+TEST(ValidateControlCoreConfig, RefusesAnExcitationAboveTheBusLimit) {
+  ControlCoreConfig c;
   c.limits.phase_voltage_limit_V = 48.0;  // a low-voltage bench; the excitation's 70 V
-  const std::string m = ValidateDriveCoreConfig(c).Message();
+  const std::string m = ValidateControlCoreConfig(c).Message();
   EXPECT_NE(m.find("excitation.amplitude_V"), std::string::npos) << m;
   c.excitation.amplitude_V = 40.0;
-  EXPECT_EQ(ValidateDriveCoreConfig(c).Message(), "");
+  EXPECT_EQ(ValidateControlCoreConfig(c).Message(), "");
 }
 
 }  // namespace

@@ -23,7 +23,7 @@ bldc_add_test(NAME drive_can_server_test SOURCES can_drive_server_test.cpp
               LIBS bldc::drive_server bldc::plant_app bldc::lcm_runtime bldc::test_fake_can_bus
               LABELS integration SERIAL)
 # docs/faults.md is bldc-drive --fault-table's output: the documented table cannot drift from
-# the code's (regenerate: build/src/drive/bldc-drive --fault-table > docs/faults.md).
+# the code's (regenerate: build/src/server/bldc-drive --fault-table > docs/faults.md).
 add_test(NAME FaultTableDocIsCurrent
          COMMAND sh -c "\"$1\" --fault-table | diff -u \"$2\" -" sh $<TARGET_FILE:bldc-drive>
                  ${PROJECT_SOURCE_DIR}/docs/faults.md)

@@ -9,16 +9,16 @@
 #include <functional>
 #include <memory>
 
-#include "bldc/core/drive_controller.hpp"
-#include "bldc/drive/command_validation.hpp"
-#include "bldc/drive/cycle_record.hpp"
+#include "bldc/core/drive_state_machine.hpp"
+#include "bldc/server/command_validation.hpp"
+#include "bldc/server/cycle_record.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
 
 namespace lcm {
 class LCM;
 }
 
-namespace bldc::drive {
+namespace bldc::server {
 
 class CommandIntake {
  public:
@@ -50,4 +50,4 @@ class CommandIntake {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

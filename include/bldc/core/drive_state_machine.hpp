@@ -1,19 +1,19 @@
 #pragma once
-/// The drive's state machine around DriveCore: IDLE → IDENTIFY → CONTROL, FAULT from any state
+/// The drive's state machine around ControlCore: IDLE → IDENTIFY → CONTROL, FAULT from any state
 /// (latched, cleared by command), fault detection on every sample, commands, and the timed
 /// sequence (identify for a while, then control for a while). Pure: the real-time loop hands it
 /// what the driver read and applies what it returns.
 
 #include <cstdint>
 
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
 
 namespace bldc::core {
 
 /// Numbering of the LCM wire (bldc_lcm::drive_command_t.command; static_assert in
-/// src/drive/lcm_contract.cpp). ARM and DISARM are the command gate's (DISARM arrives as kStop).
+/// src/server/lcm_contract.cpp). ARM and DISARM are the command gate's (DISARM arrives as kStop).
 enum class CommandType : std::uint8_t {
   kNone = 0,
   kStartIdentification = 1,
@@ -68,14 +68,14 @@ struct CycleOutput {
   bool power_enabled = false;     ///< the power stage should be on
   DriveState state = DriveState::kIdle;
   bool state_changed = false;
-  bool stepped = false;        ///< DriveCore ran on a fresh sample this cycle
+  bool stepped = false;        ///< ControlCore ran on a fresh sample this cycle
   bool sequence_done = false;  ///< a timed control stage ended this cycle (now IDLE)
   CommandResult command_result = CommandResult::kNone;
   PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
 };
 
-struct DriveControllerConfig {
-  DriveCoreConfig core{};
+struct DriveStateMachineConfig {
+  ControlCoreConfig core{};
   /// FAULT after more than this many consecutive periods without a fresh sample.
   int max_missed_samples = 20;
   /// FAULT when a measured |ik| exceeds this [A]; 0 disables (the paper's 70 V input needs it).
@@ -100,17 +100,17 @@ struct DriveControllerConfig {
 };
 
 /// Valid (empty), or the first bad field and why.
-Invalid ValidateDriveControllerConfig(const DriveControllerConfig& config);
+Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& config);
 
 /// Single-threaded (the control thread). Cycle() is noexcept and never allocates.
-class DriveController {
+class DriveStateMachine {
  public:
-  /// config must be valid (ValidateDriveControllerConfig); an invalid one aborts.
-  explicit DriveController(const DriveControllerConfig& config);
+  /// config must be valid (ValidateDriveStateMachineConfig); an invalid one aborts.
+  explicit DriveStateMachine(const DriveStateMachineConfig& config);
 
   /// One control period: fault checks on the input, the command (nullptr: none), timed
-  /// transitions, then DriveCore on a fresh sample. `telemetry` (optional) is filled when
-  /// DriveCore steps.
+  /// transitions, then ControlCore on a fresh sample. `telemetry` (optional) is filled when
+  /// ControlCore steps.
   CycleOutput Cycle(const CycleInput& input, const DriveCommand* command,
                     StepTelemetry* telemetry) noexcept;
 
@@ -118,7 +118,7 @@ class DriveController {
   /// Restarts of the current (or last) identification after an open bridge.
   int identification_restarts() const noexcept { return identification_restarts_; }
   const Fault& fault() const noexcept { return fault_; }
-  const DriveCore& core() const noexcept { return core_; }
+  const ControlCore& core() const noexcept { return core_; }
   std::int64_t cycles() const noexcept { return cycle_; }
   std::int64_t last_applied_command_seq() const noexcept { return last_applied_seq_; }
   int missed_samples() const noexcept { return missed_; }
@@ -133,8 +133,8 @@ class DriveController {
   void CheckOverruns(std::int64_t missed_slots) noexcept;
   void RestartIdentification() noexcept;
 
-  DriveControllerConfig config_;
-  DriveCore core_;
+  DriveStateMachineConfig config_;
+  ControlCore core_;
   DriveState state_ = DriveState::kIdle;
   bool changed_ = false;
   Fault fault_{};

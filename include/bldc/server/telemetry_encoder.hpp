@@ -10,16 +10,16 @@
 #include <functional>
 #include <memory>
 
-#include "bldc/drive/cycle_record.hpp"
-#include "bldc/drive/drive_server.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/realtime_setup.hpp"
+#include "bldc/server/cycle_record.hpp"
+#include "bldc/server/drive_server.hpp"
 
 namespace lcm {
 class LCM;
 }
 
-namespace bldc::drive {
+namespace bldc::server {
 
 class TelemetryEncoder {
  public:
@@ -49,4 +49,4 @@ class TelemetryEncoder {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

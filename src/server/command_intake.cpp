@@ -1,4 +1,4 @@
-#include "bldc/drive/command_intake.hpp"
+#include "bldc/server/command_intake.hpp"
 
 #include <fmt/core.h>
 
@@ -10,11 +10,11 @@
 #include <string>
 #include <thread>
 
-#include "bldc/drive/lcm_channels.hpp"
 #include "bldc/rt/clock.hpp"
+#include "bldc/server/lcm_channels.hpp"
 #include "bldc_lcm/command_reply_t.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 /// Commands LCM may queue for the publisher thread before it handles them (LCM's default is 30).
 constexpr int kCommandQueueCapacity = 1000;
@@ -140,4 +140,4 @@ void CommandIntake::Wait(double timeout_s) {
   }
 }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -4,7 +4,7 @@
 
 #include <string_view>
 
-namespace bldc::drive::config_keys {
+namespace bldc::server::config_keys {
 
 inline constexpr std::string_view kMaxMissed = "loop.drive.max_missed";
 inline constexpr std::string_view kLockstepTimeout = "loop.drive.lockstep_timeout_ms";
@@ -17,4 +17,4 @@ inline constexpr std::string_view kCanMaxE2eFailures = "driver.can.max_e2e_failu
 inline constexpr std::string_view kPlantHoldPeriods = "plant.hold_periods";
 inline constexpr std::string_view kMaxLatePerBlock = "loop.drive.max_late_per_block";
 
-}  // namespace bldc::drive::config_keys
+}  // namespace bldc::server::config_keys

@@ -1,4 +1,4 @@
-#include "bldc/drive/drive_server.hpp"
+#include "bldc/server/drive_server.hpp"
 
 #include <fmt/core.h>
 
@@ -11,20 +11,20 @@
 #include <stdexcept>
 #include <thread>
 
-#include "bldc/drive/command_intake.hpp"
-#include "bldc/drive/cycle_record.hpp"
-#include "bldc/drive/run_scorer.hpp"
-#include "bldc/drive/telemetry_encoder.hpp"
 #include "bldc/rt/clock.hpp"
 #include "bldc/rt/latest_value.hpp"
 #include "bldc/rt/periodic_timer.hpp"
 #include "bldc/rt/spsc_queue.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "bldc/server/command_intake.hpp"
+#include "bldc/server/cycle_record.hpp"
+#include "bldc/server/run_scorer.hpp"
+#include "bldc/server/telemetry_encoder.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 std::string ValidateDriveServerConfig(const DriveServerConfig& c) {
-  if (auto m = core::ValidateDriveControllerConfig(c.controller); !m.empty()) return m.Message();
+  if (auto m = core::ValidateDriveStateMachineConfig(c.controller); !m.empty()) return m.Message();
   if (auto m = rt::ValidateRealtimeRequest(c.realtime); !m.empty()) return m;
   if (auto m = ValidateCommandLimits(c.command_limits); !m.empty()) return "command limits: " + m;
   if (!(std::isfinite(c.lockstep_timeout_s) && c.lockstep_timeout_s > 0.0)) {
@@ -84,7 +84,7 @@ struct DriveServer::Impl {
   DriveServerConfig cfg;
   std::unique_ptr<drivers::Driver> driver;
   std::optional<core::MotorParams> true_params;
-  core::DriveController controller;
+  core::DriveStateMachine controller;
   rt::SpscQueue<CycleRecord, kQueueCapacity> queue;
   rt::LatestValue<core::DriveCommand> mailbox;
   std::atomic<bool> rt_done{false};
@@ -270,4 +270,4 @@ DriveRunResult DriveServer::Run() {
   return result;
 }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

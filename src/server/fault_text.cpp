@@ -1,4 +1,4 @@
-#include "bldc/drive/fault_text.hpp"
+#include "bldc/server/fault_text.hpp"
 
 #include <fmt/args.h>
 #include <fmt/core.h>
@@ -8,9 +8,9 @@
 #include <string_view>
 
 #include "bldc/core/identified_params.hpp"
-#include "bldc/drive/config_keys.hpp"
+#include "bldc/server/config_keys.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 using Args = fmt::dynamic_format_arg_store<fmt::format_context>;
@@ -21,7 +21,7 @@ using Args = fmt::dynamic_format_arg_store<fmt::format_context>;
 template <typename Visit>
 void ForEachSetting(const FaultSettings& s, Visit&& visit) {
   namespace keys = config_keys;
-  const core::DriveControllerConfig& c = s.controller;
+  const core::DriveStateMachineConfig& c = s.controller;
   const core::MotorLimits& limits = c.core.limits;
   visit("max_missed_samples", keys::kMaxMissed, std::optional(c.max_missed_samples), "");
   visit("lockstep_timeout_ms", keys::kLockstepTimeout, std::optional(s.lockstep_timeout_s * 1e3),
@@ -135,4 +135,4 @@ std::string FaultTableMarkdown(const FaultSettings& settings) {
   return out;
 }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

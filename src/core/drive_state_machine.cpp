@@ -1,4 +1,4 @@
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 
 namespace bldc::core {
 
-Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
-  if (auto m = ValidateDriveCoreConfig(c.core); !m.empty()) return m;
+Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
+  if (auto m = ValidateControlCoreConfig(c.core); !m.empty()) return m;
   if (c.max_missed_samples < 0) {
     return Refuse("max_missed_samples", "must be >= 0, got ", c.max_missed_samples);
   }
@@ -40,8 +40,8 @@ Invalid ValidateDriveControllerConfig(const DriveControllerConfig& c) {
 }
 
 namespace {
-const DriveControllerConfig& Checked(const DriveControllerConfig& c) {
-  const std::string config_error = ValidateDriveControllerConfig(c).Message();
+const DriveStateMachineConfig& Checked(const DriveStateMachineConfig& c) {
+  const std::string config_error = ValidateDriveStateMachineConfig(c).Message();
   BLDC_CHECK(config_error.empty(), config_error.c_str());
   return c;
 }
@@ -51,16 +51,16 @@ std::int64_t PeriodsIn(double duration_s, double period_s) noexcept {
 }
 }  // namespace
 
-DriveController::DriveController(const DriveControllerConfig& config)
+DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config)
     : config_(Checked(config)), core_(config_.core) {}
 
-void DriveController::SetState(DriveState s) noexcept {
+void DriveStateMachine::SetState(DriveState s) noexcept {
   if (s != state_) changed_ = true;
   state_ = s;
   stage_count_ = 0;
 }
 
-void DriveController::Trip(FaultCode code, double value) noexcept {
+void DriveStateMachine::Trip(FaultCode code, double value) noexcept {
   if (state_ == DriveState::kFault) return;  // the first fault is the one latched
   fault_ = Fault{code, value, cycle_};
   core_.Stop();
@@ -69,7 +69,7 @@ void DriveController::Trip(FaultCode code, double value) noexcept {
   SetState(DriveState::kFault);
 }
 
-void DriveController::CheckSample(const CycleInput& in) noexcept {
+void DriveStateMachine::CheckSample(const CycleInput& in) noexcept {
   switch (in.status) {
     case SampleStatus::kLinkLost:
       Trip(FaultCode::kLinkLost, 0.0);
@@ -118,7 +118,7 @@ void DriveController::CheckSample(const CycleInput& in) noexcept {
   CheckStuck(m);
 }
 
-void DriveController::CheckStuck(const Measurement& m) noexcept {
+void DriveStateMachine::CheckStuck(const Measurement& m) noexcept {
   const bool same = have_last_fresh_ && m.i_A == last_fresh_.i_A &&
                     m.theta_rad == last_fresh_.theta_rad &&
                     m.omega_rad_s == last_fresh_.omega_rad_s;
@@ -134,7 +134,7 @@ void DriveController::CheckStuck(const Measurement& m) noexcept {
   }
 }
 
-void DriveController::CheckOverruns(std::int64_t missed_slots) noexcept {
+void DriveStateMachine::CheckOverruns(std::int64_t missed_slots) noexcept {
   if (config_.max_late_cycles_per_block <= 0) return;
   if (missed_slots > 0) ++block_late_;
   if (block_late_ > config_.max_late_cycles_per_block) {
@@ -143,7 +143,7 @@ void DriveController::CheckOverruns(std::int64_t missed_slots) noexcept {
   if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_late_ = 0;
 }
 
-void DriveController::RestartIdentification() noexcept {
+void DriveStateMachine::RestartIdentification() noexcept {
   if (identification_restarts_ >= config_.max_identification_restarts) {
     Trip(FaultCode::kIdentificationInterrupted, identification_restarts_ + 1);
     return;
@@ -154,7 +154,7 @@ void DriveController::RestartIdentification() noexcept {
   identify_bridge_closed_ = false;
 }
 
-bool DriveController::StartControl(CycleOutput& out) noexcept {
+bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
   const PlausibilityStatus status = state_ == DriveState::kIdentify
                                         ? core_.StartControl()
                                         : core_.StartControlWith(core_.estimate());
@@ -164,7 +164,7 @@ bool DriveController::StartControl(CycleOutput& out) noexcept {
   return true;
 }
 
-CommandResult DriveController::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
+CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
   if (state_ == DriveState::kFault && cmd.type != CommandType::kClearFault &&
       cmd.type != CommandType::kStop) {
     return CommandResult::kRefusedInFault;
@@ -209,8 +209,8 @@ CommandResult DriveController::Apply(const DriveCommand& cmd, CycleOutput& out) 
   return CommandResult::kApplied;
 }
 
-CycleOutput DriveController::Cycle(const CycleInput& input, const DriveCommand* command,
-                                   StepTelemetry* telemetry) noexcept {
+CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand* command,
+                                     StepTelemetry* telemetry) noexcept {
   CycleOutput out;
   changed_ = false;
   CheckOverruns(input.missed_slots);

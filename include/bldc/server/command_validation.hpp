@@ -6,10 +6,10 @@
 
 #include <string>
 
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 struct CommandLimits {
   double max_speed_rad_s = 380.0;     ///< |ω*| of a constant reference
@@ -68,4 +68,4 @@ class CommandGate {
   std::int64_t armed_until_us_ = 0;
 };
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

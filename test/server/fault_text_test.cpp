@@ -1,6 +1,6 @@
 // The fault texts rendered from the core's table: the published reasons (their wording is part
 // of drive_status_t and the summary), and docs/faults.md for any configuration.
-#include "bldc/drive/fault_text.hpp"
+#include "bldc/server/fault_text.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 
 #include "bldc/config/config_file.hpp"
 #include "bldc/core/identified_params.hpp"
-#include "bldc/drive/config_keys.hpp"
+#include "bldc/server/config_keys.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 using core::Fault;
@@ -111,4 +111,4 @@ TEST(FaultTableMarkdown, NamesASettingItDoesNotKnowByItsKeyAlone) {
 }
 
 }  // namespace
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -1,4 +1,4 @@
-#include "bldc/core/drive_core.hpp"
+#include "bldc/core/control_core.hpp"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 
 namespace bldc::core {
 
-Invalid ValidateDriveCoreConfig(const DriveCoreConfig& c) {
+Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
   if (!(std::isfinite(c.period_s) && c.period_s > 0.0 && c.period_s <= 0.1)) {
     return Refuse("period_s", "must be in (0, 0.1], got ", c.period_s);
   }
@@ -41,8 +41,8 @@ Invalid ValidateDriveCoreConfig(const DriveCoreConfig& c) {
 }
 
 namespace {
-DriveCoreConfig WithLimits(DriveCoreConfig c) {
-  const std::string config_error = ValidateDriveCoreConfig(c).Message();
+ControlCoreConfig WithLimits(ControlCoreConfig c) {
+  const std::string config_error = ValidateControlCoreConfig(c).Message();
   BLDC_CHECK(config_error.empty(), config_error.c_str());
   c.velocity.ip_limit_A = c.limits.current_limit_A;
   c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
@@ -51,7 +51,7 @@ DriveCoreConfig WithLimits(DriveCoreConfig c) {
 }
 }  // namespace
 
-DriveCore::DriveCore(const DriveCoreConfig& config)
+ControlCore::ControlCore(const ControlCoreConfig& config)
     : config_(WithLimits(config)),
       electrical_(config_.electrical),
       mechanical_(config_.mechanical),
@@ -59,13 +59,13 @@ DriveCore::DriveCore(const DriveCoreConfig& config)
       velocity_(config_.velocity),
       current_(config_.current) {}
 
-void DriveCore::Stop() noexcept {
+void ControlCore::Stop() noexcept {
   stage_ = DriveState::kIdle;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
 }
 
-void DriveCore::StartIdentification() noexcept {
+void ControlCore::StartIdentification() noexcept {
   electrical_.Reset();
   mechanical_.Reset();
   excitation_.Reset();
@@ -76,7 +76,7 @@ void DriveCore::StartIdentification() noexcept {
   u_V_ = {0.0, 0.0, 0.0};
 }
 
-void DriveCore::UpdateEstimate() noexcept {
+void ControlCore::UpdateEstimate() noexcept {
   const ElectricalEstimate el = electrical_.Solve();
   const MechanicalEstimate me = mechanical_.Solve();
   estimate_.params.Rs_Ohm = el.Rs_Ohm;
@@ -90,12 +90,12 @@ void DriveCore::UpdateEstimate() noexcept {
   estimate_.elapsed_s = electrical_.elapsed_s();
 }
 
-PlausibilityStatus DriveCore::StartControl() noexcept {
+PlausibilityStatus ControlCore::StartControl() noexcept {
   if (stage_ == DriveState::kIdentify) UpdateEstimate();
   return StartControlWith(estimate_);
 }
 
-PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) noexcept {
+PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params) noexcept {
   const PlausibilityStatus status = CheckPlausible(params, config_.bounds);
   if (status != PlausibilityStatus::kOk) return status;
   estimate_ = params;
@@ -108,7 +108,7 @@ PlausibilityStatus DriveCore::StartControlWith(const IdentifiedParams& params) n
   return status;
 }
 
-const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
+const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
   double dt = config_.period_s;
   if (!stage_started_) {
     stage_started_ = true;
@@ -135,7 +135,7 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
       StepControl(m, t, dt, tel);
       break;
     case DriveState::kFault:
-      BLDC_ABORT("DriveCore's stage is never FAULT");
+      BLDC_ABORT("ControlCore's stage is never FAULT");
   }
   if (tel != nullptr) {
     tel->u_V = u_V_;
@@ -144,8 +144,8 @@ const PhaseArray& DriveCore::Step(const Measurement& m, StepTelemetry* tel) noex
   return u_V_;
 }
 
-void DriveCore::StepIdentify(const Measurement& m, double t, double dt,
-                             StepTelemetry* tel) noexcept {
+void ControlCore::StepIdentify(const Measurement& m, double t, double dt,
+                               StepTelemetry* tel) noexcept {
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
   // The voltages held over the period that ends at this sample: as the power stage reports
@@ -160,8 +160,8 @@ void DriveCore::StepIdentify(const Measurement& m, double t, double dt,
   }
 }
 
-void DriveCore::StepControl(const Measurement& m, double t, double dt,
-                            StepTelemetry* tel) noexcept {
+void ControlCore::StepControl(const Measurement& m, double t, double dt,
+                              StepTelemetry* tel) noexcept {
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
   const ReferenceSample ref = EvaluateReference(config_.reference, t);

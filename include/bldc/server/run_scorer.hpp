@@ -11,11 +11,11 @@
 #include <optional>
 
 #include "bldc/core/motor_params.hpp"
-#include "bldc/drive/cycle_record.hpp"
-#include "bldc/drive/drive_server.hpp"
 #include "bldc/report/run_summary.hpp"
+#include "bldc/server/cycle_record.hpp"
+#include "bldc/server/drive_server.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 /// What the control thread counts beside the records.
 struct LoopCounters {
@@ -55,4 +55,4 @@ class RunScorer {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

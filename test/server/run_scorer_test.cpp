@@ -1,14 +1,14 @@
 // RunScorer fed with cycle records, as the publisher thread feeds it: no LCM, no threads.
-#include "bldc/drive/run_scorer.hpp"
+#include "bldc/server/run_scorer.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <string>
 
-#include "bldc/drive/fault_text.hpp"
+#include "bldc/server/fault_text.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 /// Captures what the scorer writes to its log.
@@ -241,4 +241,4 @@ TEST(RunScorer, PrintsAProgressLineEveryTenthOfASecondOfSampleTimeWhenAsked) {
 }
 
 }  // namespace
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -1,4 +1,4 @@
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 
 #include <gtest/gtest.h>
 
@@ -43,8 +43,8 @@ DriveCommand Simple(CommandType type, std::int64_t seq) {
   return c;
 }
 
-TEST(DriveController, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamples) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamples) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   const DriveCommand start = Identify(0.05, 0.02);
   int identify = 0, control = 0, done_at = -1;
@@ -65,8 +65,8 @@ TEST(DriveController, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamp
   EXPECT_EQ(dc.last_applied_command_seq(), 1);
 }
 
-TEST(DriveController, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFault) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   const DriveCommand start = Identify(0.05, 0.02);
   CycleInput in = motor.Fresh();
@@ -91,7 +91,7 @@ TEST(DriveController, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFau
   EXPECT_EQ(dc.state(), DriveState::kControl) << "identified after the restart";
   EXPECT_EQ(dc.identification_restarts(), 1);
 
-  DriveController again{DriveControllerConfig{}};
+  DriveStateMachine again{DriveStateMachineConfig{}};
   Motor m2;
   for (int k = 0; k < 200; ++k) {
     CycleInput c = m2.Fresh();
@@ -104,9 +104,9 @@ TEST(DriveController, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFau
   EXPECT_EQ(again.fault().value, 4.0);
 }
 
-TEST(DriveController, GivesTheSameVoltagesAsDriveCoreSequencedByHand) {
-  DriveController dc{DriveControllerConfig{}};
-  DriveCore reference{DriveCoreConfig{}};
+TEST(DriveStateMachine, GivesTheSameVoltagesAsControlCoreSequencedByHand) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  ControlCore reference{ControlCoreConfig{}};
   Motor a, b;
   const DriveCommand start = Identify(0.05, 0.0);
   reference.StartIdentification();
@@ -124,8 +124,8 @@ TEST(DriveController, GivesTheSameVoltagesAsDriveCoreSequencedByHand) {
   EXPECT_EQ(dc.state(), DriveState::kControl);
 }
 
-TEST(DriveController, LatchesALostLinkAsAFaultWithZeroVoltageUntilCleared) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, LatchesALostLinkAsAFaultWithZeroVoltageUntilCleared) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   const DriveCommand start = Identify(0.0, 0.0);
   dc.Cycle(motor.Fresh(), &start, nullptr);
@@ -148,10 +148,10 @@ TEST(DriveController, LatchesALostLinkAsAFaultWithZeroVoltageUntilCleared) {
   EXPECT_EQ(dc.fault().code, FaultCode::kNone);
 }
 
-TEST(DriveController, FaultsAfterMoreThanTheAllowedMissedSamples) {
-  DriveControllerConfig cfg;
+TEST(DriveStateMachine, FaultsAfterMoreThanTheAllowedMissedSamples) {
+  DriveStateMachineConfig cfg;
   cfg.max_missed_samples = 3;
-  DriveController dc(cfg);
+  DriveStateMachine dc(cfg);
   Motor motor;
   const DriveCommand start = Identify(0.0, 0.0);
   dc.Cycle(motor.Fresh(), &start, nullptr);
@@ -164,15 +164,15 @@ TEST(DriveController, FaultsAfterMoreThanTheAllowedMissedSamples) {
   EXPECT_EQ(dc.fault().value, 4.0);
 }
 
-TEST(DriveController, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   CycleInput in = motor.Fresh();
   in.measurement.omega_rad_s = NAN;
   dc.Cycle(in, nullptr, nullptr);
   EXPECT_EQ(dc.fault().code, FaultCode::kNonFiniteMeasurement);
 
-  DriveController dc2{DriveControllerConfig{}};
+  DriveStateMachine dc2{DriveStateMachineConfig{}};
   in = motor.Fresh();
   in.measurement.i_A[1] = -16.0;
   dc2.Cycle(in, nullptr, nullptr);
@@ -180,8 +180,8 @@ TEST(DriveController, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue)
   EXPECT_EQ(dc2.fault().value, -16.0);
 }
 
-TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
-  DriveController dc{DriveControllerConfig{}};  // 10 samples, > 1 V
+TEST(DriveStateMachine, AFrozenMeasurementWhileDrivingIsAStuckFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};  // 10 samples, > 1 V
   Motor motor;
   const DriveCommand start = Identify(0.0, 0.0);
   CycleOutput out = dc.Cycle(motor.Fresh(), &start, nullptr);
@@ -203,16 +203,16 @@ TEST(DriveController, AFrozenMeasurementWhileDrivingIsAStuckFault) {
   EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
 }
 
-TEST(DriveController, AConstantMeasurementWhileIdleIsNoFault) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, AConstantMeasurementWhileIdleIsNoFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   const CycleInput still = Motor{}.Fresh();  // a motor at rest, nothing applied
   for (int n = 0; n < 500; ++n)
     EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
 }
 
-TEST(DriveController, LateCyclesBeyondTheBlockLimitAreAnOverrunBurst) {
-  DriveControllerConfig cfg;  // more than 50 late cycles in a block of 1000
-  DriveController dc(cfg);
+TEST(DriveStateMachine, LateCyclesBeyondTheBlockLimitAreAnOverrunBurst) {
+  DriveStateMachineConfig cfg;  // more than 50 late cycles in a block of 1000
+  DriveStateMachine dc(cfg);
   CycleInput in = Motor{}.Fresh();
   in.missed_slots = 500;  // one long stall: one late cycle
   EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
@@ -231,13 +231,13 @@ TEST(DriveController, LateCyclesBeyondTheBlockLimitAreAnOverrunBurst) {
   EXPECT_EQ(dc.fault().value, 51.0);
 }
 
-TEST(DriveController, BusOffAndE2eFailuresHaveTheirOwnFaults) {
-  DriveController a{DriveControllerConfig{}};
+TEST(DriveStateMachine, BusOffAndE2eFailuresHaveTheirOwnFaults) {
+  DriveStateMachine a{DriveStateMachineConfig{}};
   CycleInput in;
   in.status = SampleStatus::kBusOff;
   EXPECT_EQ(a.Cycle(in, nullptr, nullptr).state, DriveState::kFault);
   EXPECT_EQ(a.fault().code, FaultCode::kBusOff);
-  DriveController b{DriveControllerConfig{}};
+  DriveStateMachine b{DriveStateMachineConfig{}};
   in.status = SampleStatus::kE2eFailure;
   b.Cycle(in, nullptr, nullptr);
   EXPECT_EQ(b.fault().code, FaultCode::kE2eFailure);
@@ -271,8 +271,8 @@ TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
   }
 }
 
-TEST(DriveController, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   const DriveCommand control = Simple(CommandType::kStartControl, 1);
   const CycleOutput out = dc.Cycle(motor.Fresh(), &control, nullptr);
@@ -282,10 +282,10 @@ TEST(DriveController, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
   EXPECT_EQ(dc.last_applied_command_seq(), -1);
 }
 
-TEST(DriveController, ATimedIdentificationThatCannotConditionEndsInFault) {
-  DriveControllerConfig cfg;
+TEST(DriveStateMachine, ATimedIdentificationThatCannotConditionEndsInFault) {
+  DriveStateMachineConfig cfg;
   cfg.stuck_samples = 0;  // the constant fake measurement would be a stuck fault first
-  DriveController dc{cfg};
+  DriveStateMachine dc{cfg};
   const DriveCommand start = Identify(0.001, 0.0);  // 10 samples at rest: nothing to identify
   CycleInput in{SampleStatus::kFresh, Measurement{}, 0};
   for (int n = 0; n < 20; ++n) {
@@ -296,8 +296,8 @@ TEST(DriveController, ATimedIdentificationThatCannotConditionEndsInFault) {
   EXPECT_EQ(dc.fault().code, FaultCode::kIdentificationImplausible);
 }
 
-TEST(DriveController, CycleDoesNotAllocate) {
-  DriveController dc{DriveControllerConfig{}};
+TEST(DriveStateMachine, CycleDoesNotAllocate) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;
   StepTelemetry tel;
   const DriveCommand start = Identify(0.05, 0.1);
@@ -309,13 +309,13 @@ TEST(DriveController, CycleDoesNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
 }
 
-TEST(ValidateDriveControllerConfig, RejectsATripLevelBelowTheCurrentLimit) {
-  DriveControllerConfig c;
+TEST(ValidateDriveStateMachineConfig, RejectsATripLevelBelowTheCurrentLimit) {
+  DriveStateMachineConfig c;
   c.over_current_trip_A = 5.0;
-  EXPECT_NE(ValidateDriveControllerConfig(c).Message().find("over_current_trip_A"),
+  EXPECT_NE(ValidateDriveStateMachineConfig(c).Message().find("over_current_trip_A"),
             std::string::npos);
   c.over_current_trip_A = 0.0;
-  EXPECT_TRUE(ValidateDriveControllerConfig(c).empty());
+  EXPECT_TRUE(ValidateDriveStateMachineConfig(c).empty());
 }
 
 }  // namespace

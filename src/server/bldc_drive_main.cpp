@@ -16,19 +16,19 @@
 #include <string>
 
 #include "bldc/config/cli_overrides.hpp"
-#include "bldc/drive/drive_server.hpp"
-#include "bldc/drive/fault_text.hpp"
 #include "bldc/drivers/can_driver.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
 #include "bldc/rt/stop_flag.hpp"
+#include "bldc/server/drive_server.hpp"
+#include "bldc/server/fault_text.hpp"
 #include "bldc/transport/can_socket_bus.hpp"
 #include "bldc/wire/can_inverter_protocol.hpp"
 
 namespace {
 
-using bldc::drive::DriveServerConfig;
-using bldc::drive::Timing;
+using bldc::server::DriveServerConfig;
+using bldc::server::Timing;
 
 int Fail(int code, const std::string& msg) {
   std::cerr << "bldc-drive: " << msg << "\n";
@@ -50,7 +50,7 @@ struct Session {
   bool fault_table = false;
   std::string summary_path;
   double max_run_s = 0.0;
-  bldc::drive::CommandLimits command_limits;
+  bldc::server::CommandLimits command_limits;
 };
 
 /// The session's flags; the configuration's flags come from its schema.
@@ -99,7 +99,7 @@ void CheckDriveKeys(const bldc::config::LoadedConfig& loaded,
 DriveServerConfig MakeServerConfig(const bldc::config::BenchConfig& bench, const Session& s) {
   DriveServerConfig cfg;
   cfg.timing = *bldc::core::ParseTiming(bench.loop.timing.value_or("realtime"));
-  cfg.controller = bldc::config::MakeDriveControllerConfig(bench);
+  cfg.controller = bldc::config::MakeDriveStateMachineConfig(bench);
   cfg.realtime.cpu = static_cast<int>(bench.loop.drive.cpu);  // pinning helps lockstep too
   if (cfg.timing == Timing::kRealtime) {
     cfg.realtime.priority = static_cast<int>(bench.loop.drive.priority);
@@ -237,14 +237,14 @@ int Run(int argc, char** argv) {
               << ". Emulator use only.\n";
   }
   const DriveServerConfig cfg = MakeServerConfig(bench, session);
-  if (const std::string msg = bldc::drive::ValidateDriveServerConfig(cfg); !msg.empty()) {
+  if (const std::string msg = bldc::server::ValidateDriveServerConfig(cfg); !msg.empty()) {
     return Fail(2, msg);
   }
   if (session.fault_table) {
-    bldc::drive::FaultSettings faults = bldc::drive::FaultSettingsOf(cfg);
+    bldc::server::FaultSettings faults = bldc::server::FaultSettingsOf(cfg);
     faults.can_watchdog_ms = bench.driver.can.watchdog_ms;
     faults.can_max_e2e_failures = bench.driver.can.max_e2e_failures;
-    std::fputs(bldc::drive::FaultTableMarkdown(faults).c_str(), stdout);
+    std::fputs(bldc::server::FaultTableMarkdown(faults).c_str(), stdout);
     return 0;
   }
   if (flags.print_config()) {
@@ -273,8 +273,8 @@ int Run(int argc, char** argv) {
     std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", opened.description,
                              *bench.loop.timing, bench.loop.period_us,
                              session.no_lcm ? "off" : bench.lcm_url);
-    bldc::drive::DriveServer server(cfg, std::move(opened.driver), opened.truth);
-    const bldc::drive::DriveRunResult result = server.Run();
+    bldc::server::DriveServer server(cfg, std::move(opened.driver), opened.truth);
+    const bldc::server::DriveRunResult result = server.Run();
     std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);
     if (!session.summary_path.empty()) {
       std::ofstream out(session.summary_path);

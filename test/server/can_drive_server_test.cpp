@@ -15,9 +15,9 @@
 #include <thread>
 
 #include "../support/fake_can_bus.hpp"
-#include "bldc/core/drive_controller.hpp"
-#include "bldc/drive/drive_server.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/drivers/can_driver.hpp"
+#include "bldc/server/drive_server.hpp"
 #include "bldc_lcm/link_stats_t.hpp"
 #include "can_inverter_server.hpp"
 
@@ -73,9 +73,9 @@ plant::app::PlantAppOptions InverterOptions() {
   return o;
 }
 
-drive::DriveServerConfig ServerConfig() {
-  drive::DriveServerConfig c;
-  c.timing = drive::Timing::kLockstep;
+server::DriveServerConfig ServerConfig() {
+  server::DriveServerConfig c;
+  c.timing = server::Timing::kLockstep;
   c.controller.max_missed_samples = 0;
   c.lockstep_timeout_s = 0.2;
   c.lcm_url = kUrl;
@@ -92,12 +92,12 @@ drive::DriveServerConfig ServerConfig() {
 }
 
 struct Outcome {
-  drive::DriveRunResult result;
+  server::DriveRunResult result;
   std::optional<bldc_lcm::link_stats_t> link_stats;
 };
 
 /// Runs the server on a thread (so this one can listen on LCM) until it exits.
-Outcome RunServer(Bench& bench, const drive::DriveServerConfig& cfg) {
+Outcome RunServer(Bench& bench, const server::DriveServerConfig& cfg) {
   drivers::CanDriverConfig dc;
   dc.node_id = kNode;
   dc.reply_timeout_ns = 0;  // the answer is queued before Send returns
@@ -112,7 +112,7 @@ Outcome RunServer(Bench& bench, const drive::DriveServerConfig& cfg) {
   lcm.subscribe<bldc_lcm::link_stats_t>(
       "BLDC_LINK_STATS", [&out](const lcm::ReceiveBuffer*, const std::string&,
                                 const bldc_lcm::link_stats_t* m) { out.link_stats = *m; });
-  drive::DriveServer server(cfg, std::move(driver), core::PaperMotor());
+  server::DriveServer server(cfg, std::move(driver), core::PaperMotor());
   std::atomic<bool> done{false};
   std::thread t([&] {
     out.result = server.Run();
@@ -125,7 +125,7 @@ Outcome RunServer(Bench& bench, const drive::DriveServerConfig& cfg) {
   return out;
 }
 
-std::string FirstFaultName(const drive::DriveRunResult& r) {
+std::string FirstFaultName(const server::DriveRunResult& r) {
   return r.summary.faults.empty() ? "none" : r.summary.faults.front().name;
 }
 

@@ -5,10 +5,10 @@
 #include <cstdint>
 #include <type_traits>
 
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/drivers/driver.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 struct CycleRecord {
   std::int64_t sequence = 0;      ///< drive cycle counter
@@ -38,4 +38,4 @@ struct CycleRecord {
 
 static_assert(std::is_trivially_copyable_v<CycleRecord>);
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -1,5 +1,5 @@
 #pragma once
-/// bldc-drive's process: a SCHED_FIFO control thread running DriveController against a Driver
+/// bldc-drive's process: a SCHED_FIFO control thread running DriveStateMachine against a Driver
 /// at a fixed period, and a publisher thread that puts every signal on LCM (TelemetryEncoder),
 /// takes commands from LCM (CommandIntake) and scores the run (RunScorer).
 
@@ -9,21 +9,21 @@
 #include <string>
 
 #include "bldc/config/bench_config.hpp"
-#include "bldc/core/drive_controller.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/timing.hpp"
-#include "bldc/drive/command_validation.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/realtime_setup.hpp"
+#include "bldc/server/command_validation.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 
 /// Real time: the control thread sleeps to absolute deadlines and polls the driver for its
 /// newest sample. Lockstep: no sleeping, each cycle waits for the power stage's reply.
 using Timing = core::Timing;
 
 struct DriveServerConfig {
-  core::DriveControllerConfig controller{};
+  core::DriveStateMachineConfig controller{};
   Timing timing = Timing::kRealtime;
   rt::RealtimeRequest realtime{};    ///< for the control thread
   bool require_rt = false;           ///< refused real-time set-up is an error, not a warning
@@ -69,4 +69,4 @@ class DriveServer {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

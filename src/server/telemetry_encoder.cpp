@@ -1,13 +1,13 @@
-#include "bldc/drive/telemetry_encoder.hpp"
+#include "bldc/server/telemetry_encoder.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 
-#include "bldc/drive/fault_text.hpp"
-#include "bldc/drive/lcm_channels.hpp"
 #include "bldc/rt/clock.hpp"
+#include "bldc/server/fault_text.hpp"
+#include "bldc/server/lcm_channels.hpp"
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/drive_state_t.hpp"
 #include "bldc_lcm/drive_status_t.hpp"
@@ -15,7 +15,7 @@
 #include "bldc_lcm/link_stats_t.hpp"
 #include "bldc_lcm/loop_stats_t.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 constexpr int kBatch = 20;
@@ -263,4 +263,4 @@ void TelemetryEncoder::Finish(const report::LoopTiming& loop, const rt::Realtime
   s.PublishLoop(loop, rt);
 }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -1,7 +1,7 @@
 #pragma once
 /// The drive's LCM channel names (README: "Watching it: LCM channels").
 
-namespace bldc::drive {
+namespace bldc::server {
 
 inline constexpr const char* kChannelSamples = "BLDC_DRIVE_SAMPLES";
 inline constexpr const char* kChannelState = "BLDC_DRIVE_STATE";
@@ -12,4 +12,4 @@ inline constexpr const char* kChannelLinkStats = "BLDC_LINK_STATS";
 inline constexpr const char* kChannelCommand = "BLDC_DRIVE_COMMAND";
 inline constexpr const char* kChannelCommandReply = "BLDC_DRIVE_COMMAND_REPLY";
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

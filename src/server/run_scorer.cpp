@@ -1,14 +1,14 @@
-#include "bldc/drive/run_scorer.hpp"
+#include "bldc/server/run_scorer.hpp"
 
 #include <fmt/core.h>
 
 #include <cmath>
 #include <string>
 
-#include "bldc/drive/fault_text.hpp"
 #include "bldc/rt/latency_histogram.hpp"
+#include "bldc/server/fault_text.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 const char* TimingName(Timing t) { return t == Timing::kRealtime ? "realtime" : "lockstep"; }
@@ -152,4 +152,4 @@ const report::RunSummary& RunScorer::Summary() const { return impl_->summary; }
 
 const core::Fault& RunScorer::FirstFault() const { return impl_->first_fault; }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -1,11 +1,11 @@
-#include "bldc/drive/command_validation.hpp"
+#include "bldc/server/command_validation.hpp"
 
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cmath>
 
-namespace bldc::drive {
+namespace bldc::server {
 
 namespace {
 ValidatedCommand Reject(std::string reason) {
@@ -169,4 +169,4 @@ ValidatedCommand CommandGate::Gate(ValidatedCommand v, std::int64_t now_us) {
   return v;
 }
 
-}  // namespace bldc::drive
+}  // namespace bldc::server

@@ -5,8 +5,8 @@
 
 #include <type_traits>
 
-#include "bldc/core/drive_controller.hpp"
 #include "bldc/core/drive_state.hpp"
+#include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/fault.hpp"
 #include "bldc/transport/can_bus.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
@@ -15,7 +15,7 @@
 #include "bldc_lcm/drive_status_t.hpp"
 #include "bldc_lcm/link_stats_t.hpp"
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 template <typename Enum>
@@ -57,4 +57,4 @@ static_assert(Link::BUS_ERROR_PASSIVE == Wire(CanBusState::kErrorPassive));
 static_assert(Link::BUS_OFF == Wire(CanBusState::kBusOff));
 
 }  // namespace
-}  // namespace bldc::drive
+}  // namespace bldc::server

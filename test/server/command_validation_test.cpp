@@ -1,4 +1,4 @@
-#include "bldc/drive/command_validation.hpp"
+#include "bldc/server/command_validation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-namespace bldc::drive {
+namespace bldc::server {
 namespace {
 
 using Msg = bldc_lcm::drive_command_t;
@@ -184,4 +184,4 @@ TEST(CommandLimits, BadLimitsAreNamed) {
 }
 
 }  // namespace
-}  // namespace bldc::drive
+}  // namespace bldc::server
