@@ -146,12 +146,17 @@ bldc_ccache_args() {
 }
 
 # Configures build/ with Ninja when it has never been configured or when the configure options
-# changed (CI=true toggles BLDC_WERROR; BLDC_CMAKE_ARGS adds options). Later edits to any
+# changed (CI=true toggles BLDC_WERROR and -g1; BLDC_CMAKE_ARGS adds options). Later edits to any
 # CMakeLists.txt are picked up by Ninja's own re-run of CMake during the build.
 bldc_ensure_configured() {
-  local site werror=OFF
+  local site werror=OFF debug_info=""
   site="$(bldc_site_packages)"
-  [[ ${CI:-} == true ]] && werror=ON
+  # CI: warnings are errors, and line tables only (-g1, as the sanitizer presets): a third
+  # less compile time than -g, backtraces still name file and line.
+  if [[ ${CI:-} == true ]]; then
+    werror=ON
+    debug_info="-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
+  fi
   local args=(
     -S "${BLDC_ROOT}" -B "${BLDC_BUILD_DIR}" -G Ninja
     "-DCMAKE_BUILD_TYPE=${BLDC_BUILD_TYPE}"
@@ -159,6 +164,7 @@ bldc_ensure_configured() {
     "-Dlcm_DIR=${site}/lib/lcm/cmake"
     "-DBLDC_WERROR=${werror}"
   )
+  [[ -n ${debug_info} ]] && args+=("${debug_info}")
   args+=("$(bldc_ccache_args)")
   # Word splitting is intended: BLDC_CMAKE_ARGS is a space-separated list of -D options.
   # shellcheck disable=SC2206
