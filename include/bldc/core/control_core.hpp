@@ -1,0 +1,111 @@
+#pragma once
+/// The per-sample algorithm the drive hosts: identification stage, then the certainty-
+/// equivalence GPI cascade. Pure: the caller supplies measurements and applies the voltages.
+
+#include <cstdint>
+#include <string>
+
+#include "bldc/core/current_gpi.hpp"
+#include "bldc/core/drive_state.hpp"
+#include "bldc/core/electrical_identifier.hpp"
+#include "bldc/core/excitation.hpp"
+#include "bldc/core/identified_params.hpp"
+#include "bldc/core/invalid.hpp"
+#include "bldc/core/measurement.hpp"
+#include "bldc/core/mechanical_identifier.hpp"
+#include "bldc/core/motor_params.hpp"
+#include "bldc/core/reference.hpp"
+#include "bldc/core/velocity_gpi.hpp"
+
+namespace bldc::core {
+
+struct ControlCoreConfig {
+  double period_s = 1e-4;  ///< nominal control period (used for the first sample of a stage)
+  MotorLimits limits{};    ///< copied into the loops and the excitation by the constructor
+  ExcitationConfig excitation{};
+  ElectricalIdentifierConfig electrical{};
+  MechanicalIdentifierConfig mechanical{};
+  VelocityLoopConfig velocity{};
+  CurrentLoopConfig current{};
+  ReferenceConfig reference{};
+  /// The held voltage acts over the coming period while θ advances by ω·Ts; the back-EMF is
+  /// cancelled at θ + emf_advance_periods·ω·Ts (0.5: the period's mid-point; 0: the paper).
+  double emf_advance_periods = 0.5;
+  /// Solve the electrical normal equations every this many identification samples (≥ 1).
+  int solve_every = 1;
+  PlausibilityBounds bounds{};
+};
+
+/// Valid (empty) when the whole configuration is, else the first bad field and why.
+Invalid ValidateControlCoreConfig(const ControlCoreConfig& config);
+
+/// Everything one step computed, for telemetry (filled in place; no allocation).
+struct StepTelemetry {
+  DriveState stage = DriveState::kIdle;  ///< the stage stepped: IDLE, IDENTIFY or CONTROL
+  double stage_time_s = 0.0;             ///< time since the current stage's first sample
+  Measurement measurement{};
+  PhaseArray u_V{0.0, 0.0, 0.0};  ///< voltages to hold over the next period
+  ReferenceSample reference{};    ///< ω* and derivatives (control)
+  double ip_A = 0.0;              ///< DC-equivalent current Ip (control)
+  double dip_dt_A_s = 0.0;
+  PhaseArray i_ref_A{0.0, 0.0, 0.0};  ///< ik* = Ip·iS(θk)
+  double tau_u_A = 0.0;               ///< Σ e(θk)·ik from the measurement
+  double velocity_integral_rad = 0.0;
+  PhaseArray current_integral_As{0.0, 0.0, 0.0};
+  double excitation_gain = 0.0;      ///< fold-back gain of the excitation (identify)
+  std::uint8_t saturation_mask = 0;  ///< bit k: phase k voltage clamped; bit 3: Ip clamped
+  IdentifiedParams estimate{};       ///< latest estimate (identify) or the one in use (control)
+};
+
+/// Owns the identifiers, the excitation and the cascade. Stage changes are requested between
+/// steps; the next Step() is the stage's first sample (its time origin). Single-threaded:
+/// only the control thread calls it. Step() is noexcept and never allocates.
+class ControlCore {
+ public:
+  /// config must have passed ValidateControlCoreConfig (checked again here: a bad config is a
+  /// programming error at this point and aborts).
+  explicit ControlCore(const ControlCoreConfig& config);
+
+  /// IDLE: zero voltage from the next step on.
+  void Stop() noexcept;
+  /// IDENTIFY: resets both identifiers and the excitation.
+  void StartIdentification() noexcept;
+  /// CONTROL with the latest identified estimate, if plausible; otherwise stays in the current
+  /// stage and returns why.
+  PlausibilityStatus StartControl() noexcept;
+  /// CONTROL with given parameters (known motor, or a replayed estimate).
+  PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
+
+  /// Replaces the velocity reference; control time keeps running from the control start.
+  void SetReference(const ReferenceConfig& reference) noexcept { config_.reference = reference; }
+
+  /// One sample: returns the voltages to hold until the next sample.
+  const PhaseArray& Step(const Measurement& m, StepTelemetry* telemetry = nullptr) noexcept;
+
+  /// IDLE, IDENTIFY or CONTROL; never FAULT (faults are DriveStateMachine's).
+  DriveState stage() const noexcept { return stage_; }
+  /// Solves both identifiers with the data so far (identify) / the estimate in use (control).
+  const IdentifiedParams& estimate() const noexcept { return estimate_; }
+  const ControlCoreConfig& config() const noexcept { return config_; }
+
+ private:
+  void UpdateEstimate() noexcept;
+  void StepIdentify(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
+  void StepControl(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
+
+  ControlCoreConfig config_;
+  ElectricalIdentifier electrical_;
+  MechanicalIdentifier mechanical_;
+  IdentificationExcitation excitation_;
+  VelocityGpi velocity_;
+  CurrentGpi current_;
+  DriveState stage_ = DriveState::kIdle;
+  bool stage_started_ = false;
+  double stage_origin_s_ = 0.0;
+  double prev_t_s_ = 0.0;
+  int identify_samples_ = 0;
+  PhaseArray u_V_{0.0, 0.0, 0.0};
+  IdentifiedParams estimate_{};
+};
+
+}  // namespace bldc::core

@@ -1,0 +1,196 @@
+#include "bldc/core/control_core.hpp"
+
+#include <cmath>
+
+#include "bldc/core/check.hpp"
+
+namespace bldc::core {
+
+Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
+  if (!(std::isfinite(c.period_s) && c.period_s > 0.0 && c.period_s <= 0.1)) {
+    return Refuse("period_s", "must be in (0, 0.1], got ", c.period_s);
+  }
+  if (auto m = ValidateMotorLimits(c.limits); !m.empty()) return m.Within("limits");
+  if (auto m = ValidateExcitation(c.excitation); !m.empty()) return m;
+  if (c.excitation.amplitude_V > c.limits.phase_voltage_limit_V) {
+    // The excitation is not clamped (the identifier needs the input it was given): an
+    // amplitude beyond the bus limit is a configuration error, not something to clip.
+    return Refuse("excitation.amplitude_V", c.excitation.amplitude_V,
+                  " V exceeds limits.phase_voltage_limit_V ", c.limits.phase_voltage_limit_V, " V");
+  }
+  if (auto m = ValidateDamping("velocity", c.velocity.zeta, c.velocity.omega_n_rad_s); !m.empty())
+    return m;
+  if (auto m = ValidateDamping("current", c.current.zeta, c.current.omega_n_rad_s); !m.empty())
+    return m;
+  if (auto m = ValidateReference(c.reference); !m.empty()) return m;
+  if (!(c.electrical.use_phase[0] || c.electrical.use_phase[1] || c.electrical.use_phase[2])) {
+    return Refuse("electrical.use_phase", "at least one phase must be used");
+  }
+  if (!(c.electrical.min_rcond > 0.0 && c.electrical.min_rcond < 1.0)) {
+    return Refuse("electrical.min_rcond", "must be in (0, 1), got ", c.electrical.min_rcond);
+  }
+  if (!(c.mechanical.min_time_s >= 0.0)) {
+    return Refuse("mechanical.min_time_s", "must be >= 0, got ", c.mechanical.min_time_s);
+  }
+  if (!(std::isfinite(c.emf_advance_periods) && c.emf_advance_periods >= 0.0 &&
+        c.emf_advance_periods <= 2.0)) {
+    return Refuse("emf_advance_periods", "must be in [0, 2], got ", c.emf_advance_periods);
+  }
+  if (c.solve_every < 1) return Refuse("solve_every", "must be >= 1, got ", c.solve_every);
+  return {};
+}
+
+namespace {
+ControlCoreConfig WithLimits(ControlCoreConfig c) {
+  const std::string config_error = ValidateControlCoreConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
+  c.velocity.ip_limit_A = c.limits.current_limit_A;
+  c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
+  c.excitation.current_limit_A = c.limits.current_limit_A;
+  return c;
+}
+}  // namespace
+
+ControlCore::ControlCore(const ControlCoreConfig& config)
+    : config_(WithLimits(config)),
+      electrical_(config_.electrical),
+      mechanical_(config_.mechanical),
+      excitation_(config_.excitation),
+      velocity_(config_.velocity),
+      current_(config_.current) {}
+
+void ControlCore::Stop() noexcept {
+  stage_ = DriveState::kIdle;
+  stage_started_ = false;
+  u_V_ = {0.0, 0.0, 0.0};
+}
+
+void ControlCore::StartIdentification() noexcept {
+  electrical_.Reset();
+  mechanical_.Reset();
+  excitation_.Reset();
+  estimate_ = {};
+  identify_samples_ = 0;
+  stage_ = DriveState::kIdentify;
+  stage_started_ = false;
+  u_V_ = {0.0, 0.0, 0.0};
+}
+
+void ControlCore::UpdateEstimate() noexcept {
+  const ElectricalEstimate el = electrical_.Solve();
+  const MechanicalEstimate me = mechanical_.Solve();
+  estimate_.params.Rs_Ohm = el.Rs_Ohm;
+  estimate_.params.L_H = el.L_H;
+  estimate_.params.ep_Nm_A = el.ep_Nm_A;
+  estimate_.ep_over_J = me.ep_over_J;
+  estimate_.params.J_kgm2 = me.ep_over_J != 0.0 ? el.ep_Nm_A / me.ep_over_J : 0.0;
+  estimate_.gram_rcond = el.gram_rcond;
+  estimate_.electrical_conditioned = el.conditioned;
+  estimate_.mechanical_conditioned = me.conditioned;
+  estimate_.elapsed_s = electrical_.elapsed_s();
+}
+
+PlausibilityStatus ControlCore::StartControl() noexcept {
+  if (stage_ == DriveState::kIdentify) UpdateEstimate();
+  return StartControlWith(estimate_);
+}
+
+PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params) noexcept {
+  const PlausibilityStatus status = CheckPlausible(params, config_.bounds);
+  if (status != PlausibilityStatus::kOk) return status;
+  estimate_ = params;
+  velocity_.Reset();
+  velocity_.SetEpOverJ(params.ep_over_J);
+  current_.Reset();
+  current_.SetParams(params.params);
+  stage_ = DriveState::kControl;
+  stage_started_ = false;
+  return status;
+}
+
+const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
+  double dt = config_.period_s;
+  if (!stage_started_) {
+    stage_started_ = true;
+    stage_origin_s_ = m.t_s;
+  } else if (const double measured = m.t_s - prev_t_s_; measured > 0.0) {
+    dt = measured;
+  }
+  prev_t_s_ = m.t_s;
+  const double t = m.t_s - stage_origin_s_;
+  if (tel != nullptr) {
+    *tel = StepTelemetry{};
+    tel->stage = stage_;
+    tel->stage_time_s = t;
+    tel->measurement = m;
+  }
+  switch (stage_) {
+    case DriveState::kIdle:
+      u_V_ = {0.0, 0.0, 0.0};
+      break;
+    case DriveState::kIdentify:
+      StepIdentify(m, t, dt, tel);
+      break;
+    case DriveState::kControl:
+      StepControl(m, t, dt, tel);
+      break;
+    case DriveState::kFault:
+      BLDC_ABORT("ControlCore's stage is never FAULT");
+  }
+  if (tel != nullptr) {
+    tel->u_V = u_V_;
+    tel->estimate = estimate_;
+  }
+  return u_V_;
+}
+
+void ControlCore::StepIdentify(const Measurement& m, double t, double dt,
+                               StepTelemetry* tel) noexcept {
+  const PhaseArray e = BackEmfShapes(m.theta_rad);
+  const double tau_u = TorqueCurrent(e, m.i_A);
+  // The voltages held over the period that ends at this sample: as the power stage reports
+  // them, else the last command (exact in lockstep, where it takes effect at once).
+  electrical_.Update(t, m.i_A, m.omega_rad_s, e, m.u_applied_valid ? m.u_applied_V : u_V_);
+  mechanical_.Update(t, m.omega_rad_s, tau_u);
+  if (++identify_samples_ % config_.solve_every == 0) UpdateEstimate();
+  u_V_ = excitation_.Step(t, m.i_A, dt);
+  if (tel != nullptr) {
+    tel->tau_u_A = tau_u;
+    tel->excitation_gain = excitation_.gain();
+  }
+}
+
+void ControlCore::StepControl(const Measurement& m, double t, double dt,
+                              StepTelemetry* tel) noexcept {
+  const PhaseArray e = BackEmfShapes(m.theta_rad);
+  const double tau_u = TorqueCurrent(e, m.i_A);
+  const ReferenceSample ref = EvaluateReference(config_.reference, t);
+  const VelocityLoopOutput vel = velocity_.Step(ref, m.omega_rad_s, tau_u, dt);
+  const PhaseArray shape = CurrentShapes(m.theta_rad);
+  PhaseArray i_ref{};
+  PhaseArray di_ref{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    i_ref[k] = vel.ip_A * shape[k];
+    di_ref[k] = vel.dip_dt_A_s * shape[k];  // (35): the impulses of diS/dθ are left out
+  }
+  const double advance_rad = config_.emf_advance_periods * m.omega_rad_s * dt;
+  const PhaseArray e_emf = BackEmfShapes(m.theta_rad + advance_rad);
+  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, m.i_A, m.omega_rad_s, e_emf, dt);
+  u_V_ = cur.u_V;
+  if (tel != nullptr) {
+    tel->reference = ref;
+    tel->ip_A = vel.ip_A;
+    tel->dip_dt_A_s = vel.dip_dt_A_s;
+    tel->i_ref_A = i_ref;
+    tel->tau_u_A = tau_u;
+    tel->velocity_integral_rad = vel.integral_rad;
+    tel->current_integral_As = cur.integral_As;
+    std::uint8_t mask = vel.saturated ? 0x8 : 0x0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (cur.saturated[k]) mask = static_cast<std::uint8_t>(mask | (1u << k));
+    }
+    tel->saturation_mask = mask;
+  }
+}
+
+}  // namespace bldc::core

@@ -1,0 +1,278 @@
+#include "bldc/core/drive_state_machine.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "bldc/core/check.hpp"
+
+namespace bldc::core {
+
+Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
+  if (auto m = ValidateControlCoreConfig(c.core); !m.empty()) return m;
+  if (c.max_missed_samples < 0) {
+    return Refuse("max_missed_samples", "must be >= 0, got ", c.max_missed_samples);
+  }
+  if (!(std::isfinite(c.over_current_trip_A) && c.over_current_trip_A >= 0.0)) {
+    return Refuse("over_current_trip_A", "must be >= 0, got ", c.over_current_trip_A);
+  }
+  if (c.over_current_trip_A > 0.0 && c.over_current_trip_A < c.core.limits.current_limit_A) {
+    return Refuse("over_current_trip_A", "must be 0 (off) or >= limits.current_limit_A, got ",
+                  c.over_current_trip_A);
+  }
+  if (!(std::isfinite(c.over_speed_trip_rad_s) && c.over_speed_trip_rad_s >= 0.0)) {
+    return Refuse("over_speed_trip_rad_s", "must be >= 0, got ", c.over_speed_trip_rad_s);
+  }
+  if (c.stuck_samples < 0) return Refuse("stuck_samples", "must be >= 0, got ", c.stuck_samples);
+  if (!(std::isfinite(c.stuck_min_voltage_V) && c.stuck_min_voltage_V >= 0.0)) {
+    return Refuse("stuck_min_voltage_V", "must be >= 0, got ", c.stuck_min_voltage_V);
+  }
+  if (c.max_late_cycles_per_block < 0) {
+    return Refuse("max_late_cycles_per_block", "must be >= 0, got ", c.max_late_cycles_per_block);
+  }
+  if (c.max_identification_restarts < 0) {
+    return Refuse("max_identification_restarts", "must be >= 0, got ",
+                  c.max_identification_restarts);
+  }
+  if (c.overrun_block_cycles < 1) {
+    return Refuse("overrun_block_cycles", "must be >= 1, got ", c.overrun_block_cycles);
+  }
+  return {};
+}
+
+namespace {
+const DriveStateMachineConfig& Checked(const DriveStateMachineConfig& c) {
+  const std::string config_error = ValidateDriveStateMachineConfig(c).Message();
+  BLDC_CHECK(config_error.empty(), config_error.c_str());
+  return c;
+}
+
+std::int64_t PeriodsIn(double duration_s, double period_s) noexcept {
+  return duration_s > 0.0 ? std::llround(duration_s / period_s) : 0;
+}
+}  // namespace
+
+DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config)
+    : config_(Checked(config)), core_(config_.core) {}
+
+void DriveStateMachine::SetState(DriveState s) noexcept {
+  if (s != state_) changed_ = true;
+  state_ = s;
+  stage_count_ = 0;
+}
+
+void DriveStateMachine::Trip(FaultCode code, double value) noexcept {
+  if (state_ == DriveState::kFault) return;  // the first fault is the one latched
+  fault_ = Fault{code, value, cycle_};
+  core_.Stop();
+  identify_target_ = control_target_ = control_after_identify_ = 0;
+  u_V_ = {0.0, 0.0, 0.0};
+  SetState(DriveState::kFault);
+}
+
+void DriveStateMachine::CheckSample(const CycleInput& in) noexcept {
+  switch (in.status) {
+    case SampleStatus::kLinkLost:
+      Trip(FaultCode::kLinkLost, 0.0);
+      return;
+    case SampleStatus::kProtocolError:
+      Trip(FaultCode::kProtocolError, 0.0);
+      return;
+    case SampleStatus::kPeerFault:
+      Trip(FaultCode::kPeerFault, in.peer_status);
+      return;
+    case SampleStatus::kBusOff:
+      Trip(FaultCode::kBusOff, 0.0);
+      return;
+    case SampleStatus::kE2eFailure:
+      Trip(FaultCode::kE2eFailure, 0.0);
+      return;
+    case SampleStatus::kNoNew:
+    case SampleStatus::kTimeout:
+      if (++missed_ > config_.max_missed_samples) Trip(FaultCode::kFeedbackTimeout, missed_);
+      return;
+    case SampleStatus::kFresh:
+      break;
+  }
+  missed_ = 0;
+  const Measurement& m = in.measurement;
+  const double values[] = {m.i_A[0], m.i_A[1], m.i_A[2], m.omega_rad_s, m.theta_rad, m.t_s};
+  for (double v : values) {
+    if (!std::isfinite(v)) {
+      Trip(FaultCode::kNonFiniteMeasurement, v);
+      return;
+    }
+  }
+  if (config_.over_current_trip_A > 0.0) {
+    for (double i : m.i_A) {
+      if (std::abs(i) > config_.over_current_trip_A) {
+        Trip(FaultCode::kOverCurrent, i);
+        return;
+      }
+    }
+  }
+  if (config_.over_speed_trip_rad_s > 0.0 &&
+      std::abs(m.omega_rad_s) > config_.over_speed_trip_rad_s) {
+    Trip(FaultCode::kOverSpeed, m.omega_rad_s);
+    return;
+  }
+  CheckStuck(m);
+}
+
+void DriveStateMachine::CheckStuck(const Measurement& m) noexcept {
+  const bool same = have_last_fresh_ && m.i_A == last_fresh_.i_A &&
+                    m.theta_rad == last_fresh_.theta_rad &&
+                    m.omega_rad_s == last_fresh_.omega_rad_s;
+  last_fresh_ = m;
+  have_last_fresh_ = true;
+  double u_max_V = 0.0;
+  for (const double u : u_V_) u_max_V = std::max(u_max_V, std::abs(u));
+  const bool driving = (state_ == DriveState::kIdentify || state_ == DriveState::kControl) &&
+                       u_max_V > config_.stuck_min_voltage_V;
+  stuck_count_ = same && driving ? stuck_count_ + 1 : 0;
+  if (config_.stuck_samples > 0 && stuck_count_ >= config_.stuck_samples) {
+    Trip(FaultCode::kStuckMeasurement, stuck_count_);
+  }
+}
+
+void DriveStateMachine::CheckOverruns(std::int64_t missed_slots) noexcept {
+  if (config_.max_late_cycles_per_block <= 0) return;
+  if (missed_slots > 0) ++block_late_;
+  if (block_late_ > config_.max_late_cycles_per_block) {
+    Trip(FaultCode::kOverrunBurst, static_cast<double>(block_late_));
+  }
+  if (++block_cycles_ >= config_.overrun_block_cycles) block_cycles_ = block_late_ = 0;
+}
+
+void DriveStateMachine::RestartIdentification() noexcept {
+  if (identification_restarts_ >= config_.max_identification_restarts) {
+    Trip(FaultCode::kIdentificationInterrupted, identification_restarts_ + 1);
+    return;
+  }
+  ++identification_restarts_;
+  core_.StartIdentification();  // the identifier's time origin is the next sample stepped
+  stage_count_ = 0;             // and the identification runs its full duration from there
+  identify_bridge_closed_ = false;
+}
+
+bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
+  const PlausibilityStatus status = state_ == DriveState::kIdentify
+                                        ? core_.StartControl()
+                                        : core_.StartControlWith(core_.estimate());
+  out.plausibility = status;
+  if (status != PlausibilityStatus::kOk) return false;
+  SetState(DriveState::kControl);
+  return true;
+}
+
+CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
+  if (state_ == DriveState::kFault && cmd.type != CommandType::kClearFault &&
+      cmd.type != CommandType::kStop) {
+    return CommandResult::kRefusedInFault;
+  }
+  switch (cmd.type) {
+    case CommandType::kNone:
+      return CommandResult::kNone;
+    case CommandType::kStartIdentification:
+      core_.StartIdentification();
+      identify_bridge_closed_ = false;
+      identification_restarts_ = 0;
+      identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);
+      control_after_identify_ = PeriodsIn(cmd.control_s, config_.core.period_s);
+      control_target_ = 0;
+      SetState(DriveState::kIdentify);
+      break;
+    case CommandType::kStartControl:
+      if (cmd.has_reference) core_.SetReference(cmd.reference);
+      if (!StartControl(out)) return CommandResult::kRefusedImplausible;
+      identify_target_ = 0;
+      control_target_ = PeriodsIn(cmd.control_s, config_.core.period_s);
+      break;
+    case CommandType::kSetReference:
+      if (cmd.has_reference) core_.SetReference(cmd.reference);
+      break;
+    case CommandType::kStop:
+      if (state_ != DriveState::kFault) {
+        core_.Stop();
+        identify_target_ = control_target_ = control_after_identify_ = 0;
+        SetState(DriveState::kIdle);
+      }
+      break;
+    case CommandType::kClearFault:
+      if (state_ == DriveState::kFault) {
+        fault_ = {};
+        missed_ = 0;
+        SetState(DriveState::kIdle);
+      }
+      break;
+  }
+  last_applied_seq_ = cmd.seq;
+  return CommandResult::kApplied;
+}
+
+CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand* command,
+                                     StepTelemetry* telemetry) noexcept {
+  CycleOutput out;
+  changed_ = false;
+  CheckOverruns(input.missed_slots);
+  CheckSample(input);
+  if (command != nullptr) out.command_result = Apply(*command, out);
+
+  // An open bridge in IDENTIFY: the currents were forced to zero, which the identifier's
+  // model cannot explain. Once the bridge had been closed, that restarts the identification
+  // (counted); while it stays open, the restarted identification's origin moves on with it.
+  if (state_ == DriveState::kIdentify && input.status == SampleStatus::kFresh) {
+    if (!input.bridge_open) {
+      identify_bridge_closed_ = true;
+    } else if (identify_bridge_closed_) {
+      RestartIdentification();
+    } else if (stage_count_ > 0) {
+      core_.StartIdentification();
+      stage_count_ = 0;
+    }
+  }
+
+  // Timed transitions, taken before the sample is used so that the stage boundary falls on a
+  // sample exactly as in the in-process scenario.
+  if (state_ == DriveState::kIdentify && identify_target_ > 0 && stage_count_ >= identify_target_) {
+    if (StartControl(out)) {
+      control_target_ = control_after_identify_;
+    } else {
+      Trip(FaultCode::kIdentificationImplausible, static_cast<double>(out.plausibility));
+    }
+    identify_target_ = 0;
+  }
+  if (state_ == DriveState::kControl && control_target_ > 0 && stage_count_ >= control_target_) {
+    core_.Stop();
+    control_target_ = 0;
+    SetState(DriveState::kIdle);
+    out.sequence_done = true;
+  }
+
+  bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
+  if (!active) {
+    u_V_ = {0.0, 0.0, 0.0};
+  } else if (input.status == SampleStatus::kFresh) {
+    u_V_ = core_.Step(input.measurement, telemetry);
+    out.stepped = true;
+    ++stage_count_;
+    // Defence in depth: the cascade clamps to the bus limit, so this never trips; if it does,
+    // nothing beyond the limit leaves the drive.
+    const double limit_V = config_.core.limits.phase_voltage_limit_V * (1.0 + 1e-12);
+    for (const double u : u_V_) {
+      if (!(std::abs(u) <= limit_V)) {
+        Trip(FaultCode::kVoltageCommandOutOfRange, u);
+        break;
+      }
+    }
+  }  // else: no fresh sample, the previous voltages stay held
+  active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;  // a trip above
+  if (!active) u_V_ = {0.0, 0.0, 0.0};
+  out.u_V = u_V_;
+  out.power_enabled = active;
+  out.state = state_;
+  out.state_changed = changed_;
+  ++cycle_;
+  return out;
+}
+
+}  // namespace bldc::core
