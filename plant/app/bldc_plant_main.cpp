@@ -25,8 +25,10 @@ namespace app = bldc::plant::app;
 int main(int argc, char** argv) {
   const app::ParseOutcome parsed = app::ParsePlantAppOptions(argc, argv);
   if (parsed.exit_code >= 0) {
-    std::fputs(parsed.message.c_str(), parsed.exit_code == 0 ? stdout : stderr);
-    std::fputc('\n', parsed.exit_code == 0 ? stdout : stderr);
+    if (!parsed.message.empty()) {
+      std::fputs(parsed.message.c_str(), parsed.exit_code == 0 ? stdout : stderr);
+      std::fputc('\n', parsed.exit_code == 0 ? stdout : stderr);
+    }
     return parsed.exit_code;
   }
   const app::PlantAppOptions& o = parsed.options;
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
     if (o.lcm) {
       queue = std::make_unique<app::TruthQueue>();
       app::PlantParamsInfo info;
+      info.name = o.name;
       info.params = o.params;
       info.period_us = o.period_us;
       info.timing = bldc::core::ToString(o.timing);

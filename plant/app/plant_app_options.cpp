@@ -111,6 +111,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
   o.lcm_url = c.lcm_url;
+  o.name = c.lcm_name;
   o.cpu = static_cast<int>(c.loop.plant.cpu);
   o.priority = static_cast<int>(c.loop.plant.priority);
   o.require_rt = c.loop.plant.require_rt;
@@ -146,6 +147,10 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   app.add_option("--max-periods", session.max_periods, "exit after this many periods (tests)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 62));
   app.add_flag("--quiet", session.quiet, "no start banner and exit summary");
+  bool check_config = false;
+  app.add_flag("--check-config", check_config,
+               "check the configuration and flags as a run would, then exit: 0 and nothing "
+               "printed when valid, 2 and the reason otherwise (opens nothing)");
   std::vector<std::string> injections;
   app.add_option("--inject", injections,
                  "inject a fault to test the drive: KIND@PERIOD[:VALUE], KIND drop, duplicate, "
@@ -198,6 +203,11 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
   }
   if (const core::Invalid m = ValidatePlantAppOptions(r.options); !m.empty()) {
     return fail(loaded.origins.Error(m.field(), m.problem()));
+  }
+  if (check_config) {
+    r.exit_code = 0;
+    r.message.clear();
+    return r;
   }
   if (flags.print_config()) {
     r.exit_code = 0;
@@ -301,7 +311,7 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   } else {
     s << ", CAN " << o.can_interface << " node " << o.node_id;
   }
-  s << ", LCM " << (o.lcm ? o.lcm_url : std::string("off"));
+  s << ", LCM " << (o.lcm ? o.lcm_url + " as " + o.name : std::string("off"));
   if (o.cpu >= 0) s << ", cpu " << o.cpu;
   if (o.priority > 0) s << ", SCHED_FIFO " << o.priority;
   if (o.spin_us > 0.0) s << ", spin " << Number(o.spin_us) << " us";

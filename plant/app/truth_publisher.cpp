@@ -23,6 +23,7 @@ struct TruthPublisher::Impl {
   std::unique_ptr<lcm::LCM> owned;
   lcm::LCM& lcm;
   PlantParamsInfo info;
+  drive::DriveChannels channels{info.name};
   bldc_lcm::plant_samples_t batch{};
   std::int64_t batch_started_ns = 0;
   std::int64_t periods = 0;
@@ -80,13 +81,14 @@ void TruthPublisher::Run() {
     p.snr_db = m.info.snr_db;
     p.seed = m.info.seed;
     p.periods = m.periods;
-    if (m.lcm.publish(kParamsChannel, &p) != 0) ++failures_;
+    p.name = m.info.name;
+    if (m.lcm.publish(m.channels.plant_params, &p) != 0) ++failures_;
     m.last_params_ns = now_ns;
   };
   const auto flush = [&] {
     if (m.batch.count == 0) return;
     m.batch.utime = rt::RealtimeNowUs();
-    if (m.lcm.publish(kTruthChannel, &m.batch) == 0) {
+    if (m.lcm.publish(m.channels.plant_truth, &m.batch) == 0) {
       ++batches_;
     } else {
       ++failures_;

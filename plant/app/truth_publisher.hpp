@@ -1,8 +1,8 @@
 #pragma once
 /// The emulator's truth telemetry: the plant loop pushes one TruthRecord per period into a
 /// bounded lock-free queue; a separate, non-real-time thread batches them into
-/// bldc_lcm::plant_samples_t (channel BLDC_PLANT_TRUTH) and publishes bldc_lcm::plant_params_t
-/// (BLDC_PLANT_PARAMS) at start and at 1 Hz. The loop never touches LCM.
+/// bldc_lcm::plant_samples_t (channel NAME_PLANT_TRUTH) and publishes bldc_lcm::plant_params_t
+/// (NAME_PLANT_PARAMS) at start and at 1 Hz; NAME is PlantParamsInfo::name (lcm_channels.hpp). The loop never touches LCM.
 
 #include <atomic>
 #include <cstdint>
@@ -12,6 +12,7 @@
 
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
+#include "bldc/drive/lcm_channels.hpp"
 #include "bldc/rt/spsc_queue.hpp"
 
 namespace lcm {
@@ -19,9 +20,6 @@ class LCM;
 }  // namespace lcm
 
 namespace bldc::plant::app {
-
-inline constexpr const char* kTruthChannel = "BLDC_PLANT_TRUTH";
-inline constexpr const char* kParamsChannel = "BLDC_PLANT_PARAMS";
 
 /// The true state at the start of period `sequence` and the voltage held over it.
 struct TruthRecord {
@@ -39,6 +37,7 @@ using TruthQueue = rt::SpscQueue<TruthRecord, 16384>;
 
 /// The static part of plant_params_t.
 struct PlantParamsInfo {
+  std::string name = std::string(drive::kDefaultDriveName);  ///< the channels' prefix
   core::MotorParams params{};
   double period_us = 100.0;
   std::string timing = "lockstep";

@@ -467,6 +467,9 @@ void ValidateBench(const LoadedConfig& loaded) {
                                 fmt::format("phases are 1, 2 or 3, each once; got {}", phases[k])));
     }
   }
+  if (const std::string why = drive::DriveNameProblem(c.lcm_name); !why.empty()) {
+    throw ConfigError(o.Error("lcm.name", fmt::format("'{}' {}", c.lcm_name, why)));
+  }
   if (const core::Invalid m = core::ValidateDriveControllerConfig(MakeDriveControllerConfig(c));
       !m.empty()) {
     throw ConfigError(KeyError(o, m));

@@ -526,6 +526,11 @@ void VisitFields(C& c, V& v) {
         .programs = kLinkUsers,
         .flag = "--lcm-url"},
     c.lcm_url);
+  v(Key{.path = "lcm.name",
+        .doc = "drive + emulator name: channels NAME_DRIVE_STATE, ... (A-Z a-z 0-9 _)",
+        .programs = kLinkUsers | kReplay,
+        .flag = "--name"},
+    c.lcm_name);
 }
 
 }  // namespace bldc::config::detail

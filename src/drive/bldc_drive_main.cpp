@@ -48,6 +48,7 @@ struct Session {
   bool exit_on_fault = false;
   bool progress = false;
   bool fault_table = false;
+  bool check_config = false;
   std::string summary_path;
   double max_run_s = 0.0;
   bldc::drive::CommandLimits command_limits;
@@ -75,6 +76,9 @@ void DeclareSessionFlags(CLI::App& app, Session& s) {
   app.add_flag("--progress", s.progress, "print progress lines to stderr");
   app.add_option("--max-run-s", s.max_run_s, "stop after this much sample time (0: no limit) [s]")
       ->check(CLI::NonNegativeNumber);
+  app.add_flag("--check-config", s.check_config,
+               "check the configuration and flags as a run would, then exit: 0 and nothing "
+               "printed when valid, 2 and the reason otherwise (opens nothing)");
   app.add_flag("--fault-table", s.fault_table,
                "print the fault table (markdown; docs/faults.md is this output) and exit");
 }
@@ -108,6 +112,7 @@ DriveServerConfig MakeServerConfig(const bldc::config::BenchConfig& bench, const
   cfg.require_rt = bench.loop.drive.require_rt;
   cfg.lockstep_timeout_s = bench.loop.drive.lockstep_timeout_ms * 1e-3;
   cfg.lcm_url = bench.lcm_url;
+  cfg.name = bench.lcm_name;
   cfg.lcm_enabled = !s.no_lcm;
   cfg.exit_when_done = s.exit_when_done;
   cfg.exit_on_fault = s.exit_on_fault;
@@ -240,6 +245,7 @@ int Run(int argc, char** argv) {
   if (const std::string msg = bldc::drive::ValidateDriveServerConfig(cfg); !msg.empty()) {
     return Fail(2, msg);
   }
+  if (session.check_config) return 0;
   if (session.fault_table) {
     bldc::drive::FaultSettings faults = bldc::drive::FaultSettingsOf(cfg);
     faults.can_watchdog_ms = bench.driver.can.watchdog_ms;
@@ -272,7 +278,7 @@ int Run(int argc, char** argv) {
     OpenedDriver opened = OpenDriver(bench);
     std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", opened.description,
                              *bench.loop.timing, bench.loop.period_us,
-                             session.no_lcm ? "off" : bench.lcm_url);
+                             session.no_lcm ? "off" : bench.lcm_url + " as " + bench.lcm_name);
     bldc::drive::DriveServer server(cfg, std::move(opened.driver), opened.truth);
     const bldc::drive::DriveRunResult result = server.Run();
     std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);

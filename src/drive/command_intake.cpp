@@ -24,6 +24,7 @@ constexpr int kLogLinesPerSecond = 5;
 
 struct CommandIntake::Impl {
   CommandLimits limits;
+  DriveChannels channels;
   lcm::LCM* lcm;
   Sink sink;
   lcm::Subscription* subscription = nullptr;
@@ -33,7 +34,8 @@ struct CommandIntake::Impl {
   int log_lines = 0;
   std::int64_t log_suppressed = 0;
 
-  Impl(const CommandLimits& l, lcm::LCM* m, Sink s) : limits(l), lcm(m), sink(std::move(s)) {}
+  Impl(const CommandLimits& l, DriveChannels c, lcm::LCM* m, Sink s)
+      : limits(l), channels(std::move(c)), lcm(m), sink(std::move(s)) {}
 
   void Reply(std::int64_t seq, std::int8_t command, bool accepted, const std::string& reason) {
     if (!lcm) return;
@@ -43,7 +45,7 @@ struct CommandIntake::Impl {
     r.command = command;
     r.accepted = accepted;
     r.reason = reason;
-    lcm->publish(kChannelCommandReply, &r);
+    lcm->publish(channels.command_reply, &r);
   }
 
   /// A flood of bad commands must not become a flood on stderr.
@@ -86,8 +88,9 @@ struct CommandIntake::Impl {
   }
 };
 
-CommandIntake::CommandIntake(const CommandLimits& limits, lcm::LCM* lcm, Sink sink)
-    : impl_(std::make_unique<Impl>(limits, lcm, std::move(sink))) {
+CommandIntake::CommandIntake(const CommandLimits& limits, const DriveChannels& channels,
+                             lcm::LCM* lcm, Sink sink)
+    : impl_(std::make_unique<Impl>(limits, channels, lcm, std::move(sink))) {
   if (!lcm) return;
   // LCM drops messages beyond a subscription's queue (30 by default) before they are handled;
   // a burst of commands must reach the gate, which answers every one (the rate limit says no).
@@ -95,7 +98,7 @@ CommandIntake::CommandIntake(const CommandLimits& limits, lcm::LCM* lcm, Sink si
   // under -fsanitize=vptr (part of the asan preset's -fsanitize=undefined) into a load through
   // a null pointer (tools/sanitizers/README.md).
   impl_->subscription = lcm->subscribe<bldc_lcm::drive_command_t>(
-      kChannelCommand,
+      impl_->channels.command,
       [this](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::drive_command_t* msg) {
         Handle(*msg, rt::RealtimeNowUs());
       });

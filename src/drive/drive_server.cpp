@@ -27,6 +27,7 @@ std::string ValidateDriveServerConfig(const DriveServerConfig& c) {
   if (auto m = core::ValidateDriveControllerConfig(c.controller); !m.empty()) return m.Message();
   if (auto m = rt::ValidateRealtimeRequest(c.realtime); !m.empty()) return m;
   if (auto m = ValidateCommandLimits(c.command_limits); !m.empty()) return "command limits: " + m;
+  if (auto m = DriveNameProblem(c.name); !m.empty()) return "name '" + c.name + "' " + m;
   if (!(std::isfinite(c.lockstep_timeout_s) && c.lockstep_timeout_s > 0.0)) {
     return "lockstep_timeout_s must be > 0, got " + std::to_string(c.lockstep_timeout_s);
   }
@@ -218,7 +219,7 @@ DriveRunResult DriveServer::Run() {
   Impl& s = *impl_;
   const std::unique_ptr<lcm::LCM> lcm = OpenLcm(s.cfg);  // throws if LCM cannot be opened
   TelemetryEncoder encoder(s.cfg, lcm.get());
-  CommandIntake intake(s.cfg.command_limits, lcm.get(),
+  CommandIntake intake(s.cfg.command_limits, DriveChannels(s.cfg.name), lcm.get(),
                        [&s](const core::DriveCommand& cmd) { s.mailbox.Write(cmd); });
   RunScorer scorer(s.cfg, s.true_params);
   if (s.cfg.initial_command) s.mailbox.Write(*s.cfg.initial_command);

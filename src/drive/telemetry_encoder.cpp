@@ -29,6 +29,7 @@ void Put3(T (&dst)[3], const core::PhaseArray& src) {
 
 struct TelemetryEncoder::Impl {
   DriveServerConfig cfg;
+  DriveChannels channels{cfg.name};
   FaultSettings fault_settings = FaultSettingsOf(cfg);
   lcm::LCM* lcm;
   bldc_lcm::drive_samples_t batch{};
@@ -48,14 +49,14 @@ struct TelemetryEncoder::Impl {
   }
 
   template <typename M>
-  void Publish(const char* channel, const M& msg) {
+  void Publish(const std::string& channel, const M& msg) {
     if (lcm) lcm->publish(channel, &msg);
   }
 
   void PublishBatch() {
     if (batch.count == 0) return;
     batch.utime = rt::RealtimeNowUs();
-    Publish(kChannelSamples, batch);
+    Publish(channels.samples, batch);
     batch.count = 0;
   }
 
@@ -117,7 +118,7 @@ struct TelemetryEncoder::Impl {
     m.J_kgm2 = t.estimate.params.J_kgm2;
     m.electrical_conditioned = t.estimate.electrical_conditioned;
     m.mechanical_conditioned = t.estimate.mechanical_conditioned;
-    Publish(kChannelState, m);
+    Publish(channels.state, m);
   }
 
   void PublishIdentified(const CycleRecord& r) {
@@ -133,7 +134,7 @@ struct TelemetryEncoder::Impl {
     m.electrical_conditioned = e.electrical_conditioned;
     m.mechanical_conditioned = e.mechanical_conditioned;
     m.gram_rcond = e.gram_rcond;
-    Publish(kChannelIdentified, m);
+    Publish(channels.identified, m);
   }
 
   void PublishStatus() {
@@ -151,7 +152,8 @@ struct TelemetryEncoder::Impl {
     m.power_stage_enabled = last.power_enabled;
     m.last_applied_command_seq = last.last_applied_command_seq;
     m.driver = cfg.driver_name;
-    Publish(kChannelStatus, m);
+    m.name = cfg.name;
+    Publish(channels.status, m);
   }
 
   void PublishLink() {
@@ -180,7 +182,7 @@ struct TelemetryEncoder::Impl {
     m.bus_off_events = static_cast<std::int64_t>(h.bus_off_events);
     m.tx_error_count = h.tx_error_count;
     m.rx_error_count = h.rx_error_count;
-    Publish(kChannelLinkStats, m);
+    Publish(channels.link_stats, m);
   }
 
   void PublishLoop(const report::LoopTiming& l, const rt::RealtimeReport& rt) {
@@ -202,7 +204,7 @@ struct TelemetryEncoder::Impl {
     m.rt_priority = static_cast<std::int16_t>(rt.fifo_granted ? cfg.realtime.priority : 0);
     m.cpu = static_cast<std::int16_t>(rt.cpu_pinned ? cfg.realtime.cpu : -1);
     m.memory_locked = rt.memory_locked;
-    Publish(kChannelLoopStats, m);
+    Publish(channels.loop_stats, m);
   }
 
   void Add(const CycleRecord& r) {

@@ -117,7 +117,7 @@ int Run(int argc, char** argv) {
 
   bldc::replay::IdentificationLog log;
   try {
-    log = bldc::replay::ReadIdentificationLog(log_path);
+    log = bldc::replay::ReadIdentificationLog(log_path, loaded.config.lcm_name);
   } catch (const std::exception& e) {
     return Fail(2, e.what());
   }

@@ -9,6 +9,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "bldc/drive/lcm_channels.hpp"
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/identified_params_t.hpp"
 #include "bldc_lcm/plant_params_t.hpp"
@@ -17,9 +18,6 @@ namespace bldc::replay {
 
 namespace {
 
-constexpr const char* kSamples = "BLDC_DRIVE_SAMPLES";  // channel names of the drive and emulator
-constexpr const char* kIdentified = "BLDC_IDENTIFIED_PARAMS";
-constexpr const char* kPlantParams = "BLDC_PLANT_PARAMS";
 using Samples = bldc_lcm::drive_samples_t;
 
 template <typename M>
@@ -42,7 +40,11 @@ struct OwnedEstimate {
 
 }  // namespace
 
-IdentificationLog ReadIdentificationLog(const std::string& path) {
+IdentificationLog ReadIdentificationLog(const std::string& path, std::string_view drive_name) {
+  const drive::DriveChannels names(drive_name);
+  const std::string& kSamples = names.samples;
+  const std::string& kIdentified = names.identified;
+  const std::string& kPlantParams = names.plant_params;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw std::runtime_error(path + ": no such file");
@@ -110,7 +112,8 @@ IdentificationLog ReadIdentificationLog(const std::string& path) {
     for (const auto& [name, count] : channels) {
       have += fmt::format("{}{} ({})", have.empty() ? "" : ", ", name, count);
     }
-    throw std::runtime_error(fmt::format("{}: no {} messages, which replay needs (the log has: {})",
+    throw std::runtime_error(fmt::format("{}: no {} messages, which replay needs (the log has: {}; another drive's: "
+                    "--name NAME)",
                                          path, kSamples, have));
   }
   if (out.stages.empty()) {

@@ -11,6 +11,7 @@
 
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/drive/lcm_channels.hpp"
 
 namespace bldc::config {
 
@@ -159,6 +160,8 @@ struct BenchConfig {
   ScenarioSection scenario{};
   SensorSection sensor{};
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  /// The drive's (and its emulator's) name, the prefix of every LCM channel.
+  std::string lcm_name = std::string(drive::kDefaultDriveName);
 };
 
 /// The drive's controller configuration the bench config describes (period, limits, trips,

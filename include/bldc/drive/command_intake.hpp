@@ -1,7 +1,7 @@
 #pragma once
-/// The drive's command path from LCM: every drive_command_t on BLDC_DRIVE_COMMAND passes the
+/// The drive's command path from LCM: every drive_command_t on NAME_DRIVE_COMMAND passes the
 /// gate (rate limit, age, arming) and the validation (command_validation.hpp), is answered on
-/// BLDC_DRIVE_COMMAND_REPLY, and when accepted goes to the sink (the control loop's
+/// NAME_DRIVE_COMMAND_REPLY, and when accepted goes to the sink (the control loop's
 /// latest-value mailbox); a command the control loop refuses is answered from its cycle record.
 /// Rejections are logged to stderr, at most 5 lines a second. Publisher thread only.
 
@@ -12,6 +12,7 @@
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/drive/command_validation.hpp"
 #include "bldc/drive/cycle_record.hpp"
+#include "bldc/drive/lcm_channels.hpp"
 #include "bldc_lcm/drive_command_t.hpp"
 
 namespace lcm {
@@ -25,9 +26,11 @@ class CommandIntake {
   /// Called with every command that passed validation and is not an ARM (publisher thread).
   using Sink = std::function<void(const core::DriveCommand&)>;
 
-  /// Subscribes to BLDC_DRIVE_COMMAND on `lcm` (not owned, must outlive this; nullptr: no
-  /// commands arrive and no replies are sent). limits must be valid (ValidateCommandLimits).
-  CommandIntake(const CommandLimits& limits, lcm::LCM* lcm, Sink sink);
+  /// Subscribes to the drive's command channel (NAME_DRIVE_COMMAND) on `lcm` (not owned, must
+  /// outlive this; nullptr: no commands arrive and no replies are sent) and answers on
+  /// channels.command_reply. limits must be valid (ValidateCommandLimits).
+  CommandIntake(const CommandLimits& limits, const DriveChannels& channels, lcm::LCM* lcm,
+                Sink sink);
   ~CommandIntake();
   CommandIntake(const CommandIntake&) = delete;
   CommandIntake& operator=(const CommandIntake&) = delete;

@@ -12,6 +12,7 @@
 #include "bldc/core/drive_controller.hpp"
 #include "bldc/core/timing.hpp"
 #include "bldc/drive/command_validation.hpp"
+#include "bldc/drive/lcm_channels.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/realtime_setup.hpp"
@@ -29,6 +30,8 @@ struct DriveServerConfig {
   bool require_rt = false;           ///< refused real-time set-up is an error, not a warning
   double lockstep_timeout_s = 0.05;  ///< a lockstep reply later than this is a fault
   std::string lcm_url = config::BenchConfig{}.lcm_url;
+  /// The drive's name: the prefix of its LCM channels (lcm_channels.hpp), on every status.
+  std::string name = std::string(kDefaultDriveName);
   bool lcm_enabled = true;
   double state_rate_Hz = 100.0;  ///< decimated drive_state_t for lcm-spy
   CommandLimits command_limits{};

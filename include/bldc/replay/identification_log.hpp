@@ -9,6 +9,7 @@
 
 #include "bldc/core/identified_params.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/drive/lcm_channels.hpp"
 #include "bldc/replay/logged_sample.hpp"
 
 namespace bldc::replay {
@@ -36,6 +37,8 @@ struct IdentificationLog {
 /// Reads the whole file. Throws std::runtime_error with a message naming the file and what is
 /// wrong: cannot be opened, not an LCM log or empty, no BLDC_DRIVE_SAMPLES (listing the
 /// channels it has), a message that does not decode as its type, no IDENTIFY sample.
-IdentificationLog ReadIdentificationLog(const std::string& path);
+/// drive_name: the drive whose channels to read (NAME_DRIVE_SAMPLES, ...; lcm.name).
+IdentificationLog ReadIdentificationLog(
+    const std::string& path, std::string_view drive_name = drive::kDefaultDriveName);
 
 }  // namespace bldc::replay
