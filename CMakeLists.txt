@@ -41,6 +41,7 @@ add_subdirectory(src/rt)       # real-time primitives: queues, mailbox, periodic
 add_subdirectory(drivers)      # wire contracts, transports, the drive's links (emulator, CAN)
 add_subdirectory(src/drive)    # bldc-drive, the drive server
 add_subdirectory(src/replay)   # bldc-replay: the identifiers over a recorded log
+add_subdirectory(python)       # bldc-ctl and the bldc Python module (bldc.Drive)
 add_subdirectory(packaging)    # cmake --install: programs, files, bldcConfig.cmake, systemd unit
 
 if(BLDC_BUILD_TESTS)

@@ -1,12 +1,13 @@
 # cmake --install build --prefix P: the programs, the files a user of them needs, the CMake
 # package of the core library and the LCM types, and the example systemd unit. Layout
 # (GNUInstallDirs; DATADIR = share):
-#   bin/                      bldc-drive, bldc-plant, bldc-sim, bldc-replay
+#   bin/                      bldc-drive, bldc-plant, bldc-sim, bldc-replay, bldc-ctl
 #   lib/bldc/liblcm.so.1      private copy of the LCM wheel's runtime, found through RUNPATH
 #   lib/libbldc_core.a, include/bldc/core/, include/bldc_lcm/   (for find_package(bldc))
 #   lib/cmake/bldc/           bldcConfig.cmake, bldcConfigVersion.cmake, bldcTargets*.cmake
 #   share/java/bldc_lcm_types.jar       the Java LCM types (lcm-spy's class path)
 #   share/bldc/python/bldc_lcm/         the Python LCM types
+#   share/bldc/python/bldc/, lcm/       bldc-ctl's module (bldc.Drive) and the LCM wheel's module
 #   share/bldc/can/bldc_inverter.dbc, share/doc/bldc_drive/inverter_protocol.md
 #   share/bldc/config/*.toml            the example configurations, when config/ exists
 #   share/bldc/scripts/can-up           (with lib/common.sh; the other scripts need the tree)
@@ -55,6 +56,17 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bldcConfig.cmake
 # --- LCM types for Java and Python tools ------------------------------------------------------
 install_jar(bldc_lcm_types_jar DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
 install(DIRECTORY ${PROJECT_BINARY_DIR}/lcm_types/python/bldc_lcm
+        DESTINATION ${BLDC_INSTALL_DATADIR}/python PATTERN __pycache__ EXCLUDE)
+
+# --- bldc-ctl and the bldc Python module -------------------------------------------------------
+# bin/bldc-ctl runs /usr/bin/env python3 on share/bldc/python: bldc (with the files derived from
+# the C++ side), bldc_lcm, and the LCM wheel's own lcm module (its _lcm.so carries liblcm), so
+# that the prefix needs no venv.
+install(PROGRAMS ${BLDC_PYTHON_DIR}/install/bldc-ctl DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${BLDC_PYTHON_DIR}/bldc
+        DESTINATION ${BLDC_INSTALL_DATADIR}/python PATTERN __pycache__ EXCLUDE)
+get_filename_component(_bldc_lcm_site ${lcm_DIR}/../../.. ABSOLUTE)
+install(DIRECTORY ${_bldc_lcm_site}/lcm
         DESTINATION ${BLDC_INSTALL_DATADIR}/python PATTERN __pycache__ EXCLUDE)
 
 # --- files for the bench ----------------------------------------------------------------------
