@@ -2,8 +2,8 @@
 
 Every message is handled as it arrives (the drive's state comes at 100 Hz); the screen is
 redrawn at most `rate_hz` times a second from the newest of each. The footer says what the view
-kept up with: states received per second and states missed (gaps in drive_state_t.sequence), so
-that a view that falls behind says so. Ctrl-C ends it; with a duration it ends by itself and
+kept up with: states received per second and gaps (states absent from drive_state_t.sequence:
+cycles the drive skipped, or messages lost on the way), so that a view that falls behind says so. Ctrl-C ends it; with a duration it ends by itself and
 prints the same figures on stdout.
 """
 
@@ -96,7 +96,7 @@ def _lines(drive: bd.Drive, rate: StateRate, now: float, redraws: int, started: 
                    f"(max {link.round_trip_max_us:.0f}), {link.timeouts} timeouts")
     out.append("")
     out.append(f"view    {rate.hz(now):5.1f} states/s received, {rate.received} in all, "
-               f"{rate.missed} missed; {redraws} redraws")
+               f"{rate.missed} gaps; {redraws} redraws")
     return out
 
 
@@ -151,5 +151,5 @@ def watch(drive: bd.Drive, duration_s: float | None, rate_hz: float) -> int:
     elapsed = time.perf_counter() - started
     mean_hz = rate.received / elapsed if elapsed > 0 else 0.0
     print(f"watch: {drive.name}: {rate.received} states in {elapsed:.1f} s ({mean_hz:.1f}/s), "
-          f"{rate.missed} missed, {counters['redraws']} redraws")
+          f"{rate.missed} gaps, {counters['redraws']} redraws")
     return 0

@@ -25,6 +25,8 @@ BLDC_APT_PACKAGES=(
   # scripts/lint (clang-format, clang-tidy) and scripts/fuzz (clang with libFuzzer and the
   # sanitizer runtimes; libomp-dev because SUNDIALS' CMake config wants OpenMP for clang too)
   clang clang-format clang-tidy libclang-rt-14-dev libomp-dev
+  # bldc-ctl watch's test drives it in a terminal multiplexer and captures its screen
+  tmux
   # compiler cache of every build tree (bldc_ccache_args): a repeat run on the same machine
   # recompiles only what changed
   ccache

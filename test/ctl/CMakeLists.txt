@@ -15,3 +15,20 @@ foreach(timing lockstep realtime)
   set_tests_properties(CtlAnswersEveryCommandAndRefusal_${timing} PROPERTIES
                        LABELS integration TIMEOUT 120)
 endforeach()
+
+# Two named pairs on one URL, recorded by lcm-logger: no message crosses over, and lcm-spy's type
+# lookup decodes every channel of both.
+add_test(NAME TwoDrivesOnOneLcmUrlNeverHearEachOther
+         COMMAND ${_py} ${_dir}/two_drives_test.py --build ${PROJECT_BINARY_DIR}
+                 --url "udpm://239.255.76.67:7723?ttl=0"
+                 --logger $<TARGET_FILE_DIR:lcm-gen>/lcm-logger
+                 --spy-check-classpath ${BLDC_SPY_CHECK_CLASSPATH})
+set_tests_properties(TwoDrivesOnOneLcmUrlNeverHearEachOther PROPERTIES
+                     LABELS integration TIMEOUT 120 DEPENDS LcmSpyDecodesEveryChannel)
+
+# bldc-ctl watch in tmux: the screen captured and checked, Ctrl-C, and the 100 Hz rate kept.
+add_test(NAME CtlWatchShowsTheDriveLiveInATerminal
+         COMMAND ${_py} ${_dir}/watch_tmux_test.py --build ${PROJECT_BINARY_DIR}
+                 --url "udpm://239.255.76.67:7724?ttl=0")
+set_tests_properties(CtlWatchShowsTheDriveLiveInATerminal PROPERTIES
+                     LABELS integration TIMEOUT 120)

@@ -34,7 +34,7 @@ class Bench:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.stop_all()
+        self.close()
 
     def start(self, label: str, argv: list[str]) -> subprocess.Popen:
         with open(self.dir / f"{label}.log", "w") as log:
@@ -90,6 +90,9 @@ class Bench:
                     p.wait()
                     raise AssertionError(f"{label} did not end within 5 s of its signal")
         self.procs.clear()
+
+    def close(self) -> None:
+        self.stop_all()
         shutil.rmtree(self.dir, ignore_errors=True)
 
 

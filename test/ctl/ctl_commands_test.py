@@ -31,7 +31,7 @@ class Console(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        cls.bench.stop_all()
+        cls.bench.close()
 
     def ctl(self, *args: str, rc: int = 0) -> str:
         r = ctl(ARGS.build, "--drive", NAME, "--lcm-url", ARGS.url, *args)

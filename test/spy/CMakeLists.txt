@@ -15,6 +15,7 @@ set(_spy_classpath
   ${_lcm_jar} ${_lcm_java_dir}/jchart2d-3.2.2.jar ${_lcm_java_dir}/xmlgraphics-commons-1.3.1.jar
   ${_lcm_java_dir}/jide-oss-2.9.7.jar ${_types_jar} ${_check_jar})
 string(REPLACE ";" ":" _spy_classpath "${_spy_classpath}")
+set(BLDC_SPY_CHECK_CLASSPATH ${_spy_classpath} PARENT_SCOPE)  # test/ctl: the two-drive log
 
 # Every channel bldc-drive and bldc-plant publish in a --run paper experiment, and the command
 # channels (the test sends ARM commands during the recorded run).
