@@ -37,6 +37,17 @@ bldc_die() {
   printf '[%s] error: %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2
   exit 1
 }
+# Bad input (an unknown option, a missing or malformed value): one line naming it, exit 2.
+bldc_usage_die() {
+  printf '[%s] error: %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2
+  exit 2
+}
+# The value of option $1 ($2), or exit 2 naming the option when it is missing: in
+#   x="$(bldc_value "$1" "${2-}")"   (set -e ends the script with the subshell's status).
+bldc_value() {
+  [[ $# -ge 2 && -n $2 ]] || bldc_usage_die "$1 needs a value"
+  printf '%s\n' "$2"
+}
 
 # Seconds since an EPOCHREALTIME reading, with one decimal.
 bldc_elapsed() { awk -v a="$1" -v b="${EPOCHREALTIME}" 'BEGIN { printf "%.1f", b - a }'; }
@@ -191,8 +202,10 @@ bldc_build() {
   bldc_log "build up to date ($(bldc_elapsed "${start}") s)"
 }
 
-# Runs scripts/setup; used by the other scripts before they do their own work.
+# Runs scripts/setup; used by the other scripts before they do their own work. BLDC_NO_SETUP=1
+# uses the build as it is (the scripts' own tests, which must not reconfigure the tree they run in).
 bldc_run_setup() {
+  [[ ${BLDC_NO_SETUP:-0} == 1 ]] && return 0
   "${BLDC_ROOT}/scripts/setup" || exit $?
 }
 
@@ -204,4 +217,13 @@ bldc_default_lcm_url() {
   url="$("${drive}" --print-config | sed -n '/^\[lcm\]/,/^\[/s/^url = "\([^"]*\)".*/\1/p')"
   [[ -n ${url} ]] || bldc_die "bldc-drive --print-config printed no [lcm] url"
   printf '%s\n' "${url}"
+}
+
+# Checks a program's flags as a run would (PROGRAM --check-config ARGS...) and, when it refuses
+# them, exits 2 with its first line: bad input is reported before anything is started.
+bldc_check_flags() {
+  local out
+  if ! out="$("$@" --check-config 2>&1)"; then
+    bldc_usage_die "$(printf '%s\n' "${out}" | head -n 1)"
+  fi
 }

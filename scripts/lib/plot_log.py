@@ -25,10 +25,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_TYPES = ROOT / "build" / "lcm_types" / "python"
 
-CH_SAMPLES = "BLDC_DRIVE_SAMPLES"
-CH_PLANT_PARAMS = "BLDC_PLANT_PARAMS"
-CH_TRUTH = "BLDC_PLANT_TRUTH"
-CH_LOOP = "BLDC_LOOP_STATS"
+# The channels read, set by use_drive() from the build's bldc package (lcm_channels.hpp).
+CH_SAMPLES = CH_PLANT_PARAMS = CH_TRUTH = CH_LOOP = ""
+
+
+def use_drive(types_dir: Path, name: str | None) -> None:
+    """Reads the channels of drive `name` (None: the default name): NAME_DRIVE_SAMPLES, ..."""
+    global CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP
+    sys.path[:0] = [str(types_dir.parent.parent / "python"), str(types_dir)]
+    try:
+        import bldc
+    except ImportError as e:
+        raise InputError(f"the bldc Python package is not built next to {types_dir} ({e}): "
+                         "run scripts/setup") from e
+    ch = bldc.Channels(name or bldc.DEFAULT_NAME)
+    CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP = (ch.samples, ch.plant_params,
+                                                      ch.plant_truth, ch.loop_stats)
 # Control-time windows in which the run summary scores tracking (src/report/run_summary.cpp).
 TRACKING_WINDOWS_S = ((0.15, 0.25), (0.40, 0.50), (0.60, 1.00))
 PHASE_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -516,11 +528,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("log", type=Path, help="LCM log (scripts/hil --lcm-log FILE, lcm-logger)")
     ap.add_argument("--out", type=Path, default=None,
                     help="directory for the PNG files (default: beside the log)")
+    ap.add_argument("--name", default=None,
+                    help="the drive whose channels to plot (lcm.name; default: the default name)")
     ap.add_argument("--types-dir", type=Path, default=DEFAULT_TYPES,
                     help=f"folder holding the bldc_lcm Python package (default {DEFAULT_TYPES})")
     args = ap.parse_args(argv)
     out_dir = args.out if args.out is not None else args.log.resolve().parent
     try:
+        use_drive(args.types_dir, args.name)
         run = read_log(args.log, args.types_dir)
     except InputError as e:
         fail(str(e))

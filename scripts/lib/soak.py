@@ -34,6 +34,9 @@ def with_big_receive_buffer(url: str) -> str:
     return f"{url}{'&' if '?' in url else '?'}recv_buf_size=4194304"
 
 
+# The default drive's channel names (bldc.Channels), filled in by main().
+CH: dict[str, str] = {}
+
 class Subscriber:
     """Counts every message per channel and the drive samples by sequence, like a monitor.
 
@@ -54,7 +57,7 @@ class Subscriber:
 
     def on_message(self, channel, data):
         self.counts[channel] = self.counts.get(channel, 0) + 1
-        if channel == "BLDC_DRIVE_SAMPLES":
+        if channel == CH["samples"]:
             m = self.samples_type.decode(data)
             last = m.first_sequence + m.count - 1
             if last > self.newest_seq:
@@ -75,16 +78,16 @@ def read_log(lcm_mod, path: Path, types) -> dict:
     log = lcm_mod.EventLog(str(path), "r")
     for ev in log:
         counts[ev.channel] = counts.get(ev.channel, 0) + 1
-        if ev.channel == "BLDC_DRIVE_SAMPLES":
+        if ev.channel == CH["samples"]:
             m = samples_t.decode(ev.data)
             seqs.update(range(m.first_sequence, m.first_sequence + m.count))
-        elif ev.channel == "BLDC_DRIVE_STATUS":
+        elif ev.channel == CH["status"]:
             m = status_t.decode(ev.data)
             new_fault = not faults or faults[-1]["name"] != m.fault_name
             if m.fault_code != status_t.FAULT_NONE and new_fault:
                 faults.append({"code": m.fault_code, "name": m.fault_name,
                                "reason": m.fault_reason, "value": m.fault_value})
-        elif ev.channel == "BLDC_LOOP_STATS":
+        elif ev.channel == CH["loop_stats"]:
             last_loop = loop_t.decode(ev.data)
     return {"counts": counts, "sample_seqs": seqs, "faults": faults, "loop": last_loop}
 
@@ -104,8 +107,10 @@ def main() -> int:
         ap.error("--minutes must be > 0")
 
     build = Path(args.build)
-    sys.path.insert(0, str(build / "lcm_types" / "python"))
+    sys.path[:0] = [str(build / "python"), str(build / "lcm_types" / "python")]
     import lcm  # noqa: E402  (the .venv's LCM)
+    import bldc  # noqa: E402  (the channel names, from lcm_channels.hpp)
+    CH.update(vars(bldc.Channels(bldc.DEFAULT_NAME)))
     from bldc_lcm import drive_samples_t, drive_status_t, loop_stats_t  # noqa: E402
 
     out = Path(args.out)

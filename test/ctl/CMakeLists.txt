@@ -32,3 +32,9 @@ add_test(NAME CtlWatchShowsTheDriveLiveInATerminal
                  --url "udpm://239.255.76.67:7724?ttl=0")
 set_tests_properties(CtlWatchShowsTheDriveLiveInATerminal PROPERTIES
                      LABELS integration TIMEOUT 120)
+
+# Every script refuses bad arguments with exit 2 and one line, before starting anything.
+add_test(NAME ScriptsRefuseBadArgumentsBeforeStartingAnything
+         COMMAND ${_py} ${_dir}/front_door_test.py --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(ScriptsRefuseBadArgumentsBeforeStartingAnything PROPERTIES
+                     LABELS integration TIMEOUT 120)
