@@ -1,7 +1,7 @@
 # The bldc Python package (bldc.Drive, bldc-ctl) under <build>/python: the sources copied, plus
 # what is derived from the C++ side so that Python restates none of it:
 #   bldc/_channels.py         the channel suffixes and the default drive name, read from
-#                             include/bldc/drive/lcm_channels.hpp (its kSuffix... lines),
+#                             include/bldc/server/lcm_channels.hpp (its kSuffix... lines),
 #   bldc/drive_defaults.toml  bldc-drive --print-config (the default LCM URL, identification
 #                             time, ...), regenerated whenever bldc-drive is rebuilt.
 # The LCM message classes are bldc_lcm (lcm_types/, <build>/lcm_types/python).
@@ -18,7 +18,7 @@ foreach(f IN LISTS _sources)
   list(APPEND _copied ${_pkg}/${f})
 endforeach()
 
-set(_header ${PROJECT_SOURCE_DIR}/include/bldc/drive/lcm_channels.hpp)
+set(_header ${PROJECT_SOURCE_DIR}/include/bldc/server/lcm_channels.hpp)
 add_custom_command(OUTPUT ${_pkg}/_channels.py ${_pkg}/drive_defaults.toml
   COMMAND ${CMAKE_COMMAND} -DHEADER=${_header} -DDRIVE=$<TARGET_FILE:bldc-drive> -DOUT_DIR=${_pkg}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/generate.cmake

@@ -2,7 +2,7 @@
 # Writes OUT_DIR/_channels.py (the constants of lcm_channels.hpp) and OUT_DIR/drive_defaults.toml
 # (bldc-drive --print-config). Fails when the header no longer has the lines it reads.
 file(STRINGS ${HEADER} _lines REGEX "inline constexpr std::(string_view|size_t) k[A-Za-z]+ = ")
-set(_py "\"\"\"Generated from include/bldc/drive/lcm_channels.hpp by python/generate.cmake: do not edit.\"\"\"\n\n")
+set(_py "\"\"\"Generated from include/bldc/server/lcm_channels.hpp by python/generate.cmake: do not edit.\"\"\"\n\n")
 string(APPEND _py "SUFFIXES = {\n")
 set(_default "")
 set(_count 0)

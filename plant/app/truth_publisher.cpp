@@ -23,7 +23,7 @@ struct TruthPublisher::Impl {
   std::unique_ptr<lcm::LCM> owned;
   lcm::LCM& lcm;
   PlantParamsInfo info;
-  drive::DriveChannels channels{info.name};
+  server::DriveChannels channels{info.name};
   bldc_lcm::plant_samples_t batch{};
   std::int64_t batch_started_ns = 0;
   std::int64_t periods = 0;

@@ -12,7 +12,7 @@
 
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
-#include "bldc/drive/lcm_channels.hpp"
+#include "bldc/server/lcm_channels.hpp"
 #include "bldc/rt/spsc_queue.hpp"
 
 namespace lcm {
@@ -37,7 +37,7 @@ using TruthQueue = rt::SpscQueue<TruthRecord, 16384>;
 
 /// The static part of plant_params_t.
 struct PlantParamsInfo {
-  std::string name = std::string(drive::kDefaultDriveName);  ///< the channels' prefix
+  std::string name = std::string(server::kDefaultDriveName);  ///< the channels' prefix
   core::MotorParams params{};
   double period_us = 100.0;
   std::string timing = "lockstep";

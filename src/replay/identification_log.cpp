@@ -9,7 +9,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "bldc/drive/lcm_channels.hpp"
+#include "bldc/server/lcm_channels.hpp"
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/identified_params_t.hpp"
 #include "bldc_lcm/plant_params_t.hpp"
@@ -41,7 +41,7 @@ struct OwnedEstimate {
 }  // namespace
 
 IdentificationLog ReadIdentificationLog(const std::string& path, std::string_view drive_name) {
-  const drive::DriveChannels names(drive_name);
+  const server::DriveChannels names(drive_name);
   const std::string& kSamples = names.samples;
   const std::string& kIdentified = names.identified;
   const std::string& kPlantParams = names.plant_params;

@@ -50,14 +50,19 @@ class Bench:
         common = ["--name", name, "--lcm-url", self.url, "--timing", timing, "--socket", sock]
         # No load: an idle emulator's constant load torque would spin the rotor up backwards.
         self.start(f"{name}-plant", [f"{self.build}/plant/app/bldc-plant", *common,
-                                     "--load-Nm", "0", *plant_args])
+                                     "--load-Nm", "0", "--watchdog-ms", "5000", *plant_args])
         deadline = time.monotonic() + 10
         while not os.path.exists(sock):
             self.check_alive()
             if time.monotonic() > deadline:
                 raise AssertionError(f"bldc-plant {name} made no socket in 10 s: {self.log(name + '-plant')}")
             time.sleep(0.02)
-        self.start(f"{name}-drive", [f"{self.build}/src/drive/bldc-drive", *common, *drive_args])
+        # These tests are about the console: a host stall (this VM loses its vCPU for 50-100 ms
+        # at times) must not fault the drive, so its link tolerates 2 s of silence.
+        tolerant = ["--lockstep-timeout-ms", "2000", "--max-missed", "20000",
+                    "--max-late-per-block", "1000000"]
+        self.start(f"{name}-drive", [f"{self.build}/src/server/bldc-drive", *common, *tolerant,
+                                     *drive_args])
         import bldc
         with bldc.Drive(name, self.url, timeout_s=0.2) as d:
             deadline = time.monotonic() + 10

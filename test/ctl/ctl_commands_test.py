@@ -61,7 +61,7 @@ class Console(unittest.TestCase):
                               r"within ±[0-9.]+ rad/s, got 1000")
 
     def test_4_identify_then_control_runs_the_sequence_and_every_command_is_answered(self):
-        out = self.ctl("identify", "--then-control", "3")
+        out = self.ctl("identify")  # control until stop
         self.assertIn(f"{NAME}: ARM accepted: armed for", out)
         self.assertRegex(out, rf"{NAME}: START_IDENTIFICATION accepted \(reply in [0-9.]+ ms; "
                               r"drive (IDENTIFY|CONTROL)\)")
@@ -89,7 +89,7 @@ class Console(unittest.TestCase):
         self.ctl("clear-fault")  # not faulted: the control loop applies it as a no-op
         name = NAME + "_TRIP"  # a second drive whose emulator reports a 100 A spike
         with Bench(ARGS.build, ARGS.url) as bench:
-            bench.pair(name, ARGS.timing, plant_args=("--inject", "spike@15000:100"))
+            bench.pair(name, ARGS.timing, plant_args=("--inject", "spike@40000:100"))
             base = ("--drive", name, "--lcm-url", ARGS.url)
             import bldc
             with bldc.Drive(name, ARGS.url) as d:

@@ -9,7 +9,7 @@
 
 #include "bldc/core/identified_params.hpp"
 #include "bldc/core/motor_params.hpp"
-#include "bldc/drive/lcm_channels.hpp"
+#include "bldc/server/lcm_channels.hpp"
 #include "bldc/replay/logged_sample.hpp"
 
 namespace bldc::replay {
@@ -39,6 +39,6 @@ struct IdentificationLog {
 /// channels it has), a message that does not decode as its type, no IDENTIFY sample.
 /// drive_name: the drive whose channels to read (NAME_DRIVE_SAMPLES, ...; lcm.name).
 IdentificationLog ReadIdentificationLog(
-    const std::string& path, std::string_view drive_name = drive::kDefaultDriveName);
+    const std::string& path, std::string_view drive_name = server::kDefaultDriveName);
 
 }  // namespace bldc::replay

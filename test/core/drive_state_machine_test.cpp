@@ -1,0 +1,322 @@
+#include "bldc/core/drive_state_machine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../support/alloc_counter.hpp"
+#include "../support/rk4_motor.hpp"
+
+namespace bldc::core {
+namespace {
+
+struct Motor {
+  MotorParams params = PaperMotor();
+  MotorStateVector x{};
+  double t_s = 0.0;
+  CycleInput Fresh() const {
+    const MotorState s = FromVector(x);
+    return CycleInput{SampleStatus::kFresh, Measurement{t_s, s.i_A, s.omega_rad_s, s.theta_rad}, 0};
+  }
+  /// A disabled power stage opens the phases: no current flows (the back-EMF of the paper's
+  /// motor stays below the 200 V bus, so the free-wheeling diodes do not conduct).
+  void Advance(const PhaseArray& u, bool power_enabled = true) {
+    test::Rk4Advance(params, x, u, 0.01, 1e-4, 4);
+    if (!power_enabled) x[0] = x[1] = x[2] = 0.0;
+    t_s += 1e-4;
+  }
+};
+
+DriveCommand Identify(double identification_s, double control_s, std::int64_t seq = 1) {
+  DriveCommand c;
+  c.type = CommandType::kStartIdentification;
+  c.seq = seq;
+  c.identification_s = identification_s;
+  c.control_s = control_s;
+  return c;
+}
+
+DriveCommand Simple(CommandType type, std::int64_t seq) {
+  DriveCommand c;
+  c.type = type;
+  c.seq = seq;
+  return c;
+}
+
+TEST(DriveStateMachine, RunsTheTimedSequenceIdentifyThenControlThenIdleOnExactSamples) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 0.02);
+  int identify = 0, control = 0, done_at = -1;
+  for (int n = 0; n < 800; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    if (n == 0) {
+      EXPECT_EQ(out.command_result, CommandResult::kApplied);
+    }
+    if (out.stepped && out.state == DriveState::kIdentify) ++identify;
+    if (out.stepped && out.state == DriveState::kControl) ++control;
+    if (out.sequence_done) done_at = n;
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  EXPECT_EQ(identify, 500);
+  EXPECT_EQ(control, 200);
+  EXPECT_EQ(done_at, 700);
+  EXPECT_EQ(dc.state(), DriveState::kIdle);
+  EXPECT_EQ(dc.last_applied_command_seq(), 1);
+}
+
+TEST(DriveStateMachine, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 0.02);
+  CycleInput in = motor.Fresh();
+  in.bridge_open = true;  // the bridge before the drive enabled it: no interruption
+  CycleOutput out = dc.Cycle(in, &start, nullptr);
+  motor.Advance(out.u_V, out.power_enabled);
+  int n = 1;
+  const auto run_to = [&](int until, bool open_at_until) {
+    for (; n <= until; ++n) {
+      in = motor.Fresh();
+      in.bridge_open = open_at_until && n == until;
+      out = dc.Cycle(in, nullptr, nullptr);
+      motor.Advance(out.u_V, out.power_enabled && !in.bridge_open);
+    }
+  };
+  run_to(300, true);  // coasted at 30 ms of 50: restarted there, 50 ms to go
+  EXPECT_EQ(dc.identification_restarts(), 1);
+  EXPECT_EQ(dc.state(), DriveState::kIdentify);
+  run_to(700, false);
+  EXPECT_EQ(dc.state(), DriveState::kIdentify) << "the restart runs the full 50 ms";
+  run_to(801, false);
+  EXPECT_EQ(dc.state(), DriveState::kControl) << "identified after the restart";
+  EXPECT_EQ(dc.identification_restarts(), 1);
+
+  DriveStateMachine again{DriveStateMachineConfig{}};
+  Motor m2;
+  for (int k = 0; k < 200; ++k) {
+    CycleInput c = m2.Fresh();
+    c.bridge_open = k > 0 && k % 40 == 0;  // interrupted every 4 ms
+    const CycleOutput o = again.Cycle(c, k == 0 ? &start : nullptr, nullptr);
+    m2.Advance(o.u_V, o.power_enabled && !c.bridge_open);
+  }
+  EXPECT_EQ(again.state(), DriveState::kFault);
+  EXPECT_EQ(again.fault().code, FaultCode::kIdentificationInterrupted);
+  EXPECT_EQ(again.fault().value, 4.0);
+}
+
+TEST(DriveStateMachine, GivesTheSameVoltagesAsControlCoreSequencedByHand) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  ControlCore reference{ControlCoreConfig{}};
+  Motor a, b;
+  const DriveCommand start = Identify(0.05, 0.0);
+  reference.StartIdentification();
+  for (int n = 0; n < 2000; ++n) {
+    if (n == 500) {
+      ASSERT_EQ(reference.StartControl(), PlausibilityStatus::kOk);
+    }
+    const CycleOutput out = dc.Cycle(a.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    const CycleInput in = b.Fresh();
+    const PhaseArray u = reference.Step(in.measurement);
+    ASSERT_EQ(out.u_V, u) << "sample " << n;
+    a.Advance(out.u_V);
+    b.Advance(u);
+  }
+  EXPECT_EQ(dc.state(), DriveState::kControl);
+}
+
+TEST(DriveStateMachine, LatchesALostLinkAsAFaultWithZeroVoltageUntilCleared) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  dc.Cycle(motor.Fresh(), &start, nullptr);
+  CycleInput lost;
+  lost.status = SampleStatus::kLinkLost;
+  CycleOutput out = dc.Cycle(lost, nullptr, nullptr);
+  EXPECT_EQ(out.state, DriveState::kFault);
+  EXPECT_TRUE(out.state_changed);
+  EXPECT_FALSE(out.power_enabled);
+  EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
+  EXPECT_EQ(dc.fault().code, FaultCode::kLinkLost);
+  // Latched: fresh samples and other commands do not leave FAULT.
+  const DriveCommand again = Identify(0.0, 0.0, 2);
+  out = dc.Cycle(motor.Fresh(), &again, nullptr);
+  EXPECT_EQ(out.command_result, CommandResult::kRefusedInFault);
+  EXPECT_EQ(out.state, DriveState::kFault);
+  const DriveCommand clear = Simple(CommandType::kClearFault, 3);
+  out = dc.Cycle(motor.Fresh(), &clear, nullptr);
+  EXPECT_EQ(out.state, DriveState::kIdle);
+  EXPECT_EQ(dc.fault().code, FaultCode::kNone);
+}
+
+TEST(DriveStateMachine, FaultsAfterMoreThanTheAllowedMissedSamples) {
+  DriveStateMachineConfig cfg;
+  cfg.max_missed_samples = 3;
+  DriveStateMachine dc(cfg);
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  dc.Cycle(motor.Fresh(), &start, nullptr);
+  CycleInput none;
+  none.status = SampleStatus::kNoNew;
+  for (int n = 0; n < 3; ++n)
+    EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kIdentify);
+  EXPECT_EQ(dc.Cycle(none, nullptr, nullptr).state, DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kFeedbackTimeout);
+  EXPECT_EQ(dc.fault().value, 4.0);
+}
+
+TEST(DriveStateMachine, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  CycleInput in = motor.Fresh();
+  in.measurement.omega_rad_s = NAN;
+  dc.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(dc.fault().code, FaultCode::kNonFiniteMeasurement);
+
+  DriveStateMachine dc2{DriveStateMachineConfig{}};
+  in = motor.Fresh();
+  in.measurement.i_A[1] = -16.0;
+  dc2.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(dc2.fault().code, FaultCode::kOverCurrent);
+  EXPECT_EQ(dc2.fault().value, -16.0);
+}
+
+TEST(DriveStateMachine, AFrozenMeasurementWhileDrivingIsAStuckFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};  // 10 samples, > 1 V
+  Motor motor;
+  const DriveCommand start = Identify(0.0, 0.0);
+  CycleOutput out = dc.Cycle(motor.Fresh(), &start, nullptr);
+  for (int n = 0; n < 20; ++n) {
+    motor.Advance(out.u_V);
+    out = dc.Cycle(motor.Fresh(), nullptr, nullptr);
+  }
+  ASSERT_EQ(out.state, DriveState::kIdentify);
+  const CycleInput frozen = motor.Fresh();  // the ADC / encoder / link stops updating
+  int cycles = 0;
+  while (out.state != DriveState::kFault && cycles < 100) {
+    out = dc.Cycle(frozen, nullptr, nullptr);
+    ++cycles;
+  }
+  EXPECT_EQ(dc.fault().code, FaultCode::kStuckMeasurement);
+  EXPECT_EQ(cycles, 10);  // frozen at the last fresh sample: each of the 10 is a repeat
+  EXPECT_EQ(dc.fault().value, 10.0);
+  EXPECT_FALSE(out.power_enabled);
+  EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
+}
+
+TEST(DriveStateMachine, AConstantMeasurementWhileIdleIsNoFault) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  const CycleInput still = Motor{}.Fresh();  // a motor at rest, nothing applied
+  for (int n = 0; n < 500; ++n)
+    EXPECT_EQ(dc.Cycle(still, nullptr, nullptr).state, DriveState::kIdle);
+}
+
+TEST(DriveStateMachine, LateCyclesBeyondTheBlockLimitAreAnOverrunBurst) {
+  DriveStateMachineConfig cfg;  // more than 50 late cycles in a block of 1000
+  DriveStateMachine dc(cfg);
+  CycleInput in = Motor{}.Fresh();
+  in.missed_slots = 500;  // one long stall: one late cycle
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
+  for (int n = 1; n < 50; ++n) {  // 50 late cycles in this block: at the limit
+    in.missed_slots = 1;
+    EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);
+  }
+  in.missed_slots = 0;
+  for (int n = 50; n < 1000; ++n) dc.Cycle(in, nullptr, nullptr);  // the block ends
+  in.missed_slots = 1;
+  for (int n = 0; n < 50; ++n) {
+    EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kIdle);  // a new block
+  }
+  EXPECT_EQ(dc.Cycle(in, nullptr, nullptr).state, DriveState::kFault);  // the 51st
+  EXPECT_EQ(dc.fault().code, FaultCode::kOverrunBurst);
+  EXPECT_EQ(dc.fault().value, 51.0);
+}
+
+TEST(DriveStateMachine, BusOffAndE2eFailuresHaveTheirOwnFaults) {
+  DriveStateMachine a{DriveStateMachineConfig{}};
+  CycleInput in;
+  in.status = SampleStatus::kBusOff;
+  EXPECT_EQ(a.Cycle(in, nullptr, nullptr).state, DriveState::kFault);
+  EXPECT_EQ(a.fault().code, FaultCode::kBusOff);
+  DriveStateMachine b{DriveStateMachineConfig{}};
+  in.status = SampleStatus::kE2eFailure;
+  b.Cycle(in, nullptr, nullptr);
+  EXPECT_EQ(b.fault().code, FaultCode::kE2eFailure);
+}
+
+TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
+  const FaultCode all[] = {FaultCode::kLinkLost,
+                           FaultCode::kFeedbackTimeout,
+                           FaultCode::kProtocolError,
+                           FaultCode::kPeerFault,
+                           FaultCode::kBusOff,
+                           FaultCode::kE2eFailure,
+                           FaultCode::kNonFiniteMeasurement,
+                           FaultCode::kOverCurrent,
+                           FaultCode::kOverSpeed,
+                           FaultCode::kStuckMeasurement,
+                           FaultCode::kVoltageCommandOutOfRange,
+                           FaultCode::kIdentificationImplausible,
+                           FaultCode::kIdentificationInterrupted,
+                           FaultCode::kOverrunBurst};
+  const auto table = FaultTable();
+  ASSERT_EQ(table.size(), std::size(all));
+  for (std::size_t k = 0; k < table.size(); ++k) {
+    EXPECT_EQ(table[k].code, all[k]);
+    EXPECT_EQ(ToString(all[k]), table[k].name);
+    EXPECT_FALSE(table[k].detection.empty());
+    EXPECT_FALSE(table[k].bound.empty());
+    if (k > 0) {
+      EXPECT_LT(static_cast<int>(table[k - 1].code), static_cast<int>(table[k].code));
+    }
+  }
+}
+
+TEST(DriveStateMachine, RefusesControlWithoutAPlausibleEstimateAndStaysIdle) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  const DriveCommand control = Simple(CommandType::kStartControl, 1);
+  const CycleOutput out = dc.Cycle(motor.Fresh(), &control, nullptr);
+  EXPECT_EQ(out.command_result, CommandResult::kRefusedImplausible);
+  EXPECT_EQ(out.plausibility, PlausibilityStatus::kNotConditioned);
+  EXPECT_EQ(out.state, DriveState::kIdle);
+  EXPECT_EQ(dc.last_applied_command_seq(), -1);
+}
+
+TEST(DriveStateMachine, ATimedIdentificationThatCannotConditionEndsInFault) {
+  DriveStateMachineConfig cfg;
+  cfg.stuck_samples = 0;  // the constant fake measurement would be a stuck fault first
+  DriveStateMachine dc{cfg};
+  const DriveCommand start = Identify(0.001, 0.0);  // 10 samples at rest: nothing to identify
+  CycleInput in{SampleStatus::kFresh, Measurement{}, 0};
+  for (int n = 0; n < 20; ++n) {
+    in.measurement.t_s = n * 1e-4;
+    dc.Cycle(in, n == 0 ? &start : nullptr, nullptr);
+  }
+  EXPECT_EQ(dc.state(), DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kIdentificationImplausible);
+}
+
+TEST(DriveStateMachine, CycleDoesNotAllocate) {
+  DriveStateMachine dc{DriveStateMachineConfig{}};
+  Motor motor;
+  StepTelemetry tel;
+  const DriveCommand start = Identify(0.05, 0.1);
+  test::AllocationScope scope;
+  for (int n = 0; n < 2000; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, &tel);
+    motor.Advance(out.u_V);
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+}
+
+TEST(ValidateDriveStateMachineConfig, RejectsATripLevelBelowTheCurrentLimit) {
+  DriveStateMachineConfig c;
+  c.over_current_trip_A = 5.0;
+  EXPECT_NE(ValidateDriveStateMachineConfig(c).Message().find("over_current_trip_A"),
+            std::string::npos);
+  c.over_current_trip_A = 0.0;
+  EXPECT_TRUE(ValidateDriveStateMachineConfig(c).empty());
+}
+
+}  // namespace
+}  // namespace bldc::core
