@@ -16,6 +16,7 @@ add_library(bldc_core
   control_core.cpp
   drive_state_machine.cpp
   fault.cpp
+  output_error_fit.cpp
 )
 add_library(bldc::core ALIAS bldc_core)
 target_include_directories(bldc_core PUBLIC

@@ -1,5 +1,5 @@
 # In-process closed loop: the core against the SUNDIALS plant (no processes, no LCM).
-add_library(bldc_sim scenario.cpp)
+add_library(bldc_sim scenario.cpp identification_trial.cpp)
 add_library(bldc::sim ALIAS bldc_sim)
 target_include_directories(bldc_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -10,4 +10,9 @@ add_executable(bldc-sim bldc_sim_main.cpp)
 # bldc::plant_app: bldc-plant's translation of the configuration into a plant, so that the
 # in-process run builds exactly the plant the emulator process would.
 target_link_libraries(bldc-sim PRIVATE bldc::sim bldc::config bldc::plant_app CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json bldc_warnings)
+
+# The identification benchmark (scripts/bench identify): not installed.
+add_executable(bldc-identify-bench identify_bench_main.cpp)
+target_link_libraries(bldc-identify-bench PRIVATE bldc::sim CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json bldc_warnings)

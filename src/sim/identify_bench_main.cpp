@@ -1,0 +1,209 @@
+// bldc-identify-bench: the identification benchmark. For every motor × period × window it runs
+// N seeds in process and prints, per parameter and estimator (the paper's algebraic one, the
+// output-error fit), the bias, the standard deviation and the max |error| over the seeds, the
+// Cramér–Rao bound's standard deviation (mean over the seeds) and the ratio sd / CRB; then the
+// peak true current and the fit's compute time. Relative figures in % of the true value.
+#include <fmt/core.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "bldc/sim/identification_trial.hpp"
+
+namespace {
+
+using bldc::core::MotorParams;
+
+constexpr const char* kParamNames[4] = {"Rs", "L", "ep", "J"};
+
+double Get(const MotorParams& p, int k) {
+  switch (k) {
+    case 0:
+      return p.Rs_Ohm;
+    case 1:
+      return p.L_H;
+    case 2:
+      return p.ep_Nm_A;
+    default:
+      return p.J_kgm2;
+  }
+}
+
+struct Stats {
+  double bias = 0.0, sd = 0.0, max_abs = 0.0;
+};
+
+Stats Summarise(const std::vector<double>& e) {
+  Stats s;
+  if (e.empty()) return s;
+  const auto n = static_cast<double>(e.size());
+  for (double x : e) s.bias += x / n;
+  for (double x : e) {
+    s.sd += (x - s.bias) * (x - s.bias);
+    s.max_abs = std::max(s.max_abs, std::abs(x));
+  }
+  s.sd = e.size() > 1 ? std::sqrt(s.sd / (n - 1.0)) : 0.0;
+  return s;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "bldc-identify-bench: identification accuracy over seeds, against the "
+      "Cramér–Rao bound"};
+  int seeds = 20;
+  int first_seed = 1;
+  std::vector<std::string> motors{"paper", "small", "large"};
+  std::vector<double> periods_us{100.0, 50.0, 250.0};
+  std::vector<double> windows_ms{10.0, 20.0, 50.0};
+  std::string snr = "20";
+  std::int64_t encoder_counts = 4096;
+  std::string json_path;
+  app.add_option("--seeds", seeds, "seeds per configuration")->check(CLI::Range(1, 10000));
+  app.add_option("--first-seed", first_seed, "the first seed")->check(CLI::Range(1, 1 << 30));
+  app.add_option("--motors", motors, "motors (paper, small, large)")->delimiter(',');
+  app.add_option("--periods-us", periods_us, "control periods [µs]")
+      ->delimiter(',')
+      ->check(CLI::Range(10.0, 10000.0));
+  app.add_option("--windows-ms", windows_ms, "identification windows [ms]")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--snr-db", snr, "SNR of i and ω [dB], or 'none' (noise-free)");
+  app.add_option("--encoder-counts", encoder_counts, "encoder counts per revolution (0: exact)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 24));
+  app.add_option("--json", json_path, "also write every trial's numbers to this file");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // bad input: 2, as every program of the project
+  }
+
+  double snr_db = std::numeric_limits<double>::infinity();
+  if (snr != "none") {
+    try {
+      std::size_t used = 0;
+      snr_db = std::stod(snr, &used);
+      if (used != snr.size() || !std::isfinite(snr_db)) throw std::invalid_argument(snr);
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "--snr-db: '%s' is not a number of dB or 'none'\n", snr.c_str());
+      return 2;
+    }
+  }
+  std::vector<bldc::sim::BenchMotor> chosen;
+  for (const std::string& name : motors) {
+    bool found = false;
+    for (const auto& m : bldc::sim::BenchMotors()) {
+      if (m.name == name) {
+        chosen.push_back(m);
+        found = true;
+      }
+    }
+    if (!found) {
+      std::fprintf(stderr, "--motors: unknown motor '%s' (paper, small, large)\n", name.c_str());
+      return 2;
+    }
+  }
+
+  nlohmann::json all = nlohmann::json::array();
+  fmt::print(
+      "identification benchmark: {} seeds from {}, SNR {}, encoder {} counts/rev; "
+      "errors in % of the truth\n",
+      seeds, first_seed, snr == "none" ? "none" : snr + " dB", encoder_counts);
+  for (const auto& motor : chosen) {
+    for (double period_us : periods_us) {
+      for (double window_ms : windows_ms) {
+        std::vector<double> err[2][4];
+        std::vector<double> crb[4];
+        std::vector<double> fit_ms, iterations, simulations;
+        double peak_A = 0.0;
+        int failed = 0, limit = 0;
+        for (int s = 0; s < seeds; ++s) {
+          bldc::sim::TrialConfig t;
+          t.motor = motor;
+          t.period_s = period_us * 1e-6;
+          t.window_s = window_ms * 1e-3;
+          t.snr_db = snr_db;
+          t.seed = static_cast<std::uint64_t>(first_seed + s);
+          t.encoder_counts_per_rev = encoder_counts;
+          bldc::sim::TrialResult r;
+          try {
+            r = bldc::sim::RunIdentificationTrial(t);
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "bldc-identify-bench: %s\n", e.what());
+            return 1;
+          }
+          if (r.refined.status == bldc::core::FitStatus::kFailed) ++failed;
+          if (r.refined.status == bldc::core::FitStatus::kIterationLimit) ++limit;
+          peak_A = std::max(peak_A, r.peak_true_current_A);
+          fit_ms.push_back(r.fit_time_s * 1e3);
+          iterations.push_back(r.refined.iterations);
+          simulations.push_back(r.refined.simulations);
+          nlohmann::json row{{"motor", motor.name},
+                             {"period_us", period_us},
+                             {"window_ms", window_ms},
+                             {"seed", t.seed},
+                             {"status", std::string(ToString(r.refined.status))},
+                             {"fit_ms", r.fit_time_s * 1e3},
+                             {"peak_true_current_A", r.peak_true_current_A}};
+          for (int k = 0; k < 4; ++k) {
+            const double truth = Get(r.truth, k);
+            err[0][k].push_back(100.0 * (Get(r.algebraic, k) - truth) / truth);
+            err[1][k].push_back(100.0 * (Get(r.refined.params, k) - truth) / truth);
+            crb[k].push_back(100.0 * Get(r.crb_sigma, k) / truth);
+            row[kParamNames[k]] = {{"truth", truth},
+                                   {"algebraic", Get(r.algebraic, k)},
+                                   {"refined", Get(r.refined.params, k)},
+                                   {"refined_sigma", Get(r.refined.sigma, k)},
+                                   {"crb_sigma", Get(r.crb_sigma, k)}};
+          }
+          all.push_back(row);
+        }
+        std::fprintf(stderr, "[bench] %s %.0f µs %.0f ms: %d seeds done\n", motor.name.c_str(),
+                     period_us, window_ms, seeds);
+        fmt::print(
+            "\n{} motor, {:.0f} µs, {:.0f} ms window: peak true |i| {:.2f} A; fit {:.1f} ms "
+            "median, {:.1f} ms max ({:.0f} iterations, {:.0f} simulations median); {} failed, {} "
+            "at "
+            "the iteration limit\n",
+            motor.name, period_us, window_ms, peak_A, Median(fit_ms),
+            fit_ms.empty() ? 0.0 : *std::max_element(fit_ms.begin(), fit_ms.end()),
+            Median(iterations), Median(simulations), failed, limit);
+        fmt::print("  {:<3} | {:>7} {:>6} {:>6} | {:>7} {:>6} {:>6} | {:>6} {:>6} {:>6}\n", "",
+                   "paper", "sd", "max", "fit", "sd", "max", "CRB", "sd/CRB", "paper/");
+        fmt::print("  {:<3} | {:>7} {:>6} {:>6} | {:>7} {:>6} {:>6} | {:>6} {:>6} {:>6}\n", "",
+                   "bias", "", "|err|", "bias", "", "|err|", "sd", "(fit)", "CRB");
+        for (int k = 0; k < 4; ++k) {
+          const Stats a = Summarise(err[0][k]);
+          const Stats f = Summarise(err[1][k]);
+          double mean_crb = 0.0;
+          for (double c : crb[k]) mean_crb += c / static_cast<double>(crb[k].size());
+          const auto ratio = [&](double sd) { return mean_crb > 0.0 ? sd / mean_crb : 0.0; };
+          fmt::print(
+              "  {:<3} | {:>+7.3f} {:>6.3f} {:>6.3f} | {:>+7.3f} {:>6.3f} {:>6.3f} | {:>6.3f} "
+              "{:>6.2f} {:>6.2f}\n",
+              kParamNames[k], a.bias, a.sd, a.max_abs, f.bias, f.sd, f.max_abs, mean_crb,
+              ratio(f.sd), ratio(std::sqrt(a.sd * a.sd + a.bias * a.bias)));
+        }
+        std::fflush(stdout);
+      }
+    }
+  }
+  if (!json_path.empty()) {
+    std::ofstream(json_path) << all.dump(1) << "\n";
+  }
+  return 0;
+}

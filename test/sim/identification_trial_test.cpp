@@ -1,0 +1,53 @@
+#include "bldc/sim/identification_trial.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace bldc::sim {
+namespace {
+
+double RelErr(double estimate, double truth) { return std::abs(estimate - truth) / truth; }
+
+void ExpectWithin(const core::MotorParams& e, const core::MotorParams& t, double bound,
+                  const char* what) {
+  EXPECT_LT(RelErr(e.Rs_Ohm, t.Rs_Ohm), bound) << what << " Rs";
+  EXPECT_LT(RelErr(e.L_H, t.L_H), bound) << what << " L";
+  EXPECT_LT(RelErr(e.ep_Nm_A, t.ep_Nm_A), bound) << what << " ep";
+  EXPECT_LT(RelErr(e.J_kgm2, t.J_kgm2), bound) << what << " J";
+}
+
+// Looser than the benchmark's targets (1 %, scripts/bench identify), so that only a regression
+// fails: on seeds 1–3 of the paper's experiment at 20 dB with a 12-bit encoder the fit is
+// within 2 % of every parameter, its reported σ within 3× the bound, and noise-free within
+// 0.05 %.
+TEST(IdentificationTrial, TheFitIsWithinTwoPercentAt20dBAndItsSigmaNearTheBound) {
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    TrialConfig t;
+    t.motor = BenchMotors()[0];
+    t.seed = seed;
+    const TrialResult r = RunIdentificationTrial(t);
+    ASSERT_EQ(r.refined.status, core::FitStatus::kConverged) << "seed " << seed;
+    ExpectWithin(r.refined.params, r.truth, 0.02, "20 dB");
+    EXPECT_GT(r.crb_sigma.ep_Nm_A, 0.0);
+    EXPECT_LT(r.refined.sigma.ep_Nm_A, 3.0 * r.crb_sigma.ep_Nm_A);
+    EXPECT_GT(r.refined.sigma.ep_Nm_A, r.crb_sigma.ep_Nm_A / 3.0);
+    EXPECT_LT(r.refined.sigma.J_kgm2, 3.0 * r.crb_sigma.J_kgm2);
+    EXPECT_LT(r.peak_true_current_A, 10.5);
+  }
+}
+
+TEST(IdentificationTrial, NoiseFreeEveryMotorIsWithinFiveHundredthsOfAPercent) {
+  for (const BenchMotor& m : BenchMotors()) {
+    TrialConfig t;
+    t.motor = m;
+    t.snr_db = std::numeric_limits<double>::infinity();
+    const TrialResult r = RunIdentificationTrial(t);
+    ASSERT_NE(r.refined.status, core::FitStatus::kFailed) << m.name;
+    ExpectWithin(r.refined.params, r.truth, 5e-4, m.name.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace bldc::sim
