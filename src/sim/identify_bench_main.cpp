@@ -53,6 +53,37 @@ Stats Summarise(const std::vector<double>& e) {
   return s;
 }
 
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    out.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  return out;
+}
+
+// A comma-separated list of numbers in [lo, hi]; false (after saying why) otherwise.
+bool ParseList(const char* flag, const std::string& text, double lo, double hi,
+               std::vector<double>& out) {
+  for (const std::string& item : SplitList(text)) {
+    double v = 0.0;
+    std::size_t used = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !(v >= lo && v <= hi)) {
+      std::fprintf(stderr, "%s: '%s' is not a number in [%g, %g]\n", flag, item.c_str(), lo, hi);
+      return false;
+    }
+    out.push_back(v);
+  }
+  return true;
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -67,21 +98,17 @@ int main(int argc, char** argv) {
       "Cramér–Rao bound"};
   int seeds = 20;
   int first_seed = 1;
-  std::vector<std::string> motors{"paper", "small", "large"};
-  std::vector<double> periods_us{100.0, 50.0, 250.0};
-  std::vector<double> windows_ms{10.0, 20.0, 50.0};
+  std::string motors_text = "paper,small,large";
+  std::string periods_text = "100,50,250";
+  std::string windows_text = "10,20,50";
   std::string snr = "20";
   std::int64_t encoder_counts = 4096;
   std::string json_path;
   app.add_option("--seeds", seeds, "seeds per configuration")->check(CLI::Range(1, 10000));
   app.add_option("--first-seed", first_seed, "the first seed")->check(CLI::Range(1, 1 << 30));
-  app.add_option("--motors", motors, "motors (paper, small, large)")->delimiter(',');
-  app.add_option("--periods-us", periods_us, "control periods [µs]")
-      ->delimiter(',')
-      ->check(CLI::Range(10.0, 10000.0));
-  app.add_option("--windows-ms", windows_ms, "identification windows [ms]")
-      ->delimiter(',')
-      ->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--motors", motors_text, "motors, comma-separated (paper, small, large)");
+  app.add_option("--periods-us", periods_text, "control periods [µs], comma-separated");
+  app.add_option("--windows-ms", windows_text, "identification windows [ms], comma-separated");
   app.add_option("--snr-db", snr, "SNR of i and ω [dB], or 'none' (noise-free)");
   app.add_option("--encoder-counts", encoder_counts, "encoder counts per revolution (0: exact)")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 24));
@@ -92,6 +119,12 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;  // bad input: 2, as every program of the project
   }
 
+  const std::vector<std::string> motors = SplitList(motors_text);
+  std::vector<double> periods_us, windows_ms;
+  if (!ParseList("--periods-us", periods_text, 10.0, 10000.0, periods_us) ||
+      !ParseList("--windows-ms", windows_text, 1.0, 1000.0, windows_ms)) {
+    return 2;
+  }
   double snr_db = std::numeric_limits<double>::infinity();
   if (snr != "none") {
     try {
