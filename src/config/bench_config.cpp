@@ -1,5 +1,7 @@
 #include "bldc/config/bench_config.hpp"
 
+#include <numbers>
+
 namespace bldc::config {
 
 core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) {
@@ -23,6 +25,14 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   }
   core.electrical.min_rcond = id.min_rcond;
   core.mechanical.min_time_s = id.mechanical_min_time_s;
+  core.estimator =
+      id.estimator == "algebraic" ? core::Estimator::kAlgebraic : core::Estimator::kOutputError;
+  core.bounds.max_relative_sigma = id.max_relative_sigma;
+  core.fit.sensor.encoder_count_rad =
+      c.sensor.encoder_counts_per_rev > 0
+          ? 2.0 * std::numbers::pi / static_cast<double>(c.sensor.encoder_counts_per_rev)
+          : 0.0;
+  cc.refine_after_s = id.refine_after_s;
   core.velocity.zeta = c.gains.velocity.zeta;
   core.velocity.omega_n_rad_s = c.gains.velocity.omega_n_rad_s;
   core.current.zeta = c.gains.current.zeta;

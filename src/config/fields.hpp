@@ -197,6 +197,27 @@ void VisitFields(C& c, V& v) {
         .bound = kNonNegative,
         .feeds = {"mechanical.min_time_s"}},
     c.identification.mechanical_min_time_s);
+  v(Key{.path = "identification.estimator",
+        .doc = "output-error (the joint fit of the window, started from the algebraic estimate, "
+               "off the control thread) or algebraic (the paper's (8)-(24) alone)",
+        .programs = kIdentifierUsers,
+        .flag = "--estimator",
+        .choices = {"output-error", "algebraic"}},
+    c.identification.estimator);
+  v(Key{.path = "identification.refine_after_s",
+        .doc = "output-error: its estimate is taken at this control time at the earliest "
+               "(exactly then in lockstep) [s]",
+        .programs = kControlUsers,
+        .bound = In(0.0, 10.0),
+        .feeds = {"refine_after_s"}},
+    c.identification.refine_after_s);
+  v(Key{.path = "identification.max_relative_sigma",
+        .doc = "control is refused on an estimate whose sigma / value exceeds this for a "
+               "parameter [1]",
+        .programs = kIdentifierUsers,
+        .bound = In(1e-6, 10.0),
+        .feeds = {"bounds.max_relative_sigma"}},
+    c.identification.max_relative_sigma);
 
   v.Section("gains", "The GPI cascade: error polynomials s^2 + 2*zeta*wn*s + wn^2 (32), (37).");
   v(Key{.path = "gains.emf_advance_periods",
@@ -514,8 +535,8 @@ void VisitFields(C& c, V& v) {
   v.Section("sensor", "The sensors the drive reads, as the emulator models them.");
   v(Key{.path = "sensor.encoder_counts_per_rev",
         .doc = "encoder counts per revolution: the measured angle is the count it falls in; "
-               "0 = the exact angle",
-        .programs = kPlantUsers,
+               "0 = the exact angle (the estimators know it, as from a datasheet)",
+        .programs = kPlantUsers | kIdentifierUsers,
         .flag = "--encoder-counts",
         .bound = In(0, 16777216)},
     c.sensor.encoder_counts_per_rev);

@@ -17,6 +17,7 @@ add_library(bldc_core
   drive_state_machine.cpp
   fault.cpp
   output_error_fit.cpp
+  refiner.cpp
 )
 add_library(bldc::core ALIAS bldc_core)
 target_include_directories(bldc_core PUBLIC

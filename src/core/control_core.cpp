@@ -1,5 +1,6 @@
 #include "bldc/core/control_core.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "bldc/core/check.hpp"
@@ -36,6 +37,17 @@ Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
         c.emf_advance_periods <= 2.0)) {
     return Refuse("emf_advance_periods", "must be in [0, 2], got ", c.emf_advance_periods);
   }
+  if (c.window_capacity < 20 || c.window_capacity > 10'000'000) {
+    return Refuse("window_capacity", "must be in [20, 10000000], got ", c.window_capacity);
+  }
+  if (!(std::isfinite(c.refine_blend_s) && c.refine_blend_s >= 0.0 && c.refine_blend_s <= 1.0)) {
+    return Refuse("refine_blend_s", "must be in [0, 1], got ", c.refine_blend_s);
+  }
+  if (!(std::isfinite(c.bounds.max_relative_sigma) && c.bounds.max_relative_sigma > 0.0)) {
+    return Refuse("bounds.max_relative_sigma", "must be finite and > 0, got ",
+                  c.bounds.max_relative_sigma);
+  }
+  if (auto m = ValidateOutputErrorConfig(c.fit); !m.empty()) return m.Within("fit");
   if (c.solve_every < 1) return Refuse("solve_every", "must be >= 1, got ", c.solve_every);
   return {};
 }
@@ -57,7 +69,9 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       mechanical_(config_.mechanical),
       excitation_(config_.excitation),
       velocity_(config_.velocity),
-      current_(config_.current) {}
+      current_(config_.current) {
+  window_.reserve(static_cast<std::size_t>(config_.window_capacity));
+}
 
 void ControlCore::Stop() noexcept {
   stage_ = DriveState::kIdle;
@@ -70,6 +84,8 @@ void ControlCore::StartIdentification() noexcept {
   mechanical_.Reset();
   excitation_.Reset();
   estimate_ = {};
+  window_.clear();
+  blending_ = false;
   identify_samples_ = 0;
   stage_ = DriveState::kIdentify;
   stage_started_ = false;
@@ -99,6 +115,7 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   const PlausibilityStatus status = CheckPlausible(params, config_.bounds);
   if (status != PlausibilityStatus::kOk) return status;
   estimate_ = params;
+  blending_ = false;
   velocity_.Reset();
   velocity_.SetEpOverJ(params.ep_over_J);
   current_.Reset();
@@ -106,6 +123,14 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   stage_ = DriveState::kControl;
   stage_started_ = false;
   return status;
+}
+
+void ControlCore::ApplyRefined(const IdentifiedParams& params) noexcept {
+  if (stage_ != DriveState::kControl) return;
+  blend_from_ = blending_ ? blend_from_ : estimate_.params;
+  estimate_ = params;
+  blending_ = true;
+  blend_started_ = false;
 }
 
 const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
@@ -150,7 +175,11 @@ void ControlCore::StepIdentify(const Measurement& m, double t, double dt,
   const double tau_u = TorqueCurrent(e, m.i_A);
   // The voltages held over the period that ends at this sample: as the power stage reports
   // them, else the last command (exact in lockstep, where it takes effect at once).
-  electrical_.Update(t, m.i_A, m.omega_rad_s, e, m.u_applied_valid ? m.u_applied_V : u_V_);
+  const PhaseArray& u_held = m.u_applied_valid ? m.u_applied_V : u_V_;
+  electrical_.Update(t, m.i_A, m.omega_rad_s, e, u_held);
+  if (window_.size() < window_.capacity()) {
+    window_.push_back(WindowSample{m.t_s, m.i_A, m.omega_rad_s, m.theta_rad, u_held});
+  }
   mechanical_.Update(t, m.omega_rad_s, tau_u);
   if (++identify_samples_ % config_.solve_every == 0) UpdateEstimate();
   u_V_ = excitation_.Step(t, m.i_A, dt);
@@ -162,6 +191,23 @@ void ControlCore::StepIdentify(const Measurement& m, double t, double dt,
 
 void ControlCore::StepControl(const Measurement& m, double t, double dt,
                               StepTelemetry* tel) noexcept {
+  if (blending_) {
+    if (!blend_started_) {
+      blend_started_ = true;
+      blend_t0_s_ = t;
+    }
+    const double s = config_.refine_blend_s > 0.0
+                         ? std::clamp((t - blend_t0_s_) / config_.refine_blend_s, 0.0, 1.0)
+                         : 1.0;
+    const MotorParams& to = estimate_.params;
+    const MotorParams mix{blend_from_.Rs_Ohm + s * (to.Rs_Ohm - blend_from_.Rs_Ohm),
+                          blend_from_.L_H + s * (to.L_H - blend_from_.L_H),
+                          blend_from_.ep_Nm_A + s * (to.ep_Nm_A - blend_from_.ep_Nm_A),
+                          blend_from_.J_kgm2 + s * (to.J_kgm2 - blend_from_.J_kgm2)};
+    current_.SetParams(mix);
+    velocity_.SetEpOverJ(mix.ep_Nm_A / mix.J_kgm2);
+    if (s >= 1.0) blending_ = false;
+  }
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
   const ReferenceSample ref = EvaluateReference(config_.reference, t);

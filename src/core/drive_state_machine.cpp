@@ -33,6 +33,9 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
     return Refuse("max_identification_restarts", "must be >= 0, got ",
                   c.max_identification_restarts);
   }
+  if (!(std::isfinite(c.refine_after_s) && c.refine_after_s >= 0.0 && c.refine_after_s <= 10.0)) {
+    return Refuse("refine_after_s", "must be in [0, 10], got ", c.refine_after_s);
+  }
   if (c.overrun_block_cycles < 1) {
     return Refuse("overrun_block_cycles", "must be >= 1, got ", c.overrun_block_cycles);
   }
@@ -51,11 +54,18 @@ std::int64_t PeriodsIn(double duration_s, double period_s) noexcept {
 }
 }  // namespace
 
-DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config)
-    : config_(Checked(config)), core_(config_.core) {}
+DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config, Refiner* refiner)
+    : config_(Checked(config)),
+      core_(config_.core),
+      refiner_(refiner),
+      refine_after_samples_(PeriodsIn(config_.refine_after_s, config_.core.period_s)) {}
 
 void DriveStateMachine::SetState(DriveState s) noexcept {
   if (s != state_) changed_ = true;
+  if (s != DriveState::kControl && refine_pending_) {
+    refiner_->Cancel();
+    refine_pending_ = false;
+  }
   state_ = s;
   stage_count_ = 0;
 }
@@ -160,8 +170,32 @@ bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
                                         : core_.StartControlWith(core_.estimate());
   out.plausibility = status;
   if (status != PlausibilityStatus::kOk) return false;
+  const bool identified = state_ == DriveState::kIdentify;
   SetState(DriveState::kControl);
+  if (identified && refiner_ != nullptr && config_.core.estimator == Estimator::kOutputError) {
+    refiner_->Submit(core_.window(), core_.estimate().params);
+    refine_pending_ = true;
+  }
   return true;
+}
+
+void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
+  RefineOutcome outcome;
+  if (!refiner_->TryTake(outcome)) return;
+  refine_pending_ = false;
+  out.refined = true;
+  const IdentifiedParams& algebraic = core_.estimate();
+  IdentifiedParams refined = algebraic;
+  refined.source = Estimator::kOutputError;
+  refined.params = outcome.fit.params;
+  refined.sigma = outcome.fit.sigma;
+  refined.ep_over_J = outcome.fit.params.ep_Nm_A / outcome.fit.params.J_kgm2;
+  refined.compute_s = outcome.compute_s;
+  refined.fit_iterations = outcome.fit.iterations;
+  out.refine_status = outcome.fit.status == FitStatus::kFailed
+                          ? PlausibilityStatus::kNotConditioned
+                          : CheckPlausible(refined, config_.core.bounds);
+  if (out.refine_status == PlausibilityStatus::kOk) core_.ApplyRefined(refined);
 }
 
 CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
@@ -246,6 +280,11 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     control_target_ = 0;
     SetState(DriveState::kIdle);
     out.sequence_done = true;
+  }
+
+  if (refine_pending_ && state_ == DriveState::kControl && input.status == SampleStatus::kFresh &&
+      stage_count_ >= refine_after_samples_) {
+    TakeRefined(out);
   }
 
   bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;

@@ -29,7 +29,28 @@ PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const Plausibility
   for (const auto& [name, v] : fields) {
     if (v[0] < v[1] || v[0] > v[2]) return fail(PlausibilityStatus::kOutOfBounds, name);
   }
+  const std::array<std::pair<std::string_view, std::array<double, 2>>, 4> sigmas{{
+      {"Rs_Ohm", {id.sigma.Rs_Ohm, id.params.Rs_Ohm}},
+      {"L_H", {id.sigma.L_H, id.params.L_H}},
+      {"ep_Nm_A", {id.sigma.ep_Nm_A, id.params.ep_Nm_A}},
+      {"J_kgm2", {id.sigma.J_kgm2, id.params.J_kgm2}},
+  }};
+  for (const auto& [name, v] : sigmas) {
+    if (!std::isfinite(v[0]) || v[0] > bounds.max_relative_sigma * v[1]) {
+      return fail(PlausibilityStatus::kTooUncertain, name);
+    }
+  }
   return PlausibilityStatus::kOk;
+}
+
+std::string_view ToString(Estimator e) noexcept {
+  switch (e) {
+    case Estimator::kAlgebraic:
+      return "algebraic";
+    case Estimator::kOutputError:
+      return "output-error";
+  }
+  return "unknown";
 }
 
 std::string_view ToString(PlausibilityStatus s) noexcept {
@@ -44,6 +65,8 @@ std::string_view ToString(PlausibilityStatus s) noexcept {
       return "identified value not positive";
     case PlausibilityStatus::kOutOfBounds:
       return "identified value out of bounds";
+    case PlausibilityStatus::kTooUncertain:
+      return "identified value too uncertain";
   }
   return "unknown";
 }

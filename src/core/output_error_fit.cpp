@@ -37,6 +37,7 @@ namespace {
 // The unknowns, in fit order: Rs, L, ep, J, τL, i1(0), i2(0), i3(0), ω(0), θ(0).
 constexpr int kUnknowns = 10;
 constexpr int kChannels = 5;  // i1, i2, i3, ω, θ
+constexpr double kExactAngleSigma_rad = 1e-5;
 using Vector = Eigen::Matrix<double, kUnknowns, 1>;
 using Matrix = Eigen::Matrix<double, kUnknowns, kUnknowns>;
 
@@ -195,7 +196,9 @@ ChannelSigma ChannelRms(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model,
   const double i_floor =
       1e-9 * std::max(1e-3, std::sqrt(y.leftCols<3>().squaredNorm() / (3.0 * n)));
   const double w_floor = 1e-9 * std::max(1e-3, std::sqrt(y.col(3).squaredNorm() / n));
-  const double t_floor = std::max(1e-12, sensor.encoder_count_rad / std::sqrt(12.0));
+  // An exact angle (no count given) is taken as good to 10 µrad (a 19-bit encoder): its
+  // information is then finite and the normal equations stay well conditioned.
+  const double t_floor = std::max(kExactAngleSigma_rad, sensor.encoder_count_rad / std::sqrt(12.0));
   const double i = std::max(i_rms, i_floor);
   return ChannelSigma{{i, i, i}, std::max(w_rms, w_floor), std::max(t_rms, t_floor)};
 }
@@ -404,7 +407,9 @@ MotorParams CramerRaoSigma(std::span<const WindowSample> window, const MotorPara
   if (!pr.Sensitivities(v, sens)) return none;
   // Rows of `sens` are column-major over (sample, channel): row = channel·N + sample.
   const auto n = static_cast<Eigen::Index>(window.size());
-  const double q2 = config.sensor.encoder_count_rad * config.sensor.encoder_count_rad / 12.0;
+  const double q2 =
+      std::max(kExactAngleSigma_rad * kExactAngleSigma_rad,
+               config.sensor.encoder_count_rad * config.sensor.encoder_count_rad / 12.0);
   Eigen::VectorXd w(n * kChannels);
   for (Eigen::Index k = 0; k < n; ++k) {
     const ChannelSigma& s = sigma[static_cast<std::size_t>(k)];

@@ -72,7 +72,13 @@ nlohmann::json ToJson(const RunSummary& s) {
                           {"gram_rcond", s.estimate.gram_rcond},
                           {"electrical_conditioned", s.estimate.electrical_conditioned},
                           {"mechanical_conditioned", s.estimate.mechanical_conditioned},
-                          {"duration_s", s.identification_s}};
+                          {"duration_s", s.identification_s},
+                          {"estimator", std::string(core::ToString(s.estimate.source))},
+                          {"fit_compute_s", s.estimate.compute_s},
+                          {"fit_iterations", s.estimate.fit_iterations}};
+  const bool has_sigma = s.estimate.sigma.Rs_Ohm > 0.0;
+  ident["sigma"] = has_sigma ? ParamsJson(s.estimate.sigma) : nlohmann::json(nullptr);
+  ident["algebraic"] = s.algebraic ? ParamsJson(*s.algebraic) : nlohmann::json(nullptr);
   ident["true"] = s.true_params ? ParamsJson(*s.true_params) : nlohmann::json(nullptr);
   nlohmann::json tracking = nlohmann::json::array();
   for (const TrackingWindow& w : s.tracking) {
@@ -129,21 +135,24 @@ nlohmann::json ToJson(const RunSummary& s) {
 std::string FormatSummaryTable(const RunSummary& s) {
   std::string out;
   const core::MotorParams& e = s.estimate.params;
-  out += "\n  parameter        true          identified     error\n";
-  const auto row = [&](const char* name, double truth, double est, bool has_truth) {
+  out += fmt::format("\n  parameter        true          identified     error      sigma   ({})\n",
+                     core::ToString(s.estimate.source));
+  const auto row = [&](const char* name, double truth, double est, bool has_truth, double sd) {
+    const std::string sigma = sd > 0.0 ? fmt::format("{:8.4f} %", 100.0 * sd / est) : "       —";
     if (has_truth) {
-      out += fmt::format("  {:<12} {:12.6g}   {:12.6g}   {:+8.4f} %\n", name, truth, est,
-                         100.0 * (est / truth - 1.0));
+      out += fmt::format("  {:<12} {:12.6g}   {:12.6g}   {:+8.4f} %  {}\n", name, truth, est,
+                         100.0 * (est / truth - 1.0), sigma);
     } else {
-      out += fmt::format("  {:<12} {:>12}   {:12.6g}\n", name, "-", est);
+      out += fmt::format("  {:<12} {:>12}   {:12.6g}   {:>10}  {}\n", name, "-", est, "", sigma);
     }
   };
+  const core::MotorParams& sd = s.estimate.sigma;
   const core::MotorParams t = s.true_params.value_or(core::MotorParams{0, 0, 0, 0});
   const bool has = s.true_params.has_value();
-  row("Rs   [Ohm]", t.Rs_Ohm, e.Rs_Ohm, has);
-  row("L    [H]", t.L_H, e.L_H, has);
-  row("ep   [Nm/A]", t.ep_Nm_A, e.ep_Nm_A, has);
-  row("J    [kgm2]", t.J_kgm2, e.J_kgm2, has);
+  row("Rs   [Ohm]", t.Rs_Ohm, e.Rs_Ohm, has, sd.Rs_Ohm);
+  row("L    [H]", t.L_H, e.L_H, has, sd.L_H);
+  row("ep   [Nm/A]", t.ep_Nm_A, e.ep_Nm_A, has, sd.ep_Nm_A);
+  row("J    [kgm2]", t.J_kgm2, e.J_kgm2, has, sd.J_kgm2);
   out += fmt::format("\n  control window [s]    rms |w - w*| [rad/s]   max [rad/s]   ({} speed)\n",
                      s.tracking_on_true_speed ? "true" : "measured");
   for (const TrackingWindow& w : s.tracking) {

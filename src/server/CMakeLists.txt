@@ -16,6 +16,7 @@ add_library(bldc_drive_server
   command_intake.cpp
   run_scorer.cpp
   telemetry_encoder.cpp
+  refiner_thread.cpp
   lcm_contract.cpp  # static_asserts only: the LCM constants against the C++ enums
 )
 add_library(bldc::drive_server ALIAS bldc_drive_server)

@@ -18,6 +18,7 @@
 #include "bldc/rt/stop_flag.hpp"
 #include "bldc/server/command_intake.hpp"
 #include "bldc/server/cycle_record.hpp"
+#include "bldc/server/refiner_thread.hpp"
 #include "bldc/server/run_scorer.hpp"
 #include "bldc/server/telemetry_encoder.hpp"
 
@@ -85,6 +86,7 @@ struct DriveServer::Impl {
   DriveServerConfig cfg;
   std::unique_ptr<drivers::Driver> driver;
   std::optional<core::MotorParams> true_params;
+  RefinerThread refiner;  // before controller, which holds a pointer to it
   core::DriveStateMachine controller;
   rt::SpscQueue<CycleRecord, kQueueCapacity> queue;
   rt::LatestValue<core::DriveCommand> mailbox;
@@ -97,7 +99,12 @@ struct DriveServer::Impl {
 
   Impl(const DriveServerConfig& c, std::unique_ptr<drivers::Driver> d,
        std::optional<core::MotorParams> truth)
-      : cfg(c), driver(std::move(d)), true_params(truth), controller(c.controller) {}
+      : cfg(c),
+        driver(std::move(d)),
+        true_params(truth),
+        refiner(c.controller.core.fit, c.controller.core.window_capacity,
+                c.timing == Timing::kLockstep),
+        controller(c.controller, &refiner) {}
 
   void ControlThread() noexcept;
 };

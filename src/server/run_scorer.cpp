@@ -79,6 +79,10 @@ struct RunScorer::Impl {
     if (control && !control_seen) {
       control_seen = true;
       summary.estimate = t.estimate;
+    } else if (control && t.estimate.source == core::Estimator::kOutputError &&
+               summary.estimate.source != core::Estimator::kOutputError) {
+      summary.algebraic = summary.estimate.params;  // the refined estimate replaced it
+      summary.estimate = t.estimate;
     } else if (!control_seen && r.state == core::DriveState::kIdentify) {
       summary.estimate = t.estimate;
     }

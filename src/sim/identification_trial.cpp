@@ -49,6 +49,7 @@ TrialResult RunIdentificationTrial(const TrialConfig& t) {
   cfg.identification_s = t.window_s;
   cfg.control_s = t.period_s;  // one control sample: the trial is about identification
   cfg.record_trace = true;
+  cfg.drive.core.estimator = core::Estimator::kAlgebraic;  // the trial fits (and times) itself
   cfg.plant.noise.encoder_counts_per_rev = t.encoder_counts_per_rev;
   if (std::isfinite(t.snr_db)) {
     cfg.plant.noise.mode = plant::NoiseMode::kSnr;

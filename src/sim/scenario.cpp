@@ -37,7 +37,10 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   plant::MotorPlant motor(config.plant);
   // The drive's own state machine, as bldc-drive runs it: the timed sequence, the stage
   // boundaries and every fault check on every sample.
-  core::DriveStateMachine drive(config.drive);
+  // The output-error fit runs inline: in process no deadline is at stake, and the state machine
+  // takes its estimate at the same control sample as in a lockstep run of the processes.
+  core::InlineRefiner refiner(config.drive.core.fit);
+  core::DriveStateMachine drive(config.drive, &refiner);
   ScenarioResult result;
   result.true_params = config.plant.params;
   report::SummaryAccumulator acc;
@@ -89,6 +92,11 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     if (result.plant_status != plant::Status::kOk) break;
   }
 
+  if (const core::IdentifiedParams& used = drive.core().estimate();
+      identified && used.source == core::Estimator::kOutputError) {
+    result.algebraic = result.estimate.params;
+    result.estimate = used;
+  }
   report::RunSummary& summary = result.summary;
   summary.mode = "in-process";
   summary.true_params = config.plant.params;
@@ -97,6 +105,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   summary.loop.period_us = period_s * 1e6;
   summary.loop.timing = "in-process";
   summary.estimate = result.estimate;
+  summary.algebraic = result.algebraic;
   summary.loop.cycles = result.samples;
   report::TakeTracking(acc, summary);
   const core::Fault& fault = drive.fault();

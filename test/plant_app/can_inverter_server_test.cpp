@@ -329,6 +329,9 @@ void ExpectSameRun(const sim::ScenarioResult& ref, const CanRun& can, double est
 
 TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationNoiseFree) {
   sim::ScenarioConfig sc = sim::PaperScenario();
+  // The link is under test, not the estimator: the loop below runs no refiner, so neither does
+  // the reference.
+  sc.drive.core.estimator = core::Estimator::kAlgebraic;
   sc.plant.noise.mode = NoiseMode::kNone;
   const sim::ScenarioResult ref = sim::RunScenario(sc);
   const CanRun can = RunPaperOverCan(sc, Options());
@@ -346,6 +349,9 @@ TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationNoiseFree) {
 
 TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationAt20dB) {
   sim::ScenarioConfig sc = sim::PaperScenario();
+  // The link is under test, not the estimator: the loop below runs no refiner, so neither does
+  // the reference.
+  sc.drive.core.estimator = core::Estimator::kAlgebraic;
   sc.plant.noise.mode = NoiseMode::kSnr;
   sc.plant.noise.snr_db = 20.0;
   sc.plant.noise.seed = 1;

@@ -46,6 +46,9 @@ struct IdentificationSection {
   std::vector<std::int64_t> phases{1};  ///< phase equations stacked in (18), each 1..3
   double min_rcond = core::ElectricalIdentifierConfig{}.min_rcond;
   double mechanical_min_time_s = core::MechanicalIdentifierConfig{}.min_time_s;
+  std::string estimator = "output-error";  ///< "output-error" or "algebraic"
+  double refine_after_s = core::DriveStateMachineConfig{}.refine_after_s;
+  double max_relative_sigma = core::PlausibilityBounds{}.max_relative_sigma;
 };
 
 struct LoopGains {

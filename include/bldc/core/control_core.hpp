@@ -3,7 +3,9 @@
 /// equivalence GPI cascade. Pure: the caller supplies measurements and applies the voltages.
 
 #include <cstdint>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "bldc/core/current_gpi.hpp"
 #include "bldc/core/drive_state.hpp"
@@ -14,6 +16,7 @@
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/mechanical_identifier.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/output_error_fit.hpp"
 #include "bldc/core/reference.hpp"
 #include "bldc/core/velocity_gpi.hpp"
 
@@ -34,6 +37,14 @@ struct ControlCoreConfig {
   /// Solve the electrical normal equations every this many identification samples (≥ 1).
   int solve_every = 1;
   PlausibilityBounds bounds{};
+  /// The estimator whose estimate the cascade ends up on (identification.estimator): the
+  /// algebraic one alone, or the output-error fit of the recorded window started from it.
+  Estimator estimator = Estimator::kOutputError;
+  OutputErrorConfig fit{};
+  /// Identification samples recorded for the fit, at most (preallocated).
+  int window_capacity = 20000;
+  /// A refined estimate replaces the one in use gradually, linearly over this time [s].
+  double refine_blend_s = 0.005;
 };
 
 /// Valid (empty) when the whole configuration is, else the first bad field and why.
@@ -75,6 +86,11 @@ class ControlCore {
   PlausibilityStatus StartControl() noexcept;
   /// CONTROL with given parameters (known motor, or a replayed estimate).
   PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
+  /// In CONTROL: moves the cascade to `params` (already checked plausible) linearly over
+  /// refine_blend_s from the next step on, with the loops' states kept (bumpless).
+  void ApplyRefined(const IdentifiedParams& params) noexcept;
+  /// The samples of the last identification, as recorded for the fit (at most window_capacity).
+  std::span<const WindowSample> window() const noexcept { return window_; }
 
   /// Replaces the velocity reference; control time keeps running from the control start.
   void SetReference(const ReferenceConfig& reference) noexcept { config_.reference = reference; }
@@ -106,6 +122,12 @@ class ControlCore {
   int identify_samples_ = 0;
   PhaseArray u_V_{0.0, 0.0, 0.0};
   IdentifiedParams estimate_{};
+  std::vector<WindowSample> window_;  // reserved to window_capacity: push_back never allocates
+  // A refined estimate being blended in: from → estimate_, over refine_blend_s.
+  bool blending_ = false;
+  bool blend_started_ = false;
+  double blend_t0_s_ = 0.0;
+  MotorParams blend_from_{};
 };
 
 }  // namespace bldc::core

@@ -9,6 +9,7 @@
 #include "bldc/core/control_core.hpp"
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
+#include "bldc/core/refiner.hpp"
 
 namespace bldc::core {
 
@@ -72,6 +73,10 @@ struct CycleOutput {
   bool sequence_done = false;  ///< a timed control stage ended this cycle (now IDLE)
   CommandResult command_result = CommandResult::kNone;
   PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
+  /// The refined estimate arrived this cycle: applied (bumplessly) when refine_status is kOk,
+  /// otherwise refused and the algebraic one stays in use.
+  bool refined = false;
+  PlausibilityStatus refine_status = PlausibilityStatus::kOk;
 };
 
 struct DriveStateMachineConfig {
@@ -97,6 +102,10 @@ struct DriveStateMachineConfig {
   /// restart anywhere is as good as the first start.
   int max_identification_restarts = 3;
   int overrun_block_cycles = 1000;
+  /// With core.estimator = kOutputError: the refined estimate is taken at this control time at
+  /// the earliest (in lockstep and in process exactly then, so that runs repeat bit for bit;
+  /// in real time at the first cycle after it at which the fit is ready) [s].
+  double refine_after_s = 0.04;
 };
 
 /// Valid (empty), or the first bad field and why.
@@ -105,8 +114,10 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& config);
 /// Single-threaded (the control thread). Cycle() is noexcept and never allocates.
 class DriveStateMachine {
  public:
-  /// config must be valid (ValidateDriveStateMachineConfig); an invalid one aborts.
-  explicit DriveStateMachine(const DriveStateMachineConfig& config);
+  /// config must be valid (ValidateDriveStateMachineConfig); an invalid one aborts. `refiner`
+  /// (outliving the state machine) runs the output-error fit when core.estimator asks for it;
+  /// nullptr: the algebraic estimate stays in use.
+  explicit DriveStateMachine(const DriveStateMachineConfig& config, Refiner* refiner = nullptr);
 
   /// One control period: fault checks on the input, the command (nullptr: none), timed
   /// transitions, then ControlCore on a fresh sample. `telemetry` (optional) is filled when
@@ -128,6 +139,7 @@ class DriveStateMachine {
   void SetState(DriveState s) noexcept;
   CommandResult Apply(const DriveCommand& cmd, CycleOutput& out) noexcept;
   bool StartControl(CycleOutput& out) noexcept;
+  void TakeRefined(CycleOutput& out) noexcept;
   void CheckSample(const CycleInput& in) noexcept;
   void CheckStuck(const Measurement& m) noexcept;
   void CheckOverruns(std::int64_t missed_slots) noexcept;
@@ -153,6 +165,9 @@ class DriveStateMachine {
   int stuck_count_ = 0;
   std::int64_t block_cycles_ = 0;  // overrun block
   std::int64_t block_late_ = 0;
+  Refiner* refiner_ = nullptr;
+  bool refine_pending_ = false;  // a window was submitted; its estimate not taken yet
+  std::int64_t refine_after_samples_ = 0;
 };
 
 }  // namespace bldc::core

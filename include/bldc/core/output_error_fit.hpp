@@ -90,7 +90,8 @@ OutputErrorResult FitOutputError(std::span<const WindowSample> window, const Mot
 /// inputs (its times and voltages; its measured values are not used): sqrt(diag(F⁻¹)) of the
 /// Fisher information F of the measurement model at the true parameters and nuisance terms,
 /// with the given σ per sample (one entry per sample). The encoder's quantization is taken as
-/// noise of σ = count/√12 on top of `sigma[k].theta_rad`. Zeros when F is singular.
+/// noise of σ = count/√12 on top of `sigma[k].theta_rad` (an exact angle as good to 10 µrad, as
+/// in the fit). Zeros when F is singular.
 MotorParams CramerRaoSigma(std::span<const WindowSample> window, const MotorParams& truth,
                            const WindowNuisance& nuisance, std::span<const ChannelSigma> sigma,
                            const OutputErrorConfig& config);

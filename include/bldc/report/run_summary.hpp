@@ -90,6 +90,8 @@ struct RunSummary {
   std::string mode;                              ///< "in-process", "emulator", "can"
   std::optional<core::MotorParams> true_params;  ///< when the emulator provides them
   core::IdentifiedParams estimate{};
+  /// The algebraic estimate control started on, when a refined one replaced it (estimate).
+  std::optional<core::MotorParams> algebraic;
   double identification_s = 0.0;
   std::vector<TrackingWindow> tracking;
   bool tracking_on_true_speed = false;

@@ -5,6 +5,7 @@
 /// multi-process runs are checked against, and what the closed-loop tests run.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,8 +40,10 @@ struct TraceSample {
 
 struct ScenarioResult {
   core::MotorParams true_params{};
-  core::IdentifiedParams estimate{};          ///< at the end of identification
-  core::PlausibilityStatus control_status{};  ///< why control did (not) start
+  /// The estimate control ended on: the refined one when it replaced the algebraic one.
+  core::IdentifiedParams estimate{};
+  std::optional<core::MotorParams> algebraic;  ///< the algebraic estimate, when replaced
+  core::PlausibilityStatus control_status{};   ///< why control did (not) start
   /// Tracking on the true speed in the paper's windows, peaks of the commanded voltage and of
   /// the true currents, as bldc-drive reports them.
   report::RunSummary summary;

@@ -1,0 +1,54 @@
+#pragma once
+/// The drive server's core::Refiner: the output-error fit on a worker thread of normal
+/// priority, so that the control thread never waits for it or allocates. Submit copies the
+/// window into one of two preallocated buffers and wakes the worker; TryTake looks at an
+/// atomic. In lockstep (wait_for_fit) TryTake waits for the fit instead (the simulated time
+/// stands still meanwhile), which makes the switch sample, and so the run, repeatable.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+#include "bldc/core/refiner.hpp"
+
+namespace bldc::server {
+
+class RefinerThread final : public core::Refiner {
+ public:
+  /// Starts the worker. capacity: the longest window Submit takes (longer ones are cut).
+  RefinerThread(const core::OutputErrorConfig& config, int capacity, bool wait_for_fit);
+  ~RefinerThread() override;
+  RefinerThread(const RefinerThread&) = delete;
+  RefinerThread& operator=(const RefinerThread&) = delete;
+
+  void Submit(std::span<const core::WindowSample> window,
+              const core::MotorParams& start) noexcept override;
+  bool TryTake(core::RefineOutcome& outcome) noexcept override;
+  void Cancel() noexcept override;
+
+  /// Fits the worker finished, and of those whose outcome was dropped (cancelled, replaced).
+  std::int64_t fits() const noexcept { return fits_.load(std::memory_order_relaxed); }
+
+ private:
+  struct Input {
+    std::vector<core::WindowSample> samples;  // reserved to capacity
+    core::MotorParams start{};
+  };
+  void Worker() noexcept;
+
+  core::OutputErrorConfig config_;
+  bool wait_for_fit_;
+  std::array<Input, 2> input_;
+  // Generation g's window is in input_[g % 2]; 0 = none yet. Written by the control thread.
+  std::atomic<std::uint64_t> submitted_{0};
+  std::uint64_t wanted_ = 0;  // the generation TryTake may return (0: none); control thread only
+  core::RefineOutcome result_{};
+  std::atomic<std::uint64_t> result_gen_{0};  // the generation result_ holds (release/acquire)
+  std::atomic<bool> stop_{false};
+  std::atomic<std::int64_t> fits_{0};
+  std::thread worker_;
+};
+
+}  // namespace bldc::server

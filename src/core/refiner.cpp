@@ -1,0 +1,26 @@
+#include "bldc/core/refiner.hpp"
+
+#include <chrono>
+
+namespace bldc::core {
+
+void InlineRefiner::Submit(std::span<const WindowSample> window,
+                           const MotorParams& start) noexcept {
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    outcome_.fit = FitOutputError(window, start, config_);
+  } catch (...) {  // std::bad_alloc: no fit, the algebraic estimate stays in use
+    outcome_.fit = OutputErrorResult{};
+  }
+  outcome_.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ready_ = true;
+}
+
+bool InlineRefiner::TryTake(RefineOutcome& outcome) noexcept {
+  if (!ready_) return false;
+  outcome = outcome_;
+  ready_ = false;
+  return true;
+}
+
+}  // namespace bldc::core
