@@ -117,7 +117,7 @@ Eigen::MatrixXd Measured(std::span<const WindowSample> w, const SensorKnowledge&
 // Weighted residuals and their Jacobian in scaled unknowns v = x / scale.
 class Problem {
  public:
-  Problem(std::span<const WindowSample> w, const OutputErrorConfig& c, Vector scale)
+  Problem(std::span<const WindowSample> w, const OutputErrorConfig& c, const Vector& scale)
       : w_(w), c_(c), scale_(scale) {}
 
   // 1/σ per sample and channel (rows: samples).

@@ -39,7 +39,8 @@ std::vector<core::ChannelSigma> TrueSigma(const std::vector<TraceSample>& trace,
 
 }  // namespace
 
-TrialResult RunIdentificationTrial(const TrialConfig& t) {
+TrialResult RunIdentificationTrial(const TrialConfig& config) {
+  const TrialConfig& t = config;
   ScenarioConfig cfg = PaperScenario();
   cfg.plant.params = t.motor.params;
   cfg.plant.load.constant_Nm = t.motor.tau_load_Nm;

@@ -92,7 +92,8 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int Run(int argc, char** argv) {
   CLI::App app{
       "bldc-identify-bench: identification accuracy over seeds, against the "
       "Cramér–Rao bound"};
@@ -170,7 +171,7 @@ int main(int argc, char** argv) {
           t.period_s = period_us * 1e-6;
           t.window_s = window_ms * 1e-3;
           t.snr_db = snr_db;
-          t.seed = static_cast<std::uint64_t>(first_seed + s);
+          t.seed = static_cast<std::uint64_t>(first_seed) + static_cast<std::uint64_t>(s);
           t.encoder_counts_per_rev = encoder_counts;
           bldc::sim::TrialResult r;
           try {
@@ -239,4 +240,15 @@ int main(int argc, char** argv) {
     std::ofstream(json_path) << all.dump(1) << "\n";
   }
   return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Nothing may escape main: a failure is a message and exit code 1, not std::terminate.
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bldc-identify-bench: %s\n", e.what());
+    return 1;
+  }
 }
