@@ -55,8 +55,8 @@ bldc_inv_config LibraryConfig(const PlantAppOptions& o, std::uint8_t node_id) {
   bldc_inv_default_config(&c, node_id);
   c.period_us = CheckedPeriod_us(o.period_us);
   c.hold_periods = static_cast<std::uint32_t>(std::clamp<std::int64_t>(o.hold_periods, 0, 1 << 30));
-  c.watchdog_us = static_cast<std::uint32_t>(
-      std::clamp<std::int64_t>(o.Watchdog_ns() / 1000, 0, std::numeric_limits<std::uint32_t>::max()));
+  c.watchdog_us = static_cast<std::uint32_t>(std::clamp<std::int64_t>(
+      o.Watchdog_ns() / 1000, 0, std::numeric_limits<std::uint32_t>::max()));
   c.trip_current_A = static_cast<float>(o.trip_current_A);
   c.heartbeat_us = Ms_to_us(o.heartbeat_ms);
   c.command_max_delta = kCommandMaxDelta;

@@ -65,7 +65,7 @@ struct PlantAppOptions {
   /// set-point or the watchdog. Only real time can trip it: lockstep steps once per set-point.
   std::int64_t hold_periods = config::BenchConfig{}.plant.hold_periods;
   std::string lcm_url = config::BenchConfig{}.lcm_url;
-  std::string name = config::BenchConfig{}.lcm_name;  ///< prefix of the LCM channels
+  std::string name = config::BenchConfig{}.lcm_name;                 ///< prefix of the LCM channels
   bool lcm = true;                                                   ///< false: --no-lcm
   int cpu = static_cast<int>(config::BenchConfig{}.loop.plant.cpu);  ///< pin the loop; -1 = no
   /// SCHED_FIFO priority of the loop (real time); 0 = no

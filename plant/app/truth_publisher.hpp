@@ -2,7 +2,8 @@
 /// The emulator's truth telemetry: the plant loop pushes one TruthRecord per period into a
 /// bounded lock-free queue; a separate, non-real-time thread batches them into
 /// bldc_lcm::plant_samples_t (channel NAME_PLANT_TRUTH) and publishes bldc_lcm::plant_params_t
-/// (NAME_PLANT_PARAMS) at start and at 1 Hz; NAME is PlantParamsInfo::name (lcm_channels.hpp). The loop never touches LCM.
+/// (NAME_PLANT_PARAMS) at start and at 1 Hz; NAME is PlantParamsInfo::name (lcm_channels.hpp). The
+/// loop never touches LCM.
 
 #include <atomic>
 #include <cstdint>
@@ -12,8 +13,8 @@
 
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
-#include "bldc/server/lcm_channels.hpp"
 #include "bldc/rt/spsc_queue.hpp"
+#include "bldc/server/lcm_channels.hpp"
 
 namespace lcm {
 class LCM;

@@ -115,7 +115,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         bldc_inv_frame f{};
         Require(bldc_inv_encode_command(&m, kNode, &f) == BLDC_INV_CODEC_OK);
         const bldc_inv_rx rx = bldc_inv_on_frame(&inv, &f);
-        if (rx == BLDC_INV_RX_SETPOINT && m.enable && !inv.over_current && inv.hw_fault_bits == 0u) {
+        if (rx == BLDC_INV_RX_SETPOINT && m.enable && !inv.over_current &&
+            inv.hw_fault_bits == 0u) {
           for (int k = 0; k < 3; ++k) {
             Require(p.bridge.u_V[k] == static_cast<float>(m.u_raw[k]) * BLDC_INV_VOLT_SCALE_V);
           }

@@ -34,11 +34,15 @@ TEST(TruthPublisher, RecordsArePublishedInBatchesOfTwentyConsecutivePeriods) {
   std::vector<bldc_lcm::plant_samples_t> batches;
   std::vector<bldc_lcm::plant_params_t> params;
   lcm.subscribe<bldc_lcm::plant_samples_t>(
-      bldc::server::DriveChannels().plant_truth, [&](const lcm::ReceiveBuffer*, const std::string&,
-                         const bldc_lcm::plant_samples_t* m) { batches.push_back(*m); });
+      bldc::server::DriveChannels().plant_truth,
+      [&](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::plant_samples_t* m) {
+        batches.push_back(*m);
+      });
   lcm.subscribe<bldc_lcm::plant_params_t>(
-      bldc::server::DriveChannels().plant_params, [&](const lcm::ReceiveBuffer*, const std::string&,
-                          const bldc_lcm::plant_params_t* m) { params.push_back(*m); });
+      bldc::server::DriveChannels().plant_params,
+      [&](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::plant_params_t* m) {
+        params.push_back(*m);
+      });
 
   auto queue = std::make_unique<TruthQueue>();
   PlantParamsInfo info;

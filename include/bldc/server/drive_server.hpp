@@ -11,11 +11,11 @@
 #include "bldc/config/bench_config.hpp"
 #include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/timing.hpp"
-#include "bldc/server/lcm_channels.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/realtime_setup.hpp"
 #include "bldc/server/command_validation.hpp"
+#include "bldc/server/lcm_channels.hpp"
 
 namespace bldc::server {
 

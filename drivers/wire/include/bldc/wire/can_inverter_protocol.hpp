@@ -43,7 +43,8 @@ inline constexpr std::uint16_t kE2eDataIdPrefix = BLDC_INV_E2E_DATA_ID_PREFIX;
 inline constexpr double kVoltScale_V = 0.01;
 inline constexpr double kCurrentScale_A = 0.01;
 inline constexpr double kOmegaScale_rad_s = 0.001;
-inline constexpr double kThetaScale_rad = 6.283185307179586 / static_cast<double>(BLDC_INV_THETA_COUNTS_PER_TURN);
+inline constexpr double kThetaScale_rad =
+    6.283185307179586 / static_cast<double>(BLDC_INV_THETA_COUNTS_PER_TURN);
 static_assert(static_cast<float>(kVoltScale_V) == BLDC_INV_VOLT_SCALE_V);
 static_assert(static_cast<float>(kCurrentScale_A) == BLDC_INV_CURRENT_SCALE_A);
 static_assert(static_cast<float>(kOmegaScale_rad_s) == BLDC_INV_OMEGA_SCALE_RAD_S);
@@ -60,7 +61,7 @@ enum class CanCodecStatus : std::uint8_t {
   kOk = BLDC_INV_CODEC_OK,
   kBadNodeId = BLDC_INV_CODEC_BAD_NODE_ID,    ///< node_id above kInverterMaxNodeId
   kOutOfRange = BLDC_INV_CODEC_OUT_OF_RANGE,  ///< a value is non-finite or does not fit its field
-  kWrongId = BLDC_INV_CODEC_WRONG_ID,  ///< another message type, node, extended ID, or not FD
+  kWrongId = BLDC_INV_CODEC_WRONG_ID,      ///< another message type, node, extended ID, or not FD
   kBadLength = BLDC_INV_CODEC_BAD_LENGTH,  ///< len is not the message's size
   kCrcError = BLDC_INV_CODEC_CRC_ERROR,    ///< E2E CRC mismatch (corrupted)
   kBadField = BLDC_INV_CODEC_BAD_FIELD,  ///< reserved bits set or an enumerated field out of range
@@ -133,9 +134,9 @@ CanCodecStatus Decode(const CanFrame& f, std::uint8_t node_id, InverterFault& ou
 
 /// E2E check result of one received frame. Only kOk and kOkSomeLost may be acted on.
 enum class E2eStatus : std::uint8_t {
-  kOk = BLDC_INV_E2E_OK,                 ///< counter = last + 1
+  kOk = BLDC_INV_E2E_OK,                    ///< counter = last + 1
   kOkSomeLost = BLDC_INV_E2E_OK_SOME_LOST,  ///< jumped by 2..max_delta: data good, frames lost
-  kRepeated = BLDC_INV_E2E_REPEATED,     ///< same counter as the last accepted frame (duplicate)
+  kRepeated = BLDC_INV_E2E_REPEATED,        ///< same counter as the last accepted frame (duplicate)
   kWrongSequence = BLDC_INV_E2E_WRONG_SEQUENCE,  ///< jumped by more than max_delta (or back)
   kCrcError = BLDC_INV_E2E_CRC_ERROR,            ///< CRC mismatch or wrong length: corrupted
   kWrongDataId = BLDC_INV_E2E_WRONG_DATA_ID,     ///< for another node / message (misaddressed)
@@ -164,8 +165,7 @@ class E2eReceiver {
  public:
   /// max_delta: the largest counter jump still accepted (frames lost in between);
   /// max_age_ns: how old (now − rx timestamp) a frame may be when checked.
-  E2eReceiver(std::uint8_t max_delta, std::int64_t max_age_ns) noexcept
-      : max_age_ns_(max_age_ns) {
+  E2eReceiver(std::uint8_t max_delta, std::int64_t max_age_ns) noexcept : max_age_ns_(max_age_ns) {
     bldc_inv_e2e_init(&rx_, max_delta);
   }
 

@@ -31,10 +31,10 @@ static_assert(static_cast<unsigned>(DriveModeCode::kFault) == BLDC_INV_MODE_FAUL
 /// Status / fault bits a power stage reports (0 = healthy): the emulator's Sample::status and
 /// the CAN inverter's Feedback status and Fault bits alike.
 /// The numbers are the CAN protocol's (bldc_inv/protocol.h).
-inline constexpr std::uint32_t kStatusWatchdogTripped = BLDC_INV_STATUS_WATCHDOG;  ///< no command
+inline constexpr std::uint32_t kStatusWatchdogTripped = BLDC_INV_STATUS_WATCHDOG;   ///< no command
 inline constexpr std::uint32_t kStatusIntegratorFailed = BLDC_INV_STATUS_HW_FAULT;  ///< plant died
-inline constexpr std::uint32_t kStatusBadCommand = BLDC_INV_STATUS_BAD_COMMAND;  ///< zero held
-inline constexpr std::uint32_t kStatusOverCurrent = BLDC_INV_STATUS_OVER_CURRENT;  ///< |ik| > trip
+inline constexpr std::uint32_t kStatusBadCommand = BLDC_INV_STATUS_BAD_COMMAND;     ///< zero held
+inline constexpr std::uint32_t kStatusOverCurrent = BLDC_INV_STATUS_OVER_CURRENT;   ///< |ik| > trip
 inline constexpr std::uint32_t kStatusFaultMask =
     kStatusWatchdogTripped | kStatusIntegratorFailed | kStatusBadCommand | kStatusOverCurrent;
 
