@@ -84,7 +84,19 @@ def _lines(drive: bd.Drive, rate: StateRate, now: float, redraws: int, started: 
                    f"mechanical {'conditioned' if src.mechanical_conditioned else 'not yet'}")
         if ident is not None:
             quality += f", Gram rcond {ident.gram_rcond:.3g}"
-        out.append(f"           {quality} (no variance is published)")
+        out.append(f"           {quality}")
+        if ident is not None and ident.estimator == ident.ESTIMATOR_OUTPUT_ERROR:
+            def rel(sd, v):
+                return f"{100.0 * sd / v:.2f} %" if v else "-"
+            status = {ident.REFINE_NONE: "arriving", ident.REFINE_OK: "in use"}.get(
+                ident.refine_status, f"refused, status {ident.refine_status}")
+            out.append(f"           output-error fit ({status}), sigma "
+                       f"Rs {rel(ident.Rs_sigma_Ohm, ident.Rs_Ohm)}  L {rel(ident.L_sigma_H, ident.L_H)}"
+                       f"  ep {rel(ident.ep_sigma_Nm_A, ident.ep_Nm_A)}"
+                       f"  J {rel(ident.J_sigma_kgm2, ident.J_kgm2)}; "
+                       f"{1e3 * ident.fit_compute_s:.1f} ms, {ident.fit_iterations} iterations")
+        elif ident is not None:
+            out.append("           algebraic estimate (no sigma)")
     if loop is not None:
         out.append("")
         out.append(f"loop    {loop.timing} {loop.period_us:.0f} us: {loop.cycles} cycles, "

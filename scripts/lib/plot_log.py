@@ -26,12 +26,12 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_TYPES = ROOT / "build" / "lcm_types" / "python"
 
 # The channels read, set by use_drive() from the build's bldc package (lcm_channels.hpp).
-CH_SAMPLES = CH_PLANT_PARAMS = CH_TRUTH = CH_LOOP = ""
+CH_SAMPLES = CH_PLANT_PARAMS = CH_TRUTH = CH_LOOP = CH_IDENTIFIED = ""
 
 
 def use_drive(types_dir: Path, name: str | None) -> None:
     """Reads the channels of drive `name` (None: the default name): NAME_DRIVE_SAMPLES, ..."""
-    global CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP
+    global CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED
     sys.path[:0] = [str(types_dir.parent.parent / "python"), str(types_dir)]
     try:
         import bldc
@@ -39,8 +39,11 @@ def use_drive(types_dir: Path, name: str | None) -> None:
         raise InputError(f"the bldc Python package is not built next to {types_dir} ({e}): "
                          "run scripts/setup") from e
     ch = bldc.Channels(name or bldc.DEFAULT_NAME)
-    CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP = (ch.samples, ch.plant_params,
-                                                      ch.plant_truth, ch.loop_stats)
+    CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED = (
+        ch.samples, ch.plant_params, ch.plant_truth, ch.loop_stats, ch.identified)
+# identified_params_t's standard deviation field of each parameter field.
+SIGMA_FIELD = {"Rs_Ohm": "Rs_sigma_Ohm", "L_H": "L_sigma_H", "ep_Nm_A": "ep_sigma_Nm_A",
+               "J_kgm2": "J_sigma_kgm2"}
 # Control-time windows in which the run summary scores tracking (src/report/run_summary.cpp).
 TRACKING_WINDOWS_S = ((0.15, 0.25), (0.40, 0.50), (0.60, 1.00))
 PHASE_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -72,6 +75,7 @@ class Run:
     plant_params: object | None
     loop_stats: object | None
     channels: dict = field(default_factory=dict)
+    refined: object | None = None  # the first output-error identified_params_t, if any
 
 
 def _concat(batches: list[dict]) -> dict:
@@ -94,14 +98,15 @@ def read_log(path: Path, types_dir: Path) -> Run:
     sys.path.insert(0, str(types_dir))
     import lcm
     import numpy as np
-    from bldc_lcm import drive_samples_t, loop_stats_t, plant_params_t, plant_samples_t
+    from bldc_lcm import (drive_samples_t, identified_params_t, loop_stats_t, plant_params_t,
+                          plant_samples_t)
 
     drive_fields = ("mode", "t_s", "stage_time_s", "i_A", "omega_rad_s", "theta_rad", "u_V",
                     "omega_ref_rad_s", "i_ref_A", "Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2",
                     "saturation_mask", "wake_latency_us", "compute_us")
     truth_fields = ("t_s", "i_A", "omega_rad_s", "u_V")
     drive_batches, truth_batches = [], []
-    plant_params = loop_stats = None
+    plant_params = loop_stats = refined = None
     channels: dict[str, int] = {}
     log = lcm.EventLog(str(path), "r")
     for ev in log:
@@ -119,6 +124,10 @@ def read_log(path: Path, types_dir: Path) -> Run:
                 plant_params = plant_params_t.decode(ev.data)
             elif ev.channel == CH_LOOP:
                 loop_stats = loop_stats_t.decode(ev.data)
+            elif ev.channel == CH_IDENTIFIED and refined is None:
+                m = identified_params_t.decode(ev.data)
+                if m.estimator == identified_params_t.ESTIMATOR_OUTPUT_ERROR:
+                    refined = m
         except ValueError as e:  # lcm's decode: wrong fingerprint
             raise InputError(f"{path}: a message on {ev.channel} does not decode with this "
                              f"build's bldc_lcm types ({e}): a log of another version?") from e
@@ -151,7 +160,7 @@ def read_log(path: Path, types_dir: Path) -> Run:
         truth = _concat(truth_batches)
         order = np.argsort(truth["t_s"], kind="stable")
         truth = {k: v[order] for k, v in truth.items()}
-    return Run(drive, truth, plant_params, loop_stats, channels)
+    return Run(drive, truth, plant_params, loop_stats, channels, refined)
 
 
 def align_truth(run: Run, t_s):
@@ -246,6 +255,16 @@ def fig_parameters(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
         if true is not None:
             label += f", {100.0 * (final / (true * scale) - 1.0):+.2f} %"
         ax.plot(t_ms, est, color="tab:blue", label=label + ")")
+        r = run.refined
+        if r is not None:
+            # The output-error fit of the whole window, drawn at its end with its ±2σ band.
+            value = getattr(r, key) * scale
+            sd = getattr(r, SIGMA_FIELD[key]) * scale
+            err = f", {100.0 * (value / (true * scale) - 1.0):+.2f} %" if true is not None else ""
+            ax.errorbar([t_ms[-1]], [value], yerr=[2.0 * sd], fmt="o", color="tab:red",
+                        capsize=4, label=f"output-error fit {value:.4g} ± {2.0 * sd:.2g} "
+                                         f"(2σ){err}")
+            ax.axhspan(value - 2.0 * sd, value + 2.0 * sd, color="tab:red", alpha=0.12, lw=0)
         ref = true * scale if true is not None else final
         if true is not None:
             ax.axhline(ref, color="k", ls="--", lw=1.2, label=f"true {ref:.4g} {unit}")
@@ -260,7 +279,8 @@ def fig_parameters(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
     for ax in axes[1]:
         ax.set_xlabel("identification time t [ms]")
     axes[0, 0].set_xlim(0.0, t_ms[-1])
-    fig.suptitle(f"Fig. 2 — Algebraic parameter identification ({t_ms[-1]:.1f} ms)\n"
+    fit = ", with the output-error fit ±2σ" if run.refined is not None else ""
+    fig.suptitle(f"Fig. 2 — Algebraic parameter identification ({t_ms[-1]:.1f} ms){fit}\n"
                  f"{subtitle(run)}", fontsize=11)
     save(fig, out_dir, "fig2_parameters.png", written)
 

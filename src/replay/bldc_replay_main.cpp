@@ -50,7 +50,13 @@ nlohmann::json ToJson(const IdentifiedParams& e) {
           {"ep_over_J", e.ep_over_J},
           {"gram_rcond", e.gram_rcond},
           {"electrical_conditioned", e.electrical_conditioned},
-          {"mechanical_conditioned", e.mechanical_conditioned}};
+          {"mechanical_conditioned", e.mechanical_conditioned},
+          {"estimator", std::string(bldc::core::ToString(e.source))},
+          {"sigma", e.sigma.Rs_Ohm > 0.0 ? nlohmann::json{{"Rs_Ohm", e.sigma.Rs_Ohm},
+                                                          {"L_H", e.sigma.L_H},
+                                                          {"ep_Nm_A", e.sigma.ep_Nm_A},
+                                                          {"J_kgm2", e.sigma.J_kgm2}}
+                                         : nlohmann::json(nullptr)}};
 }
 
 int Run(int argc, char** argv) {
@@ -111,6 +117,8 @@ int Run(int argc, char** argv) {
   cfg.window_s = window_s;
   cfg.voltage = voltage == "commanded" ? VoltageSource::kCommanded : VoltageSource::kApplied;
   cfg.keep_trace = !trace_path.empty();
+  cfg.estimator = core.estimator;
+  cfg.fit = core.fit;
   if (const std::string msg = bldc::replay::ValidateReplayConfig(cfg); !msg.empty()) {
     return Fail(2, "invalid settings: " + msg);
   }
@@ -195,6 +203,16 @@ int Run(int argc, char** argv) {
   std::printf("conditioned: electrical %s (rcond %.3g), mechanical %s\n",
               e.electrical_conditioned ? "yes" : "NO", e.gram_rcond,
               e.mechanical_conditioned ? "yes" : "NO");
+  if (e.source == bldc::core::Estimator::kOutputError) {
+    std::printf(
+        "replay estimator: output-error fit of the window (%d iterations, %.1f ms), sigma Rs "
+        "%.3f %%  L %.3f %%  ep %.3f %%  J %.3f %%\n",
+        e.fit_iterations, 1e3 * e.compute_s, 100.0 * e.sigma.Rs_Ohm / e.params.Rs_Ohm,
+        100.0 * e.sigma.L_H / e.params.L_H, 100.0 * e.sigma.ep_Nm_A / e.params.ep_Nm_A,
+        100.0 * e.sigma.J_kgm2 / e.params.J_kgm2);
+  } else {
+    std::printf("replay estimator: algebraic\n");
+  }
   if (!live) std::printf("live: the log holds no BLDC_IDENTIFIED_PARAMS for this stage\n");
 
   if (!json_path.empty()) {

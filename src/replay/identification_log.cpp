@@ -98,6 +98,12 @@ IdentificationLog ReadIdentificationLog(const std::string& path, std::string_vie
       e.gram_rcond = m.gram_rcond;
       e.electrical_conditioned = m.electrical_conditioned;
       e.mechanical_conditioned = m.mechanical_conditioned;
+      e.source = m.estimator == bldc_lcm::identified_params_t::ESTIMATOR_OUTPUT_ERROR
+                     ? core::Estimator::kOutputError
+                     : core::Estimator::kAlgebraic;
+      e.sigma = {m.Rs_sigma_Ohm, m.L_sigma_H, m.ep_sigma_Nm_A, m.J_sigma_kgm2};
+      e.compute_s = m.fit_compute_s;
+      e.fit_iterations = m.fit_iterations;
       estimates.push_back({m.sample_utime, e});
     } else if (ev->channel == kPlantParams) {
       const auto m = Decode<bldc_lcm::plant_params_t>(*ev, path, "plant_params_t");
@@ -112,9 +118,10 @@ IdentificationLog ReadIdentificationLog(const std::string& path, std::string_vie
     for (const auto& [name, count] : channels) {
       have += fmt::format("{}{} ({})", have.empty() ? "" : ", ", name, count);
     }
-    throw std::runtime_error(fmt::format("{}: no {} messages, which replay needs (the log has: {}; another drive's: "
+    throw std::runtime_error(
+        fmt::format("{}: no {} messages, which replay needs (the log has: {}; another drive's: "
                     "--name NAME)",
-                                         path, kSamples, have));
+                    path, kSamples, have));
   }
   if (out.stages.empty()) {
     throw std::runtime_error(fmt::format(

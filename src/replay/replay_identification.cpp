@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -12,6 +13,7 @@ std::string ValidateReplayConfig(const ReplayConfig& c) {
   core::ControlCoreConfig core;
   core.electrical = c.electrical;
   core.mechanical = c.mechanical;
+  core.fit = c.fit;
   if (auto m = core::ValidateControlCoreConfig(core); !m.empty()) return m.Message();
   if (!(std::isfinite(c.window_s) && c.window_s >= 0.0)) {
     return "window_s must be >= 0 (0: the whole stage), got " + std::to_string(c.window_s);
@@ -85,6 +87,22 @@ ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,
     previous = &s;
   }
   r.estimate = drive.estimate();
+  if (config.estimator == core::Estimator::kOutputError &&
+      core::CheckPlausible(r.estimate, cc.bounds) == core::PlausibilityStatus::kOk) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const core::OutputErrorResult fit =
+        core::FitOutputError(drive.window(), r.estimate.params, config.fit);
+    if (fit.status != core::FitStatus::kFailed) {
+      r.algebraic = r.estimate.params;
+      r.estimate.source = core::Estimator::kOutputError;
+      r.estimate.params = fit.params;
+      r.estimate.sigma = fit.sigma;
+      r.estimate.ep_over_J = fit.params.ep_Nm_A / fit.params.J_kgm2;
+      r.estimate.fit_iterations = fit.iterations;
+      r.estimate.compute_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+  }
   return r;
 }
 

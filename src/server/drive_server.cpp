@@ -182,6 +182,8 @@ void DriveServer::Impl::ControlThread() noexcept {
     rec.command_seq = has_command ? command.seq : -1;
     rec.last_applied_command_seq = controller.last_applied_command_seq();
     rec.plausibility = out.plausibility;
+    rec.refined = out.refined;
+    rec.refine_status = out.refine_status;
     rec.fault = controller.fault();
     rec.driver_status = status;
     rec.u_V = out.u_V;

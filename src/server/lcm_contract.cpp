@@ -13,6 +13,7 @@
 #include "bldc_lcm/drive_samples_t.hpp"
 #include "bldc_lcm/drive_state_t.hpp"
 #include "bldc_lcm/drive_status_t.hpp"
+#include "bldc_lcm/identified_params_t.hpp"
 #include "bldc_lcm/link_stats_t.hpp"
 
 namespace bldc::server {
@@ -33,6 +34,24 @@ constexpr bool ModesMatch() noexcept {
 static_assert(ModesMatch<bldc_lcm::drive_samples_t>());
 static_assert(ModesMatch<bldc_lcm::drive_state_t>());
 static_assert(ModesMatch<bldc_lcm::drive_status_t>());
+
+// core::Estimator <-> ESTIMATOR_*.
+static_assert(bldc_lcm::identified_params_t::ESTIMATOR_ALGEBRAIC ==
+              Wire(core::Estimator::kAlgebraic));
+static_assert(bldc_lcm::identified_params_t::ESTIMATOR_OUTPUT_ERROR ==
+              Wire(core::Estimator::kOutputError));
+
+// core::PlausibilityStatus <-> REFINE_* (REFINE_NONE: no fit arrived with this message).
+constexpr bool RefineStatusesMatch() noexcept {
+  using P = core::PlausibilityStatus;
+  using M = bldc_lcm::identified_params_t;
+  return M::REFINE_OK == Wire(P::kOk) && M::REFINE_NOT_CONDITIONED == Wire(P::kNotConditioned) &&
+         M::REFINE_NOT_FINITE == Wire(P::kNotFinite) &&
+         M::REFINE_NON_POSITIVE == Wire(P::kNonPositive) &&
+         M::REFINE_OUT_OF_BOUNDS == Wire(P::kOutOfBounds) &&
+         M::REFINE_TOO_UNCERTAIN == Wire(P::kTooUncertain) && M::REFINE_NONE < 0;
+}
+static_assert(RefineStatusesMatch());
 
 // core::FaultCode::kNone <-> FAULT_NONE (the other codes are the fault table's, published with
 // their names).

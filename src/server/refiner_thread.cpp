@@ -6,7 +6,12 @@
 namespace bldc::server {
 
 namespace {
-// Lockstep: how long TryTake waits for a fit before it gives up (the algebraic estimate then
+// Lockstep: one TryTake waits at most this long, well inside the power stage's lockstep
+// watchdog (PlantSection::kLockstepWatchdog_ms, 500 ms), so that a slow machine (a VM under
+// software emulation) delays the switch instead of faulting the link; the next cycle waits
+// again.
+constexpr auto kLockstepWaitPerCycle = std::chrono::milliseconds(300);
+// Lockstep: after this much waiting in all the fit is given up (the algebraic estimate then
 // stays in use, as after a failed fit).
 constexpr auto kLockstepFitTimeout = std::chrono::seconds(30);
 }  // namespace
@@ -32,6 +37,7 @@ void RefinerThread::Submit(std::span<const core::WindowSample> window,
   in.samples.assign(window.begin(), window.begin() + static_cast<std::ptrdiff_t>(n));
   in.start = start;
   wanted_ = gen;
+  waited_ = {};
   submitted_.store(gen, std::memory_order_release);
   submitted_.notify_one();  // a futex wake: never blocks the caller
 }
@@ -39,10 +45,13 @@ void RefinerThread::Submit(std::span<const core::WindowSample> window,
 bool RefinerThread::TryTake(core::RefineOutcome& outcome) noexcept {
   if (wanted_ == 0) return false;
   if (wait_for_fit_) {
-    const auto deadline = std::chrono::steady_clock::now() + kLockstepFitTimeout;
+    const auto start = std::chrono::steady_clock::now();
     while (result_gen_.load(std::memory_order_acquire) != wanted_) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        outcome = core::RefineOutcome{};  // kFailed: the algebraic estimate stays
+      const auto now = std::chrono::steady_clock::now();
+      if (now - start >= kLockstepWaitPerCycle) {
+        waited_ += now - start;
+        if (waited_ < kLockstepFitTimeout) return false;  // again next cycle
+        outcome = core::RefineOutcome{};                  // kFailed: the algebraic estimate stays
         wanted_ = 0;
         return true;
       }

@@ -134,6 +134,15 @@ struct TelemetryEncoder::Impl {
     m.electrical_conditioned = e.electrical_conditioned;
     m.mechanical_conditioned = e.mechanical_conditioned;
     m.gram_rcond = e.gram_rcond;
+    m.estimator = static_cast<std::int8_t>(e.source);
+    m.Rs_sigma_Ohm = e.sigma.Rs_Ohm;
+    m.L_sigma_H = e.sigma.L_H;
+    m.ep_sigma_Nm_A = e.sigma.ep_Nm_A;
+    m.J_sigma_kgm2 = e.sigma.J_kgm2;
+    m.fit_compute_s = e.compute_s;
+    m.fit_iterations = e.fit_iterations;
+    m.refine_status = r.refined ? static_cast<std::int8_t>(r.refine_status)
+                                : bldc_lcm::identified_params_t::REFINE_NONE;
     Publish(channels.identified, m);
   }
 
@@ -222,7 +231,8 @@ struct TelemetryEncoder::Impl {
     if (r.state == core::DriveState::kIdentify && r.sequence % decimation == 0) {
       PublishIdentified(r);
     }
-    if (r.state == core::DriveState::kControl && !control_seen) {
+    // The estimate control starts on, and the refined one when it arrives (applied or not).
+    if ((r.state == core::DriveState::kControl && !control_seen) || r.refined) {
       control_seen = true;
       PublishIdentified(r);
     }

@@ -9,8 +9,8 @@
 
 #include "bldc/core/identified_params.hpp"
 #include "bldc/core/motor_params.hpp"
-#include "bldc/server/lcm_channels.hpp"
 #include "bldc/replay/logged_sample.hpp"
+#include "bldc/server/lcm_channels.hpp"
 
 namespace bldc::replay {
 
@@ -38,7 +38,7 @@ struct IdentificationLog {
 /// wrong: cannot be opened, not an LCM log or empty, no BLDC_DRIVE_SAMPLES (listing the
 /// channels it has), a message that does not decode as its type, no IDENTIFY sample.
 /// drive_name: the drive whose channels to read (NAME_DRIVE_SAMPLES, ...; lcm.name).
-IdentificationLog ReadIdentificationLog(
-    const std::string& path, std::string_view drive_name = server::kDefaultDriveName);
+IdentificationLog ReadIdentificationLog(const std::string& path,
+                                        std::string_view drive_name = server::kDefaultDriveName);
 
 }  // namespace bldc::replay

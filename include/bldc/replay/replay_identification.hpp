@@ -2,6 +2,7 @@
 /// Runs the on-line identifiers of ControlCore over the samples of a recorded identification
 /// stage, offline and with settings of one's own. Pure: core only, no LCM.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,10 @@ struct ReplayConfig {
   VoltageSource voltage = VoltageSource::kApplied;
   /// Keep the estimate after every sample in ReplayResult::trace.
   bool keep_trace = false;
+  /// kOutputError: the window's algebraic estimate is then refined by the output-error fit, as
+  /// the drive refines it when control starts (identification.estimator).
+  core::Estimator estimator = core::Estimator::kOutputError;
+  core::OutputErrorConfig fit{};
 };
 
 /// Empty when valid, else a message naming the bad setting.
@@ -36,7 +41,11 @@ struct ReplayPoint {
 };
 
 struct ReplayResult {
-  core::IdentifiedParams estimate{};  ///< after the last sample used (as at control start)
+  /// After the last sample used (as at control start); refined when the estimator is
+  /// kOutputError, the algebraic estimate is plausible (as the drive needs to start control)
+  /// and the fit succeeds.
+  core::IdentifiedParams estimate{};
+  std::optional<core::MotorParams> algebraic;  ///< the algebraic estimate, when refined
   int samples_used = 0;
   double last_stage_time_s = 0.0;  ///< stage time of the last sample used [s]
   int commanded_fallbacks = 0;     ///< samples without an applied-voltage report

@@ -23,6 +23,8 @@ struct CycleRecord {
   std::int64_t command_seq = -1;  ///< seq of the command seen this cycle (-1 none)
   std::int64_t last_applied_command_seq = -1;
   core::PlausibilityStatus plausibility = core::PlausibilityStatus::kOk;
+  bool refined = false;  ///< the refined estimate arrived this cycle (see refine_status)
+  core::PlausibilityStatus refine_status = core::PlausibilityStatus::kOk;
   core::Fault fault{};
   drivers::DriverStatus driver_status = drivers::DriverStatus::kOk;
   core::StepTelemetry telemetry{};  ///< valid when stepped

@@ -3,10 +3,13 @@
 /// priority, so that the control thread never waits for it or allocates. Submit copies the
 /// window into one of two preallocated buffers and wakes the worker; TryTake looks at an
 /// atomic. In lockstep (wait_for_fit) TryTake waits for the fit instead (the simulated time
-/// stands still meanwhile), which makes the switch sample, and so the run, repeatable.
+/// stands still meanwhile), which makes the switch sample, and so the run, repeatable as long
+/// as the fit takes less than 300 ms (beyond, the switch slips by whole cycles rather than
+/// hold the power stage past its lockstep watchdog).
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <thread>
 #include <vector>
@@ -44,6 +47,7 @@ class RefinerThread final : public core::Refiner {
   // Generation g's window is in input_[g % 2]; 0 = none yet. Written by the control thread.
   std::atomic<std::uint64_t> submitted_{0};
   std::uint64_t wanted_ = 0;  // the generation TryTake may return (0: none); control thread only
+  std::chrono::steady_clock::duration waited_{};  // lockstep: waited for `wanted_` so far
   core::RefineOutcome result_{};
   std::atomic<std::uint64_t> result_gen_{0};  // the generation result_ holds (release/acquire)
   std::atomic<bool> stop_{false};
