@@ -184,14 +184,7 @@ void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
   if (!refiner_->TryTake(outcome)) return;
   refine_pending_ = false;
   out.refined = true;
-  const IdentifiedParams& algebraic = core_.estimate();
-  IdentifiedParams refined = algebraic;
-  refined.source = Estimator::kOutputError;
-  refined.params = outcome.fit.params;
-  refined.sigma = outcome.fit.sigma;
-  refined.ep_over_J = outcome.fit.params.ep_Nm_A / outcome.fit.params.J_kgm2;
-  refined.compute_s = outcome.compute_s;
-  refined.fit_iterations = outcome.fit.iterations;
+  const IdentifiedParams refined = RefinedEstimate(core_.estimate(), outcome);
   out.refine_status = outcome.fit.status == FitStatus::kFailed
                           ? PlausibilityStatus::kNotConditioned
                           : CheckPlausible(refined, config_.core.bounds);

@@ -4,6 +4,17 @@
 
 namespace bldc::core {
 
+IdentifiedParams RefinedEstimate(const IdentifiedParams& algebraic, const RefineOutcome& outcome) {
+  IdentifiedParams refined = algebraic;
+  refined.source = Estimator::kOutputError;
+  refined.params = outcome.fit.params;
+  refined.sigma = outcome.fit.sigma;
+  refined.ep_over_J = outcome.fit.params.ep_Nm_A / outcome.fit.params.J_kgm2;
+  refined.compute_s = outcome.compute_s;
+  refined.fit_iterations = outcome.fit.iterations;
+  return refined;
+}
+
 void InlineRefiner::Submit(std::span<const WindowSample> window,
                            const MotorParams& start) noexcept {
   const auto t0 = std::chrono::steady_clock::now();

@@ -3,9 +3,10 @@
 #include <fmt/core.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
+
+#include "bldc/core/refiner.hpp"
 
 namespace bldc::replay {
 
@@ -89,18 +90,13 @@ ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,
   r.estimate = drive.estimate();
   if (config.estimator == core::Estimator::kOutputError &&
       core::CheckPlausible(r.estimate, cc.bounds) == core::PlausibilityStatus::kOk) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const core::OutputErrorResult fit =
-        core::FitOutputError(drive.window(), r.estimate.params, config.fit);
-    if (fit.status != core::FitStatus::kFailed) {
+    // The drive's refinement, run here on the replayed window.
+    core::InlineRefiner refiner(config.fit);
+    core::RefineOutcome outcome;
+    refiner.Submit(drive.window(), r.estimate.params);
+    if (refiner.TryTake(outcome) && outcome.fit.status != core::FitStatus::kFailed) {
       r.algebraic = r.estimate.params;
-      r.estimate.source = core::Estimator::kOutputError;
-      r.estimate.params = fit.params;
-      r.estimate.sigma = fit.sigma;
-      r.estimate.ep_over_J = fit.params.ep_Nm_A / fit.params.J_kgm2;
-      r.estimate.fit_iterations = fit.iterations;
-      r.estimate.compute_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      r.estimate = core::RefinedEstimate(r.estimate, outcome);
     }
   }
   return r;

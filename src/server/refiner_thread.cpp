@@ -97,7 +97,6 @@ void RefinerThread::Worker() noexcept {
       out.fit = core::OutputErrorResult{};
     }
     out.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    fits_.fetch_add(1, std::memory_order_relaxed);
     done = gen;
     if (submitted_.load(std::memory_order_acquire) != gen) continue;  // replaced meanwhile
     result_ = out;

@@ -7,6 +7,7 @@
 
 #include <span>
 
+#include "bldc/core/identified_params.hpp"
 #include "bldc/core/output_error_fit.hpp"
 
 namespace bldc::core {
@@ -15,6 +16,10 @@ struct RefineOutcome {
   OutputErrorResult fit{};
   double compute_s = 0.0;  ///< wall time of the fit [s]
 };
+
+/// The estimate a fit gives: `algebraic` (what it was started from) with the fit's parameters,
+/// σ, iterations and compute time, marked kOutputError. Meaningful unless the fit is kFailed.
+IdentifiedParams RefinedEstimate(const IdentifiedParams& algebraic, const RefineOutcome& outcome);
 
 class Refiner {
  public:

@@ -31,9 +31,6 @@ class RefinerThread final : public core::Refiner {
   bool TryTake(core::RefineOutcome& outcome) noexcept override;
   void Cancel() noexcept override;
 
-  /// Fits the worker finished, and of those whose outcome was dropped (cancelled, replaced).
-  std::int64_t fits() const noexcept { return fits_.load(std::memory_order_relaxed); }
-
  private:
   struct Input {
     std::vector<core::WindowSample> samples;  // reserved to capacity
@@ -51,7 +48,6 @@ class RefinerThread final : public core::Refiner {
   core::RefineOutcome result_{};
   std::atomic<std::uint64_t> result_gen_{0};  // the generation result_ holds (release/acquire)
   std::atomic<bool> stop_{false};
-  std::atomic<std::int64_t> fits_{0};
   std::thread worker_;
 };
 
