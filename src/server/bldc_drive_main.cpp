@@ -137,7 +137,8 @@ DriveServerConfig MakeServerConfig(const bldc::config::BenchConfig& bench, const
 struct OpenedDriver {
   std::unique_ptr<bldc::drivers::Driver> driver;
   std::optional<bldc::core::MotorParams> truth;
-  std::string description;  ///< for the start banner
+  std::string description;       ///< for the start banner
+  double peer_watchdog_s = 0.0;  ///< DriveServerConfig::peer_watchdog_s
 };
 
 /// Opens the inverter on CAN the configuration names and probes its node. Throws StartError
@@ -168,7 +169,8 @@ OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bldc::core::T
   auto can = std::make_unique<bldc::drivers::CanDriver>(std::move(bus), ccfg);
   can->Open();  // probes the node: throws naming it when nothing answers
   return {std::move(can), std::nullopt,
-          fmt::format("CAN {} node {}", can_cfg.interface, can_cfg.node_id)};
+          fmt::format("CAN {} node {}", can_cfg.interface, can_cfg.node_id),
+          0.0};  // CAN runs in real time only: no lockstep wait to bound
 }
 
 /// Connects to the emulator and checks that it steps the drive's period. Throws StartError
@@ -187,7 +189,8 @@ OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bldc::co
                                     bench.loop.period_us, hello.period_s * 1e6));
   }
   std::optional<bldc::core::MotorParams> truth = hello.params;
-  return {std::move(emulator), truth, "emulator via " + bench.driver.socket};
+  return {std::move(emulator), truth, "emulator via " + bench.driver.socket,
+          static_cast<double>(hello.watchdog_ns) * 1e-9};
 }
 
 /// The power stage driver.kind names, open, with the parameters to score against
@@ -279,7 +282,9 @@ int Run(int argc, char** argv) {
     std::cerr << fmt::format("bldc-drive: {} ({}), period {} us, LCM {}\n", opened.description,
                              *bench.loop.timing, bench.loop.period_us,
                              session.no_lcm ? "off" : bench.lcm_url + " as " + bench.lcm_name);
-    bldc::server::DriveServer server(cfg, std::move(opened.driver), opened.truth);
+    DriveServerConfig run_cfg = cfg;
+    run_cfg.peer_watchdog_s = opened.peer_watchdog_s;
+    bldc::server::DriveServer server(run_cfg, std::move(opened.driver), opened.truth);
     const bldc::server::DriveRunResult result = server.Run();
     std::fputs(bldc::report::FormatSummaryTable(result.summary).c_str(), stdout);
     if (!session.summary_path.empty()) {

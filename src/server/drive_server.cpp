@@ -32,6 +32,9 @@ std::string ValidateDriveServerConfig(const DriveServerConfig& c) {
   if (!(std::isfinite(c.lockstep_timeout_s) && c.lockstep_timeout_s > 0.0)) {
     return "lockstep_timeout_s must be > 0, got " + std::to_string(c.lockstep_timeout_s);
   }
+  if (!(std::isfinite(c.peer_watchdog_s) && c.peer_watchdog_s >= 0.0)) {
+    return "peer_watchdog_s must be >= 0, got " + std::to_string(c.peer_watchdog_s);
+  }
   if (!(std::isfinite(c.state_rate_Hz) && c.state_rate_Hz > 0.0)) {
     return "state_rate_Hz must be > 0, got " + std::to_string(c.state_rate_Hz);
   }
@@ -103,7 +106,7 @@ struct DriveServer::Impl {
         driver(std::move(d)),
         true_params(truth),
         refiner(c.controller.core.fit, c.controller.core.window_capacity,
-                c.timing == Timing::kLockstep),
+                c.timing == Timing::kLockstep, c.peer_watchdog_s),
         controller(c.controller, &refiner) {}
 
   void ControlThread() noexcept;

@@ -6,18 +6,29 @@
 namespace bldc::server {
 
 namespace {
-// Lockstep: one TryTake waits at most this long, well inside the power stage's lockstep
-// watchdog (PlantSection::kLockstepWatchdog_ms, 500 ms), so that a slow machine (a VM under
-// software emulation) delays the switch instead of faulting the link; the next cycle waits
-// again.
-constexpr auto kLockstepWaitPerCycle = std::chrono::milliseconds(300);
+// Lockstep: one TryTake waits at most this fraction of the power stage's watchdog, so that a
+// slow machine (a VM under software emulation, a sanitizer build) delays the switch instead
+// of faulting the link; the next cycle waits again.
+constexpr double kLockstepWaitFractionOfWatchdog = 0.6;
 // Lockstep: after this much waiting in all the fit is given up (the algebraic estimate then
 // stays in use, as after a failed fit).
 constexpr auto kLockstepFitTimeout = std::chrono::seconds(30);
 }  // namespace
 
-RefinerThread::RefinerThread(const core::OutputErrorConfig& config, int capacity, bool wait_for_fit)
-    : config_(config), wait_for_fit_(wait_for_fit) {
+std::chrono::steady_clock::duration RefinerThread::LockstepWaitPerCycle(
+    double peer_watchdog_s) noexcept {
+  if (!(peer_watchdog_s > 0.0)) return kLockstepFitTimeout;
+  const double wait_s = std::min(kLockstepWaitFractionOfWatchdog * peer_watchdog_s,
+                                 std::chrono::duration<double>(kLockstepFitTimeout).count());
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(wait_s));
+}
+
+RefinerThread::RefinerThread(const core::OutputErrorConfig& config, int capacity, bool lockstep,
+                             double peer_watchdog_s)
+    : config_(config),
+      wait_for_fit_(lockstep),
+      wait_per_cycle_(LockstepWaitPerCycle(peer_watchdog_s)) {
   for (Input& in : input_) in.samples.reserve(static_cast<std::size_t>(std::max(capacity, 1)));
   worker_ = std::thread([this] { Worker(); });
 }
@@ -48,7 +59,7 @@ bool RefinerThread::TryTake(core::RefineOutcome& outcome) noexcept {
     const auto start = std::chrono::steady_clock::now();
     while (result_gen_.load(std::memory_order_acquire) != wanted_) {
       const auto now = std::chrono::steady_clock::now();
-      if (now - start >= kLockstepWaitPerCycle) {
+      if (now - start >= wait_per_cycle_) {
         waited_ += now - start;
         if (waited_ < kLockstepFitTimeout) return false;  // again next cycle
         outcome = core::RefineOutcome{};                  // kFailed: the algebraic estimate stays

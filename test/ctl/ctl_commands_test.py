@@ -87,13 +87,20 @@ class Console(unittest.TestCase):
 
     def test_6_a_faulted_drive_refuses_until_clear_fault(self):
         self.ctl("clear-fault")  # not faulted: the control loop applies it as a no-op
-        name = NAME + "_TRIP"  # a second drive whose emulator reports a 100 A spike
+        name = NAME + "_TRIP"  # a second drive whose emulator reports 100 A spikes
+        # For 5 ms, from 0.5 s of plant time in lockstep (its clock starts with the drive) or
+        # 4 s in real time (its clock runs before the drive has connected): a real-time drive
+        # that cannot keep up (a sanitizer build) takes the newest sample and may skip one
+        # spike, not fifty.
+        first = 5000 if ARGS.timing == "lockstep" else 40000
+        spikes = [a for p in range(first, first + 50) for a in ("--inject", f"spike@{p}:100")]
         with Bench(ARGS.build, ARGS.url) as bench:
-            bench.pair(name, ARGS.timing, plant_args=("--inject", "spike@40000:100"))
+            bench.pair(name, ARGS.timing, plant_args=tuple(spikes))
             base = ("--drive", name, "--lcm-url", ARGS.url)
             import bldc
             with bldc.Drive(name, ARGS.url) as d:
-                d.wait_for_mode("FAULT", 20)
+                # Lockstep plant time runs at the drive's pace: 0.3x the wall clock under TSan.
+                d.wait_for_mode("FAULT", 60)
             status = ctl(ARGS.build, *base, "status").stdout
             self.assertRegex(status, r"state    FAULT .*\nfault    over_current \(\d+\): phase "
                                      r"current .* beyond the trip level")

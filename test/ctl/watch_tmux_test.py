@@ -88,7 +88,7 @@ class Watch(unittest.TestCase):
             finally:
                 tmux.kill()
 
-    def test_a_timed_watch_keeps_up_with_the_100_hz_state(self):
+    def test_a_timed_watch_keeps_up_with_the_drive_s_state(self):
         with Bench(ARGS.build, ARGS.url) as bench:
             # Lockstep: the drive runs as fast as the emulator answers, ~2-3x real time here, so
             # its 100 Hz (of drive time) state comes faster than in real time, and no host stall
@@ -129,8 +129,10 @@ class Watch(unittest.TestCase):
             received, rate = int(m.group(1)), float(m.group(3))
             print(f"a plain subscriber meanwhile: {published} states, {published_hz:.1f}/s",
                   file=sys.stderr)
-            # The view takes every state the drive publishes.
-            self.assertGreater(received, 250, line)
+            # The view takes every state the drive publishes, at whatever rate the drive runs
+            # (lockstep motor time runs slower than the wall clock in a sanitizer build).
+            self.assertGreater(published, 20, "the drive published almost nothing")
+            self.assertGreater(received, 20, line)
             self.assertGreater(rate, 0.95 * published_hz, line)
 
 

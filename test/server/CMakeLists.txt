@@ -1,10 +1,9 @@
-# The drive server: command validation and run scoring (unit), the two programs as processes
+# The drive server: command validation, run scoring, fault text and the refiner thread (unit), the two programs as processes
 # (integration).
-bldc_add_test(NAME drive_command_validation_test SOURCES command_validation_test.cpp
-              LIBS bldc::drive_server LABELS unit)
-bldc_add_test(NAME drive_run_scorer_test SOURCES run_scorer_test.cpp
-              LIBS bldc::drive_server LABELS unit)
-bldc_add_test(NAME drive_fault_text_test SOURCES fault_text_test.cpp
+# One executable for the server's unit tests: each program costs a link and, in CI, three.
+bldc_add_test(NAME drive_server_unit_test
+              SOURCES command_validation_test.cpp run_scorer_test.cpp fault_text_test.cpp
+                      refiner_thread_test.cpp
               LIBS bldc::drive_server bldc::config LABELS unit)
 bldc_add_test(NAME drive_processes_test SOURCES processes_test.cpp ../support/child_process.cpp
               LIBS bldc::sim bldc::report nlohmann_json::nlohmann_json LABELS integration SERIAL)

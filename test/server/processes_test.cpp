@@ -41,6 +41,15 @@ class Processes : public ::testing::Test {
     return plant;
   }
 
+  /// A plant for a run that must repeat bit for bit: its lockstep watchdog is long enough that
+  /// the drive can wait for the output-error fit in one cycle even in a sanitizer build on a
+  /// loaded machine (TSan: ~0.6 s; the default 500 ms watchdog allows a 300 ms wait, after
+  /// which the switch to the fit slips by a cycle and the numbers differ in the last digits).
+  std::unique_ptr<ChildProcess> StartRepeatablePlant(std::vector<std::string> extra) {
+    extra.insert(extra.end(), {"--watchdog-ms", "20000"});
+    return StartPlant(std::move(extra));
+  }
+
   std::unique_ptr<ChildProcess> StartDrive(std::vector<std::string> extra) {
     // --exit-on-fault: a faulted run ends (and fails the test) instead of hanging in FAULT.
     std::vector<std::string> argv = {BLDC_DRIVE_BIN,    "--socket",  Socket(),     "--no-lcm",
@@ -75,7 +84,7 @@ TEST_F(Processes, LockstepPaperRunGivesExactlyTheNumbersOfTheInProcessSimulation
   const sim::ScenarioResult ref = sim::RunScenario(cfg);
   ASSERT_EQ(ref.control_status, core::PlausibilityStatus::kOk);
 
-  auto plant = StartPlant(
+  auto plant = StartRepeatablePlant(
       {"--timing", "lockstep", "--seed", "3", "--snr-db", "20", "--integrator", "cvode"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
   const PairRun run = Finish(*drive, 120.0);
@@ -108,7 +117,7 @@ TEST_F(Processes, BldcSimAndTheTwoProcessesRunTheSameExperimentFromTheSameFlags)
   ASSERT_EQ(sim.WaitExit(120.0), 0) << test::ReadFile(dir_.path() + "/sim.log");
   const nlohmann::json in_process = nlohmann::json::parse(test::ReadFile(sim_summary));
 
-  auto plant = StartPlant({"--seed", "5", "--snr-db", "25"});
+  auto plant = StartRepeatablePlant({"--seed", "5", "--snr-db", "25"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});
   const PairRun run = Finish(*drive, 120.0);
   ASSERT_EQ(run.drive_exit, 0) << run.drive_log;

@@ -29,6 +29,9 @@ struct DriveServerConfig {
   rt::RealtimeRequest realtime{};    ///< for the control thread
   bool require_rt = false;           ///< refused real-time set-up is an error, not a warning
   double lockstep_timeout_s = 0.05;  ///< a lockstep reply later than this is a fault
+  /// The power stage's command watchdog as it announced it [s] (0: off or not announced):
+  /// bounds how long a lockstep cycle may wait for the output-error fit.
+  double peer_watchdog_s = 0.0;
   std::string lcm_url = config::BenchConfig{}.lcm_url;
   /// The drive's name: the prefix of its LCM channels (lcm_channels.hpp), on every status.
   std::string name = std::string(kDefaultDriveName);

@@ -2,10 +2,11 @@
 /// The drive server's core::Refiner: the output-error fit on a worker thread of normal
 /// priority, so that the control thread never waits for it or allocates. Submit copies the
 /// window into one of two preallocated buffers and wakes the worker; TryTake looks at an
-/// atomic. In lockstep (wait_for_fit) TryTake waits for the fit instead (the simulated time
-/// stands still meanwhile), which makes the switch sample, and so the run, repeatable as long
-/// as the fit takes less than 300 ms (beyond, the switch slips by whole cycles rather than
-/// hold the power stage past its lockstep watchdog).
+/// atomic. In lockstep TryTake waits for the fit instead (the simulated time stands still
+/// meanwhile), which makes the switch sample, and so the run, repeatable as long as the fit
+/// takes less than one cycle's wait, LockstepWaitPerCycle of the power stage's watchdog
+/// (beyond, the switch slips by whole cycles rather than hold the power stage past its
+/// watchdog).
 
 #include <array>
 #include <atomic>
@@ -20,8 +21,16 @@ namespace bldc::server {
 
 class RefinerThread final : public core::Refiner {
  public:
+  /// How long one lockstep TryTake waits: 60 % of the power stage's command watchdog (the
+  /// rest is its margin for the cycle's own work), or without a per-cycle limit when the
+  /// watchdog is off (peer_watchdog_s <= 0). Either way all waits together end at 30 s, after
+  /// which the fit counts as failed.
+  static std::chrono::steady_clock::duration LockstepWaitPerCycle(double peer_watchdog_s) noexcept;
+
   /// Starts the worker. capacity: the longest window Submit takes (longer ones are cut).
-  RefinerThread(const core::OutputErrorConfig& config, int capacity, bool wait_for_fit);
+  /// lockstep: TryTake waits for the fit, at most LockstepWaitPerCycle(peer_watchdog_s) a call.
+  RefinerThread(const core::OutputErrorConfig& config, int capacity, bool lockstep,
+                double peer_watchdog_s);
   ~RefinerThread() override;
   RefinerThread(const RefinerThread&) = delete;
   RefinerThread& operator=(const RefinerThread&) = delete;
@@ -40,6 +49,7 @@ class RefinerThread final : public core::Refiner {
 
   core::OutputErrorConfig config_;
   bool wait_for_fit_;
+  std::chrono::steady_clock::duration wait_per_cycle_;
   std::array<Input, 2> input_;
   // Generation g's window is in input_[g % 2]; 0 = none yet. Written by the control thread.
   std::atomic<std::uint64_t> submitted_{0};
