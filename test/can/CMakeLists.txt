@@ -1,9 +1,11 @@
 # CAN: the bus seam (FakeCanBus, SocketCanBus start-up errors) and the inverter protocol codec
 # with its E2E checks (unit); the DBC consistency check decodes codec output with cantools.
-bldc_add_test(NAME can_bus_test SOURCES can_bus_test.cpp
-              LIBS bldc::transport bldc::test_fake_can_bus LABELS unit)
-bldc_add_test(NAME can_inverter_protocol_test SOURCES can_inverter_protocol_test.cpp
-              LIBS bldc::wire bldc::test_fake_can_bus LABELS unit)
+# One executable for the unit tests: each program costs a link (and, in CI, three).
+bldc_add_test(NAME can_unit_test
+              SOURCES can_bus_test.cpp can_inverter_protocol_test.cpp can_driver_test.cpp
+                      ../support/alloc_counter.cpp
+              LIBS bldc::drivers bldc::transport bldc::wire bldc::rt bldc::test_fake_can_bus
+              LABELS unit)
 
 # Test-only program: prints encoded frames (candump -L) and their values (JSON).
 add_executable(can_codec_dump can_codec_dump.cpp)
@@ -16,8 +18,6 @@ add_test(NAME CanDbcMatchesCodec
                  --workdir ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(CanDbcMatchesCodec PROPERTIES LABELS unit)
 # CanDriver over FakeCanLink (test/support) with a fake inverter on the other endpoint (unit).
-bldc_add_test(NAME can_driver_test SOURCES can_driver_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::drivers bldc::rt bldc::test_fake_can_bus LABELS unit)
 # SocketCanBus and CanDriver on vcan0 (label socketcan): skips where the kernel has no AF_CAN.
 bldc_add_test(NAME can_socketcan_vcan_test SOURCES socketcan_vcan_test.cpp
               LIBS bldc::drivers LABELS socketcan)

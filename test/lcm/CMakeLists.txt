@@ -2,7 +2,5 @@
 # trip through an in-process memq:// LCM (integration, links bldc::lcm_runtime).
 bldc_add_test(NAME lcm_types_test SOURCES lcm_types_test.cpp
   LIBS bldc::lcm_types LABELS unit)
-bldc_add_test(NAME lcm_memq_test SOURCES lcm_memq_test.cpp
-  LIBS bldc::lcm_runtime LABELS integration)
-bldc_add_test(NAME lcm_all_types_test SOURCES lcm_all_types_test.cpp
+bldc_add_test(NAME lcm_runtime_test SOURCES lcm_memq_test.cpp lcm_all_types_test.cpp
   LIBS bldc::lcm_runtime LABELS integration)

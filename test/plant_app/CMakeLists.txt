@@ -8,12 +8,10 @@ bldc_add_test(NAME plant_app_process_test SOURCES plant_process_test.cpp
 target_compile_definitions(plant_app_process_test PRIVATE
   BLDC_PLANT_EXE="$<TARGET_FILE:bldc-plant>")
 add_dependencies(plant_app_process_test bldc-plant)
-bldc_add_test(NAME plant_app_truth_publisher_test SOURCES truth_publisher_test.cpp
-              LIBS bldc::plant_app bldc::lcm_runtime LABELS integration)
-bldc_add_test(NAME plant_app_emulator_server_test
-              SOURCES emulator_server_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::plant_app bldc::drivers LABELS integration)
-bldc_add_test(NAME plant_app_can_inverter_server_test
-              SOURCES can_inverter_server_test.cpp ../support/alloc_counter.cpp
-              LIBS bldc::plant_app bldc::drivers bldc::sim bldc::report bldc::test_fake_can_bus
+# One executable for the in-process integration tests: each program costs a link (in CI, three).
+bldc_add_test(NAME plant_app_integration_test
+              SOURCES truth_publisher_test.cpp emulator_server_test.cpp
+                      can_inverter_server_test.cpp ../support/alloc_counter.cpp
+              LIBS bldc::plant_app bldc::drivers bldc::sim bldc::report bldc::lcm_runtime
+                   bldc::test_fake_can_bus
               LABELS integration)
