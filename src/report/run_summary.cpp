@@ -82,10 +82,11 @@ nlohmann::json ToJson(const RunSummary& s) {
   ident["true"] = s.true_params ? ParamsJson(*s.true_params) : nlohmann::json(nullptr);
   nlohmann::json tracking = nlohmann::json::array();
   for (const TrackingWindow& w : s.tracking) {
+    const auto error = [&w](double v) { return w.reached() ? nlohmann::json(v) : nullptr; };
     tracking.push_back({{"from_s", w.from_s},
                         {"to_s", w.to_s},
-                        {"rms_rad_s", w.rms_rad_s},
-                        {"max_abs_rad_s", w.max_abs_rad_s},
+                        {"rms_rad_s", error(w.rms_rad_s)},
+                        {"max_abs_rad_s", error(w.max_abs_rad_s)},
                         {"samples", w.samples}});
   }
   nlohmann::json faults = nlohmann::json::array();
@@ -128,6 +129,7 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"coasted_samples", s.link.coasted_samples},
         {"round_trip_mean_us", s.link.round_trip_mean_us},
         {"round_trip_max_us", s.link.round_trip_max_us}}},
+      {"commands", {{"received", s.commands.received}, {"undecodable", s.commands.undecodable}}},
       {"faults", faults},
   };
 }
@@ -156,8 +158,13 @@ std::string FormatSummaryTable(const RunSummary& s) {
   out += fmt::format("\n  control window [s]    rms |w - w*| [rad/s]   max [rad/s]   ({} speed)\n",
                      s.tracking_on_true_speed ? "true" : "measured");
   for (const TrackingWindow& w : s.tracking) {
-    out += fmt::format("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", w.from_s,
-                       w.to_s, w.rms_rad_s, w.max_abs_rad_s);
+    if (w.reached()) {
+      out += fmt::format("  [{:.2f}, {:.2f})          {:10.4f}            {:10.4f}\n", w.from_s,
+                         w.to_s, w.rms_rad_s, w.max_abs_rad_s);
+    } else {
+      out += fmt::format("  [{:.2f}, {:.2f})          {:>10}            {:>10}   (not reached)\n",
+                         w.from_s, w.to_s, "—", "—");
+    }
   }
   out += fmt::format("\n  peak |u| = {:.2f} V, peak |i| = {:.2f} A (control stage {:.2f} A)\n",
                      s.peak_abs_u_V, s.peak_abs_i_A, s.peak_abs_i_control_A);
@@ -178,6 +185,10 @@ std::string FormatSummaryTable(const RunSummary& s) {
         s.link.driver, s.link.commands_sent, s.link.samples_received, s.link.timeouts,
         s.link.protocol_errors, s.link.e2e_failures, s.link.frames_lost, s.link.coasted_samples,
         s.link.round_trip_mean_us, s.link.round_trip_max_us);
+  }
+  if (s.commands.received > 0) {
+    out += fmt::format("  commands: {} received, {} undecodable (dropped)\n", s.commands.received,
+                       s.commands.undecodable);
   }
   for (const FaultRecord& f : s.faults) {
     out += fmt::format("  FAULT {} at t = {:.4f} s: {} (value {})\n", f.name, f.t_s, f.reason,

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <lcm/lcm-cpp.hpp>
@@ -18,8 +19,38 @@ namespace bldc::server {
 namespace {
 /// Commands LCM may queue for the publisher thread before it handles them (LCM's default is 30).
 constexpr int kCommandQueueCapacity = 1000;
-/// Rejections logged per second at most; the rest are counted in one line.
+/// Lines of one kind logged per second at most; the rest are counted in one line.
 constexpr int kLogLinesPerSecond = 5;
+
+/// A flood of bad messages must not become a flood on stderr: Admit says whether this one may
+/// print a line; at the start of each second the ones suppressed in the last are summed up.
+class RateLimitedLog {
+ public:
+  explicit RateLimitedLog(const char* what) : what_(what) {}
+  bool Admit(std::int64_t now_us) {
+    if (now_us - window_start_us_ >= 1'000'000) {
+      if (suppressed_ > 0) {
+        std::fprintf(stderr, "[drive] ... %lld more %s in the last second\n",
+                     static_cast<long long>(suppressed_), what_);
+      }
+      window_start_us_ = now_us;
+      lines_ = 0;
+      suppressed_ = 0;
+    }
+    if (lines_ < kLogLinesPerSecond) {
+      ++lines_;
+      return true;
+    }
+    ++suppressed_;
+    return false;
+  }
+
+ private:
+  const char* what_;
+  std::int64_t window_start_us_ = 0;
+  int lines_ = 0;
+  std::int64_t suppressed_ = 0;
+};
 }  // namespace
 
 struct CommandIntake::Impl {
@@ -30,9 +61,9 @@ struct CommandIntake::Impl {
   lcm::Subscription* subscription = nullptr;
   CommandGate gate{limits};
   std::int64_t last_accepted_seq = -1;
-  std::int64_t log_window_start_us = 0;
-  int log_lines = 0;
-  std::int64_t log_suppressed = 0;
+  CommandCounters counters;
+  RateLimitedLog rejections{"commands rejected"};
+  RateLimitedLog undecodable{"undecodable messages dropped"};
 
   Impl(const CommandLimits& l, DriveChannels c, lcm::LCM* m, Sink s)
       : limits(l), channels(std::move(c)), lcm(m), sink(std::move(s)) {}
@@ -46,26 +77,6 @@ struct CommandIntake::Impl {
     r.accepted = accepted;
     r.reason = reason;
     lcm->publish(channels.command_reply, &r);
-  }
-
-  /// A flood of bad commands must not become a flood on stderr.
-  void LogRejection(std::int64_t seq, const std::string& reason, std::int64_t now_us) {
-    if (now_us - log_window_start_us >= 1'000'000) {
-      if (log_suppressed > 0) {
-        std::fprintf(stderr, "[drive] ... %lld more commands rejected in the last second\n",
-                     static_cast<long long>(log_suppressed));
-      }
-      log_window_start_us = now_us;
-      log_lines = 0;
-      log_suppressed = 0;
-    }
-    if (log_lines < kLogLinesPerSecond) {
-      ++log_lines;
-      std::fprintf(stderr, "[drive] command %lld rejected: %s\n", static_cast<long long>(seq),
-                   reason.c_str());
-    } else {
-      ++log_suppressed;
-    }
   }
 
   void Handle(const bldc_lcm::drive_command_t& msg, std::int64_t now_us) {
@@ -84,7 +95,29 @@ struct CommandIntake::Impl {
       }
     }
     Reply(msg.seq, msg.command, v.accepted, v.reason);
-    if (!v.accepted) LogRejection(msg.seq, v.reason, now_us);
+    if (!v.accepted && rejections.Admit(now_us)) {
+      std::fprintf(stderr, "[drive] command %lld rejected: %s\n", static_cast<long long>(msg.seq),
+                   v.reason.c_str());
+    }
+  }
+
+  void HandleBytes(const void* data, std::size_t size, std::int64_t now_us) {
+    ++counters.received;
+    bldc_lcm::drive_command_t msg;
+    const int used = size > static_cast<std::size_t>(INT32_MAX)
+                         ? -1
+                         : msg.decode(data, 0, static_cast<int>(size));
+    if (used < 0) {
+      ++counters.undecodable;
+      if (undecodable.Admit(now_us)) {
+        std::fprintf(stderr,
+                     "[drive] undecodable message on %s (%zu bytes, not a drive_command_t) "
+                     "dropped, %lld so far\n",
+                     channels.command.c_str(), size, static_cast<long long>(counters.undecodable));
+      }
+      return;
+    }
+    Handle(msg, now_us);
   }
 };
 
@@ -94,14 +127,17 @@ CommandIntake::CommandIntake(const CommandLimits& limits, const DriveChannels& c
   if (!lcm) return;
   // LCM drops messages beyond a subscription's queue (30 by default) before they are handled;
   // a burst of commands must reach the gate, which answers every one (the rate limit says no).
-  // A lambda, not LCM's member-function overload: g++ 12 miscompiles that overload's callback
-  // under -fsanitize=vptr (part of the asan preset's -fsanitize=undefined) into a load through
-  // a null pointer (tools/sanitizers/README.md).
-  impl_->subscription = lcm->subscribe<bldc_lcm::drive_command_t>(
+  // Raw bytes, decoded in HandleBytes: LCM's typed subscribe prints an unbounded, uncounted
+  // "error -1 decoding" line per undecodable message. A plain function with a context, not
+  // LCM's member-function overload: g++ 12 miscompiles that overload's callback under
+  // -fsanitize=vptr (part of the asan preset's -fsanitize=undefined) into a load through a
+  // null pointer (tools/sanitizers/README.md).
+  impl_->subscription = lcm->subscribeFunction(
       impl_->channels.command,
-      [this](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::drive_command_t* msg) {
-        Handle(*msg, rt::RealtimeNowUs());
-      });
+      +[](const lcm::ReceiveBuffer* rbuf, const std::string&, CommandIntake* self) {
+        self->HandleBytes(rbuf->data, rbuf->data_size, rt::RealtimeNowUs());
+      },
+      this);
   impl_->subscription->setQueueCapacity(kCommandQueueCapacity);
 }
 
@@ -116,6 +152,16 @@ void CommandIntake::Handle(const bldc_lcm::drive_command_t& msg, std::int64_t no
     std::fprintf(stderr, "[drive] command handling failed: %s\n", e.what());
   }
 }
+
+void CommandIntake::HandleBytes(const void* data, std::size_t size, std::int64_t now_us) {
+  try {
+    impl_->HandleBytes(data, size, now_us);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "[drive] command handling failed: %s\n", e.what());
+  }
+}
+
+CommandCounters CommandIntake::Counters() const noexcept { return impl_->counters; }
 
 void CommandIntake::Add(const CycleRecord& r) {
   if (r.command_result != core::CommandResult::kRefusedInFault &&

@@ -269,15 +269,18 @@ DriveRunResult DriveServer::Run() {
       }
     }
     intake.Poll();
+    encoder.SetCommandCounters(intake.Counters());
     encoder.Periodic(std::chrono::steady_clock::now(), s.rt_report, loop_timing);
   }
   control.join();
   if (!s.rt_error.empty()) throw std::runtime_error(s.rt_error);
   scorer.Finish(counters());
+  encoder.SetCommandCounters(intake.Counters());
   encoder.Finish(scorer.Summary().loop, s.rt_report);
 
   DriveRunResult result;
   result.summary = scorer.Summary();
+  result.summary.commands = {intake.Counters().received, intake.Counters().undecodable};
   result.fault = scorer.FirstFault();
   result.exit_code = result.summary.faults.empty() ? 0 : 1;
   return result;

@@ -39,6 +39,7 @@ struct TelemetryEncoder::Impl {
   // The latest record, for the status and link statistics.
   CycleRecord last{};
   bool have_last = false;
+  CommandCounters commands{};
   std::int64_t mode_since = 0;
   core::DriveState previous_state = core::DriveState::kIdle;
   std::chrono::steady_clock::time_point next_status{}, next_link{}, next_loop{};
@@ -162,6 +163,8 @@ struct TelemetryEncoder::Impl {
     m.last_applied_command_seq = last.last_applied_command_seq;
     m.driver = cfg.driver_name;
     m.name = cfg.name;
+    m.commands_received = commands.received;
+    m.commands_undecodable = commands.undecodable;
     Publish(channels.status, m);
   }
 
@@ -245,6 +248,10 @@ TelemetryEncoder::TelemetryEncoder(const DriveServerConfig& config, lcm::LCM* lc
 TelemetryEncoder::~TelemetryEncoder() = default;
 
 void TelemetryEncoder::Add(const CycleRecord& rec) { impl_->Add(rec); }
+
+void TelemetryEncoder::SetCommandCounters(const CommandCounters& counters) {
+  impl_->commands = counters;
+}
 
 void TelemetryEncoder::Periodic(std::chrono::steady_clock::time_point now,
                                 const rt::RealtimeReport& rt,

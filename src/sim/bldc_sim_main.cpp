@@ -95,12 +95,15 @@ int Run(int argc, char** argv) {
     const ScenarioResult& r = results.back();
     if (seeds > 1) {
       const auto err = bldc::report::RelativeErrors(r.estimate.params, r.true_params);
+      const auto rms = [&r](std::size_t w) {
+        const bldc::report::TrackingWindow& t = r.summary.tracking[w];
+        return t.reached() ? fmt::format("{:.3f}", t.rms_rad_s) : std::string("—");
+      };
       fmt::print(
           "  seed {:4d}: Rs {:+7.3f} %  L {:+7.3f} %  ep {:+7.3f} %  J {:+7.3f} %  "
-          "rms {:.3f} / {:.3f} / {:.3f} rad/s\n",
-          cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3],
-          r.summary.tracking[0].rms_rad_s, r.summary.tracking[1].rms_rad_s,
-          r.summary.tracking[2].rms_rad_s);
+          "rms {} / {} / {} rad/s\n",
+          cfg.plant.noise.seed, 100 * err[0], 100 * err[1], 100 * err[2], 100 * err[3], rms(0),
+          rms(1), rms(2));
     }
   }
   int exit_code = 0;

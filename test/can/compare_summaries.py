@@ -53,6 +53,9 @@ def main() -> int:
                 failures.append(f"{label}: {b} vs {a} ({100 * d:+.4f} %)")
         for w_ref, w_can in zip(ref["tracking"], can["tracking"], strict=True):
             a, b = w_ref["rms_rad_s"], w_can["rms_rad_s"]
+            if a is None or b is None:  # null: a window the run never reached
+                failures.append(f"window [{w_ref['from_s']}, {w_ref['to_s']}) not reached")
+                continue
             print(f"RMS speed error [{w_ref['from_s']:.2f}, {w_ref['to_s']:.2f}) s: "
                   f"{a:.4f} vs {b:.4f} rad/s (on the {speed(ref)} / {speed(can)} speed)")
             if not args.estimates_only and abs(b - a) > args.rms_abs_tol:

@@ -12,7 +12,7 @@ target_compile_definitions(drive_processes_test PRIVATE
   BLDC_SIM_BIN="$<TARGET_FILE:bldc-sim>")
 add_dependencies(drive_processes_test bldc-plant bldc-drive bldc-sim)
 bldc_add_test(NAME drive_lcm_commands_test SOURCES lcm_commands_test.cpp ../support/child_process.cpp
-              LIBS bldc::lcm_runtime LABELS integration SERIAL)
+              LIBS bldc::lcm_runtime nlohmann_json::nlohmann_json LABELS integration SERIAL)
 target_compile_definitions(drive_lcm_commands_test PRIVATE
   BLDC_PLANT_BIN="$<TARGET_FILE:bldc-plant>" BLDC_DRIVE_BIN="$<TARGET_FILE:bldc-drive>")
 add_dependencies(drive_lcm_commands_test bldc-plant bldc-drive)

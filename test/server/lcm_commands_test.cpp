@@ -7,6 +7,7 @@
 #include <cmath>
 #include <csignal>
 #include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <thread>
@@ -47,7 +48,7 @@ class LcmCommands : public ::testing::Test {
     ASSERT_TRUE(test::WaitForPath(sock, 10.0));
     drive_ = std::make_unique<test::ChildProcess>(
         std::vector<std::string>{BLDC_DRIVE_BIN, "--socket", sock, "--timing", "lockstep",
-                                 "--lcm-url", kUrl},
+                                 "--lcm-url", kUrl, "--summary", SummaryPath()},
         dir_.path() + "/drive.log");
     ASSERT_TRUE(WaitFor([&] { return status_.has_value(); }, 10.0)) << Log();
   }
@@ -100,6 +101,7 @@ class LcmCommands : public ::testing::Test {
   }
 
   std::string Log() const { return test::ReadFile(dir_.path() + "/drive.log"); }
+  std::string SummaryPath() const { return dir_.path() + "/summary.json"; }
 
   test::TempDir dir_;
   lcm::LCM lcm_{kUrl};
@@ -206,6 +208,45 @@ TEST_F(LcmCommands, BadCommandsAreRejectedWithAReasonAndGoodOnesDriveTheStateMac
 
   drive_->Signal(SIGTERM);
   EXPECT_EQ(drive_->WaitExit(10.0), 0) << Log();
+}
+
+TEST_F(LcmCommands, UndecodableMessagesAreCountedDroppedAndLoggedAtMostAFewTimesASecond) {
+  // 50 messages that are no drive_command_t: garbage, and a command truncated by one byte.
+  bldc_lcm::drive_command_t c = Make(Cmd::STOP, 1);
+  std::vector<std::uint8_t> truncated(static_cast<std::size_t>(c.getEncodedSize()));
+  c.encode(truncated.data(), 0, static_cast<int>(truncated.size()));
+  truncated.pop_back();
+  for (int k = 0; k < 49; ++k) {
+    const std::uint8_t garbage[16] = {0xde, 0xad, 0xbe, 0xef, static_cast<std::uint8_t>(k)};
+    lcm_.publish("BLDC_DRIVE_COMMAND", garbage, sizeof garbage);
+  }
+  lcm_.publish("BLDC_DRIVE_COMMAND", truncated.data(), static_cast<unsigned>(truncated.size()));
+  ASSERT_TRUE(WaitFor([&] { return status_->commands_undecodable == 50; }, 10.0))
+      << status_->commands_undecodable << " undecodable counted\n"
+      << Log();
+  EXPECT_EQ(status_->commands_received, 50);
+  EXPECT_TRUE(replies_.empty());  // nothing to answer: no seq
+  // A good command still goes through and is counted as received, not as undecodable.
+  const auto r = Send(Make(Cmd::ARM, 2));
+  ASSERT_TRUE(r) << Log();
+  EXPECT_TRUE(r->accepted) << r->reason;
+  EXPECT_TRUE(WaitFor([&] { return status_->commands_received == 51; }, 5.0));
+  EXPECT_EQ(status_->commands_undecodable, 50);
+
+  drive_->Signal(SIGTERM);
+  ASSERT_EQ(drive_->WaitExit(10.0), 0) << Log();
+  const std::string log = Log();
+  EXPECT_EQ(log.find("error -1 decoding"), std::string::npos) << log;  // LCM's own line
+  std::size_t lines = 0;
+  for (std::size_t at = log.find("undecodable message"); at != std::string::npos;
+       at = log.find("undecodable message", at + 1)) {
+    ++lines;
+  }
+  EXPECT_GE(lines, 1u) << log;
+  EXPECT_LE(lines, 10u) << log;  // 5 a second; the 50 arrive within a second or two
+  const nlohmann::json summary = nlohmann::json::parse(test::ReadFile(SummaryPath()));
+  EXPECT_EQ(summary["commands"]["undecodable"], 50);
+  EXPECT_EQ(summary["commands"]["received"], 51);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "bldc/server/fault_text.hpp"
@@ -119,6 +120,36 @@ TEST(RunScorer, ScoresTrackingInControlTimeOnTheTrueSpeedWhenEverySampleHasIt) {
   EXPECT_NEAR(s.tracking[0].max_abs_rad_s, 1.0, 1e-9);
   EXPECT_EQ(s.peak_abs_u_V, 50.0);
   EXPECT_EQ(s.peak_abs_i_A, 2.0);
+}
+
+TEST(RunScorer, ReportsAWindowTheRunNeverReachedAsNotReachedNotAsZero) {
+  RunScorer scorer(Lockstep(), std::nullopt);
+  // Control ends at 0.2 s: the first window is reached (in part), the later two are not.
+  for (std::int64_t c = 1500; c < 2000; ++c) {
+    CycleRecord r = Stepped(c, core::DriveState::kControl, static_cast<double>(c) * 1e-4);
+    r.telemetry.reference.omega_rad_s = 100.0;
+    r.telemetry.measurement.omega_rad_s = 102.0;
+    scorer.Add(r);
+  }
+  scorer.Finish({});
+  const report::RunSummary& s = scorer.Summary();
+  ASSERT_EQ(s.tracking.size(), 3u);
+  EXPECT_TRUE(s.tracking[0].reached());
+  EXPECT_FALSE(s.tracking[1].reached());
+  EXPECT_FALSE(s.tracking[2].reached());
+
+  const nlohmann::json j = report::ToJson(s);
+  EXPECT_NEAR(j["tracking"][0]["rms_rad_s"].get<double>(), 2.0, 1e-9);
+  EXPECT_TRUE(j["tracking"][1]["rms_rad_s"].is_null());
+  EXPECT_TRUE(j["tracking"][1]["max_abs_rad_s"].is_null());
+  EXPECT_EQ(j["tracking"][1]["samples"], 0);
+  EXPECT_TRUE(j["tracking"][2]["rms_rad_s"].is_null());
+
+  const std::string table = report::FormatSummaryTable(s);
+  EXPECT_NE(table.find("[0.15, 0.25)              2.0000"), std::string::npos) << table;
+  EXPECT_NE(table.find("[0.40, 0.50)"), std::string::npos) << table;
+  EXPECT_NE(table.find("(not reached)"), std::string::npos) << table;
+  EXPECT_EQ(table.find("0.0000"), std::string::npos) << table;
 }
 
 TEST(RunScorer, ScoresOnTheMeasuredSpeedOnceASampleLacksTheTruth) {

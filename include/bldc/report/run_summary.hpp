@@ -15,13 +15,16 @@
 
 namespace bldc::report {
 
-/// Speed tracking error over the control-time window [from_s, to_s).
+/// Speed tracking error over the control-time window [from_s, to_s). A window without a
+/// sample (the run ended or faulted before it) was not reached: its errors mean nothing and
+/// are reported as such (null in the JSON, "—" in the table), never as 0.
 struct TrackingWindow {
   double from_s = 0.0;
   double to_s = 0.0;
-  double rms_rad_s = 0.0;
-  double max_abs_rad_s = 0.0;
+  double rms_rad_s = 0.0;      ///< meaningful only when reached()
+  double max_abs_rad_s = 0.0;  ///< meaningful only when reached()
   std::int64_t samples = 0;
+  bool reached() const noexcept { return samples > 0; }
 };
 
 /// The paper's windows in control time: [0.15, 0.25), [0.40, 0.50), [0.60, 1.0).
@@ -79,6 +82,12 @@ struct LinkSummary {
   double round_trip_max_us = 0.0;
 };
 
+/// What arrived on the drive's command channel (LCM) over the run.
+struct CommandSummary {
+  std::int64_t received = 0;
+  std::int64_t undecodable = 0;  ///< not a drive_command_t: counted and dropped
+};
+
 struct FaultRecord {
   std::string name;
   std::string reason;
@@ -100,6 +109,7 @@ struct RunSummary {
   double peak_abs_i_control_A = 0.0;
   LoopTiming loop{};
   LinkSummary link{};
+  CommandSummary commands{};
   std::vector<FaultRecord> faults;
 };
 
@@ -107,10 +117,12 @@ struct RunSummary {
 void TakeTracking(const SummaryAccumulator& acc, RunSummary& summary);
 
 /// The JSON of the issue: identification.{true,estimated}{Rs_Ohm,L_H,ep_Nm_A,J_kgm2},
-/// tracking[{from_s,to_s,rms_rad_s,max_abs_rad_s}], peaks{abs_u_V,abs_i_A},
+/// tracking[{from_s,to_s,rms_rad_s,max_abs_rad_s,samples}] (the errors null when not reached),
+/// peaks{abs_u_V,abs_i_A},
 /// loop{period_us,cycles,overruns,wake_latency_us{p50,p99,p999,max},compute_us{p50,p99,max}},
 /// link{driver,commands_sent,samples_received,timeouts,protocol_errors,e2e_failures,
-/// frames_lost,coasted_samples,round_trip_mean_us,round_trip_max_us}, faults[].
+/// frames_lost,coasted_samples,round_trip_mean_us,round_trip_max_us},
+/// commands{received,undecodable}, faults[].
 nlohmann::json ToJson(const RunSummary& summary);
 
 /// Relative errors estimate/truth − 1 in the order Rs, L, ep, J.

@@ -3,8 +3,12 @@
 /// gate (rate limit, age, arming) and the validation (command_validation.hpp), is answered on
 /// NAME_DRIVE_COMMAND_REPLY, and when accepted goes to the sink (the control loop's
 /// latest-value mailbox); a command the control loop refuses is answered from its cycle record.
-/// Rejections are logged to stderr, at most 5 lines a second. Publisher thread only.
+/// A message on that channel that does not decode as a drive_command_t is counted
+/// (CommandCounters: on the status and in the summary) and dropped unanswered: it carries no
+/// seq to answer. Rejections and undecodable messages are logged to stderr, at most 5 lines a
+/// second each (the rest counted in one line). Publisher thread only.
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -20,6 +24,12 @@ class LCM;
 }
 
 namespace bldc::server {
+
+/// What arrived on the command channel so far.
+struct CommandCounters {
+  std::int64_t received = 0;     ///< every message, decodable or not
+  std::int64_t undecodable = 0;  ///< not a drive_command_t (garbage, another type): dropped
+};
 
 class CommandIntake {
  public:
@@ -38,6 +48,12 @@ class CommandIntake {
   /// One received message at now_us (CLOCK_REALTIME, µs): gate, validation, sink, reply.
   /// Nothing escapes it (it runs inside an LCM callback): a failure is logged to stderr.
   void Handle(const bldc_lcm::drive_command_t& msg, std::int64_t now_us);
+
+  /// One received message as bytes at now_us: decoded here (not by LCM's typed handler, which
+  /// prints a line per undecodable message), then Handle; undecodable ones are counted.
+  void HandleBytes(const void* data, std::size_t size, std::int64_t now_us);
+
+  CommandCounters Counters() const noexcept;
 
   /// Answers the command a cycle's control loop refused (in FAULT, or no plausible estimate).
   void Add(const CycleRecord& rec);

@@ -12,6 +12,7 @@
 
 #include "bldc/report/run_summary.hpp"
 #include "bldc/rt/realtime_setup.hpp"
+#include "bldc/server/command_intake.hpp"
 #include "bldc/server/cycle_record.hpp"
 #include "bldc/server/drive_server.hpp"
 
@@ -33,6 +34,9 @@ class TelemetryEncoder {
   /// One cycle, in sequence order: the status when the state changed; when the cycle stepped,
   /// its sample (a full batch is published), the decimated state and identified parameters.
   void Add(const CycleRecord& rec);
+
+  /// The command channel's counters for the next status (the owner passes CommandIntake's).
+  void SetCommandCounters(const CommandCounters& counters);
 
   /// Wall-clock driven messages, from the first record on: status and link statistics every
   /// 100 ms, loop statistics every second. `loop_timing` is called only when loop statistics
