@@ -104,6 +104,9 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   std::stable_sort(
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
+  o.load_active = *plant::ParseLoadActive(c.scenario.load_active);  // a choice of the schema
+  const config::FrictionSection& f = c.scenario.friction;
+  o.friction = {f.coulomb_Nm, f.stiction_Nm, f.stribeck_rad_s, f.viscous_Nm_s, f.smoothing_rad_s};
   o.params = c.motor;
   o.watchdog_ms = c.plant.watchdog_ms.value_or(o.timing == core::Timing::kRealtime
                                                    ? config::PlantSection::kRealtimeWatchdog_ms
@@ -252,6 +255,8 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   c.load.constant_Nm = o.load_Nm;
   c.integrator = o.integrator;
   c.load.steps = o.load_steps;
+  c.load.active = o.load_active;
+  c.load.friction = o.friction;
   c.noise.seed = o.seed;
   c.noise.encoder_counts_per_rev = o.encoder_counts_per_rev;
   if (o.noise) {
@@ -290,6 +295,11 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   }
   s << ", load " << Number(o.load_Nm) << " N*m";
   if (!o.load_steps.empty()) s << " (+" << o.load_steps.size() << " steps)";
+  s << (o.load_active == plant::LoadActive::kAlways ? " always" : " while driven");
+  if (o.friction.enabled()) {
+    s << ", friction " << Number(o.friction.coulomb_Nm) << "/" << Number(o.friction.stiction_Nm)
+      << " N*m + " << Number(o.friction.viscous_Nm_s) << " N*m*s/rad";
+  }
   s << ", Rs " << Number(o.params.Rs_Ohm) << " Ohm L " << Number(o.params.L_H) << " H ep "
     << Number(o.params.ep_Nm_A) << " N*m/A J " << Number(o.params.J_kgm2) << " kg*m^2";
   s << ", watchdog ";

@@ -51,6 +51,10 @@ struct PlantAppOptions {
   std::uint64_t seed = static_cast<std::uint64_t>(config::BenchConfig{}.scenario.seed);
   double load_Nm = config::BenchConfig{}.scenario.load_Nm;  ///< constant load torque [N·m]
   std::vector<plant::LoadStep> load_steps;                  ///< sorted by time
+  /// When load_Nm and the steps act (scenario.load_active).
+  plant::LoadActive load_active =
+      *plant::ParseLoadActive(config::BenchConfig{}.scenario.load_active);
+  plant::FrictionModel friction{};  ///< scenario.friction
   core::MotorParams params = config::BenchConfig{}.motor;
   /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off
   /// (plant.watchdog_ms, unset: the timing's default).

@@ -91,10 +91,12 @@ void PlantLoop::RunRealtime(PlantTransport& transport) noexcept {
 
 std::string PlantLoop::SummaryLine(std::string_view link) const {
   return fmt::format(
-      "bldc-plant: exit ({}): {} periods, t = {:.6f} s, {}{} late set-points coasted ({} "
-      "periods), {} stale set-points refused, {} overruns, max wake latency {:.1f} us",
-      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(), link, summary_.coast_events,
-      summary_.coast_periods, summary_.stale_setpoints, summary_.overruns,
+      "bldc-plant: exit ({}): {} periods, t = {:.6f} s, rotor at w = {:.6g} rad/s theta = {:.6g} "
+      "rad, {}{} late set-points coasted ({} periods), {} stale set-points refused, {} overruns, "
+      "max wake latency {:.1f} us",
+      summary_.exit_reason, summary_.periods, stage_.Plant().Time_s(),
+      stage_.Latest().truth.omega_rad_s, stage_.Latest().truth.theta_rad, link,
+      summary_.coast_events, summary_.coast_periods, summary_.stale_setpoints, summary_.overruns,
       static_cast<double>(summary_.max_wake_latency_ns) * 1e-3);
 }
 

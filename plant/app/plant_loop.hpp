@@ -103,7 +103,8 @@ class PlantLoop {
   const PlantAppOptions& Options() const noexcept { return options_; }
   const PlantLoopSummary& Summary() const noexcept { return summary_; }
 
-  /// The exit line for stderr: "bldc-plant: exit (reason): N periods, t = T s, " then link
+  /// The exit line for stderr: "bldc-plant: exit (reason): N periods, t = T s, rotor at w = W
+  /// rad/s theta = TH rad, " (the true state of the newest sample), then link
   /// (the transport's counters, ending in ", "), then coasts, stale set-points, overruns and
   /// the worst wake latency.
   std::string SummaryLine(std::string_view link) const;

@@ -10,8 +10,14 @@ core::MotorStateVector MotorPart(const double* x) noexcept {
 }
 }  // namespace
 
-MotorOde::MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy) noexcept
-    : params_(params), lock_rotor_(lock_rotor), track_energy_(track_energy) {}
+MotorOde::MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy,
+                   const FrictionModel& friction) noexcept
+    : params_(params), lock_rotor_(lock_rotor), track_energy_(track_energy), friction_(friction) {}
+
+double MotorOde::LoadTorque_Nm(double omega_rad_s) const noexcept {
+  // Without friction exactly the held torque: the paper's runs stay bit for bit as they were.
+  return friction_.enabled() ? tau_load_Nm_ + friction_.Torque_Nm(omega_rad_s) : tau_load_Nm_;
+}
 
 void MotorOde::SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept {
   u_V_ = u_V;
@@ -21,8 +27,8 @@ void MotorOde::SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexce
 int MotorOde::Size() const noexcept { return track_energy_ ? kMaxSize : core::kMotorStateSize; }
 
 int MotorOde::Derivatives(double /*t_s*/, const double* x, double* dxdt) noexcept {
-  const core::MotorStateVector d =
-      core::MotorDerivatives(params_, MotorPart(x), u_V_, tau_load_Nm_);
+  const double tau_load_Nm = LoadTorque_Nm(x[kOmega]);
+  const core::MotorStateVector d = core::MotorDerivatives(params_, MotorPart(x), u_V_, tau_load_Nm);
   for (std::size_t k = 0; k < d.size(); ++k) dxdt[k] = d[k];
   if (lock_rotor_) dxdt[kOmega] = 0.0;
   if (phases_open_) dxdt[0] = dxdt[1] = dxdt[2] = 0.0;
@@ -35,7 +41,7 @@ int MotorOde::Derivatives(double /*t_s*/, const double* x, double* dxdt) noexcep
     }
     dxdt[kInputEnergy] = p_in_W;
     dxdt[kCopperEnergy] = params_.Rs_Ohm * i2_A2;
-    dxdt[kLoadEnergy] = tau_load_Nm_ * x[kOmega];
+    dxdt[kLoadEnergy] = tau_load_Nm * x[kOmega];
   }
   return 0;
 }
@@ -49,12 +55,17 @@ int MotorOde::Jacobian(double /*t_s*/, const double* x, DenseMatrixRef jac) noex
       jac(r, c) = j[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
     }
   }
+  if (friction_.enabled() && !lock_rotor_) {
+    jac(kOmega, kOmega) -= friction_.Slope_Nm_s(x[kOmega]) / params_.J_kgm2;
+  }
   if (track_energy_) {
     for (int k = 0; k < 3; ++k) {
       jac(kInputEnergy, k) = u_V_[static_cast<std::size_t>(k)];
       jac(kCopperEnergy, k) = 2.0 * params_.Rs_Ohm * x[k];
     }
-    jac(kLoadEnergy, kOmega) = tau_load_Nm_;
+    jac(kLoadEnergy, kOmega) =
+        friction_.enabled() ? LoadTorque_Nm(x[kOmega]) + friction_.Slope_Nm_s(x[kOmega]) * x[kOmega]
+                            : tau_load_Nm_;
   }
   return 0;
 }

@@ -200,7 +200,8 @@ std::string ValidatePlantConfig(const PlantConfig& c) {
 MotorPlant::MotorPlant(const PlantConfig& config)
     : config_(Validated(config)),
       noise_(config.noise),
-      ode_(std::make_unique<MotorOde>(config.params, config.lock_rotor, config.track_energy)),
+      ode_(std::make_unique<MotorOde>(config.params, config.lock_rotor, config.track_energy,
+                                      config.load.friction)),
       n_(ode_->Size()),
       x_{config.initial.i_A[0], config.initial.i_A[1], config.initial.i_A[2],
          config.initial.omega_rad_s, config.initial.theta_rad},
@@ -236,7 +237,7 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
       const double t_probe_s = t_s + resolution_s;
       const double t_next_step_s = config_.load.NextStepAfter(t_probe_s);
       const double t_seg_end_s = t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
-      ode_->SetInputs(u_V, config_.load.TorqueAt(t_probe_s));
+      ode_->SetInputs(u_V, ActiveTorque_Nm(t_probe_s));
       if (const Status s = integrator.Reinit(t_s, xs); s != Status::kOk) return s;
       if constexpr (std::is_same_v<std::decay_t<decltype(integrator)>, ArkodeErkIntegrator>) {
         const Status s = AdvanceSplitAtCorners(integrator, *ode_, t_seg_end_s, resolution_s);
@@ -255,6 +256,17 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
   turns_ = turns;
   t_s_ = t_end_s;
   return Status::kOk;
+}
+
+double MotorPlant::ActiveTorque_Nm(double t_s) const noexcept {
+  if (config_.load.active == LoadActive::kWhileDriven && ode_->phases_open()) return 0.0;
+  return config_.load.TorqueAt(t_s);
+}
+
+double MotorPlant::LoadTorque_Nm() const noexcept {
+  const double active_Nm = ActiveTorque_Nm(t_s_);
+  const FrictionModel& f = config_.load.friction;
+  return f.enabled() ? active_Nm + f.Torque_Nm(x_[kOmega]) : active_Nm;
 }
 
 core::MotorState MotorPlant::TrueState() const noexcept {

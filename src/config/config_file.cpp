@@ -458,6 +458,13 @@ void ValidateBench(const LoadedConfig& loaded) {
                                                      k, s.t_s, s.tau_Nm)));
     }
   }
+  if (c.scenario.friction.stiction_Nm < c.scenario.friction.coulomb_Nm) {
+    throw ConfigError(o.Error(
+        "scenario.friction.stiction_Nm",
+        fmt::format("the breakaway torque {} N*m is below the Coulomb friction coulomb_Nm = {} "
+                    "N*m (stiction is the larger)",
+                    c.scenario.friction.stiction_Nm, c.scenario.friction.coulomb_Nm)));
+  }
   const auto& phases = c.identification.phases;
   for (std::size_t k = 0; k < phases.size(); ++k) {
     if (phases[k] < 1 || phases[k] > 3 ||

@@ -461,7 +461,7 @@ void VisitFields(C& c, V& v) {
         .choices = {"auto", "paper", "motor", "none"}},
     c.scenario.true_params);
   v(Key{.path = "scenario.load_Nm",
-        .doc = "constant load torque [N*m]",
+        .doc = "constant (active) load torque, the paper's tau_L [N*m]",
         .programs = kPlantUsers,
         .flag = "--load-Nm",
         .bound = In(-100.0, 100.0)},
@@ -472,6 +472,14 @@ void VisitFields(C& c, V& v) {
         .programs = kPlantUsers,
         .flag = "--load-step"},
     c.scenario.load_steps);
+  v(Key{.path = "scenario.load_active",
+        .doc = "when load_Nm and the steps act: driven (while the bridge is closed: an idle "
+               "rotor at rest stays at rest) or always (the paper's eq. (4): it spins an idle "
+               "rotor)",
+        .programs = kPlantUsers,
+        .flag = "--load-active",
+        .choices = {"driven", "always"}},
+    c.scenario.load_active);
   v(Key{.path = "scenario.noise",
         .doc = "measurement noise on (flag: off)",
         .programs = kPlantUsers,
@@ -531,6 +539,41 @@ void VisitFields(C& c, V& v) {
         .programs = kControlUsers,
         .feeds = {"reference.paper.frequency_rad_s"}},
     c.scenario.reference.paper.frequency_rad_s);
+  v.Section("scenario.friction",
+            "The bench's friction on the rotor, always acting: "
+            "tau_f = [coulomb + (stiction - coulomb)*exp(-(w/stribeck)^2)]*tanh(w/smoothing) "
+            "+ viscous*w; all zero = none.");
+  v(Key{.path = "scenario.friction.coulomb_Nm",
+        .doc = "kinetic (Coulomb) friction [N*m]",
+        .programs = kPlantUsers,
+        .flag = "--friction-coulomb-Nm",
+        .bound = In(0.0, 100.0)},
+    c.scenario.friction.coulomb_Nm);
+  v(Key{.path = "scenario.friction.stiction_Nm",
+        .doc = "breakaway (static) friction, >= coulomb_Nm [N*m]",
+        .programs = kPlantUsers,
+        .flag = "--friction-stiction-Nm",
+        .bound = In(0.0, 100.0)},
+    c.scenario.friction.stiction_Nm);
+  v(Key{.path = "scenario.friction.stribeck_rad_s",
+        .doc = "speed over which friction falls from stiction to Coulomb [rad/s]",
+        .programs = kPlantUsers,
+        .flag = "--friction-stribeck-rad-s",
+        .bound = In(1e-6, 1e4)},
+    c.scenario.friction.stribeck_rad_s);
+  v(Key{.path = "scenario.friction.viscous_Nm_s",
+        .doc = "viscous friction [N*m*s/rad]",
+        .programs = kPlantUsers,
+        .flag = "--friction-viscous-Nm-s",
+        .bound = In(0.0, 10.0)},
+    c.scenario.friction.viscous_Nm_s);
+  v(Key{.path = "scenario.friction.smoothing_rad_s",
+        .doc = "tanh(w/smoothing) stands for sign(w): below the breakaway torque the rotor "
+               "creeps at about this speed [rad/s]",
+        .programs = kPlantUsers,
+        .flag = "--friction-smoothing-rad-s",
+        .bound = In(1e-6, 100.0)},
+    c.scenario.friction.smoothing_rad_s);
 
   v.Section("sensor", "The sensors the drive reads, as the emulator models them.");
   v(Key{.path = "sensor.encoder_counts_per_rev",

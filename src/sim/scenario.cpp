@@ -88,6 +88,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     if (out.state != plant_mode) motor.RestartNoiseStatistics();
     plant_mode = out.state;
     bridge_on = out.power_enabled;
+    if (motor.bridge_enabled() != bridge_on) motor.SetBridgeEnabled(bridge_on);
     result.plant_status = motor.Step(out.u_V, period_s);
     if (result.plant_status != plant::Status::kOk) break;
   }

@@ -79,6 +79,8 @@ TEST(BenchConfig, ThePaperFileGivesThePlantsDefaults) {
   EXPECT_EQ(o.seed, d.seed);
   EXPECT_EQ(o.load_Nm, d.load_Nm);
   EXPECT_TRUE(o.load_steps.empty());
+  EXPECT_EQ(o.load_active, plant::LoadActive::kWhileDriven);
+  EXPECT_FALSE(o.friction.enabled());
   EXPECT_EQ(o.params.L_H, d.params.L_H);
   EXPECT_EQ(o.params.ep_Nm_A, d.params.ep_Nm_A);
   EXPECT_EQ(o.watchdog_ms, 500.0);
@@ -178,6 +180,13 @@ TEST(BenchConfig, AnOutOfRangeValueIsAnErrorNamingTheKeyTheFileAndTheLine) {
   EXPECT_PRED2(Contains, ErrorOf("[scenario.reference]\nt1_s = 0.6\n"),
                "scenario.reference.t2_s: need 0 < t1_s < t2_s");
   EXPECT_PRED2(Contains, ErrorOf("[scenario]\nseed = -1\n"), "bench.toml:2:8: scenario.seed: ");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario]\nload_active = \"sometimes\"\n"),
+               "bench.toml:2:15: scenario.load_active: ");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario.friction]\ncoulomb_Nm = 0.02\nstiction_Nm = 0.01\n"),
+               "bench.toml:3:15: scenario.friction.stiction_Nm: the breakaway torque 0.01 N*m is "
+               "below the Coulomb friction");
+  EXPECT_PRED2(Contains, ErrorOf("[scenario.friction]\nsmoothing_rad_s = 0.0\n"),
+               "bench.toml:2:19: scenario.friction.smoothing_rad_s: ");
   // A value left at its default can be the bad one against the file's: the file is named too.
   EXPECT_PRED2(Contains, ErrorOf("[limits]\ncurrent_limit_A = 20.0\n"),
                "bench.toml (default value): limits.over_current_trip_A: must be 0 (off) "

@@ -19,6 +19,31 @@ TEST(LoadProfile, IsTheConstantBeforeTheFirstStepAndAddsEachStepFromItsTimeOn) {
   EXPECT_DOUBLE_EQ(load.TorqueAt(10.0), 0.026);
 }
 
+TEST(FrictionModel, OpposesMotionIsOddAndRunsFromStictionDownToCoulombPlusViscous) {
+  FrictionModel f;
+  f.coulomb_Nm = 0.01;
+  f.stiction_Nm = 0.03;
+  f.stribeck_rad_s = 2.0;
+  f.viscous_Nm_s = 1e-4;
+  f.smoothing_rad_s = 0.01;
+  EXPECT_EQ(f.Torque_Nm(0.0), 0.0);
+  EXPECT_NEAR(f.Torque_Nm(0.1), 0.03, 1e-4);  // just past the smoothing: the breakaway torque
+  EXPECT_NEAR(f.Torque_Nm(100.0), 0.01 + 1e-2, 1e-12);
+  for (const double w : {0.001, 0.05, 1.0, 7.0, 300.0}) {
+    EXPECT_GT(f.Torque_Nm(w), 0.0) << w;
+    EXPECT_EQ(f.Torque_Nm(-w), -f.Torque_Nm(w)) << w;
+  }
+  EXPECT_FALSE(FrictionModel{}.enabled());
+  EXPECT_TRUE(f.enabled());
+}
+
+TEST(LoadProfile, ParsesWhenTheActiveTorqueActs) {
+  EXPECT_EQ(ParseLoadActive("driven"), LoadActive::kWhileDriven);
+  EXPECT_EQ(ParseLoadActive("always"), LoadActive::kAlways);
+  EXPECT_EQ(ParseLoadActive("sometimes"), std::nullopt);
+  EXPECT_EQ(LoadProfile{}.active, LoadActive::kWhileDriven);
+}
+
 TEST(LoadProfile, FindsTheNextStepStrictlyAfterATime) {
   const LoadProfile load{0.0, {{0.25, 0.02}, {0.5, -0.005}}};
   EXPECT_EQ(load.NextStepAfter(0.0), 0.25);

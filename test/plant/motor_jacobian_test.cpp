@@ -101,5 +101,40 @@ TEST(MotorOde, JacobianMatchesFiniteDifferencesWithTheEnergyLedgerAndTheRotorLoc
   }
 }
 
+TEST(MotorOde, JacobianMatchesFiniteDifferencesWithFrictionIncludingNearStandstill) {
+  const core::MotorParams p = core::PaperMotor();
+  plant::FrictionModel f;
+  f.coulomb_Nm = 0.01;
+  f.stiction_Nm = 0.03;
+  f.stribeck_rad_s = 5.0;
+  f.viscous_Nm_s = 1e-4;
+  f.smoothing_rad_s = 0.5;
+  plant::MotorOde ode(p, /*lock_rotor=*/false, /*track_energy=*/true, f);
+  ode.SetInputs({40.0, -25.0, 10.0}, 0.02);
+  const int n = ode.Size();
+  std::mt19937_64 rng(4242);
+  std::uniform_real_distribution<double> speed(-20.0, 20.0);  // where the friction bends
+  for (int k = 0; k < 200; ++k) {
+    std::array<double, plant::MotorOde::kMaxSize> x{3.0, -1.0, -2.0, speed(rng), 0.2, 0, 0, 0};
+    std::array<double, plant::MotorOde::kMaxSize * plant::MotorOde::kMaxSize> jac{};
+    ASSERT_EQ(ode.Jacobian(0.0, x.data(), plant::DenseMatrixRef(jac.data(), n)), 0);
+    constexpr int kOmega = 3;
+    const double h = 1e-6;
+    auto xp = x, xm = x;
+    xp[kOmega] += h;
+    xm[kOmega] -= h;
+    std::array<double, plant::MotorOde::kMaxSize> fp{}, fm{};
+    ASSERT_EQ(ode.Derivatives(0.0, xp.data(), fp.data()), 0);
+    ASSERT_EQ(ode.Derivatives(0.0, xm.data(), fm.data()), 0);
+    for (const int r : {kOmega, plant::MotorOde::kLoadEnergy}) {
+      const auto ur = static_cast<std::size_t>(r);
+      const double analytic = plant::DenseMatrixRef(jac.data(), n)(r, kOmega);
+      const double fd = (fp[ur] - fm[ur]) / (2.0 * h);
+      ASSERT_NEAR(analytic, fd, 1e-6 * std::abs(analytic) + 1e-5)
+          << "d f[" << r << "] / d omega at omega = " << x[kOmega];
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bldc

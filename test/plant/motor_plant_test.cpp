@@ -263,6 +263,92 @@ TEST(MotorPlant, SnrNoiseOnASteadyLockedRotorCurrentHasSigmaOfRmsOverTen) {
   }
 }
 
+// The paper's constant torque on an idle rotor at rest: 60 s of motor time.
+MotorPlant IdleRotor(LoadActive active, const FrictionModel& friction = {}) {
+  PlantConfig cfg;
+  cfg.integrator = IntegratorKind::kArkodeErk;
+  cfg.load.constant_Nm = 0.01;
+  cfg.load.active = active;
+  cfg.load.friction = friction;
+  MotorPlant plant(cfg);
+  plant.SetBridgeEnabled(false);
+  return plant;
+}
+
+TEST(MotorPlant, ALoadActiveWhileDrivenLeavesAnIdleRotorAtRestForAMinuteAndActsOnceDriven) {
+  MotorPlant plant = IdleRotor(LoadActive::kWhileDriven);
+  for (int n = 0; n < 600'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  EXPECT_EQ(plant.TrueState().omega_rad_s, 0.0);
+  EXPECT_EQ(plant.TrueState().theta_rad, 0.0);
+  EXPECT_EQ(plant.LoadTorque_Nm(), 0.0);
+  // Driven (bridge closed, zero volts): the paper's torque acts at once and turns the rotor
+  // backwards, against the braking of its own shorted back-EMF.
+  plant.SetBridgeEnabled(true);
+  EXPECT_EQ(plant.LoadTorque_Nm(), 0.01);
+  for (int n = 0; n < 100; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  EXPECT_LT(plant.TrueState().omega_rad_s, -0.01);
+}
+
+TEST(MotorPlant, TheSameLoadAlwaysActingSpinsAnIdleRotorBackwards) {
+  MotorPlant plant = IdleRotor(LoadActive::kAlways);
+  for (int n = 0; n < 10'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  // −τL/J·t = −0.01/2e-4·1 s = −50 rad/s: the paper's eq. (4) with nothing to hold the rotor.
+  EXPECT_NEAR(plant.TrueState().omega_rad_s, -50.0, 1e-6);
+}
+
+FrictionModel BenchFriction() {
+  FrictionModel f;
+  f.coulomb_Nm = 0.01;
+  f.stiction_Nm = 0.02;
+  f.stribeck_rad_s = 1.0;
+  f.viscous_Nm_s = 1e-5;
+  f.smoothing_rad_s = 0.01;
+  return f;
+}
+
+TEST(MotorPlant, StictionAboveTheActiveTorqueHoldsAnIdleRotorToTheSmoothingCreep) {
+  MotorPlant plant = IdleRotor(LoadActive::kAlways, BenchFriction());
+  for (int n = 0; n < 100'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+  // τa = τs/2: the tanh model creeps at ωε·atanh(1/2) = 0.0055 rad/s, it does not run away.
+  EXPECT_NEAR(plant.TrueState().omega_rad_s, -0.01 * std::atanh(0.5), 2e-4);
+  EXPECT_GT(plant.TrueState().theta_rad, -0.1);   // 10 s of creep
+  EXPECT_NEAR(plant.LoadTorque_Nm(), 0.0, 1e-6);  // friction balances the active torque
+}
+
+TEST(MotorPlant, CoulombFrictionBringsACoastingRotorToRestAndKeepsItThere) {
+  for (const IntegratorKind kind : {IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeErk}) {
+    PlantConfig cfg;
+    cfg.integrator = kind;
+    cfg.initial.omega_rad_s = 100.0;
+    cfg.load.friction = BenchFriction();
+    MotorPlant plant(cfg);
+    plant.SetBridgeEnabled(false);
+    // Far above the Stribeck speed J·dω/dt = −τc − b·ω: ω(t) = (ω0 + τc/b)·exp(−b·t/J) − τc/b,
+    // at rest after about 1.8 s.
+    for (int n = 0; n < 15'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+    const double omega_1_5 = plant.TrueState().omega_rad_s;
+    EXPECT_NEAR(omega_1_5, 1100.0 * std::exp(-1e-5 * 1.5 / 2e-4) - 1000.0, 1e-3) << ToString(kind);
+    for (int n = 0; n < 15'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+    EXPECT_LT(std::abs(plant.TrueState().omega_rad_s), 1e-3) << ToString(kind);
+    const double theta_s = plant.TrueState().theta_rad;
+    for (int n = 0; n < 10'000; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);
+    EXPECT_NEAR(plant.TrueState().theta_rad, theta_s, 1e-3) << ToString(kind);
+  }
+}
+
+TEST(MotorPlant, RejectsFrictionWithStictionBelowCoulombOrANonPositiveSmoothing) {
+  PlantConfig cfg;
+  cfg.load.friction.coulomb_Nm = 0.02;
+  cfg.load.friction.stiction_Nm = 0.01;
+  EXPECT_NE(ConfigError(cfg).find("stiction_Nm"), std::string::npos) << ConfigError(cfg);
+  cfg.load.friction.stiction_Nm = 0.02;
+  cfg.load.friction.smoothing_rad_s = 0.0;
+  EXPECT_NE(ConfigError(cfg).find("smoothing_rad_s"), std::string::npos) << ConfigError(cfg);
+  cfg.load.friction.smoothing_rad_s = 0.01;
+  cfg.load.friction.viscous_Nm_s = -1.0;
+  EXPECT_NE(ConfigError(cfg).find("viscous_Nm_s"), std::string::npos) << ConfigError(cfg);
+}
+
 }  // namespace
 }  // namespace bldc::plant
 
@@ -273,6 +359,7 @@ TEST(MotorPlant, ADisabledBridgeOpensThePhasesSoTheSpinningRotorCoastsWithoutCur
   PlantConfig cfg;
   cfg.initial.omega_rad_s = 300.0;
   cfg.load.constant_Nm = 0.01;
+  cfg.load.active = LoadActive::kAlways;  // the load acts on the coasting rotor too
   MotorPlant plant(cfg);
   // Zero voltage on a spinning rotor is a short circuit: the back-EMF drives large currents.
   for (int n = 0; n < 50; ++n) ASSERT_EQ(plant.Step({0.0, 0.0, 0.0}, 1e-4), Status::kOk);

@@ -5,9 +5,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "../support/child_process.hpp"
@@ -233,6 +235,49 @@ TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
   for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
     EXPECT_LT(std::abs(Param(s, "estimated", name) / Param(s, "true", name) - 1.0), 0.05) << name;
   }
+}
+
+/// The rotor's true speed and angle on bldc-plant's exit line (NaN when it has none).
+std::pair<double, double> ExitRotor(const std::string& plant_log) {
+  const std::size_t at = plant_log.find("rotor at w = ");
+  if (at == std::string::npos) return {std::nan(""), std::nan("")};
+  double w = 0.0, theta = 0.0;
+  if (std::sscanf(plant_log.c_str() + at, "rotor at w = %lf rad/s theta = %lf", &w, &theta) != 2) {
+    return {std::nan(""), std::nan("")};
+  }
+  return {w, theta};
+}
+
+TEST_F(Processes, AnIdleDriveAndEmulatorRunAMinuteOfMotorTimeWithoutAFaultAndTheRotorAtRest) {
+  // The paper's load as configured (0.01 N*m, active while driven) and the emulator's default
+  // noise; nothing energises the motor. With the load acting always this faulted over_speed
+  // at -1000 rad/s after 20 s (the next test).
+  std::vector<std::string> plant_argv = {BLDC_PLANT_BIN, "--socket", Socket(),
+                                         "--no-lcm",     "--timing", "lockstep"};
+  auto plant = std::make_unique<ChildProcess>(plant_argv, PlantLog());
+  ASSERT_TRUE(test::WaitForPath(Socket(), 10.0)) << test::ReadFile(PlantLog());
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "none", "--max-run-s", "60"});
+  const PairRun run = Finish(*drive, 240.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  EXPECT_TRUE(run.summary["faults"].empty()) << run.summary["faults"].dump();
+  EXPECT_GE(run.summary["loop"]["cycles"].get<std::int64_t>(), 600'000);
+  EXPECT_EQ(run.summary["peaks"]["abs_i_A"].get<double>(), 0.0);
+  plant->Signal(SIGTERM);
+  ASSERT_EQ(plant->WaitExit(10.0), 0);
+  const auto [w, theta] = ExitRotor(test::ReadFile(PlantLog()));
+  EXPECT_EQ(w, 0.0) << test::ReadFile(PlantLog());
+  EXPECT_EQ(theta, 0.0) << test::ReadFile(PlantLog());
+}
+
+TEST_F(Processes, ThePapersConstantLoadActingAlwaysSpinsAnIdleRotorIntoOverSpeed) {
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise", "--load-active", "always"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "none", "--max-run-s", "60"});
+  const PairRun run = Finish(*drive, 240.0);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "over_speed");
+  // −τL/J·t reaches −1000 rad/s at t = 1000·J/τL = 20 s.
+  EXPECT_NEAR(run.summary["faults"][0]["t_s"].get<double>(), 20.0, 0.01);
 }
 
 TEST_F(Processes, ABadFlagOrAPeriodMismatchIsRefusedWithAMessageAndExitCodeTwo) {

@@ -135,6 +135,15 @@ struct ReferenceSection {
   core::PaperTrajectory paper{};
 };
 
+/// The bench's friction on the rotor (plant::FrictionModel): all zero, none.
+struct FrictionSection {
+  double coulomb_Nm = 0.0;
+  double stiction_Nm = 0.0;
+  double stribeck_rad_s = 1.0;
+  double viscous_Nm_s = 0.0;
+  double smoothing_rad_s = 0.01;
+};
+
 struct ScenarioSection {
   std::string run = "none";  ///< the drive: "none" (wait for LCM commands) or "paper"
   double control_s = 1.0;    ///< control time of run = "paper" [s]
@@ -142,6 +151,9 @@ struct ScenarioSection {
   std::string true_params = "auto";  ///< score against: auto, paper, motor ([motor]), none
   double load_Nm = 0.01;
   std::vector<LoadStep> load_steps;
+  /// When load_Nm and the steps act: "driven" (while the bridge is closed) or "always".
+  std::string load_active = "driven";
+  FrictionSection friction{};
   bool noise = true;
   double snr_db = 20.0;
   std::int64_t seed = 1;

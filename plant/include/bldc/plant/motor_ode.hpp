@@ -7,13 +7,16 @@
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/cvode_integrator.hpp"
+#include "bldc/plant/load_profile.hpp"
 
 namespace bldc::plant {
 
 /// State layout: x = [i1, i2, i3, ω, θ] (core::MotorStateVector) and, with the ledger,
 /// [E_in, E_cu, E_load] [J]:
 ///   L·dik/dt = ep·ω·e(θk) − Rs·ik + uk,  J·dω/dt = −ep·Σk e(θk)·ik − τL,  dθ/dt = ω,  (1)–(5)
-///   dE_in/dt = Σk uk·ik,  dE_cu/dt = Rs·Σk ik²,  dE_load/dt = τL·ω.
+///   dE_in/dt = Σk uk·ik,  dE_cu/dt = Rs·Σk ik²,  dE_load/dt = τL·ω,
+/// where τL = τa + τf(ω): the active torque τa held by SetInputs and the friction
+/// (FrictionModel, a smooth function of ω, so E_load includes the friction losses).
 /// Since the coupling is lossless, ΔStoredEnergy = E_in − E_cu − E_load exactly; the ledger
 /// lets a test (or a report) check the integration against that identity.
 /// With the rotor locked dω/dt = 0 (the lock absorbs the torque; start it at ω = 0).
@@ -27,10 +30,11 @@ class MotorOde final : public OdeSystem {
   static constexpr int kMaxSize = core::kMotorStateSize + kLedgerSize;
 
   /// `params` must satisfy core::ValidateMotorParams (the plant checks it).
-  MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy) noexcept;
+  MotorOde(const core::MotorParams& params, bool lock_rotor, bool track_energy,
+           const FrictionModel& friction = {}) noexcept;
 
-  /// Holds u_V [V] and tau_load_Nm [N·m] until the next call. Call it only between
-  /// integration segments, followed by CvodeIntegrator::Reinit.
+  /// Holds u_V [V] and the active load torque tau_load_Nm [N·m] until the next call. Call it only
+  /// between integration segments, followed by CvodeIntegrator::Reinit.
   void SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept;
 
   /// Open phases (power stage off): no current can flow, so the currents' derivatives are
@@ -42,11 +46,15 @@ class MotorOde final : public OdeSystem {
   int Derivatives(double t_s, const double* x, double* dxdt) noexcept override;
   int Jacobian(double t_s, const double* x, DenseMatrixRef jac) noexcept override;
 
+  /// τL = τa + τf(ω) at speed omega_rad_s [N·m].
+  double LoadTorque_Nm(double omega_rad_s) const noexcept;
+
  private:
   core::MotorParams params_;
   bool lock_rotor_;
   bool track_energy_;
   bool phases_open_ = false;
+  FrictionModel friction_;
   core::PhaseArray u_V_{0.0, 0.0, 0.0};
   double tau_load_Nm_ = 0.0;
 };

@@ -109,7 +109,8 @@ class MotorPlant {
   /// Power stage on/off. Off opens the phases: the currents go to zero at once and stay there
   /// (the free-wheeling diodes conduct only while the back-EMF exceeds the bus voltage, which
   /// the paper's motor never reaches), the voltages passed to Step are ignored and the rotor
-  /// coasts against the load. On (the default) applies the voltages. Between steps only.
+  /// coasts against the load (friction only, with LoadActive::kWhileDriven). On (the default)
+  /// applies the voltages. Between steps only.
   void SetBridgeEnabled(bool enabled) noexcept;
   bool bridge_enabled() const noexcept { return !ode_->phases_open(); }
 
@@ -122,8 +123,9 @@ class MotorPlant {
   /// Starts a new RMS window of the SNR noise (NoiseModel::RestartStatistics).
   void RestartNoiseStatistics() noexcept;
 
-  /// τL at Time_s() [N·m].
-  double LoadTorque_Nm() const noexcept { return config_.load.TorqueAt(t_s_); }
+  /// τL at Time_s() [N·m]: the active torque (zero while the bridge is open, with
+  /// LoadActive::kWhileDriven) plus the friction at the present speed.
+  double LoadTorque_Nm() const noexcept;
   /// Energy integrals since construction, nullopt unless PlantConfig::track_energy.
   std::optional<EnergyLedger> Energy() const noexcept;
   /// Integrator work since construction.
@@ -138,6 +140,9 @@ class MotorPlant {
 
  private:
   using StateArray = std::array<double, MotorOde::kMaxSize>;
+
+  /// The active torque acting at t_s with the bridge as it is now [N·m].
+  double ActiveTorque_Nm(double t_s) const noexcept;
 
   PlantConfig config_;
   NoiseModel noise_;
