@@ -8,6 +8,8 @@ const char* ToString(DriverStatus s) noexcept {
       return "kOk";
     case DriverStatus::kNoNewSample:
       return "kNoNewSample";
+    case DriverStatus::kPeerHolding:
+      return "kPeerHolding";
     case DriverStatus::kTimeout:
       return "kTimeout";
     case DriverStatus::kLinkLost:

@@ -55,6 +55,9 @@ void EmulatorDriver::Open() {
   last_written_sequence_ = 0;
   answer_consumed_ = false;
   have_sample_ = false;
+  last_sample_ns_ = 0;
+  stall_held_total_ms_ = stall_held_max_ms_ = 0.0;
+  stalls_absorbed_ = 0;
   last_returned_sample_ = 0;
   last_timed_command_ = 0;
   pending_ = {};
@@ -168,6 +171,15 @@ DriverStatus EmulatorDriver::Deliver(const wire::SampleFrame& s, Feedback& out) 
   out.has_truth = true;
   out.truth = s.truth;
   out.tau_load_Nm = s.tau_load_Nm;
+  out.after_stall = (s.flags & wire::kSampleAfterStall) != 0;
+  out.stall_ns = s.stall_ns;
+  if (out.after_stall) {
+    const double held_ms = static_cast<double>(s.stall_ns) * 1e-6;
+    stall_held_total_ms_ += held_ms;
+    stall_held_max_ms_ = std::max(stall_held_max_ms_, held_ms);
+  }
+  stalls_absorbed_ = s.stalls_absorbed;
+  last_sample_ns_ = rt::MonotonicNowNs();
   link_.CountSample(out.bridge_enabled);
   stats_.last_sample = s;
   have_sample_ = true;
@@ -220,6 +232,8 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
   bool have_newest = false;
   bool closed = false;
   bool bad_frame = false;
+  std::uint8_t stall_flag = 0;
+  std::int64_t stall_sum_ns = 0;
   for (int k = 0; k < kMaxDrainPerRead; ++k) {
     std::size_t n = 0;
     const transport::SocketStatus st = socket_.TryReceive(rx_, n);
@@ -240,19 +254,38 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
       continue;
     }
     NoteRoundTrip(s, rt::MonotonicNowNs());
+    // A stall reported by a sample drained and skipped is the newest one's to report.
+    if ((s.flags & wire::kSampleAfterStall) != 0) {
+      stall_flag = wire::kSampleAfterStall;
+      stall_sum_ns += s.stall_ns;
+    }
     if (have_newest) ++stats_.samples_skipped;
     if (!have_newest || s.sequence > newest.sequence) newest = s;
     have_newest = true;
   }
   if (have_newest && (!have_sample_ || newest.sequence > last_returned_sample_)) {
+    newest.flags |= stall_flag;
+    newest.stall_ns = stall_sum_ns;
     return Deliver(newest, out);  // a close seen meanwhile is reported by the next Read
   }
   if (closed) return LinkLost();
   if (bad_frame) return DriverStatus::kProtocolError;
+  if (hello_.stall_absorb_ns > 0 && have_sample_) {
+    const std::int64_t silent_ns = rt::MonotonicNowNs() - last_sample_ns_;
+    if (silent_ns >= hello_.stall_absorb_ns && silent_ns <= hello_.stall_limit_ns) {
+      return DriverStatus::kPeerHolding;
+    }
+  }
   return DriverStatus::kNoNewSample;
 }
 
-LinkHealth EmulatorDriver::Health() const noexcept { return link_.Health(); }
+LinkHealth EmulatorDriver::Health() const noexcept {
+  LinkHealth h = link_.Health();
+  h.stalls_absorbed = stalls_absorbed_;
+  h.stall_held_total_ms = stall_held_total_ms_;
+  h.stall_held_max_ms = stall_held_max_ms_;
+  return h;
+}
 
 EmulatorLinkStats EmulatorDriver::Stats() const noexcept {
   EmulatorLinkStats s = stats_;

@@ -41,15 +41,21 @@ EmulatorServer::EmulatorServer(const PlantAppOptions& options, TruthQueue* telem
       period_s_(options.Period_s()),
       period_ns_(options.Period_ns()),
       watchdog_ns_(options.Watchdog_ns()),
-      spin_ns_(options.Spin_ns()) {}
+      spin_ns_(options.Spin_ns()),
+      stall_absorb_periods_(options.StallAbsorb_ns() > 0 ? options.stall_absorb_periods : 0),
+      stall_limit_ns_(options.StallLimit_ns()) {}
 
 std::string EmulatorServer::SummaryLine() const {
   const PlantLoopSummary& s = loop_.Summary();
   return loop_.SummaryLine(fmt::format(
       "{} connections, {} commands, {} watchdog trips, {} telemetry drops, {} send drops, {} "
-      "protocol errors, {} bad commands, {} injected faults, ",
+      "protocol errors, {} bad commands, {} injected faults, {} host stalls absorbed ({} of "
+      "the drive, {} own; {:.1f} ms held in all, longest {:.1f} ms; {} beyond the limit), ",
       counters_.connections, counters_.commands, s.watchdog_trips, s.telemetry_drops,
-      counters_.send_drops, counters_.protocol_errors, s.bad_commands, counters_.injected));
+      counters_.send_drops, counters_.protocol_errors, s.bad_commands, counters_.injected,
+      counters_.drive_stalls + counters_.own_stalls, counters_.drive_stalls, counters_.own_stalls,
+      static_cast<double>(counters_.stall_total_ns) * 1e-6,
+      static_cast<double>(counters_.stall_max_ns) * 1e-6, counters_.stalls_beyond_limit));
 }
 
 bool EmulatorServer::WaitForDrive() noexcept {
@@ -90,6 +96,9 @@ void EmulatorServer::Greet() noexcept {
   h.load_constant_Nm = c.load.constant_Nm;
   h.watchdog_ns = watchdog_ns_;
   h.t_s = loop_.Stage().Plant().Time_s();
+  h.stall_absorb_ns = stall_absorb_periods_ * period_ns_;
+  h.stall_limit_ns = stall_absorb_periods_ > 0 ? stall_limit_ns_ : 0;
+  ResetStalls();
   wire::Encode(h, hello_tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
   if (drive_.Send(hello_tx_, now_ns + kSendTimeoutNs) != SocketStatus::kOk) {
@@ -105,11 +114,62 @@ void EmulatorServer::Disconnect() noexcept {
   connected_ = false;
   loop_.Stage().Reset();
   last_command_seq_ = 0;
+  ResetStalls();
+}
+
+void EmulatorServer::ResetStalls() noexcept {
+  last_command_ns_ = 0;
+  silent_periods_ = 0;
+  last_stepped_ns_ = 0;
+  holding_ = held_since_step_ = gave_up_ = false;
+  unreported_stall_ns_ = 0;
+  connection_stalls_ = 0;
+}
+
+void EmulatorServer::NoteStall(std::int64_t held_ns) noexcept {
+  counters_.stall_total_ns += held_ns;
+  counters_.stall_max_ns = std::max(counters_.stall_max_ns, held_ns);
+  unreported_stall_ns_ += held_ns;
+  ++connection_stalls_;
+}
+
+bool EmulatorServer::HoldTime(std::int64_t now_ns, const rt::WakeInfo& wake) noexcept {
+  if (stall_absorb_periods_ == 0 || !connected_ || last_command_ns_ == 0) {
+    last_stepped_ns_ = wake.woke_ns;
+    return false;
+  }
+  if (!gave_up_ && silent_periods_ >= stall_absorb_periods_) {
+    if (now_ns - last_command_ns_ <= stall_limit_ns_) {
+      holding_ = held_since_step_ = true;
+      return true;
+    }
+    gave_up_ = true;  // a drive this silent is not a host stall: the watchdog decides
+    ++counters_.stalls_beyond_limit;
+  }
+  holding_ = false;
+  // The time since the newest stepped period beyond one period was not simulated: a stall,
+  // the drive's (held periods) or the emulator's own (this period woke that late; the
+  // timer's missed_slots would not do: it reports a late wake-up at the wake after it).
+  const std::int64_t gap_ns =
+      last_stepped_ns_ > 0 ? wake.woke_ns - last_stepped_ns_ - period_ns_ : 0;
+  if (held_since_step_ && !gave_up_) {
+    ++counters_.drive_stalls;
+    NoteStall(std::max<std::int64_t>(gap_ns, period_ns_));
+  } else if (gap_ns >= stall_absorb_periods_ * period_ns_) {
+    ++counters_.own_stalls;
+    NoteStall(gap_ns);
+  }
+  held_since_step_ = false;
+  last_stepped_ns_ = wake.woke_ns;
+  return false;
 }
 
 void EmulatorServer::ApplyCommand(const wire::CommandFrame& c, std::int64_t now_ns) noexcept {
   ++counters_.commands;
   last_command_seq_ = c.sequence;
+  last_command_ns_ = now_ns;
+  silent_periods_ = 0;
+  gave_up_ = false;
   loop_.Stage().Apply(c.u_V, c.enable, c.mode, static_cast<std::int64_t>(c.basis_sequence), now_ns);
 }
 
@@ -153,6 +213,9 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   sample_.tau_load_Nm = x.tau_load_Nm;
   sample_.u_V = x.u_V;
   sample_.flags = x.bridge_on ? wire::kSampleBridgeEnabled : std::uint8_t{0};
+  if (unreported_stall_ns_ > 0) sample_.flags |= wire::kSampleAfterStall;
+  sample_.stall_ns = unreported_stall_ns_;
+  sample_.stalls_absorbed = connection_stalls_;
   sample_.status = loop_.Stage().StatusBits();
   if (!loop_.Options().injections.empty()) InjectIntoSample();
   sample_.overruns = static_cast<std::uint64_t>(loop_.Summary().overruns);
@@ -191,6 +254,7 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   }
   if (s == SocketStatus::kOk) {
     loop_.Stage().Reported();
+    unreported_stall_ns_ = 0;
   } else if (s == SocketStatus::kWouldBlock || s == SocketStatus::kTimeout) {
     ++counters_.send_drops;
   }
@@ -273,7 +337,11 @@ void EmulatorServer::DrainCommands(std::int64_t now_ns) noexcept {
     if (!have || c.sequence > newest.sequence) newest = c;
     have = true;
   }
-  if (have) ApplyCommand(newest, now_ns);
+  if (have) {
+    ApplyCommand(newest, now_ns);
+  } else {
+    ++silent_periods_;
+  }
 }
 
 void EmulatorServer::TakeCommands(std::int64_t woke_ns) noexcept {

@@ -17,6 +17,14 @@
 /// is PowerStage, shared with the CAN virtual inverter; the watchdog re-arms per connection
 /// and an over-current trip latches until the next connection.
 ///
+/// Stall absorbing (real time, --stall-absorb-periods N > 0; the wire's rule in
+/// emulator_protocol.hpp): once a drive has sent a Command, N periods in a row without a new
+/// one hold the simulated time — no step, no Sample, no watchdog, the bridge as it was —
+/// until a Command arrives (or --stall-limit-ms passes: then the watchdog acts as without
+/// absorbing); a period woken N or more periods late is the emulator's own stall (the time it
+/// missed was never simulated). The next Sample carries kSampleAfterStall and the time held.
+/// A closed socket still disconnects at once.
+///
 /// --inject: measurement and frame faults in the Samples sent (for the drive's fault tests).
 ///
 /// Integrator failure: the bit kStatusIntegratorFailed answers, zero voltage is held and Run()
@@ -42,6 +50,14 @@ struct EmulatorCounters {
   std::uint64_t send_drops = 0;       ///< Samples not sent (socket full / send timeout)
   std::uint64_t protocol_errors = 0;  ///< malformed or unexpected frames received
   std::uint64_t injected = 0;         ///< --inject faults applied
+  /// Real time, stall absorbing: host stalls over which the simulated time was held, by
+  /// cause (the drive silent; the emulator's own period woken late), their total and longest
+  /// held time, and the drive silences that outlasted stall_limit (then the watchdog acts).
+  std::uint64_t drive_stalls = 0;
+  std::uint64_t own_stalls = 0;
+  std::int64_t stall_total_ns = 0;
+  std::int64_t stall_max_ns = 0;
+  std::uint64_t stalls_beyond_limit = 0;
 };
 
 /// What a run did, for the exit summary.
@@ -69,6 +85,9 @@ class EmulatorServer final : public PlantTransport {
   bool StartRealtime() noexcept override;
   void TakeCommands(std::int64_t woke_ns) noexcept override;
   void Report(std::int64_t service_start_ns, bool wait) noexcept override;
+  bool HoldTime(std::int64_t now_ns, const rt::WakeInfo& wake) noexcept override;
+  void NoteStall(std::int64_t held_ns) noexcept;
+  void ResetStalls() noexcept;
 
   bool WaitForDrive() noexcept;
   void Greet() noexcept;
@@ -89,7 +108,18 @@ class EmulatorServer final : public PlantTransport {
   std::int64_t watchdog_ns_;
   std::int64_t spin_ns_;
   std::uint64_t last_command_seq_ = 0;  // newest Command of this connection
-  bool stuck_ = false;                  // --inject stuck: reporting stuck_measured_ from now on
+  std::int64_t stall_absorb_periods_;   // 0: no absorbing
+  std::int64_t stall_limit_ns_;
+  std::int64_t last_command_ns_ = 0;      // when the newest Command was applied
+  std::int64_t silent_periods_ = 0;       // periods since then without a new Command
+  std::int64_t last_stepped_ns_ = 0;      // wake-up of the newest stepped period (0: none yet)
+  bool holding_ = false;                  // the current period is held
+  bool held_since_step_ = false;          // a period was held since the newest step
+  bool gave_up_ = false;                  // the silence outlasted the limit: no holding until
+                                          // the next Command
+  std::int64_t unreported_stall_ns_ = 0;  // held time the next Sample reports
+  std::uint64_t connection_stalls_ = 0;   // stalls absorbed on this connection
+  bool stuck_ = false;                    // --inject stuck: reporting stuck_measured_ from now on
   core::Measurement stuck_measured_{};
 
   wire::SampleFrame sample_{};  // the newest Sample as sent

@@ -76,6 +76,16 @@ std::int64_t PlantAppOptions::Spin_ns() const noexcept {
   return static_cast<std::int64_t>(std::llround(spin_us * 1e3));
 }
 
+std::int64_t PlantAppOptions::StallAbsorb_ns() const noexcept {
+  const bool applies =
+      timing == core::Timing::kRealtime && can_interface.empty() && stall_absorb_periods > 0;
+  return applies ? stall_absorb_periods * Period_ns() : 0;
+}
+
+std::int64_t PlantAppOptions::StallLimit_ns() const noexcept {
+  return StallAbsorb_ns() > 0 ? static_cast<std::int64_t>(std::llround(stall_limit_ms * 1e6)) : 0;
+}
+
 std::int64_t PlantAppOptions::Watchdog_ns() const noexcept {
   return static_cast<std::int64_t>(std::llround(watchdog_ms * 1e6));
 }
@@ -113,6 +123,8 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
                                                    : config::PlantSection::kLockstepWatchdog_ms);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
+  o.stall_absorb_periods = c.plant.stall_absorb_periods;
+  o.stall_limit_ms = c.plant.stall_limit_ms;
   o.lcm_url = c.lcm_url;
   o.name = c.lcm_name;
   o.cpu = static_cast<int>(c.loop.plant.cpu);
@@ -232,6 +244,18 @@ core::Invalid ValidatePlantAppOptions(const PlantAppOptions& o) {
         "plant.watchdog_ms",
         Number(o.watchdog_ms) + " ms is shorter than one period (" + Number(o.period_us) + " us)");
   }
+  if (o.StallAbsorb_ns() > 0 && o.hold_periods > 0 && o.stall_absorb_periods >= o.hold_periods) {
+    return core::Invalid(
+        "plant.stall_absorb_periods",
+        std::to_string(o.stall_absorb_periods) +
+            " periods is not below plant.hold_periods = " + std::to_string(o.hold_periods) +
+            " (the set-point would coast before the stall is absorbed)");
+  }
+  if (o.StallAbsorb_ns() > 0 && o.stall_limit_ms * 1e6 < static_cast<double>(o.StallAbsorb_ns())) {
+    return core::Invalid("plant.stall_limit_ms", Number(o.stall_limit_ms) +
+                                                     " ms is shorter than the stall bound of "
+                                                     "plant.stall_absorb_periods");
+  }
   if (const std::string m = plant::ValidatePlantConfig(MakePlantConfig(o)); !m.empty()) {
     return core::Invalid("scenario", "plant configuration: " + m);
   }
@@ -307,6 +331,12 @@ std::string DescribeOptions(const PlantAppOptions& o) {
     s << Number(o.watchdog_ms) << " ms";
   } else {
     s << "off";
+  }
+  if (o.StallAbsorb_ns() > 0) {
+    s << ", host stalls of >= " << o.stall_absorb_periods << " periods absorbed up to "
+      << Number(o.stall_limit_ms) << " ms";
+  } else if (o.timing == core::Timing::kRealtime && o.can_interface.empty()) {
+    s << ", host stalls not absorbed";
   }
   if (o.timing == core::Timing::kRealtime) {
     s << ", set-point held <= ";

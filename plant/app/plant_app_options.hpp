@@ -68,6 +68,11 @@ struct PlantAppOptions {
   /// arrives: a real inverter's PWM update timeout. Not a fault. 0 = held until the next
   /// set-point or the watchdog. Only real time can trip it: lockstep steps once per set-point.
   std::int64_t hold_periods = config::BenchConfig{}.plant.hold_periods;
+  /// Emulator socket in real time: a silence of the drive, or a late wake of the emulator, of
+  /// this many periods is a host stall over which the simulated time holds (emulator_protocol
+  /// .hpp, stall absorbing); 0 = off. Never on CAN, never in lockstep.
+  std::int64_t stall_absorb_periods = config::BenchConfig{}.plant.stall_absorb_periods;
+  double stall_limit_ms = config::BenchConfig{}.plant.stall_limit_ms;  ///< longest absorbed
   std::string lcm_url = config::BenchConfig{}.lcm_url;
   std::string name = config::BenchConfig{}.lcm_name;                 ///< prefix of the LCM channels
   bool lcm = true;                                                   ///< false: --no-lcm
@@ -87,6 +92,10 @@ struct PlantAppOptions {
   double Period_s() const noexcept { return period_us / 1e6; }
   std::int64_t Period_ns() const noexcept;
   std::int64_t Watchdog_ns() const noexcept;
+  /// The stall bound and limit the Hello announces [ns]: 0, 0 unless absorbing applies (the
+  /// emulator socket in real time with stall_absorb_periods > 0).
+  std::int64_t StallAbsorb_ns() const noexcept;
+  std::int64_t StallLimit_ns() const noexcept;
   std::int64_t Spin_ns() const noexcept;
 };
 

@@ -84,6 +84,7 @@ void PlantLoop::RunRealtime(PlantTransport& transport) noexcept {
     transport.TakeCommands(wake.woke_ns);
     if (done_) return;
     const std::int64_t now_ns = rt::MonotonicNowNs();
+    if (transport.HoldTime(now_ns, wake)) continue;
     transport.Housekeeping(now_ns, stage_.CheckWatchdog(now_ns));
     if (!StepAndReport(transport, wake.woke_ns, false)) return;
   }

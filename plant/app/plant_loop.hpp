@@ -11,7 +11,8 @@
 /// transport applies is answered through StepAndReport: one period, then the sample.
 ///
 /// Real time: StartRealtime once, then per period: TakeCommands (the newest set-point wins),
-/// the watchdog check, Housekeeping, one period stepped and reported without blocking.
+/// HoldTime (a held period ends there), the watchdog check, Housekeeping, one period stepped
+/// and reported without blocking.
 ///
 /// Threading: Run() on the thread that becomes the plant loop; neither the loop nor a
 /// transport's hooks allocate, log or throw once it runs (telemetry leaves through the
@@ -24,6 +25,7 @@
 
 #include "bldc/plant/motor_plant.hpp"
 #include "bldc/rt/clock.hpp"
+#include "bldc/rt/periodic_timer.hpp"
 #include "plant_app_options.hpp"
 #include "power_stage.hpp"
 #include "truth_publisher.hpp"
@@ -66,6 +68,12 @@ class PlantTransport {
   /// Real time, at the start of each period: takes what arrived by woke_ns and applies the
   /// newest set-point to the stage.
   virtual void TakeCommands(std::int64_t woke_ns) noexcept = 0;
+  /// Real time, after TakeCommands at now_ns, for the period woken by `wake`: true holds the
+  /// simulated time over this period (nothing stepped, reported or watched: an absorbed host
+  /// stall, emulator_protocol.hpp). By default never: the CAN inverter's nets act as on a bench.
+  virtual bool HoldTime(std::int64_t /*now_ns*/, const rt::WakeInfo& /*wake*/) noexcept {
+    return false;
+  }
   /// After each watchdog check at now_ns (watchdog_tripped: it tripped just now).
   virtual void Housekeeping(std::int64_t /*now_ns*/, bool /*watchdog_tripped*/) noexcept {}
   /// Sends the stage's newest sample to the drive: blocking (bounded) when wait, else not.

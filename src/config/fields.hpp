@@ -427,6 +427,22 @@ void VisitFields(C& c, V& v) {
         .flag = "--hold-periods",
         .bound = In(0, 1000000)},
     c.plant.hold_periods);
+  v(Key{.path = "plant.stall_absorb_periods",
+        .doc = "emulator in real time: the drive silent this many periods, or the emulator "
+               "itself this many late, is a host stall: the simulated time holds (counted, "
+               "reported) instead of running on; 0 = off (every stall meets the safety nets); "
+               "below hold_periods",
+        .programs = kPlant,
+        .flag = "--stall-absorb-periods",
+        .bound = In(0, 1000000)},
+    c.plant.stall_absorb_periods);
+  v(Key{.path = "plant.stall_limit_ms",
+        .doc = "the longest stall absorbed; beyond it the watchdog and the drive's timeout act "
+               "[ms]",
+        .programs = kPlant,
+        .flag = "--stall-limit-ms",
+        .bound = In(1.0, 600000.0)},
+    c.plant.stall_limit_ms);
   v(Key{.path = "plant.heartbeat_ms",
         .doc = "virtual inverter: CAN Heartbeat period [ms]",
         .programs = kPlant,

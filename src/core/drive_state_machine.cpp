@@ -96,12 +96,19 @@ void DriveStateMachine::CheckSample(const CycleInput& in) noexcept {
     case SampleStatus::kE2eFailure:
       Trip(FaultCode::kE2eFailure, 0.0);
       return;
+    case SampleStatus::kHeld:
+      ++missed_;  // the verdict waits for the sample that ends the silence
+      return;
     case SampleStatus::kNoNew:
     case SampleStatus::kTimeout:
       if (++missed_ > config_.max_missed_samples) Trip(FaultCode::kFeedbackTimeout, missed_);
       return;
     case SampleStatus::kFresh:
       break;
+  }
+  if (missed_ > config_.max_missed_samples && !in.after_absorbed_stall) {
+    Trip(FaultCode::kFeedbackTimeout, missed_);  // a held silence the power stage ran through
+    return;
   }
   missed_ = 0;
   const Measurement& m = in.measurement;

@@ -127,6 +127,9 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"e2e_failures", s.link.e2e_failures},
         {"frames_lost", s.link.frames_lost},
         {"coasted_samples", s.link.coasted_samples},
+        {"stalls_absorbed", s.link.stalls_absorbed},
+        {"stall_held_total_ms", s.link.stall_held_total_ms},
+        {"stall_held_max_ms", s.link.stall_held_max_ms},
         {"round_trip_mean_us", s.link.round_trip_mean_us},
         {"round_trip_max_us", s.link.round_trip_max_us}}},
       {"commands", {{"received", s.commands.received}, {"undecodable", s.commands.undecodable}}},
@@ -185,6 +188,12 @@ std::string FormatSummaryTable(const RunSummary& s) {
         s.link.driver, s.link.commands_sent, s.link.samples_received, s.link.timeouts,
         s.link.protocol_errors, s.link.e2e_failures, s.link.frames_lost, s.link.coasted_samples,
         s.link.round_trip_mean_us, s.link.round_trip_max_us);
+    if (s.link.driver == "emulator") {
+      out += fmt::format(
+          "  host stalls absorbed by the emulator: {} ({:.1f} ms held in all, longest {:.1f} "
+          "ms)\n",
+          s.link.stalls_absorbed, s.link.stall_held_total_ms, s.link.stall_held_max_ms);
+    }
   }
   if (s.commands.received > 0) {
     out += fmt::format("  commands: {} received, {} undecodable (dropped)\n", s.commands.received,

@@ -52,6 +52,8 @@ core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
       return core::SampleStatus::kFresh;
     case drivers::DriverStatus::kNoNewSample:
       return core::SampleStatus::kNoNew;
+    case drivers::DriverStatus::kPeerHolding:
+      return core::SampleStatus::kHeld;
     case drivers::DriverStatus::kTimeout:
       return core::SampleStatus::kTimeout;
     case drivers::DriverStatus::kProtocolError:
@@ -159,6 +161,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     in.peer_status = fb.peer_status;
     in.missed_slots = wake.missed_slots;
     in.bridge_open = !fb.bridge_enabled;
+    in.after_absorbed_stall = status == drivers::DriverStatus::kOk && fb.after_stall;
     const bool has_command = mailbox.TryRead(command);
     const core::CycleOutput out =
         controller.Cycle(in, has_command ? &command : nullptr, &rec.telemetry);

@@ -126,6 +126,9 @@ struct RunScorer::Impl {
     k.e2e_failures = static_cast<std::int64_t>(h.e2e_failures);
     k.frames_lost = static_cast<std::int64_t>(h.frames_lost);
     k.coasted_samples = static_cast<std::int64_t>(h.coasted_samples);
+    k.stalls_absorbed = static_cast<std::int64_t>(h.stalls_absorbed);
+    k.stall_held_total_ms = h.stall_held_total_ms;
+    k.stall_held_max_ms = h.stall_held_max_ms;
     k.round_trip_mean_us = h.round_trip_mean_us;
     k.round_trip_max_us = h.round_trip_max_us;
     report::TakeTracking(acc, summary);

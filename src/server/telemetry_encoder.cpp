@@ -187,6 +187,9 @@ struct TelemetryEncoder::Impl {
     m.frames_ignored = static_cast<std::int64_t>(h.frames_ignored);
     m.peer_faults = static_cast<std::int64_t>(h.peer_faults);
     m.coasted_samples = static_cast<std::int64_t>(h.coasted_samples);
+    m.stalls_absorbed = static_cast<std::int64_t>(h.stalls_absorbed);
+    m.stall_held_total_ms = h.stall_held_total_ms;
+    m.stall_held_max_ms = h.stall_held_max_ms;
     m.heartbeats = static_cast<std::int64_t>(h.heartbeats);
     m.peer_state = static_cast<std::int8_t>(h.peer_state);
     m.bus_state = static_cast<std::int8_t>(h.bus_state);

@@ -164,6 +164,34 @@ TEST(DriveStateMachine, FaultsAfterMoreThanTheAllowedMissedSamples) {
   EXPECT_EQ(dc.fault().value, 4.0);
 }
 
+TEST(DriveStateMachine, AHeldSilenceIsExcusedOnlyByASampleThatSaysThePowerStageHeldItsTime) {
+  for (const bool absorbed : {true, false}) {
+    DriveStateMachineConfig cfg;
+    cfg.max_missed_samples = 3;
+    DriveStateMachine dc(cfg);
+    Motor motor;
+    const DriveCommand start = Identify(0.0, 0.0);
+    dc.Cycle(motor.Fresh(), &start, nullptr);
+    CycleInput held;
+    held.status = SampleStatus::kHeld;
+    // Far beyond max_missed_samples: no verdict while the power stage may be holding.
+    for (int n = 0; n < 50; ++n) {
+      ASSERT_EQ(dc.Cycle(held, nullptr, nullptr).state, DriveState::kIdentify) << n;
+    }
+    CycleInput next = motor.Fresh();
+    next.after_absorbed_stall = absorbed;
+    const DriveState after = dc.Cycle(next, nullptr, nullptr).state;
+    if (absorbed) {
+      EXPECT_EQ(after, DriveState::kIdentify);
+      EXPECT_EQ(dc.fault().code, FaultCode::kNone);
+    } else {  // the power stage ran on through the silence: the timeout, late but the same
+      EXPECT_EQ(after, DriveState::kFault);
+      EXPECT_EQ(dc.fault().code, FaultCode::kFeedbackTimeout);
+      EXPECT_EQ(dc.fault().value, 50.0);
+    }
+  }
+}
+
 TEST(DriveStateMachine, FaultsOnANonFiniteMeasurementAndOnOverCurrentWithTheValue) {
   DriveStateMachine dc{DriveStateMachineConfig{}};
   Motor motor;

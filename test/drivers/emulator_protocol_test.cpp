@@ -151,8 +151,8 @@ TEST(EmulatorProtocol, TheHeaderIsLittleEndianWithMagicVersionTypeLengthAndSeque
                                                     0x4C,
                                                     0x44,
                                                     0x45,  // "BLDE"
-                                                    0x02,
-                                                    0x00,  // version 2
+                                                    0x03,
+                                                    0x00,  // version 3
                                                     0x02,  // kCommand
                                                     0x00,  // flags
                                                     static_cast<std::uint8_t>(kCommandFrameBytes),
@@ -190,10 +190,10 @@ TEST(EmulatorProtocol, AFrameWithAnotherMagicIsRejectedAsBadMagic) {
 TEST(EmulatorProtocol, AFrameOfAnotherProtocolVersionIsRejectedAsBadVersion) {
   SampleBuffer buf{};
   Encode(SomeSample(), buf);
-  buf[4] = std::byte{0x01};  // version 1: its Command had no basis
+  buf[4] = std::byte{0x02};  // version 2: its Sample had no stall fields
   SampleFrame got;
   EXPECT_EQ(Decode(Bytes(buf), got), DecodeStatus::kBadVersion);
-  buf[4] = std::byte{0x03};
+  buf[4] = std::byte{0x04};
   EXPECT_EQ(Decode(Bytes(buf), got), DecodeStatus::kBadVersion);
 }
 
@@ -277,10 +277,51 @@ TEST(EmulatorProtocol, OutOfRangeEnumsAndReservedBitsAreRejectedAsBadField) {
   {
     SampleBuffer buf{};
     Encode(SomeSample(), buf);
-    buf[kFrameHeaderBytes + 132] = std::byte{0x02};  // unknown info flag
+    buf[kFrameHeaderBytes + 132] = std::byte{0x04};  // unknown info flag
     SampleFrame s;
     EXPECT_EQ(Decode(Bytes(buf), s), DecodeStatus::kBadField);
   }
+  {
+    SampleFrame sent = SomeSample();
+    sent.flags = kSampleBridgeEnabled;  // no kSampleAfterStall, yet a held time
+    sent.stall_ns = 5;
+    SampleBuffer buf{};
+    Encode(sent, buf);
+    SampleFrame s;
+    EXPECT_EQ(Decode(Bytes(buf), s), DecodeStatus::kBadField);
+  }
+  {
+    HelloFrame sent = SomeHello();
+    sent.stall_absorb_ns = 300'000;
+    sent.stall_limit_ns = 200'000;  // a limit below the bound
+    HelloBuffer buf{};
+    Encode(sent, buf);
+    HelloFrame h;
+    EXPECT_EQ(Decode(Bytes(buf), h), DecodeStatus::kBadField);
+  }
+}
+
+TEST(EmulatorProtocol, TheStallFieldsSurviveARoundTrip) {
+  HelloFrame hello = SomeHello();
+  hello.stall_absorb_ns = 200'000;
+  hello.stall_limit_ns = 2'000'000'000;
+  HelloBuffer hb{};
+  Encode(hello, hb);
+  HelloFrame h;
+  ASSERT_EQ(Decode(Bytes(hb), h), DecodeStatus::kOk);
+  EXPECT_EQ(h.stall_absorb_ns, hello.stall_absorb_ns);
+  EXPECT_EQ(h.stall_limit_ns, hello.stall_limit_ns);
+  SampleFrame sent = SomeSample();
+  sent.flags = kSampleBridgeEnabled | kSampleAfterStall;
+  sent.stall_ns = 98'765'432;
+  sent.stalls_absorbed = 17;
+  SampleBuffer sb{};
+  Encode(sent, sb);
+  SampleFrame got;
+  ASSERT_EQ(Decode(Bytes(sb), got), DecodeStatus::kOk);
+  EXPECT_EQ(got.flags, sent.flags);
+  EXPECT_EQ(got.stall_ns, sent.stall_ns);
+  EXPECT_EQ(got.stalls_absorbed, sent.stalls_absorbed);
 }
 
 TEST(EmulatorProtocol, ARejectedDecodeLeavesTheOutputUntouched) {

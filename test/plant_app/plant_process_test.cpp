@@ -220,8 +220,9 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
   // A huge inertia and no load keep the rotor still: the phases are plain R-L circuits, so the
   // currents rise towards u/R while the command is held and decay with L/R after the trip.
   // --hold-periods 0: the set-point lifetime (tested below) would open the bridge first.
+  // --stall-absorb-periods 0: the silence is the point, not a host stall to hold time over.
   Plant plant("watchdog", {"--timing", "realtime", "--watchdog-ms", "20", "--hold-periods", "0",
-                           "--load-Nm", "0", "--J-kgm2", "1000"});
+                           "--load-Nm", "0", "--J-kgm2", "1000", "--stall-absorb-periods", "0"});
   EmulatorDriver driver(plant.Driver(false));
   driver.Open();
   driver.Enable();
@@ -273,7 +274,9 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   // The default lifetime, 3 periods: one command, then none. The bridge must be open from the
   // 4th period on (zero volts, no current, no watchdog bit: not a fault) and a new command
   // closes it again at once.
-  Plant plant("coast", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000"});
+  // --stall-absorb-periods 0: else the silence after the command holds the time instead.
+  Plant plant("coast", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000",
+                        "--stall-absorb-periods", "0"});
   EmulatorDriver driver(plant.Driver(false));
   driver.Open();
   driver.Enable();
@@ -341,7 +344,9 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
 TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
   // A drive that stalls between its read and its write: the set-point names a sample 50
   // periods old, far beyond the 3-period lifetime, and must never reach the bridge.
-  Plant plant("stale", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000"});
+  // --stall-absorb-periods 0: else the "stall" holds the time and the set-point stays fresh.
+  Plant plant("stale", {"--timing", "realtime", "--load-Nm", "0", "--J-kgm2", "1000",
+                        "--stall-absorb-periods", "0"});
   EmulatorDriver driver(plant.Driver(false));
   driver.Open();
   driver.Enable();

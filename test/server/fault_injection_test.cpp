@@ -65,9 +65,21 @@ class FaultInjection : public ::testing::Test {
               std::vector<std::string> plant_extra = {"--no-lcm"}) {
     // The emulator's 500 ms lockstep watchdog is not under test here: a loaded machine (a
     // sanitizer build) stalls a process for longer, so it gets 5 s.
-    std::vector<std::string> pa = {BLDC_PLANT_BIN, "--socket", Socket(),     "--quiet",
-                                   "--timing",     "lockstep", "--no-noise", "--watchdog-ms",
-                                   "5000",         "--inject", inject};
+    // Stall absorbing off: every injected fault meets the safety nets (lockstep never absorbs;
+    // the flag says so should a test here run in real time).
+    std::vector<std::string> pa = {BLDC_PLANT_BIN,
+                                   "--socket",
+                                   Socket(),
+                                   "--quiet",
+                                   "--timing",
+                                   "lockstep",
+                                   "--no-noise",
+                                   "--watchdog-ms",
+                                   "5000",
+                                   "--inject",
+                                   inject,
+                                   "--stall-absorb-periods",
+                                   "0"};
     pa.insert(pa.end(), plant_extra.begin(), plant_extra.end());
     ChildProcess plant(pa, dir_.path() + "/plant.log");
     EXPECT_TRUE(test::WaitForPath(Socket(), 10.0));

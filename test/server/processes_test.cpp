@@ -280,6 +280,97 @@ TEST_F(Processes, ThePapersConstantLoadActingAlwaysSpinsAnIdleRotorIntoOverSpeed
   EXPECT_NEAR(run.summary["faults"][0]["t_s"].get<double>(), 20.0, 0.01);
 }
 
+/// Real-time paper runs at the default safety nets (the emulator's 50 ms watchdog, the
+/// drive's 50 ms feedback timeout) in which `stalled` ("drive" or "plant") is stopped for
+/// stall_ms once the drive is in CONTROL: a host stall, made on purpose. plant_extra: e.g.
+/// stall absorbing off.
+class RealTimeStalls : public Processes {
+ protected:
+  PairRun Run(const std::string& stalled, int stall_ms, std::vector<std::string> plant_extra) {
+    std::vector<std::string> pa = {"--timing", "realtime",   "--no-noise", "--cpu",
+                                   "0",        "--priority", "70"};
+    pa.insert(pa.end(), plant_extra.begin(), plant_extra.end());
+    auto plant = StartPlant(pa);
+    auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.6",
+                             "--exit-when-done", "--progress", "--cpu", "1", "--priority", "80"});
+    // Stop once control runs (the progress line), so the stall falls inside the run.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (test::ReadFile(DriveLog()).find("CONTROL") == std::string::npos &&
+           std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ChildProcess& victim = stalled == "drive" ? *drive : *plant;
+    victim.Signal(SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::milliseconds(stall_ms));
+    victim.Signal(SIGCONT);
+    PairRun run = Finish(*drive, 30.0);
+    plant->Signal(SIGTERM);
+    plant->WaitExit(10.0);
+    run.drive_log += test::ReadFile(PlantLog());
+    return run;
+  }
+};
+
+TEST_F(RealTimeStalls, TheEmulatorAbsorbsADrivesStallOfAHundredMillisecondsAndReportsIt) {
+  const PairRun run = Run("drive", 100, {});
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  EXPECT_TRUE(run.summary["faults"].empty()) << run.summary["faults"].dump();
+  EXPECT_GE(run.summary["link"]["stalls_absorbed"].get<std::int64_t>(), 1) << run.drive_log;
+  EXPECT_GE(run.summary["link"]["stall_held_max_ms"].get<double>(), 80.0) << run.drive_log;
+  EXPECT_NE(run.drive_log.find("host stalls absorbed by the emulator"), std::string::npos);
+}
+
+TEST_F(RealTimeStalls, WithoutAbsorbingADrivesStallTripsTheEmulatorsWatchdog) {
+  const PairRun run = Run("drive", 100, {"--stall-absorb-periods", "0"});
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "peer_fault") << run.summary["faults"].dump();
+  EXPECT_EQ(run.summary["link"]["stalls_absorbed"].get<std::int64_t>(), 0);
+}
+
+TEST_F(RealTimeStalls, TheEmulatorsOwnStallIsHeldAndTheDriveWaitsForItsVerdict) {
+  const PairRun run = Run("plant", 80, {});
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  EXPECT_TRUE(run.summary["faults"].empty()) << run.summary["faults"].dump();
+  EXPECT_GE(run.summary["link"]["stalls_absorbed"].get<std::int64_t>(), 1) << run.drive_log;
+  EXPECT_GE(run.summary["link"]["stall_held_max_ms"].get<double>(), 60.0) << run.drive_log;
+}
+
+TEST_F(RealTimeStalls, WithoutAbsorbingTheEmulatorsStallIsAFeedbackTimeout) {
+  const PairRun run = Run("plant", 80, {"--stall-absorb-periods", "0"});
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty());
+  EXPECT_EQ(run.summary["faults"][0]["name"], "feedback_timeout") << run.summary["faults"].dump();
+}
+
+TEST_F(RealTimeStalls, ADriveKilledDuringAnAbsorbedStallIsStillADisconnectAtOnce) {
+  auto plant = std::make_unique<ChildProcess>(
+      std::vector<std::string>{BLDC_PLANT_BIN, "--socket", Socket(), "--no-lcm", "--timing",
+                               "realtime", "--no-noise"},
+      PlantLog());  // not --quiet: its exit line is the evidence
+  ASSERT_TRUE(test::WaitForPath(Socket(), 10.0)) << test::ReadFile(PlantLog());
+  auto drive = StartDrive({"--timing", "realtime", "--run", "none"});
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (test::ReadFile(DriveLog()).find("bldc-drive:") == std::string::npos &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  drive->Signal(SIGSTOP);  // the emulator holds its time (its 50 ms watchdog would trip) ...
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  drive->Signal(SIGKILL);  // ... until the socket closes
+  drive->WaitExit(5.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  plant->Signal(SIGTERM);
+  ASSERT_EQ(plant->WaitExit(10.0), 0);
+  const std::string log = test::ReadFile(PlantLog());
+  // Held (a stall of the drive), then the close ends the hold: no watchdog trip, no stall
+  // counted as absorbed (the drive never came back), none beyond the limit.
+  EXPECT_NE(log.find(", 0 watchdog trips"), std::string::npos) << log;
+  EXPECT_NE(log.find("; 0 beyond the limit"), std::string::npos) << log;
+  EXPECT_NE(log.find("1 connections"), std::string::npos) << log;
+}
+
 TEST_F(Processes, ABadFlagOrAPeriodMismatchIsRefusedWithAMessageAndExitCodeTwo) {
   {
     ChildProcess bad({BLDC_DRIVE_BIN, "--period-us", "-5"}, DriveLog());

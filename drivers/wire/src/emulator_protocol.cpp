@@ -149,6 +149,8 @@ void Encode(const HelloFrame& f, std::span<std::byte, kHelloFrameBytes> out) noe
   w.F64(f.load_constant_Nm);
   w.I64(f.watchdog_ns);
   w.F64(f.t_s);
+  w.I64(f.stall_absorb_ns);
+  w.I64(f.stall_limit_ns);
   CheckEnd(w, kHelloFrameBytes);
 }
 
@@ -184,6 +186,8 @@ void Encode(const SampleFrame& f, std::span<std::byte, kSampleFrameBytes> out) n
   w.Zeros(3);
   w.I64(f.service_ns);
   w.U64(f.overruns);
+  w.I64(f.stall_ns);
+  w.U64(f.stalls_absorbed);
   CheckEnd(w, kSampleFrameBytes);
 }
 
@@ -243,6 +247,9 @@ DecodeStatus Decode(std::span<const std::byte> bytes, HelloFrame& out) noexcept 
   f.load_constant_Nm = r.F64();
   f.watchdog_ns = r.I64();
   f.t_s = r.F64();
+  f.stall_absorb_ns = r.I64();
+  f.stall_limit_ns = r.I64();
+  if (f.stall_absorb_ns < 0 || f.stall_limit_ns < f.stall_absorb_ns) return DecodeStatus::kBadField;
   out = f;
   return DecodeStatus::kOk;
 }
@@ -292,11 +299,16 @@ DecodeStatus Decode(std::span<const std::byte> bytes, SampleFrame& out) noexcept
   f.status = r.U32();
   f.flags = r.U8();
   const bool pad_ok = r.Zeros(3);
-  if ((f.status & ~kStatusFaultMask) != 0 || (f.flags & ~kSampleBridgeEnabled) != 0 || !pad_ok) {
+  if ((f.status & ~kStatusFaultMask) != 0 || (f.flags & ~kSampleFlagsMask) != 0 || !pad_ok) {
     return DecodeStatus::kBadField;
   }
   f.service_ns = r.I64();
   f.overruns = r.U64();
+  f.stall_ns = r.I64();
+  f.stalls_absorbed = r.U64();
+  if (f.stall_ns < 0 || ((f.flags & kSampleAfterStall) == 0 && f.stall_ns != 0)) {
+    return DecodeStatus::kBadField;
+  }
   out = f;
   return DecodeStatus::kOk;
 }

@@ -125,8 +125,13 @@ struct PlantSection {
   /// A set-point drives the bridge for at most this many periods, then it coasts until the
   /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.
   std::int64_t hold_periods = 3;
-  double heartbeat_ms = 100.0;  ///< virtual inverter's CAN Heartbeat period
-  double bus_V = 200.0;         ///< DC bus voltage the virtual inverter reports
+  /// Emulator, real time: the drive silent for this many periods, or the emulator's own wake
+  /// this many periods late, is a host stall whose time the emulator holds (the wire's stall
+  /// absorbing); 0 = off, the safety nets act on every stall. Below hold_periods.
+  std::int64_t stall_absorb_periods = 2;
+  double stall_limit_ms = 2000.0;  ///< the longest stall absorbed; beyond: watchdog, timeouts
+  double heartbeat_ms = 100.0;     ///< virtual inverter's CAN Heartbeat period
+  double bus_V = 200.0;            ///< DC bus voltage the virtual inverter reports
 };
 
 struct ReferenceSection {

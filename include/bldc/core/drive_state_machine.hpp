@@ -51,6 +51,10 @@ enum class SampleStatus : std::uint8_t {
   kPeerFault = 5,
   kBusOff = 6,
   kE2eFailure = 7,
+  /// Nothing newer, but the power stage absorbs host stalls and may be holding its time: the
+  /// silence counts toward max_missed_samples, its verdict waits for the next fresh sample
+  /// (CycleInput::after_absorbed_stall).
+  kHeld = 8,
 };
 
 struct CycleInput {
@@ -62,6 +66,9 @@ struct CycleInput {
   /// IDENTIFY, once the bridge was seen closed, that breaks the algebraic identifier's model
   /// (the currents were forced to zero): the identification restarts.
   bool bridge_open = false;
+  /// The power stage says it held its time over the silence before this (fresh) sample: a
+  /// host stall it absorbed, so the periods missed meanwhile are no feedback timeout.
+  bool after_absorbed_stall = false;
 };
 
 struct CycleOutput {

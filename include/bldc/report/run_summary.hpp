@@ -78,6 +78,10 @@ struct LinkSummary {
   std::int64_t e2e_failures = 0;
   std::int64_t frames_lost = 0;
   std::int64_t coasted_samples = 0;  ///< the power stage coasted a late set-point's period
+  /// Host stalls the emulator absorbed (held its time over), their total and longest [ms].
+  std::int64_t stalls_absorbed = 0;
+  double stall_held_total_ms = 0.0;
+  double stall_held_max_ms = 0.0;
   double round_trip_mean_us = 0.0;
   double round_trip_max_us = 0.0;
 };
@@ -121,7 +125,8 @@ void TakeTracking(const SummaryAccumulator& acc, RunSummary& summary);
 /// peaks{abs_u_V,abs_i_A},
 /// loop{period_us,cycles,overruns,wake_latency_us{p50,p99,p999,max},compute_us{p50,p99,max}},
 /// link{driver,commands_sent,samples_received,timeouts,protocol_errors,e2e_failures,
-/// frames_lost,coasted_samples,round_trip_mean_us,round_trip_max_us},
+/// frames_lost,coasted_samples,stalls_absorbed,stall_held_total_ms,stall_held_max_ms,
+/// round_trip_mean_us,round_trip_max_us},
 /// commands{received,undecodable}, faults[].
 nlohmann::json ToJson(const RunSummary& summary);
 

@@ -15,7 +15,11 @@ namespace bldc::drivers {
 /// 3x faults the power stage reports; 4x bad calls.
 enum class DriverStatus : std::uint8_t {
   kOk = 0,
-  kNoNewSample = 1,       ///< nothing newer than the last Read (polled real-time mode)
+  kNoNewSample = 1,  ///< nothing newer than the last Read (polled real-time mode)
+  /// Nothing newer for longer than the peer's stall bound, which it said it absorbs (the
+  /// emulator's stall absorbing, wire/emulator_protocol.hpp): no verdict yet. The sample that
+  /// ends the silence says whether the peer held its time over it (Feedback::after_stall).
+  kPeerHolding = 2,
   kTimeout = 20,          ///< no sample by the deadline
   kLinkLost = 21,         ///< peer closed, socket or bus error
   kProtocolError = 22,    ///< malformed, unexpected or out-of-sequence frame
@@ -44,6 +48,10 @@ struct Feedback {
   bool has_truth = false;
   core::MotorState truth{};
   double tau_load_Nm = 0.0;
+  /// The power stage held its time over a host stall just before this sample, for stall_ns
+  /// [ns] (the emulator's stall absorbing; never on hardware).
+  bool after_stall = false;
+  std::int64_t stall_ns = 0;
 };
 
 /// Counters of the link, for telemetry (BLDC_LINK_STATS). The bus and E2E fields are the CAN
@@ -72,6 +80,11 @@ struct LinkHealth {
   std::uint64_t bus_off_events = 0;
   std::uint8_t tx_error_count = 0;  ///< last TEC / REC an error frame reported
   std::uint8_t rx_error_count = 0;
+  /// Host stalls the power stage absorbed (held its time over) and reported, and their total
+  /// and longest held time [ms] (the emulator only; 0 on CAN).
+  std::uint64_t stalls_absorbed = 0;
+  double stall_held_total_ms = 0.0;
+  double stall_held_max_ms = 0.0;
 };
 
 /// Implementations: EmulatorDriver and CanDriver (drivers/). Open() runs at start-up

@@ -52,7 +52,11 @@ struct EmulatorLinkStats {
 /// Real time (polled): Write sends without blocking (a full socket — the emulator has not read
 /// ~10 commands — drops the command, counts it and returns kTimeout); Read drains every queued
 /// Sample without blocking and returns the newest, or kNoNewSample if none is newer than the
-/// last one returned (deadline ignored).
+/// last one returned (deadline ignored). When the Hello announced stall absorbing
+/// (stall_absorb_ns > 0), a silence of the emulator from stall_absorb_ns to stall_limit_ns
+/// since the newest sample arrived returns kPeerHolding instead: the drive defers its verdict
+/// to the sample that ends the silence (Feedback::after_stall). Stalls reported so far are in
+/// LinkHealth::stalls_absorbed and the held times.
 ///
 /// Read fills out (measurement.u_applied_V: the voltage the emulator held over the period
 /// ending at the sample, u_applied_valid = true) and returns kOk, or kPeerFault (out filled
@@ -110,6 +114,10 @@ class EmulatorDriver final : public Driver {
   std::uint64_t last_written_sequence_ = 0;  // 0: the connect Sample is the expected answer
   bool answer_consumed_ = false;             // lockstep: the expected answer was returned
   bool have_sample_ = false;
+  std::int64_t last_sample_ns_ = 0;  // when the newest sample was delivered (monotonic)
+  double stall_held_total_ms_ = 0.0;
+  double stall_held_max_ms_ = 0.0;
+  std::uint64_t stalls_absorbed_ = 0;
   std::uint64_t last_returned_sample_ = 0;  // period index of the last Sample returned
   std::uint64_t last_timed_command_ = 0;    // newest command whose round trip was taken
   std::array<PendingWrite, kPendingSlots> pending_{};

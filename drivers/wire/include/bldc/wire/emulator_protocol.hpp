@@ -12,6 +12,15 @@
 /// (t = 0 on a fresh plant). Lockstep: each Command is answered by exactly one Sample taken
 /// one period later. Real time: the emulator sends one Sample per period whatever arrives.
 ///
+/// Stall absorbing (real time, HelloFrame::stall_absorb_ns > 0): a host that takes a vCPU
+/// away for tens of ms stops one side. An emulator may hold its simulated time across such a
+/// stall, which a motor cannot: when no Command arrived for stall_absorb_ns, or its own
+/// period woke stall_absorb_ns or more late, the plant does not advance (nothing is stepped or
+/// sent, the bridge keeps its state), for stall_limit_ns at most; beyond that its watchdog and
+/// the drive's feedback timeout act as without absorbing. The first Sample after an absorbed
+/// stall carries kSampleAfterStall and the stall's length: only such a Sample excuses, to the
+/// drive, the silence that preceded it. A closed socket is a lost link at once, as ever.
+///
 /// Every function is noexcept and allocation-free; Decode never reads outside the span.
 
 #include <array>
@@ -29,7 +38,9 @@ namespace bldc::wire {
 
 inline constexpr std::uint32_t kEmulatorMagic = 0x45444C42;  ///< "BLDE" on the wire
 /// 2: Command carries basis_sequence (the set-point lifetime of bldc-plant --hold-periods).
-inline constexpr std::uint16_t kEmulatorProtocolVersion = 2;
+/// 3: stall absorbing (Hello stall_absorb_ns / stall_limit_ns, Sample kSampleAfterStall,
+///    stall_ns and stalls_absorbed).
+inline constexpr std::uint16_t kEmulatorProtocolVersion = 3;
 
 enum class FrameType : std::uint8_t { kHello = 1, kCommand = 2, kSample = 3 };
 
@@ -47,6 +58,9 @@ enum class WireNoiseMode : std::uint8_t { kNone = 0, kAbsolute = 1, kSnr = 2 };
 
 /// Info bits of Sample::flags.
 inline constexpr std::uint8_t kSampleBridgeEnabled = 1u << 0;  ///< the last period had power on
+/// The emulator held its time over a stall just before this sample (stall absorbing, above).
+inline constexpr std::uint8_t kSampleAfterStall = 1u << 1;
+inline constexpr std::uint8_t kSampleFlagsMask = kSampleBridgeEnabled | kSampleAfterStall;
 
 /// Bits of Command::flags.
 inline constexpr std::uint8_t kCommandEnable = 1u << 0;    ///< power stage on (else zero voltage)
@@ -77,6 +91,10 @@ struct HelloFrame {
   double load_constant_Nm = 0.0;   ///< constant part of τL [N·m]
   std::int64_t watchdog_ns = 0;    ///< command watchdog [ns]; 0 = off
   double t_s = 0.0;                ///< plant time when the connection started [s]
+  /// Real time: a silence (or the emulator's own late wake) this long is a stall the emulator
+  /// absorbs [ns]; 0 = no absorbing (always 0 in lockstep).
+  std::int64_t stall_absorb_ns = 0;
+  std::int64_t stall_limit_ns = 0;  ///< the longest stall absorbed [ns]
 };
 
 /// Drive → emulator: voltages to hold over the coming period.
@@ -108,12 +126,15 @@ struct SampleFrame {
   /// (decode, one integration period, sampling); real time, since the period's wake-up.
   std::int64_t service_ns = 0;
   std::uint64_t overruns = 0;  ///< real-time periods that started late (0 in lockstep)
+  /// kSampleAfterStall: how long the emulator held its time before this sample [ns]; else 0.
+  std::int64_t stall_ns = 0;
+  std::uint64_t stalls_absorbed = 0;  ///< stalls absorbed on this connection so far
 };
 
 inline constexpr std::size_t kFrameHeaderBytes = 20;
-inline constexpr std::size_t kHelloFrameBytes = kFrameHeaderBytes + 120;
+inline constexpr std::size_t kHelloFrameBytes = kFrameHeaderBytes + 136;
 inline constexpr std::size_t kCommandFrameBytes = kFrameHeaderBytes + 40;
-inline constexpr std::size_t kSampleFrameBytes = kFrameHeaderBytes + 152;
+inline constexpr std::size_t kSampleFrameBytes = kFrameHeaderBytes + 168;
 /// Large enough for any frame; receive buffers are one byte larger so a longer message shows.
 inline constexpr std::size_t kMaxFrameBytes = kSampleFrameBytes;
 
