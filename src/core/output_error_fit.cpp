@@ -216,13 +216,87 @@ bool InverseDiagonal(const Matrix& info, Vector& diag) {
   return diag.allFinite() && (diag.array() >= 0.0).all();
 }
 
-void SetWeights(Problem& pr, Eigen::Index n, const ChannelSigma& s) {
-  pr.inv_sigma.resize(n, kChannels);
-  for (Eigen::Index c = 0; c < 3; ++c) {
-    pr.inv_sigma.col(c).setConstant(1.0 / s.i_A[static_cast<std::size_t>(c)]);
+// The noise model of the weights: per sample k and channel c,
+//   σ_c(k)² = a_c² + b_c²·R_c(k)²,   R_c(k)² = (1/(k+1)) Σ_{m≤k} ŷ_c(m)²,
+// an absolute part (a sensor's noise floor) and a part relative to the causal running RMS of
+// the signal (the paper's SNR noise), R from the model's simulation ŷ. a and b are fitted to
+// the squared residuals (the three phases pooled, as one kind of sensor; weighted least
+// squares, each square weighted by 1/σ⁴ of the previous pass), never negative: pure absolute
+// noise gives b = 0, pure SNR noise a = 0. The angle keeps a constant σ: the RMS of an
+// unwrapped angle means nothing. Every σ is floored as in ChannelRms.
+struct VarianceFit {
+  double a2 = 0.0;  // a²
+  double b2 = 0.0;  // b²
+};
+
+VarianceFit FitVariance(const Eigen::VectorXd& d2, const Eigen::VectorXd& r2) {
+  VarianceFit f;
+  f.a2 = d2.mean();
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(d2.size());
+  for (int pass = 0; pass < 3; ++pass) {
+    // Normal equations of min Σ w (d² − a² − b² R²)².
+    const double s0 = w.sum(), s1 = w.dot(r2), s2 = w.dot(r2.cwiseProduct(r2));
+    const double t0 = w.dot(d2), t1 = w.dot(d2.cwiseProduct(r2));
+    const double det = s0 * s2 - s1 * s1;
+    double a2 = det > 0.0 ? (t0 * s2 - t1 * s1) / det : t0 / s0;
+    double b2 = det > 0.0 ? (s0 * t1 - s1 * t0) / det : 0.0;
+    if (a2 < 0.0) {  // relative only
+      a2 = 0.0;
+      b2 = s2 > 0.0 ? t1 / s2 : 0.0;
+    }
+    if (b2 < 0.0) {  // absolute only
+      b2 = 0.0;
+      a2 = t0 / s0;
+    }
+    f = VarianceFit{std::max(a2, 0.0), std::max(b2, 0.0)};
+    const Eigen::ArrayXd var = f.a2 + f.b2 * r2.array();
+    if (!(var > 0.0).all()) break;
+    w = var.square().inverse().matrix();
   }
-  pr.inv_sigma.col(3).setConstant(1.0 / s.omega_rad_s);
-  pr.inv_sigma.col(4).setConstant(1.0 / s.theta_rad);
+  return f;
+}
+
+// 1/σ per sample and channel from the residuals y − model (rows: samples), and each channel's
+// RMS σ over the window (the phases pooled) in `summary`.
+Eigen::MatrixXd NoiseWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model,
+                             const SensorKnowledge& sensor, ChannelSigma& summary) {
+  const Eigen::Index n = y.rows();
+  const ChannelSigma floor_from = ChannelRms(y, model, sensor);  // for its floors only
+  const auto nn = static_cast<double>(n);
+  const double i_floor =
+      1e-9 * std::max(1e-3, std::sqrt(y.leftCols<3>().squaredNorm() / (3.0 * nn)));
+  const double w_floor = 1e-9 * std::max(1e-3, std::sqrt(y.col(3).squaredNorm() / nn));
+  // Causal running mean square of the model's channels.
+  Eigen::MatrixXd r2(n, 4);
+  Eigen::Array4d acc = Eigen::Array4d::Zero();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    acc += model.row(k).head<4>().array().transpose().square();
+    r2.row(k) = (acc / static_cast<double>(k + 1)).transpose();
+  }
+  const Eigen::MatrixXd d = y - model;
+  Eigen::VectorXd d2_i(3 * n), r2_i(3 * n);
+  for (Eigen::Index c = 0; c < 3; ++c) {
+    d2_i.segment(c * n, n) = d.col(c).array().square().matrix();
+    r2_i.segment(c * n, n) = r2.col(c);
+  }
+  const VarianceFit vi = FitVariance(d2_i, r2_i);
+  const VarianceFit vw = FitVariance(d.col(3).array().square().matrix(), r2.col(3));
+  Eigen::MatrixXd inv(n, kChannels);
+  double sum_i = 0.0, sum_w = 0.0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    for (Eigen::Index c = 0; c < 3; ++c) {
+      const double sd = std::max(std::sqrt(vi.a2 + vi.b2 * r2(k, c)), i_floor);
+      inv(k, c) = 1.0 / sd;
+      sum_i += sd * sd;
+    }
+    const double sd_w = std::max(std::sqrt(vw.a2 + vw.b2 * r2(k, 3)), w_floor);
+    inv(k, 3) = 1.0 / sd_w;
+    sum_w += sd_w * sd_w;
+  }
+  inv.col(4).setConstant(1.0 / floor_from.theta_rad);
+  const double i_rms = std::sqrt(sum_i / (3.0 * nn));
+  summary = ChannelSigma{{i_rms, i_rms, i_rms}, std::sqrt(sum_w / nn), floor_from.theta_rad};
+  return inv;
 }
 
 // A start independent of the algebraic estimate: least squares of the integrated model
@@ -329,13 +403,13 @@ OutputErrorResult FitOutputError(std::span<const WindowSample> window, const Mot
   Eigen::VectorXd r, r_try;
   Eigen::MatrixXd jac;
   Simulate(window, FromVector(v.cwiseProduct(pr.scale())), config.min_substeps, model);
-  ChannelSigma sigma = ChannelRms(y, model, config.sensor);
+  ChannelSigma sigma;
+  pr.inv_sigma = NoiseWeights(y, model, config.sensor, sigma);
 
   int iterations = 0;
   bool converged = false;
   const int per_round = std::max(1, config.max_iterations / config.weight_rounds);
   for (int round = 0; round < config.weight_rounds; ++round) {
-    SetWeights(pr, rows, sigma);
     if (!pr.Residuals(v, y, r)) return out;
     double cost = r.squaredNorm();
     double lambda = 1e-3;
@@ -371,12 +445,11 @@ OutputErrorResult FitOutputError(std::span<const WindowSample> window, const Mot
       if (!accepted) converged = true;  // no step lowers the cost: a minimum to the round-off
     }
     Simulate(window, FromVector(v.cwiseProduct(pr.scale())), config.min_substeps, model);
-    sigma = ChannelRms(y, model, config.sensor);
+    pr.inv_sigma = NoiseWeights(y, model, config.sensor, sigma);
   }
 
   // Covariance of the unknowns from the Fisher information at the fit, with the noise the
   // residuals show: (JᵀJ)⁻¹ in scaled unknowns.
-  SetWeights(pr, rows, sigma);
   if (!pr.Residuals(v, y, r) || !pr.Jacobian(v, y, r, jac)) return out;
   Vector var;
   if (!InverseDiagonal(jac.transpose() * jac, var)) return out;

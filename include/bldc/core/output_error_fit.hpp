@@ -6,8 +6,11 @@
 /// The model is simulated from the recorded voltages (known exactly: the drive commands them)
 /// and compared with every measured signal: the three currents, ω and the encoder's angle.
 /// Unknown besides Rs, L, ep and J: the initial state (i1, i2, i3, ω, θ) and a constant load
-/// torque τL. With Gaussian noise of a constant σ per channel this least-squares fit, weighted
-/// by the channels' σ re-estimated from the residuals, is the maximum-likelihood estimate.
+/// torque τL. Each sample is weighted by its noise σ, which the fit re-estimates from the
+/// residuals after each round with a two-term model per kind of sensor, σ² = a² + b²·R(k)²:
+/// an absolute floor and a part relative to the signal's running RMS R(k) up to sample k (the
+/// paper's 20 dB noise is of that kind; a plain sensor's is the floor). With Gaussian noise of
+/// that form the weighted least-squares fit is the maximum-likelihood estimate.
 ///
 /// Not for the control thread: a fit allocates and takes milliseconds (Levenberg–Marquardt
 /// with finite-difference sensitivities of an RK4 simulation). Deterministic: the same window
@@ -75,7 +78,7 @@ struct OutputErrorResult {
   MotorParams params{0.0, 0.0, 0.0, 0.0};  ///< the fit; the start when kFailed
   MotorParams sigma{0.0, 0.0, 0.0, 0.0};   ///< standard deviation of each parameter
   WindowNuisance nuisance{};
-  ChannelSigma residual_rms{};  ///< RMS residual per channel at the fit (the phases pooled)
+  ChannelSigma residual_rms{};  ///< the noise model's RMS σ per channel (the phases pooled)
   int iterations = 0;
   int simulations = 0;  ///< model simulations of the window it took
 };
