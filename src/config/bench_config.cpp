@@ -1,7 +1,5 @@
 #include "bldc/config/bench_config.hpp"
 
-#include <numbers>
-
 namespace bldc::config {
 
 core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) {
@@ -28,10 +26,7 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.estimator =
       id.estimator == "algebraic" ? core::Estimator::kAlgebraic : core::Estimator::kOutputError;
   core.bounds.max_relative_sigma = id.max_relative_sigma;
-  core.fit.sensor.encoder_count_rad =
-      c.sensor.encoder_counts_per_rev > 0
-          ? 2.0 * std::numbers::pi / static_cast<double>(c.sensor.encoder_counts_per_rev)
-          : 0.0;
+  core.fit.sensor.encoder_count_rad = core::EncoderCount_rad(c.sensor.encoder_counts_per_rev);
   cc.refine_after_s = id.refine_after_s;
   core.velocity.zeta = c.gains.velocity.zeta;
   core.velocity.omega_n_rad_s = c.gains.velocity.omega_n_rad_s;

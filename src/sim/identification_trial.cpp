@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <stdexcept>
 
 namespace bldc::sim {
@@ -51,7 +50,7 @@ TrialResult RunIdentificationTrial(const TrialConfig& config) {
   cfg.control_s = t.period_s;  // one control sample: the trial is about identification
   cfg.record_trace = true;
   cfg.drive.core.estimator = core::Estimator::kAlgebraic;  // the trial fits (and times) itself
-  cfg.plant.noise.encoder_counts_per_rev = t.encoder_counts_per_rev;
+  SetEncoder(cfg, t.encoder_counts_per_rev);
   if (std::isfinite(t.snr_db)) {
     cfg.plant.noise.mode = plant::NoiseMode::kSnr;
     cfg.plant.noise.snr_db = t.snr_db;
@@ -87,10 +86,7 @@ TrialResult RunIdentificationTrial(const TrialConfig& config) {
   if (window.empty()) throw std::runtime_error("identification trial: no identification samples");
 
   core::OutputErrorConfig fit = t.fit;
-  fit.sensor.encoder_count_rad =
-      t.encoder_counts_per_rev > 0
-          ? 2.0 * std::numbers::pi / static_cast<double>(t.encoder_counts_per_rev)
-          : 0.0;
+  fit.sensor.encoder_count_rad = core::EncoderCount_rad(t.encoder_counts_per_rev);
   const auto t0 = std::chrono::steady_clock::now();
   out.refined = core::FitOutputError(window, out.algebraic, fit);
   out.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -12,7 +12,13 @@ ScenarioConfig PaperScenario() {
   c.plant.load.constant_Nm = 0.01;
   c.drive.core.period_s = 1e-4;
   c.drive.max_missed_samples = 0;  // every in-process sample is fresh, as in lockstep
+  SetEncoder(c, core::kDefaultEncoderCountsPerRev);
   return c;
+}
+
+void SetEncoder(ScenarioConfig& c, std::int64_t counts_per_rev) {
+  c.plant.noise.encoder_counts_per_rev = counts_per_rev;
+  c.drive.core.fit.sensor.encoder_count_rad = core::EncoderCount_rad(counts_per_rev);
 }
 
 std::string ValidateScenario(const ScenarioConfig& c) {

@@ -333,8 +333,12 @@ TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationNoiseFree) {
   // the reference.
   sc.drive.core.estimator = core::Estimator::kAlgebraic;
   sc.plant.noise.mode = NoiseMode::kNone;
+  // And the exact angle on both sides: what the estimate misses is then the link's.
+  sim::SetEncoder(sc, 0);
+  PlantAppOptions exact = Options();
+  exact.encoder_counts_per_rev = 0;
   const sim::ScenarioResult ref = sim::RunScenario(sc);
-  const CanRun can = RunPaperOverCan(sc, Options());
+  const CanRun can = RunPaperOverCan(sc, exact);
   // The frames quantise currents to 10 mV / 10 mA, θ to 2π/65536, ω to 1 mrad/s: the
   // estimates stay within 0.1 % of the float64 link's, tracking within 0.05 rad/s.
   ExpectSameRun(ref, can, 1e-3, 0.05);

@@ -104,11 +104,14 @@ TEST(PlantAppOptions, NoNoiseAndNoLcmSwitchThemOff) {
 }
 
 TEST(PlantAppOptions, TheEncoderResolutionReachesThePlantsSensorModel) {
-  EXPECT_EQ(MakePlantConfig(Parse({}).options).noise.encoder_counts_per_rev, 0)
-      << "the exact angle unless asked";
-  const ParseOutcome r = Parse({"--encoder-counts", "4096"});
+  EXPECT_EQ(MakePlantConfig(Parse({}).options).noise.encoder_counts_per_rev, 4096)
+      << "the drive's 12-bit encoder unless asked";
+  const ParseOutcome r = Parse({"--encoder-counts", "1024"});
   ASSERT_LT(r.exit_code, 0) << r.message;
-  EXPECT_EQ(MakePlantConfig(r.options).noise.encoder_counts_per_rev, 4096);
+  EXPECT_EQ(MakePlantConfig(r.options).noise.encoder_counts_per_rev, 1024);
+  const ParseOutcome exact = Parse({"--encoder-counts", "0"});
+  ASSERT_LT(exact.exit_code, 0) << exact.message;
+  EXPECT_EQ(MakePlantConfig(exact.options).noise.encoder_counts_per_rev, 0);
   ExpectRejected({"--encoder-counts", "-1"}, "--encoder-counts", "-1");
 }
 

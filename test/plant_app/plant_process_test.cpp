@@ -145,6 +145,7 @@ TEST(PlantProcess, LockstepSamplesAreBitIdenticalToAnInProcessPlantIncludingTheN
   cfg.noise.mode = NoiseMode::kSnr;
   cfg.noise.snr_db = 20.0;
   cfg.noise.seed = 7;
+  cfg.noise.encoder_counts_per_rev = core::kDefaultEncoderCountsPerRev;  // bldc-plant's default
   MotorPlant reference(cfg);
   MotorPlant no_restart(cfg);  // proves the comparison would catch a missing restart
   bool restart_matters = false;

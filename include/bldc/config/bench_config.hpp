@@ -11,6 +11,7 @@
 
 #include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/output_error_fit.hpp"
 #include "bldc/server/lcm_channels.hpp"
 
 namespace bldc::config {
@@ -149,7 +150,8 @@ struct ScenarioSection {
 
 /// What the drive's sensors report of the motor (the emulator models them).
 struct SensorSection {
-  std::int64_t encoder_counts_per_rev = 0;  ///< angle resolution; 0: the exact angle
+  /// angle resolution; 0: the exact angle
+  std::int64_t encoder_counts_per_rev = core::kDefaultEncoderCountsPerRev;
 };
 
 struct BenchConfig {

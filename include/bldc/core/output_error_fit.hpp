@@ -17,6 +17,7 @@
 /// and start give the same result bit for bit.
 
 #include <cstdint>
+#include <numbers>
 #include <span>
 #include <string_view>
 
@@ -41,6 +42,14 @@ struct WindowSample {
 struct SensorKnowledge {
   double encoder_count_rad = 0.0;  ///< one count [rad]; 0: a continuous angle
 };
+
+/// The drive's encoder unless configured otherwise (sensor.encoder_counts_per_rev): 12 bits.
+inline constexpr std::int64_t kDefaultEncoderCountsPerRev = 4096;
+
+/// One count of an encoder with `counts_per_rev` counts [rad]; 0 (an exact angle) for 0.
+constexpr double EncoderCount_rad(std::int64_t counts_per_rev) noexcept {
+  return counts_per_rev > 0 ? 2.0 * std::numbers::pi / static_cast<double>(counts_per_rev) : 0.0;
+}
 
 /// Standard deviation of one sample's noise, per channel.
 struct ChannelSigma {

@@ -24,8 +24,12 @@ struct ScenarioConfig {
 };
 
 /// The paper's section V set-up: its motor, τL = 0.01 N·m, gains, reference, 10 kHz; noise as
-/// given (mode kNone, or kSnr at snr_db with seed).
+/// given (mode kNone, or kSnr at snr_db with seed); the drive's default encoder
+/// (core::kDefaultEncoderCountsPerRev), as bldc-plant and bldc-drive default to.
 ScenarioConfig PaperScenario();
+
+/// The encoder of the emulated motor and what the drive's estimators know of it, together.
+void SetEncoder(ScenarioConfig& config, std::int64_t counts_per_rev);
 
 /// Empty when valid, otherwise names the first bad field.
 std::string ValidateScenario(const ScenarioConfig& config);
