@@ -112,7 +112,7 @@ PlausibilityStatus ControlCore::StartControl() noexcept {
 }
 
 PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params) noexcept {
-  const PlausibilityStatus status = CheckPlausible(params, config_.bounds);
+  const PlausibilityStatus status = CheckPlausible(params, config_.bounds, &refused_field_);
   if (status != PlausibilityStatus::kOk) return status;
   estimate_ = params;
   blending_ = false;

@@ -185,10 +185,17 @@ void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
   refine_pending_ = false;
   out.refined = true;
   const IdentifiedParams refined = RefinedEstimate(core_.estimate(), outcome);
+  std::string_view field;
   out.refine_status = outcome.fit.status == FitStatus::kFailed
                           ? PlausibilityStatus::kNotConditioned
-                          : CheckPlausible(refined, config_.core.bounds);
-  if (out.refine_status == PlausibilityStatus::kOk) core_.ApplyRefined(refined);
+                          : CheckPlausible(refined, config_.core.bounds, &field);
+  if (out.refine_status == PlausibilityStatus::kOk) {
+    core_.ApplyRefined(refined);
+  } else if (out.refine_status == PlausibilityStatus::kTooUncertain) {
+    // The window did not carry enough information for this parameter: the algebraic estimate
+    // from the same data is no better, so control stops rather than go on with it.
+    Trip(FaultCode::kIdentificationImplausible, PlausibilityFaultValue(out.refine_status, field));
+  }  // a failed or otherwise refused fit: the algebraic estimate stays in use
 }
 
 CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
@@ -264,7 +271,8 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     if (StartControl(out)) {
       control_target_ = control_after_identify_;
     } else {
-      Trip(FaultCode::kIdentificationImplausible, static_cast<double>(out.plausibility));
+      Trip(FaultCode::kIdentificationImplausible,
+           PlausibilityFaultValue(out.plausibility, core_.refused_field()));
     }
     identify_target_ = 0;
   }

@@ -63,9 +63,11 @@ constexpr std::array<FaultInfo, 14> kTable{{
      V::kNumber, true},
     {FaultCode::kIdentificationImplausible, "identification_implausible",
      "the estimate at the end of a timed identification is not conditioned, not finite, not "
-     "positive or outside the plausibility bounds: control is refused",
-     "the end of the identification", "identification result refused: {value}", V::kPlausibility,
-     true},
+     "positive or outside the plausibility bounds: control is refused; or the output-error "
+     "fit, when it arrives in CONTROL, has a parameter with σ / value above "
+     "{max_relative_sigma}: control stops",
+     "the end of the identification, or the fit's arrival",
+     "identification result refused: {value}", V::kPlausibility, true},
     {FaultCode::kIdentificationInterrupted, "identification_interrupted",
      "the power stage's bridge opened during IDENTIFY (a set-point late or stale: the stage "
      "coasted) more than {max_identification_restarts} times in one identification; each "

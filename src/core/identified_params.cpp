@@ -71,4 +71,23 @@ std::string_view ToString(PlausibilityStatus s) noexcept {
   return "unknown";
 }
 
+double PlausibilityFaultValue(PlausibilityStatus status, std::string_view field) noexcept {
+  double fraction = 0.0;
+  for (std::size_t k = 0; k < kPlausibilityFields.size(); ++k) {
+    if (kPlausibilityFields[k] == field) fraction = static_cast<double>(k + 1) / 8.0;
+  }
+  return static_cast<double>(static_cast<int>(status)) + fraction;
+}
+
+std::string DescribePlausibilityFault(double value) {
+  if (!std::isfinite(value) || value < 0.0) return "unknown";
+  const double whole = std::floor(value);
+  std::string text(ToString(static_cast<PlausibilityStatus>(static_cast<int>(whole))));
+  const auto index = static_cast<long>(std::lround((value - whole) * 8.0)) - 1;
+  if (index >= 0 && index < static_cast<long>(kPlausibilityFields.size())) {
+    text += " (" + std::string(kPlausibilityFields[static_cast<std::size_t>(index)]) + ")";
+  }
+  return text;
+}
+
 }  // namespace bldc::core

@@ -38,6 +38,8 @@ void ForEachSetting(const FaultSettings& s, Visit&& visit) {
         std::optional(c.max_late_cycles_per_block), "");
   visit("overrun_block_cycles", "", std::optional(c.overrun_block_cycles), "");
   visit("max_identification_restarts", "", std::optional(c.max_identification_restarts), "");
+  visit("max_relative_sigma", keys::kMaxRelativeSigma,
+        std::optional(c.core.bounds.max_relative_sigma), "");
   visit("can_watchdog_ms", keys::kCanWatchdog, s.can_watchdog_ms, "ms");
   visit("can_max_e2e_failures", keys::kCanMaxE2eFailures, s.can_max_e2e_failures, "");
   visit("plant_hold_periods", keys::kPlantHoldPeriods, std::optional<int>(), "");
@@ -81,9 +83,7 @@ void AddReasonArgs(const core::Fault& f, core::FaultValueKind kind, const FaultS
       args.push_back(fmt::arg("value", static_cast<unsigned>(f.value)));
       break;
     case core::FaultValueKind::kPlausibility:
-      args.push_back(fmt::arg(
-          "value", std::string(core::ToString(
-                       static_cast<core::PlausibilityStatus>(static_cast<int>(f.value))))));
+      args.push_back(fmt::arg("value", core::DescribePlausibilityFault(f.value)));
       break;
   }
 }

@@ -117,8 +117,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   const core::Fault& fault = drive.fault();
   if (fault.code == core::FaultCode::kIdentificationImplausible) {
     summary.faults.push_back({std::string(core::ToString(fault.code)),
-                              std::string(core::ToString(result.control_status)), 0.0,
-                              config.identification_s});
+                              core::DescribePlausibilityFault(fault.value), 0.0, motor.Time_s()});
   } else if (fault.code != core::FaultCode::kNone) {
     summary.faults.push_back({std::string(core::ToString(fault.code)),
                               std::string(core::ToString(fault.code)), fault.value,

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <span>
+#include <string>
 
 #include "../support/alloc_counter.hpp"
 #include "../support/rk4_motor.hpp"
@@ -294,6 +296,96 @@ TEST(DriveStateMachine, ATimedIdentificationThatCannotConditionEndsInFault) {
   }
   EXPECT_EQ(dc.state(), DriveState::kFault);
   EXPECT_EQ(dc.fault().code, FaultCode::kIdentificationImplausible);
+}
+
+/// A refiner whose fit is ready at once, with a chosen relative σ on J.
+class ScriptedRefiner final : public Refiner {
+ public:
+  explicit ScriptedRefiner(double j_relative_sigma) : j_relative_sigma_(j_relative_sigma) {}
+  void Submit(std::span<const WindowSample> window, const MotorParams& start) noexcept override {
+    submitted_window = static_cast<int>(window.size());
+    outcome_.fit.status = FitStatus::kConverged;
+    outcome_.fit.params = PaperMotor();
+    const MotorParams& p = outcome_.fit.params;
+    outcome_.fit.sigma = {p.Rs_Ohm * 0.003, p.L_H * 0.003, p.ep_Nm_A * 0.001,
+                          p.J_kgm2 * j_relative_sigma_};
+    (void)start;
+    ready_ = true;
+  }
+  bool TryTake(RefineOutcome& outcome) noexcept override {
+    if (!ready_) return false;
+    ready_ = false;
+    outcome = outcome_;
+    return true;
+  }
+  void Cancel() noexcept override { ready_ = false; }
+  int submitted_window = 0;
+
+ private:
+  double j_relative_sigma_;
+  RefineOutcome outcome_{};
+  bool ready_ = false;
+};
+
+/// Identifies for 50 ms, controls; returns the state machine after `cycles`.
+struct RefineRun {
+  CycleOutput refine_cycle{};
+  bool refined = false;
+  DriveState final_state = DriveState::kIdle;
+  Fault fault{};
+};
+
+RefineRun RunWithRefiner(ScriptedRefiner& refiner, int cycles) {
+  DriveStateMachineConfig cfg;
+  cfg.core.estimator = Estimator::kOutputError;
+  DriveStateMachine dc{cfg, &refiner};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 1.0);
+  RefineRun run;
+  for (int n = 0; n < cycles; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    if (out.refined) {
+      run.refined = true;
+      run.refine_cycle = out;
+    }
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  run.final_state = dc.state();
+  run.fault = dc.fault();
+  return run;
+}
+
+TEST(DriveStateMachine, ARefinedEstimateWithinTheSigmaBoundIsTakenAndControlGoesOn) {
+  ScriptedRefiner refiner(0.01);
+  const RefineRun run = RunWithRefiner(refiner, 1200);
+  EXPECT_GT(refiner.submitted_window, 400);  // the identification window, handed over
+  ASSERT_TRUE(run.refined);
+  EXPECT_EQ(run.refine_cycle.refine_status, PlausibilityStatus::kOk);
+  EXPECT_EQ(run.final_state, DriveState::kControl);
+  EXPECT_EQ(run.fault.code, FaultCode::kNone);
+}
+
+TEST(DriveStateMachine, ARefinedEstimateTooUncertainStopsControlNamingTheParameter) {
+  ScriptedRefiner refiner(0.08);  // σ(J) / J = 8 % > max_relative_sigma (5 %)
+  const RefineRun run = RunWithRefiner(refiner, 1200);
+  ASSERT_TRUE(run.refined);
+  EXPECT_EQ(run.refine_cycle.refine_status, PlausibilityStatus::kTooUncertain);
+  EXPECT_FALSE(run.refine_cycle.power_enabled);
+  EXPECT_EQ(run.final_state, DriveState::kFault);
+  EXPECT_EQ(run.fault.code, FaultCode::kIdentificationImplausible);
+  EXPECT_EQ(DescribePlausibilityFault(run.fault.value), "identified value too uncertain (J_kgm2)");
+}
+
+TEST(DriveStateMachine, APlausibilityFaultValueKeepsTheCodeAndNamesTheField) {
+  for (std::size_t k = 0; k < kPlausibilityFields.size(); ++k) {
+    const double v =
+        PlausibilityFaultValue(PlausibilityStatus::kOutOfBounds, kPlausibilityFields[k]);
+    EXPECT_EQ(static_cast<int>(v), static_cast<int>(PlausibilityStatus::kOutOfBounds));
+    EXPECT_EQ(DescribePlausibilityFault(v),
+              "identified value out of bounds (" + std::string(kPlausibilityFields[k]) + ")");
+  }
+  EXPECT_EQ(DescribePlausibilityFault(PlausibilityFaultValue(PlausibilityStatus::kNotFinite, "")),
+            "identified value not finite");
 }
 
 TEST(DriveStateMachine, CycleDoesNotAllocate) {

@@ -98,7 +98,7 @@ TEST(FaultTableMarkdown, EveryKeyItNamesIsAKeyOfTheConfigurationSchema) {
   for (const std::string_view key :
        {keys::kMaxMissed, keys::kLockstepTimeout, keys::kOverCurrentTrip, keys::kOverSpeedTrip,
         keys::kCurrentLimit, keys::kPhaseVoltageLimit, keys::kCanWatchdog, keys::kCanMaxE2eFailures,
-        keys::kPlantHoldPeriods, keys::kMaxLatePerBlock}) {
+        keys::kPlantHoldPeriods, keys::kMaxLatePerBlock, keys::kMaxRelativeSigma}) {
     EXPECT_TRUE(config::IsKey(key)) << key;
   }
   EXPECT_FALSE(config::IsKey("loop.drive.no_such_key"));

@@ -86,6 +86,8 @@ class ControlCore {
   PlausibilityStatus StartControl() noexcept;
   /// CONTROL with given parameters (known motor, or a replayed estimate).
   PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
+  /// The field the last refused StartControl / StartControlWith named (kPlausibilityFields).
+  std::string_view refused_field() const noexcept { return refused_field_; }
   /// In CONTROL: moves the cascade to `params` (already checked plausible) linearly over
   /// refine_blend_s from the next step on, with the loops' states kept (bumpless).
   void ApplyRefined(const IdentifiedParams& params) noexcept;
@@ -122,6 +124,7 @@ class ControlCore {
   int identify_samples_ = 0;
   PhaseArray u_V_{0.0, 0.0, 0.0};
   IdentifiedParams estimate_{};
+  std::string_view refused_field_;
   std::vector<WindowSample> window_;  // reserved to window_capacity: push_back never allocates
   // A refined estimate being blended in: from → estimate_, over refine_blend_s.
   bool blending_ = false;

@@ -39,14 +39,15 @@ enum class FaultValueKind : std::uint8_t {
 };
 
 /// One row of the fault table: docs/faults.md and every published reason are rendered from it
-/// (drive/fault_text.hpp; bldc-drive --fault-table). The three texts are templates in
+/// (server/fault_text.hpp; bldc-drive --fault-table). The three texts are templates in
 /// std::format syntax. `{name}` is a setting: a DriveStateMachineConfig field (max_missed_samples,
 /// over_current_trip_A, over_speed_trip_rad_s, stuck_samples, stuck_min_voltage_V,
-/// max_late_cycles_per_block, overrun_block_cycles, max_identification_restarts), a limit of
-/// its core (phase_voltage_limit_V, current_limit_A), or a setting of the drive around it
-/// (lockstep_timeout_ms, can_watchdog_ms, can_max_e2e_failures, plant_hold_periods). In the
-/// detection and the bound a setting reads as its configuration key with the effective value;
-/// in the reason as the value alone, where `{value}` is the value that tripped the fault.
+/// max_late_cycles_per_block, overrun_block_cycles, max_identification_restarts), a limit or
+/// bound of its core (phase_voltage_limit_V, current_limit_A, max_relative_sigma), or a setting of
+/// the drive around it (lockstep_timeout_ms, can_watchdog_ms, can_max_e2e_failures,
+/// plant_hold_periods). In the detection and the bound a setting reads as its configuration key
+/// with the effective value; in the reason as the value alone, where `{value}` is the value that
+/// tripped the fault.
 struct FaultInfo {
   FaultCode code;
   std::string_view name;       ///< as published (drive_status_t.fault_name)

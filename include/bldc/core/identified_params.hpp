@@ -1,7 +1,9 @@
 #pragma once
 /// The combined result of the two algebraic identifiers and its plausibility check.
 
+#include <array>
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 #include "bldc/core/motor_params.hpp"
@@ -59,5 +61,16 @@ PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const Plausibility
                                   std::string_view* first_bad_field = nullptr) noexcept;
 
 std::string_view ToString(PlausibilityStatus s) noexcept;
+
+/// The fields CheckPlausible names, in its order.
+inline constexpr std::array<std::string_view, 6> kPlausibilityFields{
+    "electrical", "mechanical", "Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"};
+
+/// A refusal as one Fault value: the status code plus (index + 1) / 8 for the field's index in
+/// kPlausibilityFields (+0 for a field not among them), so the integer part stays the code.
+double PlausibilityFaultValue(PlausibilityStatus status, std::string_view field) noexcept;
+
+/// What a PlausibilityFaultValue holds, e.g. "identified value too uncertain (J_kgm2)".
+std::string DescribePlausibilityFault(double value);
 
 }  // namespace bldc::core

@@ -16,5 +16,6 @@ inline constexpr std::string_view kCanWatchdog = "driver.can.watchdog_ms";
 inline constexpr std::string_view kCanMaxE2eFailures = "driver.can.max_e2e_failures";
 inline constexpr std::string_view kPlantHoldPeriods = "plant.hold_periods";
 inline constexpr std::string_view kMaxLatePerBlock = "loop.drive.max_late_per_block";
+inline constexpr std::string_view kMaxRelativeSigma = "identification.max_relative_sigma";
 
 }  // namespace bldc::server::config_keys
