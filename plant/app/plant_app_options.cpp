@@ -76,6 +76,16 @@ std::int64_t PlantAppOptions::Spin_ns() const noexcept {
   return static_cast<std::int64_t>(std::llround(spin_us * 1e3));
 }
 
+std::int64_t PlantAppOptions::StallAbsorb_ns() const noexcept {
+  const bool applies =
+      timing == core::Timing::kRealtime && can_interface.empty() && stall_absorb_periods > 0;
+  return applies ? stall_absorb_periods * Period_ns() : 0;
+}
+
+std::int64_t PlantAppOptions::StallLimit_ns() const noexcept {
+  return StallAbsorb_ns() > 0 ? static_cast<std::int64_t>(std::llround(stall_limit_ms * 1e6)) : 0;
+}
+
 std::int64_t PlantAppOptions::Watchdog_ns() const noexcept {
   return static_cast<std::int64_t>(std::llround(watchdog_ms * 1e6));
 }
@@ -104,12 +114,17 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   std::stable_sort(
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
+  o.load_active = *plant::ParseLoadActive(c.scenario.load_active);  // a choice of the schema
+  const config::FrictionSection& f = c.scenario.friction;
+  o.friction = {f.coulomb_Nm, f.stiction_Nm, f.stribeck_rad_s, f.viscous_Nm_s, f.smoothing_rad_s};
   o.params = c.motor;
   o.watchdog_ms = c.plant.watchdog_ms.value_or(o.timing == core::Timing::kRealtime
                                                    ? config::PlantSection::kRealtimeWatchdog_ms
                                                    : config::PlantSection::kLockstepWatchdog_ms);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
+  o.stall_absorb_periods = c.plant.stall_absorb_periods;
+  o.stall_limit_ms = c.plant.stall_limit_ms;
   o.lcm_url = c.lcm_url;
   o.name = c.lcm_name;
   o.cpu = static_cast<int>(c.loop.plant.cpu);
@@ -229,6 +244,18 @@ core::Invalid ValidatePlantAppOptions(const PlantAppOptions& o) {
         "plant.watchdog_ms",
         Number(o.watchdog_ms) + " ms is shorter than one period (" + Number(o.period_us) + " us)");
   }
+  if (o.StallAbsorb_ns() > 0 && o.hold_periods > 0 && o.stall_absorb_periods >= o.hold_periods) {
+    return core::Invalid(
+        "plant.stall_absorb_periods",
+        std::to_string(o.stall_absorb_periods) +
+            " periods is not below plant.hold_periods = " + std::to_string(o.hold_periods) +
+            " (the set-point would coast before the stall is absorbed)");
+  }
+  if (o.StallAbsorb_ns() > 0 && o.stall_limit_ms * 1e6 < static_cast<double>(o.StallAbsorb_ns())) {
+    return core::Invalid("plant.stall_limit_ms", Number(o.stall_limit_ms) +
+                                                     " ms is shorter than the stall bound of "
+                                                     "plant.stall_absorb_periods");
+  }
   if (const std::string m = plant::ValidatePlantConfig(MakePlantConfig(o)); !m.empty()) {
     return core::Invalid("scenario", "plant configuration: " + m);
   }
@@ -252,6 +279,8 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   c.load.constant_Nm = o.load_Nm;
   c.integrator = o.integrator;
   c.load.steps = o.load_steps;
+  c.load.active = o.load_active;
+  c.load.friction = o.friction;
   c.noise.seed = o.seed;
   c.noise.encoder_counts_per_rev = o.encoder_counts_per_rev;
   if (o.noise) {
@@ -290,6 +319,11 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   }
   s << ", load " << Number(o.load_Nm) << " N*m";
   if (!o.load_steps.empty()) s << " (+" << o.load_steps.size() << " steps)";
+  s << (o.load_active == plant::LoadActive::kAlways ? " always" : " while driven");
+  if (o.friction.enabled()) {
+    s << ", friction " << Number(o.friction.coulomb_Nm) << "/" << Number(o.friction.stiction_Nm)
+      << " N*m + " << Number(o.friction.viscous_Nm_s) << " N*m*s/rad";
+  }
   s << ", Rs " << Number(o.params.Rs_Ohm) << " Ohm L " << Number(o.params.L_H) << " H ep "
     << Number(o.params.ep_Nm_A) << " N*m/A J " << Number(o.params.J_kgm2) << " kg*m^2";
   s << ", watchdog ";
@@ -297,6 +331,12 @@ std::string DescribeOptions(const PlantAppOptions& o) {
     s << Number(o.watchdog_ms) << " ms";
   } else {
     s << "off";
+  }
+  if (o.StallAbsorb_ns() > 0) {
+    s << ", host stalls of >= " << o.stall_absorb_periods << " periods absorbed up to "
+      << Number(o.stall_limit_ms) << " ms";
+  } else if (o.timing == core::Timing::kRealtime && o.can_interface.empty()) {
+    s << ", host stalls not absorbed";
   }
   if (o.timing == core::Timing::kRealtime) {
     s << ", set-point held <= ";

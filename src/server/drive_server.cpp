@@ -52,6 +52,8 @@ core::SampleStatus ToSampleStatus(drivers::DriverStatus s) noexcept {
       return core::SampleStatus::kFresh;
     case drivers::DriverStatus::kNoNewSample:
       return core::SampleStatus::kNoNew;
+    case drivers::DriverStatus::kPeerHolding:
+      return core::SampleStatus::kHeld;
     case drivers::DriverStatus::kTimeout:
       return core::SampleStatus::kTimeout;
     case drivers::DriverStatus::kProtocolError:
@@ -159,6 +161,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     in.peer_status = fb.peer_status;
     in.missed_slots = wake.missed_slots;
     in.bridge_open = !fb.bridge_enabled;
+    in.after_absorbed_stall = status == drivers::DriverStatus::kOk && fb.after_stall;
     const bool has_command = mailbox.TryRead(command);
     const core::CycleOutput out =
         controller.Cycle(in, has_command ? &command : nullptr, &rec.telemetry);
@@ -269,15 +272,18 @@ DriveRunResult DriveServer::Run() {
       }
     }
     intake.Poll();
+    encoder.SetCommandCounters(intake.Counters());
     encoder.Periodic(std::chrono::steady_clock::now(), s.rt_report, loop_timing);
   }
   control.join();
   if (!s.rt_error.empty()) throw std::runtime_error(s.rt_error);
   scorer.Finish(counters());
+  encoder.SetCommandCounters(intake.Counters());
   encoder.Finish(scorer.Summary().loop, s.rt_report);
 
   DriveRunResult result;
   result.summary = scorer.Summary();
+  result.summary.commands = {intake.Counters().received, intake.Counters().undecodable};
   result.fault = scorer.FirstFault();
   result.exit_code = result.summary.faults.empty() ? 0 : 1;
   return result;

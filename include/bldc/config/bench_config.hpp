@@ -126,14 +126,28 @@ struct PlantSection {
   /// A set-point drives the bridge for at most this many periods, then it coasts until the
   /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.
   std::int64_t hold_periods = 3;
-  double heartbeat_ms = 100.0;  ///< virtual inverter's CAN Heartbeat period
-  double bus_V = 200.0;         ///< DC bus voltage the virtual inverter reports
+  /// Emulator, real time: the drive silent for this many periods, or the emulator's own wake
+  /// this many periods late, is a host stall whose time the emulator holds (the wire's stall
+  /// absorbing); 0 = off, the safety nets act on every stall. Below hold_periods.
+  std::int64_t stall_absorb_periods = 2;
+  double stall_limit_ms = 2000.0;  ///< the longest stall absorbed; beyond: watchdog, timeouts
+  double heartbeat_ms = 100.0;     ///< virtual inverter's CAN Heartbeat period
+  double bus_V = 200.0;            ///< DC bus voltage the virtual inverter reports
 };
 
 struct ReferenceSection {
   std::string kind = "paper";  ///< "paper" (section V) or "constant"
   double constant_rad_s = 0.0;
   core::PaperTrajectory paper{};
+};
+
+/// The bench's friction on the rotor (plant::FrictionModel): all zero, none.
+struct FrictionSection {
+  double coulomb_Nm = 0.0;
+  double stiction_Nm = 0.0;
+  double stribeck_rad_s = 1.0;
+  double viscous_Nm_s = 0.0;
+  double smoothing_rad_s = 0.01;
 };
 
 struct ScenarioSection {
@@ -143,6 +157,9 @@ struct ScenarioSection {
   std::string true_params = "auto";  ///< score against: auto, paper, motor ([motor]), none
   double load_Nm = 0.01;
   std::vector<LoadStep> load_steps;
+  /// When load_Nm and the steps act: "driven" (while the bridge is closed) or "always".
+  std::string load_active = "driven";
+  FrictionSection friction{};
   bool noise = true;
   double snr_db = 20.0;
   std::int64_t seed = 1;
