@@ -158,6 +158,9 @@ bool EmulatorServer::HoldTime(std::int64_t now_ns, const rt::WakeInfo& wake) noe
   } else if (gap_ns >= stall_absorb_periods_ * period_ns_) {
     ++counters_.own_stalls;
     NoteStall(gap_ns);
+    // Its own stall is not the drive's silence: when no command happened to wait in the socket,
+    // the watchdog would otherwise trip on the time this process did not run.
+    loop_.Stage().ExcuseOwnStall(gap_ns);
   }
   held_since_step_ = false;
   last_stepped_ns_ = wake.woke_ns;

@@ -65,6 +65,10 @@ bool PowerStage::CheckWatchdog(std::int64_t now_ns) noexcept {
   return true;
 }
 
+void PowerStage::ExcuseOwnStall(std::int64_t stall_ns) noexcept {
+  if (watchdog_armed_ && !tripped_ && stall_ns > 0) last_setpoint_ns_ += stall_ns;
+}
+
 std::int64_t PowerStage::WatchdogDeadline_ns() const noexcept {
   if (!watchdog_armed_ || tripped_) return std::numeric_limits<std::int64_t>::max();
   return last_setpoint_ns_ + watchdog_ns_ + 1;

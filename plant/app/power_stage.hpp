@@ -76,6 +76,9 @@ class PowerStage {
   bool CheckWatchdog(std::int64_t now_ns) noexcept;
   /// When the watchdog trips if no set-point arrives (INT64_MAX when not armed) [ns].
   std::int64_t WatchdogDeadline_ns() const noexcept;
+  /// The emulator itself was descheduled for `stall_ns` (its time held over it): the command
+  /// watchdog does not count that time against the drive. Only the stall absorbing calls it.
+  void ExcuseOwnStall(std::int64_t stall_ns) noexcept;
   /// Steps one period with the held voltage and samples. False when the integrator failed:
   /// zero is held from then on and Latest() keeps the last good sample.
   bool Step() noexcept;
