@@ -291,8 +291,11 @@ class RealTimeStalls : public Processes {
                                    "0",        "--priority", "70"};
     pa.insert(pa.end(), plant_extra.begin(), plant_extra.end());
     auto plant = StartPlant(pa);
+    // The link's stall handling is under test, not the drive's overrun net (its own tests):
+    // a loaded host makes a real-time drive late now and then, so lateness does not end it.
     auto drive = StartDrive({"--timing", "realtime", "--run", "paper", "--control-s", "0.6",
-                             "--exit-when-done", "--progress", "--cpu", "1", "--priority", "80"});
+                             "--exit-when-done", "--progress", "--cpu", "1", "--priority", "80",
+                             "--max-late-per-block", "1000000"});
     // Stop once control runs (the progress line), so the stall falls inside the run.
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (test::ReadFile(DriveLog()).find("CONTROL") == std::string::npos &&
