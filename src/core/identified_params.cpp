@@ -9,17 +9,19 @@ namespace bldc::core {
 PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const PlausibilityBounds& bounds,
                                   std::string_view* first_bad_field) noexcept {
   const std::array<std::pair<std::string_view, std::array<double, 3>>, 4> fields{{
-      {"Rs_Ohm", {id.params.Rs_Ohm, bounds.min.Rs_Ohm, bounds.max.Rs_Ohm}},
-      {"L_H", {id.params.L_H, bounds.min.L_H, bounds.max.L_H}},
-      {"ep_Nm_A", {id.params.ep_Nm_A, bounds.min.ep_Nm_A, bounds.max.ep_Nm_A}},
-      {"J_kgm2", {id.params.J_kgm2, bounds.min.J_kgm2, bounds.max.J_kgm2}},
+      {kPlausibilityFields[2], {id.params.Rs_Ohm, bounds.min.Rs_Ohm, bounds.max.Rs_Ohm}},
+      {kPlausibilityFields[3], {id.params.L_H, bounds.min.L_H, bounds.max.L_H}},
+      {kPlausibilityFields[4], {id.params.ep_Nm_A, bounds.min.ep_Nm_A, bounds.max.ep_Nm_A}},
+      {kPlausibilityFields[5], {id.params.J_kgm2, bounds.min.J_kgm2, bounds.max.J_kgm2}},
   }};
   const auto fail = [&](PlausibilityStatus s, std::string_view field) {
     if (first_bad_field != nullptr) *first_bad_field = field;
     return s;
   };
-  if (!id.electrical_conditioned) return fail(PlausibilityStatus::kNotConditioned, "electrical");
-  if (!id.mechanical_conditioned) return fail(PlausibilityStatus::kNotConditioned, "mechanical");
+  if (!id.electrical_conditioned)
+    return fail(PlausibilityStatus::kNotConditioned, kPlausibilityFields[0]);
+  if (!id.mechanical_conditioned)
+    return fail(PlausibilityStatus::kNotConditioned, kPlausibilityFields[1]);
   for (const auto& [name, v] : fields) {
     if (!std::isfinite(v[0])) return fail(PlausibilityStatus::kNotFinite, name);
   }
@@ -30,10 +32,10 @@ PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const Plausibility
     if (v[0] < v[1] || v[0] > v[2]) return fail(PlausibilityStatus::kOutOfBounds, name);
   }
   const std::array<std::pair<std::string_view, std::array<double, 2>>, 4> sigmas{{
-      {"Rs_Ohm", {id.sigma.Rs_Ohm, id.params.Rs_Ohm}},
-      {"L_H", {id.sigma.L_H, id.params.L_H}},
-      {"ep_Nm_A", {id.sigma.ep_Nm_A, id.params.ep_Nm_A}},
-      {"J_kgm2", {id.sigma.J_kgm2, id.params.J_kgm2}},
+      {kPlausibilityFields[2], {id.sigma.Rs_Ohm, id.params.Rs_Ohm}},
+      {kPlausibilityFields[3], {id.sigma.L_H, id.params.L_H}},
+      {kPlausibilityFields[4], {id.sigma.ep_Nm_A, id.params.ep_Nm_A}},
+      {kPlausibilityFields[5], {id.sigma.J_kgm2, id.params.J_kgm2}},
   }};
   for (const auto& [name, v] : sigmas) {
     if (!std::isfinite(v[0]) || v[0] > bounds.max_relative_sigma * v[1]) {

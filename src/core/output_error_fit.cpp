@@ -184,23 +184,33 @@ Vector ScaleFor(const MotorParams& p, std::span<const WindowSample> w) {
   return scale;
 }
 
-// Per-channel RMS of the unweighted residual y − model, floored so that a noise-free window
-// keeps finite weights (1e-9 of the channel's RMS value, the angle's count/√12).
+// The smallest σ a channel is given, so that a noise-free window keeps finite weights: 1e-9
+// of the channel's RMS value (the phases pooled), the angle's count/√12.
+struct SigmaFloors {
+  double i_A = 0.0;
+  double omega_rad_s = 0.0;
+  double theta_rad = 0.0;
+};
+
+SigmaFloors Floors(const Eigen::MatrixXd& y, const SensorKnowledge& sensor) {
+  const auto n = static_cast<double>(y.rows());
+  // An exact angle (no count given) is taken as good to 10 µrad (a 19-bit encoder): its
+  // information is then finite and the normal equations stay well conditioned.
+  return SigmaFloors{1e-9 * std::max(1e-3, std::sqrt(y.leftCols<3>().squaredNorm() / (3.0 * n))),
+                     1e-9 * std::max(1e-3, std::sqrt(y.col(3).squaredNorm() / n)),
+                     std::max(kExactAngleSigma_rad, sensor.encoder_count_rad / std::sqrt(12.0))};
+}
+
+// Per-channel RMS of the unweighted residual y − model (the phases pooled), floored.
 ChannelSigma ChannelRms(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model,
                         const SensorKnowledge& sensor) {
   const Eigen::MatrixXd d = y - model;
   const auto n = static_cast<double>(y.rows());
-  const double i_rms = std::sqrt(d.leftCols<3>().squaredNorm() / (3.0 * n));
-  const double w_rms = std::sqrt(d.col(3).squaredNorm() / n);
-  const double t_rms = std::sqrt(d.col(4).squaredNorm() / n);
-  const double i_floor =
-      1e-9 * std::max(1e-3, std::sqrt(y.leftCols<3>().squaredNorm() / (3.0 * n)));
-  const double w_floor = 1e-9 * std::max(1e-3, std::sqrt(y.col(3).squaredNorm() / n));
-  // An exact angle (no count given) is taken as good to 10 µrad (a 19-bit encoder): its
-  // information is then finite and the normal equations stay well conditioned.
-  const double t_floor = std::max(kExactAngleSigma_rad, sensor.encoder_count_rad / std::sqrt(12.0));
-  const double i = std::max(i_rms, i_floor);
-  return ChannelSigma{{i, i, i}, std::max(w_rms, w_floor), std::max(t_rms, t_floor)};
+  const SigmaFloors f = Floors(y, sensor);
+  const double i = std::max(std::sqrt(d.leftCols<3>().squaredNorm() / (3.0 * n)), f.i_A);
+  return ChannelSigma{{i, i, i},
+                      std::max(std::sqrt(d.col(3).squaredNorm() / n), f.omega_rad_s),
+                      std::max(std::sqrt(d.col(4).squaredNorm() / n), f.theta_rad)};
 }
 
 // Diagonal of F⁻¹ for a Fisher information F, inverted after scaling it to a unit diagonal
@@ -261,11 +271,8 @@ VarianceFit FitVariance(const Eigen::VectorXd& d2, const Eigen::VectorXd& r2) {
 Eigen::MatrixXd NoiseWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model,
                              const SensorKnowledge& sensor, ChannelSigma& summary) {
   const Eigen::Index n = y.rows();
-  const ChannelSigma floor_from = ChannelRms(y, model, sensor);  // for its floors only
   const auto nn = static_cast<double>(n);
-  const double i_floor =
-      1e-9 * std::max(1e-3, std::sqrt(y.leftCols<3>().squaredNorm() / (3.0 * nn)));
-  const double w_floor = 1e-9 * std::max(1e-3, std::sqrt(y.col(3).squaredNorm() / nn));
+  const SigmaFloors floors = Floors(y, sensor);
   // Causal running mean square of the model's channels.
   Eigen::MatrixXd r2(n, 4);
   Eigen::Array4d acc = Eigen::Array4d::Zero();
@@ -285,17 +292,18 @@ Eigen::MatrixXd NoiseWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& mo
   double sum_i = 0.0, sum_w = 0.0;
   for (Eigen::Index k = 0; k < n; ++k) {
     for (Eigen::Index c = 0; c < 3; ++c) {
-      const double sd = std::max(std::sqrt(vi.a2 + vi.b2 * r2(k, c)), i_floor);
+      const double sd = std::max(std::sqrt(vi.a2 + vi.b2 * r2(k, c)), floors.i_A);
       inv(k, c) = 1.0 / sd;
       sum_i += sd * sd;
     }
-    const double sd_w = std::max(std::sqrt(vw.a2 + vw.b2 * r2(k, 3)), w_floor);
+    const double sd_w = std::max(std::sqrt(vw.a2 + vw.b2 * r2(k, 3)), floors.omega_rad_s);
     inv(k, 3) = 1.0 / sd_w;
     sum_w += sd_w * sd_w;
   }
-  inv.col(4).setConstant(1.0 / floor_from.theta_rad);
+  const double sd_t = std::max(std::sqrt(d.col(4).squaredNorm() / nn), floors.theta_rad);
+  inv.col(4).setConstant(1.0 / sd_t);
   const double i_rms = std::sqrt(sum_i / (3.0 * nn));
-  summary = ChannelSigma{{i_rms, i_rms, i_rms}, std::sqrt(sum_w / nn), floor_from.theta_rad};
+  summary = ChannelSigma{{i_rms, i_rms, i_rms}, std::sqrt(sum_w / nn), sd_t};
   return inv;
 }
 

@@ -62,7 +62,7 @@ PlausibilityStatus CheckPlausible(const IdentifiedParams& id, const Plausibility
 
 std::string_view ToString(PlausibilityStatus s) noexcept;
 
-/// The fields CheckPlausible names, in its order.
+/// The fields CheckPlausible names (its only spelling of them), in its order.
 inline constexpr std::array<std::string_view, 6> kPlausibilityFields{
     "electrical", "mechanical", "Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"};
 
