@@ -168,11 +168,9 @@ OpenedDriver OpenCanDriver(const bldc::config::BenchConfig& bench, bldc::core::T
   ccfg.watchdog_ns = static_cast<std::int64_t>(can_cfg.watchdog_ms * 1e6);
   auto can = std::make_unique<bldc::drivers::CanDriver>(std::move(bus), ccfg);
   can->Open();  // probes the node: throws naming it when nothing answers
-  // The CAN protocol does not announce the inverter's command watchdog. Lockstep over CAN is
-  // the virtual inverter's (bldc-plant --can-if): assume its lockstep default.
-  const double peer_watchdog_s = timing == bldc::core::Timing::kLockstep
-                                     ? bldc::config::PlantSection::kLockstepWatchdog_ms * 1e-3
-                                     : 0.0;
+  // The CAN protocol does not announce the inverter's command watchdog: the configuration does.
+  const double peer_watchdog_s =
+      timing == bldc::core::Timing::kLockstep ? can_cfg.inverter_watchdog_ms * 1e-3 : 0.0;
   return {std::move(can), std::nullopt,
           fmt::format("CAN {} node {}", can_cfg.interface, can_cfg.node_id), peer_watchdog_s};
 }

@@ -183,7 +183,8 @@ fi
 # The drive dies mid-run: the inverter's command watchdog (500 ms lockstep default, 250 ms here)
 # opens the bridge and puts a Fault frame with the watchdog bit on the bus. Not shorter: under
 # qemu's emulated CPU a lockstep round trip takes up to 47 ms, and with the host loaded a 50 ms
-# watchdog once tripped while the drive was still alive (2 trips counted, not 1).
+# watchdog once tripped while the drive was still alive (2 trips counted, not 1). The drive is
+# told the inverter's watchdog, or its wait for the fit outlasts it.
 start_candump "${out}/watchdog.candump"
 d=$!
 "${plant}" --can-if vcan0 --node-id "${node}" --timing lockstep --no-lcm --no-noise \
@@ -191,7 +192,7 @@ d=$!
 p=$!
 sleep 0.3
 "${drive}" --driver can --can-if vcan0 --node-id "${node}" --timing lockstep --run paper \
-  --control-s 600 --no-lcm >/dev/null 2>&1 &
+  --control-s 600 --can-inverter-watchdog-ms 250 --no-lcm >/dev/null 2>&1 &
 dr=$!
 sleep 2
 kill -9 "${dr}"

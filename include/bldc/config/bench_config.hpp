@@ -95,22 +95,6 @@ struct LoopSection {
   PlantLoopSection plant{};
 };
 
-struct CanSection {
-  std::string interface;  ///< e.g. "can0"; the plant: be a virtual inverter on it
-  std::int64_t node_id = 0;
-  double open_timeout_ms = 1000.0;
-  double reply_timeout_us = 0.0;  ///< lockstep reply wait; 0: loop.drive.lockstep_timeout_ms
-  std::int64_t max_e2e_failures = 3;
-  double watchdog_ms = 100.0;
-};
-
-struct DriverSection {
-  std::string kind = "emulator";  ///< "emulator" (local socket) or "can"
-  std::string socket = "/tmp/bldc-plant.sock";
-  double connect_timeout_s = 5.0;
-  CanSection can{};
-};
-
 struct PlantSection {
   std::string integrator = "arkode-erk";  ///< or "cvode"
   double trip_current_A = 20.0;           ///< the inverter's own over-current trip (0: off)
@@ -133,6 +117,26 @@ struct PlantSection {
   double stall_limit_ms = 2000.0;  ///< the longest stall absorbed; beyond: watchdog, timeouts
   double heartbeat_ms = 100.0;     ///< virtual inverter's CAN Heartbeat period
   double bus_V = 200.0;            ///< DC bus voltage the virtual inverter reports
+};
+
+struct CanSection {
+  std::string interface;  ///< e.g. "can0"; the plant: be a virtual inverter on it
+  std::int64_t node_id = 0;
+  double open_timeout_ms = 1000.0;
+  double reply_timeout_us = 0.0;  ///< lockstep reply wait; 0: loop.drive.lockstep_timeout_ms
+  std::int64_t max_e2e_failures = 3;
+  double watchdog_ms = 100.0;
+  /// The inverter's command watchdog, which the CAN protocol does not announce: lockstep waits
+  /// for the fit at most 60 % of it a cycle; 0 = unknown, no per-cycle bound. Default: the
+  /// virtual inverter's lockstep default (lockstep over CAN is bldc-plant --can-if's).
+  double inverter_watchdog_ms = PlantSection::kLockstepWatchdog_ms;
+};
+
+struct DriverSection {
+  std::string kind = "emulator";  ///< "emulator" (local socket) or "can"
+  std::string socket = "/tmp/bldc-plant.sock";
+  double connect_timeout_s = 5.0;
+  CanSection can{};
 };
 
 struct ReferenceSection {
