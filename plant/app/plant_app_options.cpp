@@ -102,7 +102,8 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   o.node_id = static_cast<int>(c.driver.can.node_id);
   o.heartbeat_ms = c.plant.heartbeat_ms;
   o.bus_V = c.plant.bus_V;
-  o.timing = *core::ParseTiming(c.loop.timing.value_or("lockstep"));
+  o.timing = core::ValueOrAbort(core::ParseTiming(c.loop.timing.value_or("lockstep")),
+                                "loop.timing: a choice of the schema");
   o.period_us = c.loop.period_us;
   o.noise = c.scenario.noise;
   o.snr_db = c.scenario.snr_db;
@@ -114,7 +115,8 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   std::stable_sort(
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
-  o.load_active = *plant::ParseLoadActive(c.scenario.load_active);  // a choice of the schema
+  o.load_active = core::ValueOrAbort(plant::ParseLoadActive(c.scenario.load_active),
+                                     "scenario.load_active: a choice of the schema");
   const config::FrictionSection& f = c.scenario.friction;
   o.friction = {f.coulomb_Nm, f.stiction_Nm, f.stribeck_rad_s, f.viscous_Nm_s, f.smoothing_rad_s};
   o.params = c.motor;

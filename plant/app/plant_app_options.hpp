@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "bldc/config/bench_config.hpp"
+#include "bldc/core/check.hpp"
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/timing.hpp"
 #include "bldc/plant/load_profile.hpp"
@@ -52,8 +53,8 @@ struct PlantAppOptions {
   double load_Nm = config::BenchConfig{}.scenario.load_Nm;  ///< constant load torque [N·m]
   std::vector<plant::LoadStep> load_steps;                  ///< sorted by time
   /// When load_Nm and the steps act (scenario.load_active).
-  plant::LoadActive load_active =
-      *plant::ParseLoadActive(config::BenchConfig{}.scenario.load_active);
+  plant::LoadActive load_active = core::ValueOrAbort(
+      plant::ParseLoadActive(config::BenchConfig{}.scenario.load_active), "load_active default");
   plant::FrictionModel friction{};  ///< scenario.friction
   core::MotorParams params = config::BenchConfig{}.motor;
   /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off
@@ -83,8 +84,8 @@ struct PlantAppOptions {
   double spin_us = config::BenchConfig{}.loop.plant.spin_us;      ///< lockstep: busy-poll [µs]
   std::int64_t max_periods = 0;  ///< exit after this many periods; 0 = never
   bool quiet = false;            ///< no banner, no exit summary
-  plant::IntegratorKind integrator =
-      *plant::ParseIntegratorKind(config::BenchConfig{}.plant.integrator);
+  plant::IntegratorKind integrator = core::ValueOrAbort(
+      plant::ParseIntegratorKind(config::BenchConfig{}.plant.integrator), "integrator default");
   std::vector<Injection> injections;  ///< --inject (socket transport only)
 
   /// The period the plant steps [s]: period_us / 1e6, the correctly rounded double (so 100 µs

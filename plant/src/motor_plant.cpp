@@ -111,7 +111,7 @@ Status AdvanceSplitAtCorners(ArkodeErkIntegrator& integrator, OdeSystem& ode, do
   return integrator.AdvanceTo(t_end_s);
 }
 
-const PlantConfig& Validated(const PlantConfig& c) {
+PlantConfig Validated(const PlantConfig& c) {
   if (auto msg = ValidatePlantConfig(c); !msg.empty()) {
     throw std::invalid_argument("PlantConfig: " + msg);
   }

@@ -22,9 +22,11 @@ BLDC_APT_PACKAGES=(
   default-jdk-headless default-jre xvfb xauth xdotool imagemagick
   # scripts/vmrun (SocketCAN tests in a qemu VM; installed --no-install-recommends like the rest)
   qemu-system-x86 busybox-static cpio can-utils kmod
-  # scripts/lint (clang-format, clang-tidy) and scripts/fuzz (clang with libFuzzer and the
-  # sanitizer runtimes; libomp-dev because SUNDIALS' CMake config wants OpenMP for clang too)
-  clang clang-format clang-tidy libclang-rt-14-dev libomp-dev
+  # scripts/lint (clang-format; clang-tidy 22 from bookworm-security, BLDC_CLANG_TIDY: its
+  # analyser takes a third less time than 14's and its checks are newer) and scripts/fuzz
+  # (clang with libFuzzer and the sanitizer runtimes; libomp-dev because SUNDIALS' CMake
+  # config wants OpenMP for clang too)
+  clang clang-format clang-tidy-22 libclang-rt-14-dev libomp-dev
   # bldc-ctl watch's test drives it in a terminal multiplexer and captures its screen
   tmux
   # compiler cache of every build tree (bldc_ccache_args): a repeat run on the same machine
@@ -34,6 +36,9 @@ BLDC_APT_PACKAGES=(
   # the emulated Cortex-M (mps2-an386) its tests run on under semihosting
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 )
+
+# The clang-tidy scripts/lint runs (one of BLDC_APT_PACKAGES).
+BLDC_CLANG_TIDY=clang-tidy-22
 
 bldc_log() { printf '[%s] %s\n' "${BLDC_LOG_TAG:-setup}" "$*" >&2; }
 bldc_die() {

@@ -43,7 +43,7 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
 }
 
 namespace {
-const DriveStateMachineConfig& Checked(const DriveStateMachineConfig& c) {
+DriveStateMachineConfig Checked(const DriveStateMachineConfig& c) {
   const std::string config_error = ValidateDriveStateMachineConfig(c).Message();
   BLDC_CHECK(config_error.empty(), config_error.c_str());
   return c;

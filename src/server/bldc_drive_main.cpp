@@ -16,6 +16,7 @@
 #include <string>
 
 #include "bldc/config/cli_overrides.hpp"
+#include "bldc/core/check.hpp"
 #include "bldc/drivers/can_driver.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
 #include "bldc/rt/cpu_latency_guard.hpp"
@@ -102,7 +103,9 @@ void CheckDriveKeys(const bldc::config::LoadedConfig& loaded,
 /// session's.
 DriveServerConfig MakeServerConfig(const bldc::config::BenchConfig& bench, const Session& s) {
   DriveServerConfig cfg;
-  cfg.timing = *bldc::core::ParseTiming(bench.loop.timing.value_or("realtime"));
+  cfg.timing =
+      bldc::core::ValueOrAbort(bldc::core::ParseTiming(bench.loop.timing.value_or("realtime")),
+                               "loop.timing: a choice of the schema");
   cfg.controller = bldc::config::MakeDriveStateMachineConfig(bench);
   cfg.realtime.cpu = static_cast<int>(bench.loop.drive.cpu);  // pinning helps lockstep too
   if (cfg.timing == Timing::kRealtime) {
@@ -199,7 +202,8 @@ OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bldc::co
 /// (scenario.true_params).
 OpenedDriver OpenDriver(const bldc::config::BenchConfig& bench) {
   const bldc::core::Timing timing =
-      *bldc::core::ParseTiming(bench.loop.timing.value_or("realtime"));
+      bldc::core::ValueOrAbort(bldc::core::ParseTiming(bench.loop.timing.value_or("realtime")),
+                               "loop.timing: a choice of the schema");
   OpenedDriver opened =
       bench.driver.kind == "can" ? OpenCanDriver(bench, timing) : OpenEmulatorDriver(bench, timing);
   const std::string& true_params = bench.scenario.true_params;

@@ -19,8 +19,8 @@ bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
-const std::string kPaper = std::string(BLDC_CONFIG_DIR) + "/paper.toml";
-const std::string kBenchCan = std::string(BLDC_CONFIG_DIR) + "/bench-can.toml";
+constexpr const char* kPaper = BLDC_CONFIG_DIR "/paper.toml";
+constexpr const char* kBenchCan = BLDC_CONFIG_DIR "/bench-can.toml";
 
 /// The ConfigError message of parsing `text` as "bench.toml" (and validating it), or "".
 std::string ErrorOf(const std::string& text) {

@@ -171,7 +171,8 @@ TEST(Reference, FollowsThePapersTrajectoryAndItsDerivatives) {
   EXPECT_EQ(EvaluateReference(rc, 0.5).omega_rad_s, 100.0);
   EXPECT_NEAR(EvaluateReference(rc, 0.5 + std::numbers::pi / 40).omega_rad_s, 360.0, 1e-9);
   EXPECT_NEAR(EvaluateReference(rc, 0.5 + 3 * std::numbers::pi / 40).omega_rad_s, -160.0, 1e-9);
-  for (double t = 0.51; t < 1.0; t += 0.013) {
+  for (int k = 0; 0.51 + 0.013 * k < 1.0; ++k) {
+    const double t = 0.51 + 0.013 * k;
     const ReferenceSample a = EvaluateReference(rc, t), b = EvaluateReference(rc, t + 1e-7);
     EXPECT_NEAR((b.omega_rad_s - a.omega_rad_s) / 1e-7, a.domega_rad_s2, 1e-3 * 5200);
     EXPECT_NEAR((b.domega_rad_s2 - a.domega_rad_s2) / 1e-7, a.ddomega_rad_s3, 1e-3 * 104000);
@@ -185,7 +186,8 @@ TEST(IdentificationExcitation, PaperModeIsExactlyEquation38) {
   ExcitationConfig cfg;
   cfg.mode = ExcitationMode::kPaperOpenLoop;
   IdentificationExcitation x(cfg);
-  for (double t = 0.0; t < 0.05; t += 1.7e-4) {
+  for (int k = 0; 1.7e-4 * k < 0.05; ++k) {
+    const double t = 1.7e-4 * k;
     const PhaseArray u = x.Step(t, {50.0, 50.0, 50.0}, 1e-4);
     EXPECT_DOUBLE_EQ(u[0], 70.0 * BackEmfShape(600.0 * t));
     EXPECT_DOUBLE_EQ(u[1], 70.0 * BackEmfShape(600.0 * t - 2.0 * std::numbers::pi / 3.0));

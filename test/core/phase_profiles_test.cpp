@@ -20,7 +20,8 @@ TEST(BackEmfShape, FollowsThePapersTrapezoidOnEachInterval) {
 }
 
 TEST(BackEmfShape, IsTwoPiPeriodicAndContinuous) {
-  for (double th = -20.0; th < 20.0; th += 0.0137) {
+  for (int k = 0; - 20.0 + 0.0137 * k < 20.0; ++k) {
+    const double th = -20.0 + 0.0137 * k;
     EXPECT_NEAR(BackEmfShape(th), BackEmfShape(th + 2 * kPi), 1e-12);
     EXPECT_NEAR(BackEmfShape(th), BackEmfShape(th - 6 * kPi), 1e-12);
     EXPECT_NEAR(BackEmfShape(th), BackEmfShape(th + 1e-9), 1e-8);
@@ -28,7 +29,8 @@ TEST(BackEmfShape, IsTwoPiPeriodicAndContinuous) {
 }
 
 TEST(BackEmfShapeSlope, MatchesAFiniteDifferenceAwayFromCorners) {
-  for (double th = -3.0; th < 9.0; th += 0.0311) {
+  for (int k = 0; - 3.0 + 0.0311 * k < 9.0; ++k) {
+    const double th = -3.0 + 0.0311 * k;
     const double fd = (BackEmfShape(th + 1e-7) - BackEmfShape(th - 1e-7)) / 2e-7;
     const double wrapped = WrapToProfileInterval(th);
     bool near_corner = false;
@@ -59,7 +61,8 @@ TEST(PhaseProfiles, SumOfEmfTimesCurrentShapeIsMinusTwoForEveryAngle) {
 }
 
 TEST(PhaseProfiles, PhasesAreShiftedBy120Degrees) {
-  for (double th = 0.0; th < 7.0; th += 0.1) {
+  for (int k = 0; k < 70; ++k) {
+    const double th = 0.1 * k;
     const PhaseArray e = BackEmfShapes(th);
     EXPECT_NEAR(e[1], BackEmfShape(th - 2 * kPi / 3), 1e-15);
     EXPECT_NEAR(e[2], BackEmfShape(th - 4 * kPi / 3), 1e-15);

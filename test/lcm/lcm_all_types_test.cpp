@@ -24,8 +24,12 @@
 namespace bldc::lcm_types {
 namespace {
 
-std::mt19937_64 rng(20261213);
-double R() { return std::uniform_real_distribution<double>(-500.0, 500.0)(rng); }
+/// The tests' one generator, seeded for repeatable runs.
+std::mt19937_64& Rng() {
+  static std::mt19937_64 rng(20261213);
+  return rng;
+}
+double R() { return std::uniform_real_distribution<double>(-500.0, 500.0)(Rng()); }
 
 template <typename A>
 void FillArray(A& a) {
@@ -34,7 +38,7 @@ void FillArray(A& a) {
   } else if constexpr (std::is_floating_point_v<A>) {
     a = static_cast<A>(R());
   } else {
-    a = static_cast<A>(rng() % 100);
+    a = static_cast<A>(Rng()() % 100);
   }
 }
 
@@ -131,7 +135,7 @@ TYPED_TEST(LcmAllTypes, ARoundTripThroughMemqGivesBackTheSameBytes) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
   TypeParam sent{};
-  sent.utime = 1'765'000'000'000'000 + static_cast<std::int64_t>(rng() % 1000);
+  sent.utime = 1'765'000'000'000'000 + static_cast<std::int64_t>(Rng()() % 1000);
   Fill(sent);
   int received = 0;
   TypeParam got{};

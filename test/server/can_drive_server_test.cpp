@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
@@ -30,7 +31,7 @@ constexpr const char* kUrl = "udpm://239.255.76.67:7697?ttl=0";
 /// The bench: the link, the inverter on end B (answering from the responder), an optional
 /// fault to inject once the inverter has served `inject_after` frames.
 struct Bench {
-  enum class Inject { kNone, kBusOff, kE2eBurst };
+  enum class Inject : std::uint8_t { kNone, kBusOff, kE2eBurst };
 
   explicit Bench(const plant::app::PlantAppOptions& o) : inverter(o, link.B(), nullptr) {
     link.B().SetOnFrameQueued(&Bench::OnFrame, this);

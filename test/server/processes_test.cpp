@@ -5,9 +5,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -239,12 +240,17 @@ TEST_F(Processes, AShortRealTimeRunCompletesWithoutFaults) {
 
 /// The rotor's true speed and angle on bldc-plant's exit line (NaN when it has none).
 std::pair<double, double> ExitRotor(const std::string& plant_log) {
-  const std::size_t at = plant_log.find("rotor at w = ");
-  if (at == std::string::npos) return {std::nan(""), std::nan("")};
+  const std::pair<double, double> none{std::nan(""), std::nan("")};
+  const auto number_after = [&plant_log](std::string_view label, double& value) {
+    const std::size_t at = plant_log.find(label);
+    if (at == std::string::npos) return false;
+    const char* first = plant_log.c_str() + at + label.size();
+    char* last = nullptr;
+    value = std::strtod(first, &last);
+    return last != first;
+  };
   double w = 0.0, theta = 0.0;
-  if (std::sscanf(plant_log.c_str() + at, "rotor at w = %lf rad/s theta = %lf", &w, &theta) != 2) {
-    return {std::nan(""), std::nan("")};
-  }
+  if (!number_after("rotor at w = ", w) || !number_after(" rad/s theta = ", theta)) return none;
   return {w, theta};
 }
 

@@ -22,7 +22,7 @@ class Log {
   std::FILE* file() { return file_; }
   std::string Text() {
     std::fflush(file_);
-    std::rewind(file_);
+    if (std::fseek(file_, 0, SEEK_SET) != 0) return "(log unreadable)";
     std::string out;
     for (int c = std::fgetc(file_); c != EOF; c = std::fgetc(file_)) out += static_cast<char>(c);
     return out;

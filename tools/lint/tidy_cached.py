@@ -2,12 +2,14 @@
 """clang-tidy over translation units, skipping those a previous run found clean.
 
 A unit is skipped when the cache holds a clean result for the same key: the clang-tidy
-version, the .clang-tidy file, the unit's compile arguments and its preprocessed text (which
+version, the .clang-tidy files that apply to the unit (the root's and any in the directories
+between it and the unit), the unit's compile arguments and its preprocessed text (which
 holds every header it includes, with their paths). Findings are never cached: a unit with
 findings is analysed again on every run. Hand-written because neither Debian 12 nor PyPI
 ships a clang-tidy result cache (ctcache and clang-tidy-cache are not packaged).
 
-Usage: tidy_cached.py --build-dir DIR --cache-dir DIR [--jobs N] [--extra-arg ARG]... UNIT...
+Usage: tidy_cached.py --build-dir DIR --cache-dir DIR [--clang-tidy PROGRAM] [--jobs N]
+                      [--extra-arg ARG]... UNIT...
 Prints each unit's findings, then one line: analysed, skipped (cached), with findings.
 Exits 1 if any unit has findings or clang-tidy failed, 2 on bad arguments.
 """
@@ -45,6 +47,19 @@ def compile_args(entry):
     return out
 
 
+def nested_configs(unit, root_config):
+    """The text of every .clang-tidy between the root configuration's directory and the unit."""
+    root = os.path.dirname(os.path.realpath(root_config))
+    d, found = os.path.dirname(os.path.realpath(unit)), []
+    while d.startswith(root + os.sep):
+        path = os.path.join(d, ".clang-tidy")
+        if os.path.isfile(path):
+            with open(path, "rb") as f:
+                found.append(path.encode() + b"\0" + f.read())
+        d = os.path.dirname(d)
+    return b"\0".join(found)
+
+
 def unit_key(entry, args, salt, extra_args):
     """Hash of everything clang-tidy's result on this unit depends on."""
     pre = subprocess.run(
@@ -63,6 +78,7 @@ def main():
     p.add_argument("--build-dir", required=True)
     p.add_argument("--cache-dir", required=True)
     p.add_argument("--config", default=".clang-tidy")
+    p.add_argument("--clang-tidy", default="clang-tidy", help="the clang-tidy program")
     p.add_argument("--jobs", type=int, default=os.cpu_count())
     p.add_argument("--extra-arg", action="append", default=[])
     p.add_argument("units", nargs="+")
@@ -82,7 +98,7 @@ def main():
         print(f"tidy_cached: not in {db_path}: {' '.join(missing)}", file=sys.stderr)
         return 2
 
-    version = subprocess.run(["clang-tidy", "--version"], capture_output=True,
+    version = subprocess.run([a.clang_tidy, "--version"], capture_output=True,
                              check=True).stdout
     with open(a.config, "rb") as f:
         salt = version + b"\0" + f.read() + b"\0" + "\0".join(a.extra_arg).encode()
@@ -90,11 +106,12 @@ def main():
 
     def run(unit):
         entry = db[os.path.realpath(unit)]
-        key = unit_key(entry, compile_args(entry), salt, a.extra_arg)
+        key = unit_key(entry, compile_args(entry), salt + nested_configs(unit, a.config),
+                       a.extra_arg)
         marker = os.path.join(a.cache_dir, key) if key else None
         if marker and os.path.exists(marker):
             return unit, "cached", ""
-        cmd = ["clang-tidy", "-quiet", "-p", a.build_dir,
+        cmd = [a.clang_tidy, "-quiet", "-p", a.build_dir,
                *[f"-extra-arg={x}" for x in a.extra_arg], unit]
         r = subprocess.run(cmd, capture_output=True, text=True, check=False)
         text = r.stdout + r.stderr

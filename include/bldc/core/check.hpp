@@ -3,10 +3,12 @@
 /// meet) aborts with file and line. Bad input at start-up is reported and exits non-zero
 /// instead; the real-time path returns a status or latches a fault for what can happen at
 /// run time. Both macros are always on (NDEBUG or not), noexcept and allocation-free, so they
-/// may sit on the real-time path. Header-only with the C library alone: any layer may use it.
+/// may sit on the real-time path. Header-only with the standard library alone: any layer may use
+/// it.
 
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 
 namespace bldc::core::internal {
 
@@ -36,3 +38,17 @@ namespace bldc::core::internal {
 /// Aborts with file, line and `message` (a `const char*`): for a branch a defect alone reaches.
 #define BLDC_ABORT(message) \
   ::bldc::core::internal::AbortWithMessage(__FILE__, __LINE__, nullptr, (message))
+
+namespace bldc::core {
+
+/// The value of `v`, which only a defect leaves empty (e.g. the parse of a choice the
+/// configuration schema already checked); aborts with `message` otherwise.
+template <typename T>
+T ValueOrAbort(const std::optional<T>& v, const char* message) noexcept {
+  if (!v.has_value()) [[unlikely]] {
+    BLDC_ABORT(message);
+  }
+  return *v;
+}
+
+}  // namespace bldc::core

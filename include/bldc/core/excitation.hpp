@@ -1,6 +1,7 @@
 #pragma once
 /// The open-loop identification excitation (38) and its current-limited variant.
 
+#include <cstdint>
 #include <string>
 
 #include "bldc/core/invalid.hpp"
@@ -8,7 +9,7 @@
 
 namespace bldc::core {
 
-enum class ExcitationMode {
+enum class ExcitationMode : std::uint8_t {
   /// uk = A·e(ωref·t − (k−1)·2π/3), exactly (38). With the paper's 70 V this drives the
   /// paper's motor to ~66 A: for reproducing the paper on the emulator only.
   kPaperOpenLoop,

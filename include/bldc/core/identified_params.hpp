@@ -45,7 +45,7 @@ struct PlausibilityBounds {
   double max_relative_sigma = 0.05;
 };
 
-enum class PlausibilityStatus {
+enum class PlausibilityStatus : std::uint8_t {
   kOk = 0,
   kNotConditioned,  ///< an identifier has not gathered a well-conditioned data set
   kNotFinite,

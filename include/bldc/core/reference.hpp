@@ -1,6 +1,7 @@
 #pragma once
 /// Velocity reference generators ω*(t) with the derivatives the GPI cascade feeds forward.
 
+#include <cstdint>
 #include <string>
 
 #include "bldc/core/invalid.hpp"
@@ -14,7 +15,7 @@ struct ReferenceSample {
   double ddomega_rad_s3 = 0.0;
 };
 
-enum class ReferenceKind { kConstant, kPaper };
+enum class ReferenceKind : std::uint8_t { kConstant, kPaper };
 
 /// The paper's trajectory (section V), in control time t (0 when control starts):
 /// ω* = step1 for t < t1, step2 for t1 ≤ t < t2, then step2 + amplitude·sin(frequency·(t − t2)).

@@ -2,6 +2,7 @@
 /// Runs the on-line identifiers of ControlCore over the samples of a recorded identification
 /// stage, offline and with settings of one's own. Pure: core only, no LCM.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,7 +13,7 @@
 namespace bldc::replay {
 
 /// Which voltage the electrical identifier integrates over each period (eq. (11)).
-enum class VoltageSource {
+enum class VoltageSource : std::uint8_t {
   kApplied,    ///< the power stage's report (u_applied_V), where the log has it; else commanded
   kCommanded,  ///< the previous sample's command u_V (what a drive without the report uses)
 };
