@@ -39,6 +39,11 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
   if (c.overrun_block_cycles < 1) {
     return Refuse("overrun_block_cycles", "must be >= 1, got ", c.overrun_block_cycles);
   }
+  if (c.control_params) {
+    if (Invalid m = ValidateMotorParams(*c.control_params); !m.empty()) {
+      return m.Within("control_params");
+    }
+  }
   return {};
 }
 
@@ -172,14 +177,24 @@ void DriveStateMachine::RestartIdentification() noexcept {
 }
 
 bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
-  const PlausibilityStatus status = state_ == DriveState::kIdentify
-                                        ? core_.StartControl()
-                                        : core_.StartControlWith(core_.estimate());
+  PlausibilityStatus status = PlausibilityStatus::kOk;
+  if (config_.control_params) {
+    IdentifiedParams given = core_.estimate();
+    given.params = *config_.control_params;
+    given.ep_over_J = given.params.ep_Nm_A / given.params.J_kgm2;
+    given.electrical_conditioned = given.mechanical_conditioned = true;
+    given.sigma = MotorParams{0.0, 0.0, 0.0, 0.0};
+    status = core_.StartControlWith(given);
+  } else {
+    status = state_ == DriveState::kIdentify ? core_.StartControl()
+                                             : core_.StartControlWith(core_.estimate());
+  }
   out.plausibility = status;
   if (status != PlausibilityStatus::kOk) return false;
   const bool identified = state_ == DriveState::kIdentify;
   SetState(DriveState::kControl);
-  if (identified && refiner_ != nullptr && config_.core.estimator == Estimator::kOutputError) {
+  if (identified && refiner_ != nullptr && config_.core.estimator == Estimator::kOutputError &&
+      !config_.control_params) {
     refiner_->Submit(core_.window(), core_.estimate().params);
     refine_pending_ = true;
   }

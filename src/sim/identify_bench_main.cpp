@@ -2,7 +2,11 @@
 // N seeds in process and prints, per parameter and estimator (the paper's algebraic one, the
 // output-error fit), the bias, the standard deviation and the max |error| over the seeds, the
 // Cramér–Rao bound's standard deviation (mean over the seeds) and the ratio sd / CRB; then the
-// peak true current and the fit's compute time. Relative figures in % of the true value.
+// peak true current and the fit's compute time. Relative figures in % of the true value. With
+// --control-s > 0 (default 1 s, the paper's), each seed is also controlled three times after
+// the same identification: on the algebraic estimate, on the refined one and given the true
+// parameters; printed are the RMS speed errors per window (max and median over the seeds) and
+// the refined run's ratio to the truth's in the sine window.
 #include <fmt/core.h>
 
 #include <CLI/CLI.hpp>
@@ -22,6 +26,8 @@ namespace {
 using bldc::core::MotorParams;
 
 constexpr const char* kParamNames[4] = {"Rs", "L", "ep", "J"};
+/// By bldc::sim::ControlOn.
+constexpr const char* kControlNames[bldc::sim::kControlRuns] = {"paper", "fit", "truth"};
 
 double Get(const MotorParams& p, int k) {
   switch (k) {
@@ -105,6 +111,7 @@ int Run(int argc, char** argv) {
   std::string snr = "20";
   std::int64_t encoder_counts = 4096;
   std::string json_path;
+  double control_s = 1.0;
   app.add_option("--seeds", seeds, "seeds per configuration")->check(CLI::Range(1, 10000));
   app.add_option("--first-seed", first_seed, "the first seed")->check(CLI::Range(1, 1 << 30));
   app.add_option("--motors", motors_text, "motors, comma-separated (paper, small, large)");
@@ -114,6 +121,9 @@ int Run(int argc, char** argv) {
   app.add_option("--encoder-counts", encoder_counts, "encoder counts per revolution (0: exact)")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 24));
   app.add_option("--json", json_path, "also write every trial's numbers to this file");
+  app.add_option("--control-s", control_s,
+                 "control stage of the three control runs per seed [s]; 0: none")
+      ->check(CLI::Range(0.0, 10.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -165,6 +175,11 @@ int Run(int argc, char** argv) {
         std::vector<double> fit_ms, iterations, simulations;
         double peak_A = 0.0;
         int failed = 0, limit = 0;
+        // [run][window] RMS speed error per seed; the sine window's refined / truth ratio.
+        std::vector<double> speed[bldc::sim::kControlRuns][3];
+        std::vector<double> sine_ratio;
+        double control_peak_A[bldc::sim::kControlRuns] = {};
+        int refused[bldc::sim::kControlRuns] = {}, faulted[bldc::sim::kControlRuns] = {};
         for (int s = 0; s < seeds; ++s) {
           bldc::sim::TrialConfig t;
           t.motor = motor;
@@ -173,6 +188,7 @@ int Run(int argc, char** argv) {
           t.snr_db = snr_db;
           t.seed = static_cast<std::uint64_t>(first_seed) + static_cast<std::uint64_t>(s);
           t.encoder_counts_per_rev = encoder_counts;
+          t.control_s = control_s;
           bldc::sim::TrialResult r;
           try {
             r = bldc::sim::RunIdentificationTrial(t);
@@ -204,6 +220,28 @@ int Run(int argc, char** argv) {
                                    {"refined_sigma", Get(r.refined.sigma, k)},
                                    {"crb_sigma", Get(r.crb_sigma, k)}};
           }
+          if (control_s > 0.0) {
+            nlohmann::json runs = nlohmann::json::object();
+            for (std::size_t c = 0; c < bldc::sim::kControlRuns; ++c) {
+              const bldc::sim::ControlOutcome& o = r.control[c];
+              if (!o.controlled) ++refused[c];
+              if (!o.fault.empty()) ++faulted[c];
+              control_peak_A[c] = std::max(control_peak_A[c], o.peak_true_current_A);
+              for (std::size_t w = 0; w < 3; ++w) {
+                if (std::isfinite(o.rms_rad_s[w])) speed[c][w].push_back(o.rms_rad_s[w]);
+              }
+              runs[kControlNames[c]] = {{"rms_rad_s", o.rms_rad_s},
+                                        {"peak_true_current_A", o.peak_true_current_A},
+                                        {"controlled", o.controlled},
+                                        {"fault", o.fault}};
+            }
+            const double fit_sine = r.control[1].rms_rad_s[2];
+            const double truth_sine = r.control[2].rms_rad_s[2];
+            if (std::isfinite(fit_sine) && std::isfinite(truth_sine) && truth_sine > 0.0) {
+              sine_ratio.push_back(fit_sine / truth_sine);
+            }
+            row["control"] = runs;
+          }
           all.push_back(row);
         }
         std::fprintf(stderr, "[bench] %s %.0f µs %.0f ms: %d seeds done\n", motor.name.c_str(),
@@ -231,6 +269,36 @@ int Run(int argc, char** argv) {
               "{:>6.2f} {:>6.2f}\n",
               kParamNames[k], a.bias, a.sd, a.max_abs, f.bias, f.sd, f.max_abs, mean_crb,
               ratio(f.sd), ratio(std::sqrt(a.sd * a.sd + a.bias * a.bias)));
+        }
+        if (control_s > 0.0) {
+          fmt::print(
+              "  RMS speed error [rad/s], max (median) over the seeds, on the true speed:\n");
+          fmt::print("  {:<7} | {:>15} | {:>15} | {:>15} | {:>8} | {}\n", "control",
+                     "[0.15, 0.25) s", "[0.40, 0.50) s", "[0.60, 1.00) s", "peak |i|",
+                     "refused / faulted");
+          for (std::size_t c = 0; c < bldc::sim::kControlRuns; ++c) {
+            fmt::print("  {:<7}", kControlNames[c]);
+            for (std::size_t w = 0; w < 3; ++w) {
+              const std::vector<double>& v = speed[c][w];
+              if (v.empty()) {
+                fmt::print(" | {:>15}", "not reached");
+              } else {
+                fmt::print(" | {:>7.3f} ({:>5.3f})", *std::max_element(v.begin(), v.end()),
+                           Median(v));
+              }
+            }
+            fmt::print(" | {:>6.2f} A | {} / {}\n", control_peak_A[c], refused[c], faulted[c]);
+          }
+          const std::vector<double>& fs = speed[1][2];
+          const std::vector<double>& ts = speed[2][2];
+          if (!fs.empty() && !ts.empty() && !sine_ratio.empty()) {
+            fmt::print(
+                "  sine window: refined max / truth max {:.2f}; refined / truth per seed max "
+                "{:.2f}, "
+                "median {:.2f}\n",
+                *std::max_element(fs.begin(), fs.end()) / *std::max_element(ts.begin(), ts.end()),
+                *std::max_element(sine_ratio.begin(), sine_ratio.end()), Median(sine_ratio));
+          }
         }
         std::fflush(stdout);
       }

@@ -404,6 +404,42 @@ TEST(DriveStateMachine, ARefinedEstimateTooUncertainStopsControlNamingTheParamet
   EXPECT_EQ(DescribePlausibilityFault(run.fault.value), "identified value too uncertain (J_kgm2)");
 }
 
+TEST(DriveStateMachine, GivenControlParametersAreUsedFromTheFirstControlSampleWithoutARefit) {
+  ScriptedRefiner refiner(0.01);
+  DriveStateMachineConfig cfg;
+  cfg.core.estimator = Estimator::kOutputError;
+  MotorParams given = PaperMotor();
+  given.J_kgm2 *= 1.1;  // not what the identification would find
+  cfg.control_params = given;
+  DriveStateMachine dc{cfg, &refiner};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 1.0);
+  bool refined = false;
+  for (int n = 0; n < 1200; ++n) {
+    const DriveState before = dc.state();
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    refined = refined || out.refined;
+    if (before == DriveState::kIdentify && out.state == DriveState::kControl) {
+      EXPECT_EQ(dc.core().estimate().params.J_kgm2, given.J_kgm2);
+      EXPECT_EQ(dc.core().estimate().params.Rs_Ohm, given.Rs_Ohm);
+    }
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  EXPECT_EQ(dc.state(), DriveState::kControl);
+  EXPECT_EQ(dc.core().estimate().params.J_kgm2, given.J_kgm2);
+  EXPECT_EQ(refiner.submitted_window, 0);  // nothing handed to the fit
+  EXPECT_FALSE(refined);
+}
+
+TEST(ValidateDriveStateMachineConfig, NamesABadGivenControlParameter) {
+  DriveStateMachineConfig cfg;
+  cfg.control_params = PaperMotor();
+  cfg.control_params->L_H = -1.0;
+  EXPECT_NE(ValidateDriveStateMachineConfig(cfg).Message().find("control_params.L_H"),
+            std::string::npos)
+      << ValidateDriveStateMachineConfig(cfg).Message();
+}
+
 TEST(DriveStateMachine, APlausibilityFaultValueKeepsTheCodeAndNamesTheField) {
   for (std::size_t k = 0; k < kPlausibilityFields.size(); ++k) {
     const double v =

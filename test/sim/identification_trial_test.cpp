@@ -38,6 +38,29 @@ TEST(IdentificationTrial, TheFitIsWithinTwoPercentAt20dBAndItsSigmaNearTheBound)
   }
 }
 
+// The benchmark's target is 1.5× (scripts/bench identify: ≤ 1.02× on seeds 1–20 of the paper's
+// motor); the regression bound here is that target on two seeds.
+TEST(IdentificationTrial, ControlOnTheFitTracksTheSineWithinOneAndAHalfTimesTheTruthsError) {
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    TrialConfig t;
+    t.motor = BenchMotors()[0];
+    t.seed = seed;
+    t.control_s = 1.0;
+    const TrialResult r = RunIdentificationTrial(t);
+    for (const ControlOutcome& c : r.control) {
+      ASSERT_TRUE(c.controlled) << "seed " << seed;
+      EXPECT_EQ(c.fault, "") << "seed " << seed;
+      for (double rms : c.rms_rad_s) EXPECT_TRUE(std::isfinite(rms)) << "seed " << seed;
+    }
+    const double fit = r.control[static_cast<std::size_t>(ControlOn::kRefined)].rms_rad_s[2];
+    const double truth = r.control[static_cast<std::size_t>(ControlOn::kTruth)].rms_rad_s[2];
+    const double paper = r.control[static_cast<std::size_t>(ControlOn::kAlgebraic)].rms_rad_s[2];
+    EXPECT_GT(truth, 0.0);
+    EXPECT_LT(fit, 1.5 * truth) << "seed " << seed;
+    EXPECT_GE(paper, 0.9 * truth) << "seed " << seed;  // the truth is the better reference
+  }
+}
+
 TEST(IdentificationTrial, NoiseFreeEveryMotorIsWithinFiveHundredthsOfAPercent) {
   for (const BenchMotor& m : BenchMotors()) {
     TrialConfig t;

@@ -5,6 +5,7 @@
 /// what the driver read and applies what it returns.
 
 #include <cstdint>
+#include <optional>
 
 #include "bldc/core/control_core.hpp"
 #include "bldc/core/drive_state.hpp"
@@ -113,6 +114,11 @@ struct DriveStateMachineConfig {
   /// the earliest (in lockstep and in process exactly then, so that runs repeat bit for bit;
   /// in real time at the first cycle after it at which the fit is ready) [s].
   double refine_after_s = 0.04;
+  /// Set: control on these parameters (a motor known from its datasheet or an earlier
+  /// identification) instead of the identified estimate, from the first control sample; the
+  /// identification still runs as configured, and no refinement follows. The reference run a
+  /// benchmark compares an estimator's run with.
+  std::optional<MotorParams> control_params;
 };
 
 /// Valid (empty), or the first bad field and why.
