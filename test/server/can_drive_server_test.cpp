@@ -79,6 +79,9 @@ server::DriveServerConfig ServerConfig() {
   c.timing = server::Timing::kLockstep;
   c.controller.max_missed_samples = 0;
   c.lockstep_timeout_s = 0.2;
+  // As bldc-drive is told (driver.can.inverter_watchdog_ms): its wait for the fit, slow under
+  // the sanitizers, then stays inside the inverter's watchdog.
+  c.peer_watchdog_s = InverterOptions().watchdog_ms * 1e-3;
   c.lcm_url = kUrl;
   c.exit_when_done = true;
   c.exit_on_fault = true;
