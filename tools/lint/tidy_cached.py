@@ -60,16 +60,18 @@ def nested_configs(unit, root_config):
     return b"\0".join(found)
 
 
-def unit_key(entry, args, salt, extra_args):
-    """Hash of everything clang-tidy's result on this unit depends on."""
+def unit_key(entry, args, salt, extra_args, root):
+    """Hash of everything clang-tidy's result on this unit depends on. The checkout's own path
+    is taken out of the arguments and the preprocessed text, so that a clone elsewhere on the
+    machine finds the same keys."""
     pre = subprocess.run(
         ["clang++", "-E", *args, *extra_args, "-Wno-everything", entry["file"]],
         cwd=entry["directory"], capture_output=True, check=False)
     if pre.returncode != 0:
         return None  # analyse it: clang-tidy reports why it does not preprocess
     h = hashlib.sha256(salt)
-    h.update("\0".join(args).encode())
-    h.update(pre.stdout)
+    h.update("\0".join(args).replace(root, "<root>").encode())
+    h.update(pre.stdout.replace(root.encode(), b"<root>"))
     return h.hexdigest()
 
 
@@ -103,11 +105,12 @@ def main():
     with open(a.config, "rb") as f:
         salt = version + b"\0" + f.read() + b"\0" + "\0".join(a.extra_arg).encode()
     os.makedirs(a.cache_dir, exist_ok=True)
+    root = os.path.dirname(os.path.realpath(a.config))
 
     def run(unit):
         entry = db[os.path.realpath(unit)]
         key = unit_key(entry, compile_args(entry), salt + nested_configs(unit, a.config),
-                       a.extra_arg)
+                       a.extra_arg, root)
         marker = os.path.join(a.cache_dir, key) if key else None
         if marker and os.path.exists(marker):
             return unit, "cached", ""
