@@ -399,8 +399,8 @@ void VisitFields(C& c, V& v) {
         .bound = In(0.0, 60000.0)},
     c.driver.can.watchdog_ms);
   v(Key{.path = "driver.can.inverter_watchdog_ms",
-        .doc = "the inverter's command watchdog (set it as the inverter is): lockstep waits for "
-               "the fit at most 60 % of it a cycle [ms]; 0 = unknown, no bound",
+        .doc = "the inverter's command watchdog (set it as the inverter is): lockstep bounds "
+               "each cycle's wait for the fit by a share of it [ms]; 0 = unknown, no bound",
         .programs = kDrive,
         .flag = "--can-inverter-watchdog-ms",
         .bound = In(0.0, 60000.0)},

@@ -39,7 +39,7 @@ std::vector<core::ChannelSigma> TrueSigma(const std::vector<TraceSample>& trace,
 }
 
 // The trial's scenario: the motor, its load, excitation and reference, the period, window,
-// encoder and noise.
+// encoder (the plant's and the fit's knowledge of it) and noise.
 ScenarioConfig TrialScenario(const TrialConfig& t) {
   ScenarioConfig cfg = PaperScenario();
   cfg.plant.params = t.motor.params;
@@ -52,6 +52,7 @@ ScenarioConfig TrialScenario(const TrialConfig& t) {
   ref.step2_rad_s *= t.motor.reference_scale;
   ref.amplitude_rad_s *= t.motor.reference_scale;
   cfg.identification_s = t.window_s;
+  cfg.drive.core.fit = t.fit;
   SetEncoder(cfg, t.encoder_counts_per_rev);
   if (std::isfinite(t.snr_db)) {
     cfg.plant.noise.mode = plant::NoiseMode::kSnr;
@@ -64,8 +65,6 @@ ScenarioConfig TrialScenario(const TrialConfig& t) {
 ControlOutcome RunControl(const TrialConfig& t, ControlOn on) {
   ScenarioConfig cfg = TrialScenario(t);
   cfg.control_s = t.control_s;
-  cfg.drive.core.fit = t.fit;
-  cfg.drive.core.fit.sensor.encoder_count_rad = core::EncoderCount_rad(t.encoder_counts_per_rev);
   cfg.drive.core.estimator =
       on == ControlOn::kRefined ? core::Estimator::kOutputError : core::Estimator::kAlgebraic;
   if (on == ControlOn::kTruth) cfg.drive.control_params = t.motor.params;
@@ -122,8 +121,7 @@ TrialResult RunIdentificationTrial(const TrialConfig& config) {
   out.samples = static_cast<int>(window.size());
   if (window.empty()) throw std::runtime_error("identification trial: no identification samples");
 
-  core::OutputErrorConfig fit = t.fit;
-  fit.sensor.encoder_count_rad = core::EncoderCount_rad(t.encoder_counts_per_rev);
+  const core::OutputErrorConfig& fit = cfg.drive.core.fit;
   const auto t0 = std::chrono::steady_clock::now();
   out.refined = core::FitOutputError(window, out.algebraic, fit);
   out.fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

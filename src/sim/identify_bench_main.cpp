@@ -28,6 +28,9 @@ using bldc::core::MotorParams;
 constexpr const char* kParamNames[4] = {"Rs", "L", "ep", "J"};
 /// By bldc::sim::ControlOn.
 constexpr const char* kControlNames[bldc::sim::kControlRuns] = {"paper", "fit", "truth"};
+constexpr auto kRefined = static_cast<std::size_t>(bldc::sim::ControlOn::kRefined);
+constexpr auto kTruth = static_cast<std::size_t>(bldc::sim::ControlOn::kTruth);
+constexpr std::size_t kSineWindow = 2;  ///< [0.60, 1.00) s of ControlOutcome::rms_rad_s
 
 double Get(const MotorParams& p, int k) {
   switch (k) {
@@ -235,8 +238,8 @@ int Run(int argc, char** argv) {
                                         {"controlled", o.controlled},
                                         {"fault", o.fault}};
             }
-            const double fit_sine = r.control[1].rms_rad_s[2];
-            const double truth_sine = r.control[2].rms_rad_s[2];
+            const double fit_sine = r.control[kRefined].rms_rad_s[kSineWindow];
+            const double truth_sine = r.control[kTruth].rms_rad_s[kSineWindow];
             if (std::isfinite(fit_sine) && std::isfinite(truth_sine) && truth_sine > 0.0) {
               sine_ratio.push_back(fit_sine / truth_sine);
             }
@@ -289,8 +292,8 @@ int Run(int argc, char** argv) {
             }
             fmt::print(" | {:>6.2f} A | {} / {}\n", control_peak_A[c], refused[c], faulted[c]);
           }
-          const std::vector<double>& fs = speed[1][2];
-          const std::vector<double>& ts = speed[2][2];
+          const std::vector<double>& fs = speed[kRefined][kSineWindow];
+          const std::vector<double>& ts = speed[kTruth][kSineWindow];
           if (!fs.empty() && !ts.empty() && !sine_ratio.empty()) {
             fmt::print(
                 "  sine window: refined max / truth max {:.2f}; refined / truth per seed max "

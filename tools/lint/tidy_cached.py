@@ -47,9 +47,9 @@ def compile_args(entry):
     return out
 
 
-def nested_configs(unit, root_config):
-    """The text of every .clang-tidy between the root configuration's directory and the unit."""
-    root = os.path.dirname(os.path.realpath(root_config))
+def nested_configs(unit, root):
+    """The text of every .clang-tidy between the root (the root configuration's directory) and
+    the unit."""
     d, found = os.path.dirname(os.path.realpath(unit)), []
     while d.startswith(root + os.sep):
         path = os.path.join(d, ".clang-tidy")
@@ -109,7 +109,7 @@ def main():
 
     def run(unit):
         entry = db[os.path.realpath(unit)]
-        key = unit_key(entry, compile_args(entry), salt + nested_configs(unit, a.config),
+        key = unit_key(entry, compile_args(entry), salt + nested_configs(unit, root),
                        a.extra_arg, root)
         marker = os.path.join(a.cache_dir, key) if key else None
         if marker and os.path.exists(marker):

@@ -126,9 +126,9 @@ struct CanSection {
   double reply_timeout_us = 0.0;  ///< lockstep reply wait; 0: loop.drive.lockstep_timeout_ms
   std::int64_t max_e2e_failures = 3;
   double watchdog_ms = 100.0;
-  /// The inverter's command watchdog, which the CAN protocol does not announce: lockstep waits
-  /// for the fit at most 60 % of it a cycle; 0 = unknown, no per-cycle bound. Default: the
-  /// virtual inverter's lockstep default (lockstep over CAN is bldc-plant --can-if's).
+  /// The inverter's command watchdog, which the CAN protocol does not announce (see the
+  /// schema's help); default: the virtual inverter's lockstep default (lockstep over CAN is
+  /// bldc-plant --can-if's).
   double inverter_watchdog_ms = PlantSection::kLockstepWatchdog_ms;
 };
 
