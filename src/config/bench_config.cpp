@@ -33,6 +33,7 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.current.zeta = c.gains.current.zeta;
   core.current.omega_n_rad_s = c.gains.current.omega_n_rad_s;
   core.emf_advance_periods = c.gains.emf_advance_periods;
+  core.speed_pll_bandwidth_rad_s = c.gains.speed_pll_bandwidth_rad_s;
   const ReferenceSection& ref = c.scenario.reference;
   core.reference.kind =
       ref.kind == "constant" ? core::ReferenceKind::kConstant : core::ReferenceKind::kPaper;

@@ -9,6 +9,7 @@ add_library(bldc_core
   excitation.cpp
   reference.cpp
   gpi_gains.cpp
+  speed_pll.cpp
   velocity_gpi.cpp
   current_gpi.cpp
   identified_params.cpp

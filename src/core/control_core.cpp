@@ -37,6 +37,12 @@ Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
         c.emf_advance_periods <= 2.0)) {
     return Refuse("emf_advance_periods", "must be in [0, 2], got ", c.emf_advance_periods);
   }
+  if (!(std::isfinite(c.speed_pll_bandwidth_rad_s) && c.speed_pll_bandwidth_rad_s >= 0.0 &&
+        c.speed_pll_bandwidth_rad_s * c.period_s <= SpeedPll::kMaxBandwidthTimesPeriod)) {
+    return Refuse("speed_pll_bandwidth_rad_s", "must be in [0, ",
+                  SpeedPll::kMaxBandwidthTimesPeriod / c.period_s, "] at a period of ", c.period_s,
+                  " s, got ", c.speed_pll_bandwidth_rad_s);
+  }
   if (c.window_capacity < 20 || c.window_capacity > 10'000'000) {
     return Refuse("window_capacity", "must be in [20, 10000000], got ", c.window_capacity);
   }
@@ -53,6 +59,9 @@ Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
 }
 
 namespace {
+// A longer silence than this re-locks the speed PLL instead of stepping it over the gap.
+constexpr double kPllMaxGapPeriods = 4.0;
+
 ControlCoreConfig WithLimits(ControlCoreConfig c) {
   const std::string config_error = ValidateControlCoreConfig(c).Message();
   BLDC_CHECK(config_error.empty(), config_error.c_str());
@@ -69,7 +78,8 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       mechanical_(config_.mechanical),
       excitation_(config_.excitation),
       velocity_(config_.velocity),
-      current_(config_.current) {
+      current_(config_.current),
+      speed_pll_(config_.speed_pll_bandwidth_rad_s) {
   window_.reserve(static_cast<std::size_t>(config_.window_capacity));
 }
 
@@ -87,6 +97,7 @@ void ControlCore::StartIdentification() noexcept {
   window_.clear();
   blending_ = false;
   identify_samples_ = 0;
+  speed_pll_locked_ = false;
   stage_ = DriveState::kIdentify;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
@@ -143,6 +154,16 @@ const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) no
   }
   prev_t_s_ = m.t_s;
   const double t = m.t_s - stage_origin_s_;
+  // The PLL runs on every sample, so that it is locked when control starts; it locks on
+  // afresh (at the measured ω) after a gap of more than kPllMaxGapPeriods periods.
+  const double pll_gap_s = m.t_s - pll_prev_t_s_;
+  if (speed_pll_locked_ && pll_gap_s > 0.0 && pll_gap_s <= kPllMaxGapPeriods * config_.period_s) {
+    speed_pll_.Step(m.theta_rad, pll_gap_s);
+  } else {
+    speed_pll_locked_ = true;
+    speed_pll_.Reset(m.theta_rad, m.omega_rad_s);
+  }
+  pll_prev_t_s_ = m.t_s;
   if (tel != nullptr) {
     *tel = StepTelemetry{};
     tel->stage = stage_;
@@ -210,8 +231,10 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
   }
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
+  const double omega =
+      config_.speed_pll_bandwidth_rad_s > 0.0 ? speed_pll_.omega_rad_s() : m.omega_rad_s;
   const ReferenceSample ref = EvaluateReference(config_.reference, t);
-  const VelocityLoopOutput vel = velocity_.Step(ref, m.omega_rad_s, tau_u, dt);
+  const VelocityLoopOutput vel = velocity_.Step(ref, omega, tau_u, dt);
   const PhaseArray shape = CurrentShapes(m.theta_rad);
   PhaseArray i_ref{};
   PhaseArray di_ref{};
@@ -219,12 +242,13 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
     i_ref[k] = vel.ip_A * shape[k];
     di_ref[k] = vel.dip_dt_A_s * shape[k];  // (35): the impulses of diS/dθ are left out
   }
-  const double advance_rad = config_.emf_advance_periods * m.omega_rad_s * dt;
+  const double advance_rad = config_.emf_advance_periods * omega * dt;
   const PhaseArray e_emf = BackEmfShapes(m.theta_rad + advance_rad);
-  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, m.i_A, m.omega_rad_s, e_emf, dt);
+  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, m.i_A, omega, e_emf, dt);
   u_V_ = cur.u_V;
   if (tel != nullptr) {
     tel->reference = ref;
+    tel->omega_control_rad_s = omega;
     tel->ip_A = vel.ip_A;
     tel->dip_dt_A_s = vel.dip_dt_A_s;
     tel->i_ref_A = i_ref;

@@ -100,9 +100,9 @@ TEST_P(TwentyDecibels, EstimatesScatterBySeveralPercentAndTrackingStaysBounded) 
       EXPECT_LT(s.rms_rad_s, b.max_rms_rad_s) << "seed " << seed << " window " << s.from_s;
     }
     EXPECT_LE(r.summary.peak_abs_u_V, 200.0 + 1e-9);
-    // The references are clamped at 10 A; the measurement noise inside the current loop lets
-    // the true current overshoot that by up to ~5 % (10.52 A measured over these seeds).
-    EXPECT_LT(r.summary.peak_abs_i_control_A, 11.0) << "seed " << seed;
+    // The references are clamped at 10 A; the true current may pass that by 2 % at most.
+    EXPECT_LE(r.summary.peak_abs_i_control_A, 10.2) << "seed " << seed;
+    EXPECT_LE(r.summary.peak_abs_i_A, 10.2) << "seed " << seed;
   }
   const char* names[] = {"Rs", "L", "ep", "J"};
   for (std::size_t k = 0; k < 4; ++k) {
@@ -120,11 +120,14 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFold) {
   // The held voltage acts while θ advances by ω·Ts; cancelling the back-EMF at the sampled
-  // angle (the paper, advance 0) lags by half a period on average.
+  // angle (the paper, advance 0) lags by half a period on average. Both on the paper's
+  // measured ω, so that only the advance differs.
   ScenarioConfig paper = PaperScenario();
   paper.drive.core.emf_advance_periods = 0.0;
+  paper.drive.core.speed_pll_bandwidth_rad_s = 0.0;
   ScenarioConfig mid = PaperScenario();
   mid.drive.core.emf_advance_periods = 0.5;
+  mid.drive.core.speed_pll_bandwidth_rad_s = 0.0;
   const ScenarioResult a = RunScenario(paper);
   const ScenarioResult b = RunScenario(mid);
   for (std::size_t s = 0; s < 3; ++s) {

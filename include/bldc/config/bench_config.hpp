@@ -61,6 +61,7 @@ struct GainsSection {
   LoopGains velocity{core::VelocityLoopConfig{}.zeta, core::VelocityLoopConfig{}.omega_n_rad_s};
   LoopGains current{core::CurrentLoopConfig{}.zeta, core::CurrentLoopConfig{}.omega_n_rad_s};
   double emf_advance_periods = core::ControlCoreConfig{}.emf_advance_periods;
+  double speed_pll_bandwidth_rad_s = core::ControlCoreConfig{}.speed_pll_bandwidth_rad_s;
 };
 
 struct DriveLoopSection {

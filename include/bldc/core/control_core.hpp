@@ -18,6 +18,7 @@
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/output_error_fit.hpp"
 #include "bldc/core/reference.hpp"
+#include "bldc/core/speed_pll.hpp"
 #include "bldc/core/velocity_gpi.hpp"
 
 namespace bldc::core {
@@ -34,6 +35,10 @@ struct ControlCoreConfig {
   /// The held voltage acts over the coming period while θ advances by ω·Ts; the back-EMF is
   /// cancelled at θ + emf_advance_periods·ω·Ts (0.5: the period's mid-point; 0: the paper).
   double emf_advance_periods = 0.5;
+  /// The cascade's speed (both loops and the back-EMF cancellation) from the encoder's angle
+  /// through a SpeedPll of this bandwidth [rad/s]; 0: the measured ω, as the paper. At most
+  /// SpeedPll::kMaxBandwidthTimesPeriod / period_s. The identifiers always take the measured ω.
+  double speed_pll_bandwidth_rad_s = 1000.0;
   /// Solve the electrical normal equations every this many identification samples (≥ 1).
   int solve_every = 1;
   PlausibilityBounds bounds{};
@@ -64,6 +69,7 @@ struct StepTelemetry {
   double velocity_integral_rad = 0.0;
   PhaseArray current_integral_As{0.0, 0.0, 0.0};
   double excitation_gain = 0.0;      ///< fold-back gain of the excitation (identify)
+  double omega_control_rad_s = 0.0;  ///< the speed the cascade fed back (control)
   std::uint8_t saturation_mask = 0;  ///< bit k: phase k voltage clamped; bit 3: Ip clamped
   IdentifiedParams estimate{};       ///< latest estimate (identify) or the one in use (control)
 };
@@ -117,6 +123,9 @@ class ControlCore {
   IdentificationExcitation excitation_;
   VelocityGpi velocity_;
   CurrentGpi current_;
+  SpeedPll speed_pll_;
+  bool speed_pll_locked_ = false;  // false: the next sample locks it on afresh
+  double pll_prev_t_s_ = 0.0;      // the PLL's previous sample
   DriveState stage_ = DriveState::kIdle;
   bool stage_started_ = false;
   double stage_origin_s_ = 0.0;
