@@ -4,6 +4,7 @@
 add_library(bldc_inv STATIC
   src/protocol.c
   src/e2e.c
+  src/guard.c
   src/inverter.c
 )
 add_library(bldc::inv ALIAS bldc_inv)
@@ -18,7 +19,7 @@ target_link_libraries(bldc_inv PRIVATE bldc_c_warnings)
 
 if(BLDC_BUILD_TESTS)
   add_executable(bldc_inv_test
-    test/inverter_test.c test/frame_vectors.c test/fake_port.c test/check.c test/host_main.c)
+    test/inverter_test.c test/guard_test.c test/frame_vectors.c test/fake_port.c test/check.c test/host_main.c)
   target_compile_options(bldc_inv_test PRIVATE -ffp-contract=off)
   target_link_libraries(bldc_inv_test PRIVATE bldc::inv bldc_c_warnings)
   set_target_properties(bldc_inv_test PROPERTIES C_EXTENSIONS OFF)

@@ -8,8 +8,10 @@
 //              3  the clock jumps (watchdog, Heartbeat), then the service call.
 // Invariants after every step: every frame the library sent is one of its own three messages,
 // of the right length, with a valid E2E CRC; the bridge is closed only with finite voltages
-// inside the wire's range, never while the over-current latch or the watchdog holds; the
-// counters never exceed the calls that could have moved them.
+// inside the wire's range, never while the over-current latch or the watchdog holds, nor while
+// the guard coasts; after a service call an armed watchdog's deadline lies ahead of the clock;
+// the counters never exceed the calls that could have moved them, and the protections' are
+// the guard's (bldc_inv/guard.h).
 
 #include <cstdint>
 #include <cstdlib>
@@ -70,6 +72,12 @@ std::uint64_t Now(void* ctx) { return static_cast<Port*>(ctx)->now_us; }
 void SetBridge(void* ctx, const bldc_inv_bridge* b) { static_cast<Port*>(ctx)->bridge = *b; }
 void ReadSample(void* ctx, bldc_inv_sample* out) { *out = static_cast<Port*>(ctx)->sample; }
 
+/// After a watchdog check at now_us: an armed, untripped watchdog is due later than now.
+void RequireWatchdogAhead(const bldc_inv_guard& g, std::uint64_t now_us) {
+  const std::int64_t deadline_ns = bldc_inv_guard_watchdog_deadline_ns(&g);
+  Require(deadline_ns == INT64_MAX || deadline_ns > static_cast<std::int64_t>(now_us) * 1000);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -85,6 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const bldc_inv_port port{&p, Send, Now, SetBridge, ReadSample};
   bldc_inv inv{};
   if (bldc_inv_init(&inv, &c, &port) != BLDC_INV_INIT_OK) return 0;
+  const bldc_inv_guard* guard = bldc_inv_get_guard(&inv);
   std::uint64_t frames_in = 0;
   std::uint64_t periods = 0;
   for (int step = 0; step < 256 && in.Remaining() > 0; ++step) {
@@ -115,7 +124,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         bldc_inv_frame f{};
         Require(bldc_inv_encode_command(&m, kNode, &f) == BLDC_INV_CODEC_OK);
         const bldc_inv_rx rx = bldc_inv_on_frame(&inv, &f);
-        if (rx == BLDC_INV_RX_SETPOINT && m.enable && !inv.over_current &&
+        if (rx == BLDC_INV_RX_SETPOINT && m.enable && !bldc_inv_guard_over_current(guard) &&
             inv.hw_fault_bits == 0u) {
           for (int k = 0; k < 3; ++k) {
             Require(p.bridge.u_V[k] == static_cast<float>(m.u_raw[k]) * BLDC_INV_VOLT_SCALE_V);
@@ -134,15 +143,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         p.refuse = (kind & 0x40u) != 0;
         bldc_inv_on_period(&inv);
         ++periods;
+        RequireWatchdogAhead(*guard, p.now_us);
         break;
       }
       default:
         p.now_us += in.Take<std::uint16_t>() * 16u;
         bldc_inv_service(&inv);
+        RequireWatchdogAhead(*guard, p.now_us);
         break;
     }
     if (p.bridge.closed) {
-      Require(!inv.over_current && !inv.watchdog_tripped);
+      Require(!bldc_inv_guard_over_current(guard) && !bldc_inv_guard_watchdog_tripped(guard));
+      Require(!bldc_inv_guard_coasting(guard));
       for (const float u : p.bridge.u_V) Require(u >= -327.69f && u <= 327.68f);
     } else {
       for (const float u : p.bridge.u_V) Require(u == 0.0f);
@@ -151,6 +163,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Require(n.commands + n.e2e_rejected <= frames_in);
     Require(n.setpoints + n.stale_setpoints + n.sync_requests == n.commands);
     Require(n.feedbacks_sent + n.encode_failures <= periods + n.sync_requests);
+    const bldc_inv_guard_counters& g = *bldc_inv_guard_get_counters(guard);
+    Require(n.setpoints == g.setpoints && n.stale_setpoints == g.stale_setpoints &&
+            n.coast_events == g.coast_events && n.coast_periods == g.coast_periods &&
+            n.watchdog_trips == g.watchdog_trips && n.over_current_trips == g.over_current_trips);
+    Require(g.coast_periods <= periods && g.over_current_trips <= periods);
   }
   return 0;
 }

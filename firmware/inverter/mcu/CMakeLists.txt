@@ -10,7 +10,8 @@ set(INV ${CMAKE_CURRENT_SOURCE_DIR}/..)
 set(WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wdouble-promotion
              -Wstrict-prototypes -Wmissing-prototypes -Wcast-qual -Werror)
 
-add_library(bldc_inv STATIC ${INV}/src/protocol.c ${INV}/src/e2e.c ${INV}/src/inverter.c)
+add_library(bldc_inv STATIC ${INV}/src/protocol.c ${INV}/src/e2e.c ${INV}/src/guard.c
+            ${INV}/src/inverter.c)
 target_include_directories(bldc_inv PUBLIC ${INV}/include)
 set_target_properties(bldc_inv PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # -fcallgraph-info=su: per translation unit, the call graph with each function's frame, for
@@ -20,7 +21,7 @@ target_compile_options(bldc_inv PRIVATE ${WARNINGS} -ffp-contract=off -fstack-us
 
 add_executable(bldc_inv_mcu_test.elf
   mcu_main.c startup.c
-  ${INV}/test/inverter_test.c ${INV}/test/frame_vectors.c ${INV}/test/fake_port.c
+  ${INV}/test/inverter_test.c ${INV}/test/guard_test.c ${INV}/test/frame_vectors.c ${INV}/test/fake_port.c
   ${INV}/test/check.c)
 target_include_directories(bldc_inv_mcu_test.elf PRIVATE ${INV}/test ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(bldc_inv_mcu_test.elf PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)

@@ -29,6 +29,20 @@ static void send(bldc_inv* inv, const bldc_inv_frame* f) {
   if (!inv->port.send(inv->port.ctx, f)) ++inv->counters.send_failures;
 }
 
+/* The guard's clock: the port's µs in ns (exact below 2^63 ns). */
+static int64_t to_ns(uint64_t t_us) { return (int64_t)(t_us * 1000u); }
+
+/* The protections' counters, as the guard counts them (the low 32 bits). */
+static void copy_guard_counters(bldc_inv* inv) {
+  const bldc_inv_guard_counters* g = bldc_inv_guard_get_counters(&inv->guard);
+  inv->counters.setpoints = (uint32_t)g->setpoints;
+  inv->counters.stale_setpoints = (uint32_t)g->stale_setpoints;
+  inv->counters.coast_events = (uint32_t)g->coast_events;
+  inv->counters.coast_periods = (uint32_t)g->coast_periods;
+  inv->counters.watchdog_trips = (uint32_t)g->watchdog_trips;
+  inv->counters.over_current_trips = (uint32_t)g->over_current_trips;
+}
+
 bldc_inv_init_status bldc_inv_init(bldc_inv* inv, const bldc_inv_config* config,
                                    const bldc_inv_port* port) {
   if (config->node_id > BLDC_INV_MAX_NODE_ID || config->period_us == 0u || port->send == 0 ||
@@ -40,6 +54,11 @@ bldc_inv_init_status bldc_inv_init(bldc_inv* inv, const bldc_inv_config* config,
   inv->config = *config;
   inv->port = *port;
   bldc_inv_e2e_init(&inv->command_rx, config->command_max_delta);
+  bldc_inv_guard_config guard;
+  guard.hold_periods = config->hold_periods;
+  guard.watchdog_ns = to_ns(config->watchdog_us);
+  guard.trip_current_A = (double)config->trip_current_A;
+  bldc_inv_guard_init(&inv->guard, &guard);
   inv->bridge.drive_mode = BLDC_INV_MODE_IDLE;
   open_bridge(inv);
   bldc_inv_sample s;
@@ -53,8 +72,8 @@ bldc_inv_init_status bldc_inv_init(bldc_inv* inv, const bldc_inv_config* config,
 
 uint32_t bldc_inv_status_bits(const bldc_inv* inv) {
   uint32_t bits = inv->hw_fault_bits & BLDC_INV_STATUS_HW_FAULT;
-  if (inv->watchdog_tripped || inv->watchdog_unreported) bits |= BLDC_INV_STATUS_WATCHDOG;
-  if (inv->over_current) bits |= BLDC_INV_STATUS_OVER_CURRENT;
+  if (bldc_inv_guard_watchdog_bit(&inv->guard)) bits |= BLDC_INV_STATUS_WATCHDOG;
+  if (bldc_inv_guard_over_current(&inv->guard)) bits |= BLDC_INV_STATUS_OVER_CURRENT;
   return bits;
 }
 
@@ -65,9 +84,8 @@ bldc_inv_state bldc_inv_get_state(const bldc_inv* inv) {
 
 uint64_t bldc_inv_next_deadline_us(const bldc_inv* inv) {
   uint64_t t = UINT64_MAX;
-  if (inv->watchdog_armed && !inv->watchdog_tripped) {
-    t = inv->last_setpoint_us + inv->config.watchdog_us + 1u;
-  }
+  const int64_t watchdog_ns = bldc_inv_guard_watchdog_deadline_ns(&inv->guard);
+  if (watchdog_ns != INT64_MAX) t = ((uint64_t)watchdog_ns + 999u) / 1000u; /* first µs after */
   if (inv->config.heartbeat_us > 0u && inv->next_heartbeat_us < t) t = inv->next_heartbeat_us;
   return t;
 }
@@ -94,7 +112,7 @@ static void send_feedback(bldc_inv* inv, const bldc_inv_sample* s) {
   ++inv->feedback_counter;
   send(inv, &f);
   ++inv->counters.feedbacks_sent;
-  inv->watchdog_unreported = false; /* the bit has reached the drive once */
+  bldc_inv_guard_reported(&inv->guard); /* the bit has reached the drive once */
 }
 
 /* A Fault frame when a status bit is set that was not set at the last check. */
@@ -114,13 +132,7 @@ static void report_faults(bldc_inv* inv) {
 
 /* True when the watchdog tripped now: no set-point for longer than watchdog_us. */
 static bool check_watchdog(bldc_inv* inv, uint64_t now_us) {
-  if (!inv->watchdog_armed || inv->watchdog_tripped ||
-      now_us - inv->last_setpoint_us <= inv->config.watchdog_us) {
-    return false;
-  }
-  inv->watchdog_tripped = true;
-  inv->watchdog_unreported = true;
-  ++inv->counters.watchdog_trips;
+  if (!bldc_inv_guard_check_watchdog(&inv->guard, to_ns(now_us))) return false;
   open_bridge(inv);
   return true;
 }
@@ -143,6 +155,7 @@ void bldc_inv_service(bldc_inv* inv) {
   const uint64_t now_us = inv->port.now_us(inv->port.ctx);
   if (check_watchdog(inv, now_us)) report_faults(inv);
   heartbeat(inv, now_us);
+  copy_guard_counters(inv);
 }
 
 /* The set-point's age in periods at the newest sample: the unsigned difference of the two
@@ -157,23 +170,13 @@ static uint32_t age_periods(const bldc_inv* inv, uint32_t basis_time_us) {
 
 static bldc_inv_rx on_setpoint(bldc_inv* inv, const bldc_inv_command* c, uint64_t now_us) {
   if (check_watchdog(inv, now_us)) report_faults(inv);
-  const uint32_t age = age_periods(inv, c->basis_time_us);
-  const uint32_t hold = inv->config.hold_periods;
-  /* Switching off is always timely: only a set-point that drives the bridge can be stale. A
-   * refused one is no sign of a timely drive: the watchdog runs on. */
-  if (c->enable && hold > 0u && age >= hold) {
-    ++inv->counters.stale_setpoints;
-    return BLDC_INV_RX_STALE;
-  }
-  if (!c->enable) inv->over_current = false; /* the drive's fault reset */
-  ++inv->counters.setpoints;
-  inv->last_setpoint_us = now_us;
-  inv->held_age_periods = age;
-  inv->coasting = false;
-  inv->watchdog_armed = inv->config.watchdog_us > 0u;
-  inv->watchdog_tripped = false;
-  const bool closed = c->enable && !inv->over_current &&
-                      (inv->hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) == 0u;
+  /* A basis from the future is a huge age (never negative): stale unless hold_periods is 0. */
+  const bldc_inv_guard_verdict verdict = bldc_inv_guard_setpoint(
+      &inv->guard, c->enable, (int64_t)age_periods(inv, c->basis_time_us), to_ns(now_us));
+  if (verdict == BLDC_INV_GUARD_STALE) return BLDC_INV_RX_STALE;
+  if (!c->enable) bldc_inv_guard_clear_latch(&inv->guard); /* the drive's fault reset */
+  const bool closed =
+      verdict == BLDC_INV_GUARD_CLOSE && (inv->hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) == 0u;
   float u_V[3];
   for (int k = 0; k < 3; ++k) u_V[k] = (float)c->u_raw[k] * BLDC_INV_VOLT_SCALE_V;
   set_bridge(inv, closed, u_V, c->mode);
@@ -206,7 +209,9 @@ bldc_inv_rx bldc_inv_on_frame(bldc_inv* inv, const bldc_inv_frame* frame) {
     send_feedback(inv, &s); /* the newest sample, unchanged: answers the probe */
     return BLDC_INV_RX_SYNC;
   }
-  return on_setpoint(inv, &c, inv->port.now_us(inv->port.ctx));
+  const bldc_inv_rx rx = on_setpoint(inv, &c, inv->port.now_us(inv->port.ctx));
+  copy_guard_counters(inv);
+  return rx;
 }
 
 void bldc_inv_on_period(bldc_inv* inv) {
@@ -214,19 +219,13 @@ void bldc_inv_on_period(bldc_inv* inv) {
   inv->port.read_sample(inv->port.ctx, &s);
   inv->latest_sample_time_us = s.sample_time_us;
   inv->hw_fault_bits = s.hw_fault_bits;
-  if (inv->held_age_periods < UINT32_MAX) ++inv->held_age_periods;
-  if (inv->coasting) ++inv->counters.coast_periods;
+  bldc_inv_guard_period(&inv->guard);
 
   /* What the period that ended at this sample had applied. */
   bool on = inv->bridge.closed;
-  const float trip = inv->config.trip_current_A;
-  if (trip > 0.0f && !inv->over_current) {
-    for (int k = 0; k < 3; ++k) {
-      if (s.i_A[k] > trip || s.i_A[k] < -trip) inv->over_current = true;
-    }
-    if (inv->over_current) ++inv->counters.over_current_trips;
-  }
-  if (inv->over_current || (s.hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) != 0u) {
+  const double i_A[3] = {(double)s.i_A[0], (double)s.i_A[1], (double)s.i_A[2]};
+  const bool latched = bldc_inv_guard_check_current(&inv->guard, i_A);
+  if (latched || (s.hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) != 0u) {
     if (inv->bridge.closed) open_bridge(inv);
     on = false; /* reported as open from the trip on */
   }
@@ -236,20 +235,11 @@ void bldc_inv_on_period(bldc_inv* inv) {
   report_faults(inv);
 
   /* The coming period: a held set-point past its lifetime opens the bridge (not latched). */
-  const uint32_t hold = inv->config.hold_periods;
-  if (hold > 0u && inv->bridge.closed && inv->held_age_periods >= hold) {
-    inv->coasting = true;
-    ++inv->counters.coast_events;
-    open_bridge(inv);
-  }
-  bldc_inv_service(inv);
+  if (bldc_inv_guard_check_lifetime(&inv->guard, inv->bridge.closed)) open_bridge(inv);
+  bldc_inv_service(inv); /* copies the guard's counters */
 }
 
 void bldc_inv_link_lost(bldc_inv* inv) {
   open_bridge(inv);
-  inv->watchdog_armed = false;
-  inv->watchdog_tripped = false;
-  inv->over_current = false;
-  inv->held_age_periods = 0;
-  inv->coasting = false;
+  bldc_inv_guard_reset(&inv->guard);
 }

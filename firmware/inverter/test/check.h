@@ -18,8 +18,17 @@ extern int g_check_failures;
     if (!(cond)) check_failed(__FILE__, __LINE__, #cond); \
   } while (0)
 
-/* Runs every test; prints one line per failed test and "N passed, N failed". Returns the
- * number of failed tests. */
+typedef struct {
+  const char* name;
+  void (*run)(void);
+} test_case;
+
+/* The guard's tests (guard_test.c). */
+extern const test_case kGuardTests[];
+extern const uint32_t kGuardTestCount;
+
+/* Runs every test (the inverter's, then the guard's); prints one line per failed test and
+ * "N passed, N failed". Returns the number of failed tests. */
 int run_inverter_tests(void);
 /* Prints the frame vectors ("V <id> <len> <bytes>" lines) the host and MCU builds must agree
  * on bit for bit. */

@@ -1,5 +1,6 @@
 /* The inverter library's unit tests: codec, E2E receiver and the inverter's state machine
- * against a recording fake port. Built for the host and for the Cortex-M4F image. */
+ * against a recording fake port (the guard's own are in guard_test.c). Built for the host and
+ * for the Cortex-M4F image. */
 
 #include <string.h>
 
@@ -345,11 +346,6 @@ static void test_a_bad_config_is_refused(void) {
   CHECK(bldc_inv_init(&b.inv, &c, &port) == BLDC_INV_INIT_BAD_CONFIG);
 }
 
-typedef struct {
-  const char* name;
-  void (*run)(void);
-} test_case;
-
 static const test_case kTests[] = {
     {"TheCommandCodecRoundTripsAndRejectsEveryCorruption",
      test_the_command_codec_round_trips_and_rejects_every_corruption},
@@ -374,21 +370,26 @@ static const test_case kTests[] = {
     {"ABadConfigIsRefused", test_a_bad_config_is_refused},
 };
 
-int run_inverter_tests(void) {
-  uint32_t passed = 0;
-  uint32_t failed = 0;
-  for (uint32_t k = 0; k < sizeof kTests / sizeof kTests[0]; ++k) {
+static void run_table(const test_case* tests, uint32_t n, uint32_t* passed, uint32_t* failed) {
+  for (uint32_t k = 0; k < n; ++k) {
     const int before = g_check_failures;
-    kTests[k].run();
+    tests[k].run();
     if (g_check_failures == before) {
-      ++passed;
+      ++*passed;
     } else {
-      ++failed;
+      ++*failed;
       test_print("FAILED ");
-      test_print(kTests[k].name);
+      test_print(tests[k].name);
       test_print("\n");
     }
   }
+}
+
+int run_inverter_tests(void) {
+  uint32_t passed = 0;
+  uint32_t failed = 0;
+  run_table(kTests, sizeof kTests / sizeof kTests[0], &passed, &failed);
+  run_table(kGuardTests, kGuardTestCount, &passed, &failed);
   test_print_u32(passed);
   test_print(" passed, ");
   test_print_u32(failed);

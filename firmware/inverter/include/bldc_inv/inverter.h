@@ -4,7 +4,9 @@
  * Command intake with the E2E check, the set-point lifetime and the coast, the command
  * watchdog, the latched over-current trip and its reset, the sync-request probe, the Feedback,
  * Heartbeat and Fault frames, and the state the Heartbeat reports. Portable C11: no heap, no
- * OS, no libm; the hardware is reached only through the bldc_inv_port it is given.
+ * OS, no libm; the hardware is reached only through the bldc_inv_port it is given. The
+ * protections' rules are bldc_inv/guard.h's, fed the measured currents, the port's clock
+ * (µs × 1000) and the set-point's age in periods from its basis time.
  *
  * Driven by two calls:
  *   bldc_inv_on_frame   once per received CAN frame;
@@ -28,6 +30,7 @@
 #include <stdint.h>
 
 #include "bldc_inv/e2e.h"
+#include "bldc_inv/guard.h"
 #include "bldc_inv/protocol.h"
 
 #ifdef __cplusplus
@@ -79,7 +82,8 @@ typedef struct {
  * no trip, 100 ms Heartbeat, counter jumps up to 2. */
 void bldc_inv_default_config(bldc_inv_config* c, uint8_t node_id);
 
-/* Counters; they wrap at 2^32. */
+/* Counters; they wrap at 2^32. Those of the protections (setpoints, stale_setpoints, coast_*,
+ * watchdog_trips, over_current_trips) are the guard's, copied at the end of every call. */
 typedef struct {
   uint32_t commands;        /* usable Commands (set-points and sync requests) */
   uint32_t sync_requests;
@@ -110,19 +114,13 @@ typedef struct {
   bool reported_bridge_on;
   uint32_t latest_sample_time_us;  /* of the newest sample */
   uint32_t hw_fault_bits;          /* of the newest sample */
-  uint32_t held_age_periods;       /* the held set-point's age at the newest sample */
+  bldc_inv_guard guard;            /* lifetime, watchdog, over-current latch */
   uint64_t start_us;
-  uint64_t last_setpoint_us;
   uint64_t next_heartbeat_us;
   uint32_t reported_fault_bits;
   uint8_t feedback_counter;
   uint8_t heartbeat_counter;
   uint8_t fault_counter;
-  bool watchdog_armed;
-  bool watchdog_tripped;
-  bool watchdog_unreported; /* tripped, and no Feedback has carried the bit yet */
-  bool over_current;        /* latched until a disabling Command */
-  bool coasting;
 } bldc_inv;
 
 typedef enum {
@@ -173,6 +171,10 @@ static inline const bldc_inv_counters* bldc_inv_get_counters(const bldc_inv* inv
 }
 static inline const bldc_inv_bridge* bldc_inv_get_bridge(const bldc_inv* inv) {
   return &inv->bridge;
+}
+/* The protections' state (watchdog trip, over-current latch: bldc_inv/guard.h). */
+static inline const bldc_inv_guard* bldc_inv_get_guard(const bldc_inv* inv) {
+  return &inv->guard;
 }
 
 #ifdef __cplusplus
