@@ -14,7 +14,7 @@ add_library(bldc::plant_app ALIAS bldc_plant_app)
 target_include_directories(bldc_plant_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_link_libraries(bldc_plant_app
-  PUBLIC bldc::plant bldc::wire bldc::transport bldc::rt bldc::config
+  PUBLIC bldc::plant bldc::wire bldc::inv bldc::transport bldc::rt bldc::config
   PRIVATE bldc::lcm_runtime CLI11::CLI11 fmt::fmt bldc_warnings)
 
 add_executable(bldc-plant bldc_plant_main.cpp)

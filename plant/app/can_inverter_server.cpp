@@ -135,8 +135,8 @@ void CanInverterServer::PortSetBridge(void* ctx, const bldc_inv_bridge* bridge) 
   auto* self = static_cast<CanInverterServer*>(ctx);
   PowerStage& stage = self->loop_.Stage();
   const core::PhaseArray u_V{bridge->u_V[0], bridge->u_V[1], bridge->u_V[2]};
-  // The stage's protections are off: this only holds the voltage (or opens the bridge) and
-  // restarts the noise statistics on a change of the drive's mode.
+  // The stage's guard is off: this only holds the voltage (or opens the bridge) and restarts
+  // the noise statistics on a change of the drive's mode.
   stage.Apply(u_V, bridge->closed, static_cast<wire::DriveModeCode>(bridge->drive_mode),
               stage.Latest().period, rt::MonotonicNowNs());
 }

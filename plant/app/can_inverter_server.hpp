@@ -9,7 +9,8 @@
 /// emulator and decides when periods happen.
 ///
 /// The port: send → CanBus::Send (bounded wait); the clock → the monotonic clock; set_bridge →
-/// PowerStage::Apply with the stage's own protections off (the library has them); the sample →
+/// PowerStage::Apply, the stage's guard configured off (the library runs its own, on the
+/// measured currents); the sample →
 /// the stage's newest measurement (angle wrapped to [0, 2π)), the plant time in µs as the
 /// sample clock, an integrator failure as the hardware fault bit.
 ///
@@ -90,7 +91,8 @@ class CanInverterServer final : public PlantTransport {
   static void PortSetBridge(void* ctx, const bldc_inv_bridge* bridge);
   static void PortReadSample(void* ctx, bldc_inv_sample* out);
 
-  /// The options with the stage's own protections off: the library has them.
+  /// The options with the stage's guard off (no lifetime, watchdog or trip): the library's
+  /// guard protects this inverter.
   static PlantAppOptions StageOptions(const PlantAppOptions& options);
 
   PlantLoop loop_;

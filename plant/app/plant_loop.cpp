@@ -30,7 +30,7 @@ int PlantLoop::Run(PlantTransport& transport) {
     RunLockstep(transport);
   }
   if (!done_) Finish("stop signal", 0);
-  const StageCounters& c = stage_.Counters();
+  const StageCounters c = stage_.Counters();
   summary_.periods = stage_.Latest().period;
   summary_.watchdog_trips = c.watchdog_trips;
   summary_.over_current_trips = c.over_current_trips;

@@ -11,85 +11,63 @@ bool AllFinite(const core::PhaseArray& u) noexcept {
   return std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
 }
 
+bldc_inv_guard_config GuardConfig(const PlantAppOptions& o) noexcept {
+  bldc_inv_guard_config c{};
+  c.hold_periods = static_cast<std::uint32_t>(
+      std::clamp<std::int64_t>(o.hold_periods, 0, std::numeric_limits<std::uint32_t>::max()));
+  c.watchdog_ns = o.Watchdog_ns();
+  c.trip_current_A = o.trip_current_A;
+  return c;
+}
+
 }  // namespace
 
 PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
-    : telemetry_(telemetry),
-      plant_(MakePlantConfig(options)),
-      period_s_(options.Period_s()),
-      watchdog_ns_(options.Watchdog_ns()),
-      trip_current_A_(options.trip_current_A),
-      hold_periods_(options.hold_periods) {
+    : telemetry_(telemetry), plant_(MakePlantConfig(options)), period_s_(options.Period_s()) {
+  const bldc_inv_guard_config guard = GuardConfig(options);
+  bldc_inv_guard_init(&guard_, &guard);
   TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
 }
 
 bool PowerStage::Apply(const core::PhaseArray& u_V, bool enable, wire::DriveModeCode mode,
                        std::int64_t basis_period, std::int64_t now_ns) noexcept {
-  // Switching off is always timely: only a set-point that drives the bridge can be stale.
-  const std::int64_t age = sample_.period - basis_period;
-  if (enable && (age < 0 || (hold_periods_ > 0 && age >= hold_periods_))) {
-    ++counters_.stale_setpoints;  // not acted on, and no sign of a timely drive: the watchdog
-    return false;                 // runs on
-  }
-  ++counters_.setpoints;
-  last_setpoint_ns_ = now_ns;
-  held_basis_ = basis_period;
-  coasting_ = false;
-  watchdog_armed_ = watchdog_ns_ > 0;
-  tripped_ = false;
+  const bldc_inv_guard_verdict verdict =
+      bldc_inv_guard_setpoint(&guard_, enable, sample_.period - basis_period, now_ns);
+  if (verdict == BLDC_INV_GUARD_STALE) return false;
   if (mode != mode_) {
     mode_ = mode;
     restart_noise_ = true;  // before the sample that answers this set-point
   }
   if (!AllFinite(u_V)) {
-    ++counters_.bad_setpoints;
+    ++bad_setpoints_;
     bad_setpoint_ = true;
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
+    OpenBridge();
     return true;
   }
   bad_setpoint_ = false;
-  const bool on = enable && !over_current_ && !integrator_failed_;
+  const bool on = verdict == BLDC_INV_GUARD_CLOSE && !integrator_failed_;
   bridge_on_ = on;
   held_u_V_ = on ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
   return true;
 }
 
 bool PowerStage::CheckWatchdog(std::int64_t now_ns) noexcept {
-  if (!watchdog_armed_ || tripped_ || now_ns - last_setpoint_ns_ <= watchdog_ns_) return false;
-  tripped_ = true;
-  watchdog_unreported_ = true;
-  ++counters_.watchdog_trips;
-  held_u_V_ = {0.0, 0.0, 0.0};
-  bridge_on_ = false;
+  if (!bldc_inv_guard_check_watchdog(&guard_, now_ns)) return false;
+  OpenBridge();
   return true;
-}
-
-void PowerStage::ExcuseOwnStall(std::int64_t stall_ns) noexcept {
-  if (watchdog_armed_ && !tripped_ && stall_ns > 0) last_setpoint_ns_ += stall_ns;
-}
-
-std::int64_t PowerStage::WatchdogDeadline_ns() const noexcept {
-  if (!watchdog_armed_ || tripped_) return std::numeric_limits<std::int64_t>::max();
-  return last_setpoint_ns_ + watchdog_ns_ + 1;
 }
 
 bool PowerStage::Step() noexcept {
   if (integrator_failed_) return false;
-  // This Step covers the period after sample_.period: the held set-point's age is that minus
-  // its basis (0 for the set-point computed from the newest sample).
-  if (hold_periods_ > 0 && sample_.period - held_basis_ >= hold_periods_ && bridge_on_) {
-    coasting_ = true;
-    ++counters_.coast_events;
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
-  }
-  if (coasting_) ++counters_.coast_periods;
+  // This Step covers the period after sample_.period, with the held set-point as old as it is
+  // at that sample.
+  if (bldc_inv_guard_check_lifetime(&guard_, bridge_on_)) OpenBridge();
+  bldc_inv_guard_period(&guard_);
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
     const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
                         held_u_V_,      plant_.LoadTorque_Nm()};
-    if (!telemetry_->TryPush(r)) ++counters_.telemetry_drops;
+    if (!telemetry_->TryPush(r)) ++telemetry_drops_;
   }
   // An open bridge opens the phases in the plant too: no current, the rotor coasts.
   if (plant_.bridge_enabled() != bridge_on_) plant_.SetBridgeEnabled(bridge_on_);
@@ -97,8 +75,7 @@ bool PowerStage::Step() noexcept {
   if (st != plant::Status::kOk) {
     integrator_failed_ = true;
     plant_status_ = st;
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
+    OpenBridge();
     return false;
   }
   if (restart_noise_) {
@@ -106,16 +83,7 @@ bool PowerStage::Step() noexcept {
     restart_noise_ = false;
   }
   TakeSample();
-  if (trip_current_A_ > 0.0 && !over_current_) {
-    for (const double i : sample_.truth.i_A) {
-      if (std::abs(i) > trip_current_A_) over_current_ = true;
-    }
-    if (over_current_) ++counters_.over_current_trips;
-  }
-  if (over_current_) {
-    held_u_V_ = {0.0, 0.0, 0.0};
-    bridge_on_ = false;
-  }
+  if (bldc_inv_guard_check_current(&guard_, sample_.truth.i_A.data())) OpenBridge();
   sample_.period += 1;
   sample_.u_V = held_u_V_;  // what was applied over the period (zero once a trip opened it)
   sample_.bridge_on = bridge_on_;
@@ -124,21 +92,35 @@ bool PowerStage::Step() noexcept {
 
 std::uint32_t PowerStage::StatusBits() const noexcept {
   std::uint32_t status = 0;
-  if (tripped_ || watchdog_unreported_) status |= wire::kStatusWatchdogTripped;
+  if (bldc_inv_guard_watchdog_bit(&guard_)) status |= wire::kStatusWatchdogTripped;
   if (integrator_failed_) status |= wire::kStatusIntegratorFailed;
   if (bad_setpoint_) status |= wire::kStatusBadCommand;
-  if (over_current_) status |= wire::kStatusOverCurrent;
+  if (bldc_inv_guard_over_current(&guard_)) status |= wire::kStatusOverCurrent;
   return status;
 }
 
+StageCounters PowerStage::Counters() const noexcept {
+  const bldc_inv_guard_counters& g = *bldc_inv_guard_get_counters(&guard_);
+  StageCounters c{};
+  c.setpoints = g.setpoints;
+  c.bad_setpoints = bad_setpoints_;
+  c.watchdog_trips = g.watchdog_trips;
+  c.over_current_trips = g.over_current_trips;
+  c.telemetry_drops = telemetry_drops_;
+  c.coast_events = g.coast_events;
+  c.coast_periods = g.coast_periods;
+  c.stale_setpoints = g.stale_setpoints;
+  return c;
+}
+
 void PowerStage::Reset() noexcept {
+  OpenBridge();
+  bldc_inv_guard_reset(&guard_);
+}
+
+void PowerStage::OpenBridge() noexcept {
   held_u_V_ = {0.0, 0.0, 0.0};
   bridge_on_ = false;
-  watchdog_armed_ = false;
-  tripped_ = false;
-  over_current_ = false;
-  held_basis_ = sample_.period;
-  coasting_ = false;
 }
 
 void PowerStage::TakeSample() noexcept {
