@@ -83,7 +83,7 @@ bool PowerStage::Step() noexcept {
     restart_noise_ = false;
   }
   TakeSample();
-  if (bldc_inv_guard_check_current(&guard_, sample_.truth.i_A.data())) OpenBridge();
+  if (bldc_inv_guard_check_current_f64(&guard_, sample_.truth.i_A.data())) OpenBridge();
   sample_.period += 1;
   sample_.u_V = held_u_V_;  // what was applied over the period (zero once a trip opened it)
   sample_.bridge_on = bridge_on_;

@@ -1,7 +1,8 @@
 /* The test image for the emulated Cortex-M4F: the library's unit tests, the frame vectors
- * (compared with the host's by ctest), then the cost of the two calls on their worst paths:
- * SysTick ticks (under qemu -icount, a fixed number of ticks per instruction: the ctest script
- * converts them to instructions) and the stack each call used (painted stack). */
+ * (compared with the host's by ctest), then the cost of the two calls on their worst paths and
+ * of the guard's current check alone: SysTick ticks (under qemu -icount, a fixed number of
+ * ticks per instruction: the ctest script converts them to instructions) and the stack each
+ * call used (painted stack). */
 
 #include <stdint.h>
 #include <string.h>
@@ -49,6 +50,18 @@ static void make_command(bool enable, bool sync) {
 
 static void call_on_frame(void) { (void)bldc_inv_on_frame(&g_inv, &g_frame); }
 static void call_on_period(void) { bldc_inv_on_period(&g_inv); }
+
+/* The guard alone: its dearest call, a current check that trips on the last phase, in float
+ * (as inverter.c makes it) and in double (as the emulator's power stage does). */
+static bldc_inv_guard g_guard;
+static const float kTripF32_A[3] = {0.5f, -0.5f, -3.0f};
+static const double kTripF64_A[3] = {0.5, -0.5, -3.0};
+static void call_guard_current_f32(void) {
+  (void)bldc_inv_guard_check_current_f32(&g_guard, kTripF32_A);
+}
+static void call_guard_current_f64(void) {
+  (void)bldc_inv_guard_check_current_f64(&g_guard, kTripF64_A);
+}
 
 /* Runs fn once and prints its SysTick ticks and the stack it used below the caller's. */
 __attribute__((noinline)) static void measure(const char* name, void (*fn)(void)) {
@@ -107,6 +120,11 @@ static void measure_costs(void) {
   test_print("\nsizeof(bldc_inv) ");
   test_print_u32((uint32_t)sizeof(bldc_inv));
   test_print("\n");
+  const bldc_inv_guard_config guard = {3u, 20000000, 2.0};
+  bldc_inv_guard_init(&g_guard, &guard);
+  measure("guard_current_f32_trip", call_guard_current_f32);
+  bldc_inv_guard_init(&g_guard, &guard);
+  measure("guard_current_f64_trip", call_guard_current_f64);
 }
 
 int main(void) {

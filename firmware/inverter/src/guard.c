@@ -10,6 +10,7 @@ void bldc_inv_guard_init(bldc_inv_guard* g, const bldc_inv_guard_config* config)
   g->watchdog_unreported = false;
   g->over_current = false;
   g->coasting = false;
+  g->trip_current_f32_A = (float)config->trip_current_A;
 }
 
 bldc_inv_guard_verdict bldc_inv_guard_setpoint(bldc_inv_guard* g, bool enable, int64_t age_periods,
@@ -62,14 +63,25 @@ bool bldc_inv_guard_check_lifetime(bldc_inv_guard* g, bool bridge_closed) {
   return true;
 }
 
-bool bldc_inv_guard_check_current(bldc_inv_guard* g, const double i_A[3]) {
-  const double trip = g->config.trip_current_A;
-  if (trip > 0.0 && !g->over_current) {
-    for (int k = 0; k < 3; ++k) {
-      if (i_A[k] > trip || i_A[k] < -trip) g->over_current = true;
-    }
-    if (g->over_current) ++g->counters.over_current_trips;
-  }
+/* The trip rule, in the precision of the currents and the trip given: off unless the trip is
+ * above 0; any i_k above it or below its negative latches, counted once. */
+#define CHECK_CURRENT(g, i_A, trip)                                            \
+  do {                                                                         \
+    if ((trip) > 0 && !(g)->over_current) {                                    \
+      for (int k = 0; k < 3; ++k) {                                            \
+        if ((i_A)[k] > (trip) || (i_A)[k] < -(trip)) (g)->over_current = true; \
+      }                                                                        \
+      if ((g)->over_current) ++(g)->counters.over_current_trips;               \
+    }                                                                          \
+  } while (0)
+
+bool bldc_inv_guard_check_current_f32(bldc_inv_guard* g, const float i_A[3]) {
+  CHECK_CURRENT(g, i_A, g->trip_current_f32_A);
+  return g->over_current;
+}
+
+bool bldc_inv_guard_check_current_f64(bldc_inv_guard* g, const double i_A[3]) {
+  CHECK_CURRENT(g, i_A, g->config.trip_current_A);
   return g->over_current;
 }
 

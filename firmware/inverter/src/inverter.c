@@ -223,8 +223,7 @@ void bldc_inv_on_period(bldc_inv* inv) {
 
   /* What the period that ended at this sample had applied. */
   bool on = inv->bridge.closed;
-  const double i_A[3] = {(double)s.i_A[0], (double)s.i_A[1], (double)s.i_A[2]};
-  const bool latched = bldc_inv_guard_check_current(&inv->guard, i_A);
+  const bool latched = bldc_inv_guard_check_current_f32(&inv->guard, s.i_A);
   if (latched || (s.hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) != 0u) {
     if (inv->bridge.closed) open_bridge(inv);
     on = false; /* reported as open from the trip on */

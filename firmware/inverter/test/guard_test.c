@@ -126,12 +126,12 @@ static void test_an_excused_stall_moves_the_deadline_only_while_armed(void) {
 static void test_an_over_current_trips_above_the_limit_and_latches(void) {
   bldc_inv_guard g = make(0u, 0, 2.0);
   const double at_limit[3] = {2.0, -2.0, 0.0};
-  CHECK(!bldc_inv_guard_check_current(&g, at_limit));
+  CHECK(!bldc_inv_guard_check_current_f64(&g, at_limit));
   const double above[3] = {0.0, -2.0000000001, 0.0}; /* unrounded: below a float's resolution */
-  CHECK(bldc_inv_guard_check_current(&g, above));
+  CHECK(bldc_inv_guard_check_current_f64(&g, above));
   const double zero[3] = {0.0, 0.0, 0.0};
-  CHECK(bldc_inv_guard_check_current(&g, zero)); /* latched */
-  CHECK(bldc_inv_guard_check_current(&g, above));
+  CHECK(bldc_inv_guard_check_current_f64(&g, zero)); /* latched */
+  CHECK(bldc_inv_guard_check_current_f64(&g, above));
   CHECK(bldc_inv_guard_get_counters(&g)->over_current_trips == 1u);
   CHECK(bldc_inv_guard_over_current(&g));
   /* A set-point is applied but may not close the bridge, a disabling one does not reset. */
@@ -139,22 +139,41 @@ static void test_an_over_current_trips_above_the_limit_and_latches(void) {
   CHECK(bldc_inv_guard_setpoint(&g, false, 0, 0) == BLDC_INV_GUARD_OPEN);
   CHECK(bldc_inv_guard_over_current(&g));
   bldc_inv_guard_clear_latch(&g); /* the transport's fault reset */
-  CHECK(!bldc_inv_guard_check_current(&g, zero));
+  CHECK(!bldc_inv_guard_check_current_f64(&g, zero));
   CHECK(bldc_inv_guard_setpoint(&g, true, 0, 0) == BLDC_INV_GUARD_CLOSE);
-  CHECK(bldc_inv_guard_check_current(&g, above));
+  CHECK(bldc_inv_guard_check_current_f64(&g, above));
   CHECK(bldc_inv_guard_get_counters(&g)->over_current_trips == 2u);
+}
+
+static void test_float_samples_trip_by_the_same_rule_as_double_ones(void) {
+  bldc_inv_guard g = make(0u, 0, 2.5);
+  const float at_limit[3] = {2.5f, -2.5f, 0.0f};
+  CHECK(!bldc_inv_guard_check_current_f32(&g, at_limit));
+  const float above[3] = {0.0f, 0.0f, 2.5000002f}; /* the next float after the trip */
+  CHECK(bldc_inv_guard_check_current_f32(&g, above));
+  const float zero[3] = {0.0f, 0.0f, 0.0f};
+  CHECK(bldc_inv_guard_check_current_f32(&g, zero)); /* latched, either precision */
+  const double zero_d[3] = {0.0, 0.0, 0.0};
+  CHECK(bldc_inv_guard_check_current_f64(&g, zero_d));
+  CHECK(bldc_inv_guard_get_counters(&g)->over_current_trips == 1u);
+  bldc_inv_guard_clear_latch(&g);
+  const float below[3] = {0.0f, -2.5000002f, 0.0f};
+  CHECK(bldc_inv_guard_check_current_f32(&g, below));
+  g = make(0u, 0, 0.0); /* no trip */
+  const float big[3] = {1e9f, -1e9f, 0.0f};
+  CHECK(!bldc_inv_guard_check_current_f32(&g, big));
 }
 
 static void test_no_trip_current_and_non_finite_currents_never_trip(void) {
   bldc_inv_guard g = make(0u, 0, 0.0);
   const double big[3] = {1e9, -1e9, 0.0};
-  CHECK(!bldc_inv_guard_check_current(&g, big));
+  CHECK(!bldc_inv_guard_check_current_f64(&g, big));
   volatile double zero = 0.0;
   g = make(0u, 0, zero / zero); /* NaN: no trip */
-  CHECK(!bldc_inv_guard_check_current(&g, big));
+  CHECK(!bldc_inv_guard_check_current_f64(&g, big));
   g = make(0u, 0, 2.0);
   const double nan[3] = {zero / zero, zero / zero, zero / zero};
-  CHECK(!bldc_inv_guard_check_current(&g, nan));
+  CHECK(!bldc_inv_guard_check_current_f64(&g, nan));
 }
 
 static void test_a_reset_disarms_and_clears_but_keeps_a_pending_report(void) {
@@ -162,7 +181,7 @@ static void test_a_reset_disarms_and_clears_but_keeps_a_pending_report(void) {
   CHECK(bldc_inv_guard_setpoint(&g, true, 2, 0) == BLDC_INV_GUARD_CLOSE);
   CHECK(bldc_inv_guard_check_watchdog(&g, 11 * MS_NS));
   const double above[3] = {3.0, 0.0, 0.0};
-  CHECK(bldc_inv_guard_check_current(&g, above));
+  CHECK(bldc_inv_guard_check_current_f64(&g, above));
   bldc_inv_guard_reset(&g);
   CHECK(!bldc_inv_guard_watchdog_tripped(&g) && !bldc_inv_guard_over_current(&g));
   CHECK(bldc_inv_guard_watchdog_bit(&g)); /* the trip has not been reported yet */
@@ -194,6 +213,8 @@ const test_case kGuardTests[] = {
      test_an_excused_stall_moves_the_deadline_only_while_armed},
     {"GuardAnOverCurrentTripsAboveTheLimitAndLatches",
      test_an_over_current_trips_above_the_limit_and_latches},
+    {"GuardFloatSamplesTripByTheSameRuleAsDoubleOnes",
+     test_float_samples_trip_by_the_same_rule_as_double_ones},
     {"GuardNoTripCurrentAndNonFiniteCurrentsNeverTrip",
      test_no_trip_current_and_non_finite_currents_never_trip},
     {"GuardAResetDisarmsAndClearsButKeepsAPendingReport",

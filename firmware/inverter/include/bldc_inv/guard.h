@@ -16,13 +16,16 @@
  *
  * Time: int64 ns of the caller's monotonic clock. The socket path's clock is ns; inverter.c's µs
  * clock times 1000, exact below 2^63 ns (292 years). Ages: in periods, as the caller counts
- * them (a basis period, or a basis time rounded to periods). Currents: double, so the
- * emulator's plant currents are checked unrounded; float samples convert exactly (on a
- * single-precision FPU the conversion and compares are libgcc calls: see the size report).
+ * them (a basis period, or a basis time rounded to periods). Currents: in the caller's
+ * precision, one rule for both: the firmware's float samples against the trip rounded to
+ * float (exact for a float trip, as bldc_inv_config's; no double arithmetic on a
+ * single-precision FPU), the emulator's double plant currents against the trip as configured.
  *
  * Portable C11, no heap, no OS: only <stdint.h> and <stdbool.h>. Interrupt context: the
- * caller's (the calls share the guard's state and are not re-entrant). Cost: every call is a
- * handful of compares and stores; bldc_inv_guard_check_current three current compares. */
+ * caller's (the calls share the guard's state and are not re-entrant). Cost (Cortex-M4F,
+ * measured under qemu: docs/inverter_firmware.md): every call is a handful of compares and
+ * stores; the float current check 51 instructions when it trips, the double one (soft-float
+ * there) 368. Init converts the trip to float (a libgcc call on such an FPU). */
 
 #include <stdbool.h>
 #include <stdint.h>
@@ -59,6 +62,7 @@ typedef struct {
   bool watchdog_unreported; /* tripped, and no report has carried the bit yet */
   bool over_current;        /* latched */
   bool coasting;            /* the bridge is open because the held set-point outlived it */
+  float trip_current_f32_A; /* the trip rounded to float, for the float check */
 } bldc_inv_guard;
 
 /* Takes the config (copied); nothing armed, nothing latched, the held age 0. */
@@ -102,8 +106,10 @@ void bldc_inv_guard_period(bldc_inv_guard* g);
 bool bldc_inv_guard_check_lifetime(bldc_inv_guard* g, bool bridge_closed);
 
 /* The newest sample's phase currents i_A[3] [A]: true while the over-current latch holds
- * (tripped by these, or before): open the bridge. */
-bool bldc_inv_guard_check_current(bldc_inv_guard* g, const double i_A[3]);
+ * (tripped by these, or before): open the bridge. A current trips when it is above the trip
+ * or below its negative (NaN never). _f32 for float samples, _f64 for double ones. */
+bool bldc_inv_guard_check_current_f32(bldc_inv_guard* g, const float i_A[3]);
+bool bldc_inv_guard_check_current_f64(bldc_inv_guard* g, const double i_A[3]);
 
 /* A report carrying the status has left: the watchdog bit clears unless it still holds. */
 void bldc_inv_guard_reported(bldc_inv_guard* g);
