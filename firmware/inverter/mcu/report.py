@@ -63,6 +63,11 @@ def main():
           "(the caller owns the bldc_inv state)")
 
     frames, edges = parse_callgraphs(a.ci_dir)
+    missing = [r for r in ROOTS if r not in frames]
+    if missing:
+        sys.exit(f"report.py: no call graph for {', '.join(missing)} under {a.ci_dir} "
+                 "(-fcallgraph-info=su writes *.ci beside each object; a compiler cache that "
+                 "does not restore them leaves them out)")
     print("  worst stack by call graph (library frames; + the port's own functions):")
     for r in ROOTS:
         d, port = worst_stack(r, frames, edges)
