@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "bldc/config/cli_overrides.hpp"
+#include "bldc/config/command_line.hpp"
 #include "bldc/rt/realtime_setup.hpp"
 
 namespace bldc::plant::app {
@@ -173,14 +174,11 @@ ParseOutcome ParsePlantAppOptions(int argc, const char* const* argv) {
                  "inject a fault to test the drive: KIND@PERIOD[:VALUE], KIND drop, duplicate, "
                  "delay (ms), corrupt, nan, spike (A), stuck (repeatable; socket transport only)");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
+  if (const auto stop = config::ParseCommandLine(app, argc, argv)) {
+    if (stop->exit_code != 0) return fail(stop->message);
     r.exit_code = 0;
-    r.message = app.help();
+    r.message = stop->message;
     return r;
-  } catch (const CLI::ParseError& e) {
-    return fail(std::string(e.what()) + "\nRun with --help for the flags.");
   }
   if (!c.loop.timing) c.loop.timing = "lockstep";  // bldc-plant's default
   if (!c.plant.watchdog_ms) {

@@ -4,6 +4,7 @@
 add_library(bldc_config
   bench_config.cpp
   cli_overrides.cpp
+  command_line.cpp
   config_file.cpp
   schema_checks.cpp
 )

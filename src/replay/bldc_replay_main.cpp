@@ -16,6 +16,7 @@
 #include <string>
 
 #include "bldc/config/cli_overrides.hpp"
+#include "bldc/config/command_line.hpp"
 #include "bldc/replay/identification_log.hpp"
 #include "bldc/replay/replay_identification.hpp"
 
@@ -91,10 +92,8 @@ int Run(int argc, char** argv) {
       ->check(CLI::IsMember({"applied", "commanded"}));
   app.add_option("--json", json_path, "also write the results here as JSON (full precision)");
   app.add_option("--trace", trace_path, "write the estimate after every sample here (CSV)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+  if (const auto stop = bldc::config::ParseCommandLine(app, argc, argv)) {
+    return bldc::config::PrintCommandLineExit(*stop, "bldc-replay");
   }
   try {
     flags.Finish();

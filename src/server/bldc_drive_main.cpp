@@ -16,6 +16,7 @@
 #include <string>
 
 #include "bldc/config/cli_overrides.hpp"
+#include "bldc/config/command_line.hpp"
 #include "bldc/core/check.hpp"
 #include "bldc/drivers/can_driver.hpp"
 #include "bldc/drivers/emulator_driver.hpp"
@@ -229,11 +230,8 @@ int Run(int argc, char** argv) {
   flags.AddConfigFlags();
   flags.DeclareFlags(bldc::config::kDrive);
   DeclareSessionFlags(app, session);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
-    return app.exit(e) == 0 ? 0 : 2;
+  if (const auto stop = bldc::config::ParseCommandLine(app, argc, argv)) {
+    return bldc::config::PrintCommandLineExit(*stop, "bldc-drive");
   }
   if (!bench.loop.timing) bench.loop.timing = "realtime";  // the drive's default
   try {

@@ -14,5 +14,5 @@ target_link_libraries(bldc-sim PRIVATE bldc::sim bldc::config bldc::plant_app CL
 
 # The identification benchmark (scripts/bench identify): not installed.
 add_executable(bldc-identify-bench identify_bench_main.cpp)
-target_link_libraries(bldc-identify-bench PRIVATE bldc::sim CLI11::CLI11 fmt::fmt
+target_link_libraries(bldc-identify-bench PRIVATE bldc::sim bldc::config CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json bldc_warnings)

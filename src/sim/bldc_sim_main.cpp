@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bldc/config/cli_overrides.hpp"
+#include "bldc/config/command_line.hpp"
 #include "bldc/sim/scenario.hpp"
 #include "plant_app_options.hpp"
 
@@ -54,11 +55,8 @@ int Run(int argc, char** argv) {
                  "run this many seeds (scenario.seed, +1, ...) and print statistics")
       ->check(CLI::Range(1, 1000));
   app.add_option("--summary", summary_path, "write a JSON summary here");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help is exit 0; any bad flag or value is exit 2, with CLI11's message naming it.
-    return app.exit(e) == 0 ? 0 : 2;
+  if (const auto stop = bldc::config::ParseCommandLine(app, argc, argv)) {
+    return bldc::config::PrintCommandLineExit(*stop, "bldc-sim");
   }
   try {
     flags.Finish();

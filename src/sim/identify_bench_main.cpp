@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bldc/config/command_line.hpp"
 #include "bldc/sim/identification_trial.hpp"
 
 namespace {
@@ -127,10 +128,8 @@ int Run(int argc, char** argv) {
   app.add_option("--control-s", control_s,
                  "control stage of the three control runs per seed [s]; 0: none")
       ->check(CLI::Range(0.0, 10.0));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;  // bad input: 2, as every program of the project
+  if (const auto stop = bldc::config::ParseCommandLine(app, argc, argv)) {
+    return bldc::config::PrintCommandLineExit(*stop, "bldc-identify-bench");
   }
 
   const std::vector<std::string> motors = SplitList(motors_text);

@@ -33,8 +33,10 @@ add_test(NAME CtlWatchShowsTheDriveLiveInATerminal
 set_tests_properties(CtlWatchShowsTheDriveLiveInATerminal PROPERTIES
                      LABELS integration TIMEOUT 120)
 
-# Every script refuses bad arguments with exit 2 and one line, before starting anything.
+# Every script and program refuses bad arguments with exit 2 and one line, before starting
+# anything.
 add_test(NAME ScriptsRefuseBadArgumentsBeforeStartingAnything
-         COMMAND ${_py} ${_dir}/front_door_test.py --root ${PROJECT_SOURCE_DIR})
+         COMMAND ${_py} ${_dir}/front_door_test.py --root ${PROJECT_SOURCE_DIR}
+                 --build ${PROJECT_BINARY_DIR})
 set_tests_properties(ScriptsRefuseBadArgumentsBeforeStartingAnything PROPERTIES
                      LABELS integration TIMEOUT 120)

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""The front door: every script fed bad arguments exits 2 with one line naming the argument,
-before it starts anything, and leaves no process behind (each runs in its own session, which
-must be empty once it exited). BLDC_NO_SETUP=1: the scripts use the build as it is.
+"""The front door: every script and every program fed bad arguments exits 2 with one line
+naming the argument, before it starts anything, and leaves no process behind (each runs in its
+own session, which must be empty once it exited). BLDC_NO_SETUP=1: the scripts use the build as
+it is.
 
-  front_door_test.py --root SOURCE_DIR
+  front_door_test.py --root SOURCE_DIR --build BUILD_DIR
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ CASES = [
     ("plot", [], r"usage: scripts/plot LOG"),
     ("plot", ["/nonexistent/run.lcmlog"], r"/nonexistent/run.lcmlog: no such file"),
     ("replay", ["/nonexistent/run.lcmlog"], r"/nonexistent/run.lcmlog: no such file"),
+    ("replay", ["--bogus"], r"^bldc-replay: unknown argument '--bogus'"),
     ("soak", ["--minutes", "abc"], r"--minutes must be a number > 0, got 'abc'"),
     ("soak", ["--period-us", "0"], r"--period-us: Value 0 not in range"),
     ("soak", ["--bogus"], r"unknown option '--bogus'"),
@@ -38,6 +40,21 @@ CASES = [
     ("can-up", ["--node-id", "99"], r"--node-id 99: must be 0..15"),
     ("vmrun", ["--mtu", "x"], r"--mtu needs a number"),
     ("vmrun", [], r"no command given"),
+]
+
+# The programs (CLI11, config/command_line.hpp): a program under BUILD_DIR, arguments, the line.
+# An unknown flag is named even where a required argument is missing too (bldc-replay's LOG).
+PROGRAM_CASES = [
+    ("src/server/bldc-drive", ["--bogus"], r"^bldc-drive: unknown argument '--bogus'"),
+    ("src/server/bldc-drive", ["--node-id", "16"], r"^bldc-drive: --node-id: Value 16 not in"),
+    ("plant/app/bldc-plant", ["--bogus"], r"^bldc-plant: unknown argument '--bogus'"),
+    ("src/sim/bldc-sim", ["--bogus"], r"^bldc-sim: unknown argument '--bogus'"),
+    ("src/sim/bldc-sim", ["--seeds"], r"^bldc-sim: --seeds: 1 required .* missing"),
+    ("src/replay/bldc-replay", ["--bogus"], r"^bldc-replay: unknown argument '--bogus'"),
+    ("src/replay/bldc-replay", ["a.log", "b.log"], r"^bldc-replay: unknown argument 'b.log'"),
+    ("src/replay/bldc-replay", [], r"^bldc-replay: log is required"),
+    ("src/sim/bldc-identify-bench", ["--bogus"],
+     r"^bldc-identify-bench: unknown argument '--bogus'"),
 ]
 
 
@@ -61,11 +78,22 @@ class FrontDoor(unittest.TestCase):
                 if script not in ("plot",):  # argparse adds its usage line above the error
                     self.assertEqual(len(err.strip().splitlines()), 1, err)
 
+    def test_every_program_refuses_bad_arguments_with_exit_2_and_one_line(self):
+        for program, argv, message in PROGRAM_CASES:
+            with self.subTest(program=program, argv=argv):
+                p = subprocess.run([f"{ARGS.build}/{program}", *argv], capture_output=True,
+                                   text=True, timeout=30)
+                self.assertEqual(p.returncode, 2, f"{program} {argv}: {p.stderr}")
+                self.assertRegex(p.stderr, message)
+                self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+                self.assertEqual(p.stdout, "")
+
 
 def main() -> None:
     global ARGS
     p = argparse.ArgumentParser()
     p.add_argument("--root", required=True)
+    p.add_argument("--build", required=True)
     ARGS, rest = p.parse_known_args()
     unittest.main(argv=[sys.argv[0], "-v", *rest])
 
