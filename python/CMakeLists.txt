@@ -35,7 +35,7 @@ configure_file(bldc-ctl.in ${CMAKE_CURRENT_BINARY_DIR}/bldc-ctl @ONLY
 # The installed launcher: share/bldc/python relative to bin/.
 file(RELATIVE_PATH _bin_to_python
   /${CMAKE_INSTALL_BINDIR} /${CMAKE_INSTALL_DATADIR}/bldc/python)
-set(BLDC_CTL_PYTHON /usr/bin/env python3)
+set(BLDC_CTL_PYTHON "/usr/bin/env python3")
 set(BLDC_CTL_PATH_CODE
     "[os.path.join(os.path.dirname(os.path.realpath(__file__)), \"${_bin_to_python}\")]")
 configure_file(bldc-ctl.in ${CMAKE_CURRENT_BINARY_DIR}/install/bldc-ctl @ONLY)

@@ -25,10 +25,11 @@ add_test(NAME AConsumerBuildsAgainstTheInstalledPackageWithFindPackage
 set_tests_properties(AConsumerBuildsAgainstTheInstalledPackageWithFindPackage PROPERTIES
                      LABELS integration FIXTURES_REQUIRED bldc_installed TIMEOUT 90)
 
-# The installed programs load the prefix's own liblcm (RUNPATH), not the build's .venv.
+# The installed programs load the prefix's own liblcm (RUNPATH), not the build's .venv;
+# bldc-ctl runs the system's python3 on the prefix's share/bldc/python.
 add_test(NAME InstalledProgramsRunFromThePrefix
          COMMAND env -u LD_LIBRARY_PATH bash -c
-                 "set -e; for p in bldc-drive bldc-plant bldc-sim bldc-replay; do \"$0/$p\" --help >/dev/null; echo \"$p --help: ok\"; done"
+                 "set -e; for p in bldc-drive bldc-plant bldc-sim bldc-replay bldc-ctl; do \"$0/$p\" --help >/dev/null; echo \"$p --help: ok\"; done"
                  ${_prefix}/${CMAKE_INSTALL_BINDIR})
 set_tests_properties(InstalledProgramsRunFromThePrefix PROPERTIES LABELS integration
                      FIXTURES_REQUIRED bldc_installed)
