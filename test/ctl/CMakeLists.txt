@@ -40,3 +40,12 @@ add_test(NAME ScriptsRefuseBadArgumentsBeforeStartingAnything
                  --build ${PROJECT_BINARY_DIR})
 set_tests_properties(ScriptsRefuseBadArgumentsBeforeStartingAnything PROPERTIES
                      LABELS integration TIMEOUT 120)
+
+# The installed unit under systemd as PID 1 (scripts/vmrun --systemd): user, real-time grants,
+# the console against it; its output is the README's "Running the drive as a service".
+add_test(NAME DriveServiceRunsUnderSystemdInVm
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --systemd --
+                 ${_dir}/service_in_vm.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(DriveServiceRunsUnderSystemdInVm PROPERTIES LABELS "integration;vm"
+                     RUN_SERIAL TRUE SKIP_RETURN_CODE 77 TIMEOUT 600
+                     ENVIRONMENT "BLDC_VM_TIMEOUT=540;BLDC_VM_SMP=2;BLDC_VM_MEM=1G")
