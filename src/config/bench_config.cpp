@@ -2,6 +2,11 @@
 
 namespace bldc::config {
 
+std::string DefaultEmulatorSocket(std::string_view name) {
+  if (name == server::kDefaultDriveName) return "/tmp/bldc-plant.sock";
+  return "/tmp/bldc-plant-" + std::string(name) + ".sock";
+}
+
 core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) {
   core::DriveStateMachineConfig cc;
   core::ControlCoreConfig& core = cc.core;

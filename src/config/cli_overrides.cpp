@@ -163,6 +163,9 @@ void CliOverrides::Finish() {
     if (b.option->count() == 0) continue;
     for (const std::string& key : b.keys) loaded_.origins.where[key] = b.option->get_name();
   }
+  if (!loaded_.origins.where.contains("driver.socket")) {
+    loaded_.config.driver.socket = DefaultEmulatorSocket(loaded_.config.lcm_name);
+  }
 }
 
 }  // namespace bldc::config

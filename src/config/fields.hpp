@@ -350,7 +350,7 @@ void VisitFields(C& c, V& v) {
         .choices = {"emulator", "can"}},
     c.driver.kind);
   v(Key{.path = "driver.socket",
-        .doc = "emulator socket path",
+        .doc = "emulator socket path; when set nowhere it follows lcm.name",
         .programs = kLinkUsers,
         .flag = "--socket"},
     c.driver.socket);

@@ -248,6 +248,25 @@ TEST(CliOverrides, AFlagOverridesTheFilesValueAndBecomesItsOrigin) {
   EXPECT_TRUE(cli.print_config);
 }
 
+TEST(CliOverrides, TheEmulatorSocketFollowsTheNameUnlessSetAndTheDefaultNameKeepsItsPath) {
+  Cli unnamed("");
+  ASSERT_EQ(unnamed.Run({}), "");
+  EXPECT_EQ(unnamed.loaded.config.driver.socket, "/tmp/bldc-plant.sock");
+  EXPECT_EQ(BenchConfig{}.driver.socket, "/tmp/bldc-plant.sock");
+  Cli named("");
+  ASSERT_EQ(named.Run({"--name", "A"}), "");
+  EXPECT_EQ(named.loaded.config.driver.socket, "/tmp/bldc-plant-A.sock");
+  Cli named_in_file("[lcm]\nname = \"B\"\n");
+  ASSERT_EQ(named_in_file.Run({}), "");
+  EXPECT_EQ(named_in_file.loaded.config.driver.socket, "/tmp/bldc-plant-B.sock");
+  Cli flag("");
+  ASSERT_EQ(flag.Run({"--name", "A", "--socket", "/run/a.sock"}), "");
+  EXPECT_EQ(flag.loaded.config.driver.socket, "/run/a.sock") << "a flag wins over the rule";
+  Cli file("[driver]\nsocket = \"/run/f.sock\"\n");
+  ASSERT_EQ(file.Run({"--name", "A"}), "");
+  EXPECT_EQ(file.loaded.config.driver.socket, "/run/f.sock") << "the file wins over the rule";
+}
+
 TEST(CliOverrides, TheFlagsRangeAppliesToTheFilesValueNamingKeyFileAndLine) {
   EXPECT_PRED2(Contains, Cli("[loop]\nperiod_us = 5.0\n").Run({}),
                "bench.toml:2:13: loop.period_us: Value 5 not in range 10");

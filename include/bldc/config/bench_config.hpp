@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bldc/core/drive_state_machine.hpp"
@@ -132,9 +133,14 @@ struct CanSection {
   double inverter_watchdog_ms = PlantSection::kLockstepWatchdog_ms;
 };
 
+/// The emulator socket of the drive named `name` when driver.socket is set neither in the file
+/// nor by a flag: the default name's is /tmp/bldc-plant.sock, any other name's
+/// /tmp/bldc-plant-NAME.sock, so that named pairs on one host need no --socket each.
+std::string DefaultEmulatorSocket(std::string_view name);
+
 struct DriverSection {
   std::string kind = "emulator";  ///< "emulator" (local socket) or "can"
-  std::string socket = "/tmp/bldc-plant.sock";
+  std::string socket = DefaultEmulatorSocket(server::kDefaultDriveName);
   double connect_timeout_s = 5.0;
   CanSection can{};
 };

@@ -43,8 +43,9 @@ class CliOverrides {
   /// The option declared for `key` by DeclareFlags, or nullptr.
   CLI::Option* OptionFor(std::string_view key) const;
 
-  /// After app.parse(): records the flags given as the origins of their keys. Throws
-  /// ConfigError for a --load-step that does not parse.
+  /// After app.parse(): records the flags given as the origins of their keys; a driver.socket
+  /// set nowhere follows lcm.name (DefaultEmulatorSocket). Throws ConfigError for a
+  /// --load-step that does not parse.
   void Finish();
 
   bool print_config() const { return print_config_; }
