@@ -77,6 +77,7 @@ struct TelemetryEncoder::Impl {
     Put3(batch.u_V[n], r.u_V);
     Put3(batch.u_applied_V[n], t.measurement.u_applied_V);
     batch.u_applied_valid[n] = t.measurement.u_applied_valid;
+    batch.omega_control_rad_s[n] = t.omega_control_rad_s;
     batch.omega_ref_rad_s[n] = t.reference.omega_rad_s;
     batch.domega_ref_rad_s2[n] = t.reference.domega_rad_s2;
     Put3(batch.i_ref_A[n], t.i_ref_A);
