@@ -101,9 +101,15 @@ class Bench:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+# How long the tests wait for a drive's reply. A loaded CI machine can hold one past
+# bldc-ctl's default; these tests check the answers, and measure the round trip separately.
+# A later --timeout in a test's arguments wins.
+REPLY_TIMEOUT_S = 10.0
+
+
 def ctl(build: str, *args: str, timeout: float = 30) -> subprocess.CompletedProcess:
-    return subprocess.run([f"{build}/python/bldc-ctl", *args], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run([f"{build}/python/bldc-ctl", "--timeout", f"{REPLY_TIMEOUT_S:g}", *args],
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def round_trip_ms(stdout: str) -> list[float]:

@@ -15,7 +15,7 @@ import sys
 import time
 import unittest
 
-from bench import Bench, add_paths, ctl, round_trip_ms
+from bench import REPLY_TIMEOUT_S, Bench, add_paths, ctl, round_trip_ms
 
 ARGS: argparse.Namespace
 NAME = "CTL_TEST"
@@ -40,7 +40,7 @@ class Console(unittest.TestCase):
 
     def wait_mode(self, mode: str, timeout_s: float = 20.0) -> None:
         import bldc
-        with bldc.Drive(NAME, ARGS.url) as d:
+        with bldc.Drive(NAME, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
             d.wait_for_mode(mode, timeout_s)
 
     def test_1_a_fresh_drive_is_listed_and_idle(self):
@@ -79,7 +79,7 @@ class Console(unittest.TestCase):
 
     def test_5_an_energising_command_without_arm_is_refused_after_disarm(self):
         import bldc
-        with bldc.Drive(NAME, ARGS.url) as d:
+        with bldc.Drive(NAME, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
             d.disarm()
             with self.assertRaises(bldc.Refused) as e:
                 d.control(arm=False)
@@ -98,7 +98,7 @@ class Console(unittest.TestCase):
             bench.pair(name, ARGS.timing, plant_args=tuple(spikes))
             base = ("--drive", name, "--lcm-url", ARGS.url)
             import bldc
-            with bldc.Drive(name, ARGS.url) as d:
+            with bldc.Drive(name, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
                 # Lockstep plant time runs at the drive's pace: 0.3x the wall clock under TSan.
                 d.wait_for_mode("FAULT", 60)
             status = ctl(ARGS.build, *base, "status").stdout
@@ -115,7 +115,7 @@ class Console(unittest.TestCase):
     def test_7_round_trip_of_a_command_is_milliseconds(self):
         import bldc
         rts = []
-        with bldc.Drive(NAME, ARGS.url) as d:
+        with bldc.Drive(NAME, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
             for _ in range(20):
                 rts.append(d.arm().round_trip_s * 1e3)
                 time.sleep(0.06)  # under the drive's rate limit (20/s)

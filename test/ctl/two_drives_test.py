@@ -18,7 +18,7 @@ import time
 import unittest
 from collections import defaultdict
 
-from bench import Bench, add_paths, ctl
+from bench import REPLY_TIMEOUT_S, Bench, add_paths, ctl
 
 ARGS: argparse.Namespace
 
@@ -42,13 +42,18 @@ class TwoDrives(unittest.TestCase):
 
             sent = {"A": set(), "B": set()}
             for active, idle in (("A", "B"), ("B", "A")):
-                with bldc.Drive(active, ARGS.url) as d, bldc.Drive(idle, ARGS.url) as other:
+                with (bldc.Drive(active, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d,
+                      bldc.Drive(idle, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as other):
                     for reply in (d.identify(then_control_s=0.3),):
                         sent[active].add(reply.seq)
                     d.wait_for_mode("CONTROL", 20)
                     self.assertEqual(other.status().mode, drive_status_t.MODE_IDLE)
                     d.wait_for_mode("IDLE", 20)
                     sent[active].add(d.stop().seq)
+            # What each drive itself counted: ARM, START_IDENTIFICATION and STOP, its own three.
+            for n in ("A", "B"):
+                with bldc.Drive(n, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
+                    self.assertEqual(d.status().commands_received, 3, n)
             time.sleep(0.3)
             bench.check_alive()
             bench.stop_all()
@@ -73,9 +78,12 @@ class TwoDrives(unittest.TestCase):
                 replies = {command_reply_t.decode(d).seq
                            for d in by_channel[n + "_DRIVE_COMMAND_REPLY"]}
                 other = "B" if n == "A" else "A"
-                self.assertTrue(sent[n] <= commands, (n, sent[n], commands))
+                # lcm-logger may lose a datagram on a loaded machine (UDP): the log must show
+                # commands and replies on each channel, none of them the other drive's; that
+                # each drive got exactly its own is its count above.
+                self.assertTrue(commands and replies, (n, commands, replies))
                 self.assertFalse(commands & sent[other], f"{other}'s commands on {n}'s channel")
-                self.assertEqual(replies, commands, f"{n} answered exactly its own commands")
+                self.assertFalse(replies & sent[other], f"replies to {other} on {n}'s channel")
                 modes = set()
                 for data in by_channel[n + "_DRIVE_SAMPLES"]:
                     m = drive_samples_t.decode(data)

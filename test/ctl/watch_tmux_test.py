@@ -17,7 +17,7 @@ import sys
 import time
 import unittest
 
-from bench import Bench, add_paths
+from bench import REPLY_TIMEOUT_S, Bench, add_paths
 
 ARGS: argparse.Namespace
 NAME = "WATCHED"
@@ -62,7 +62,7 @@ class Watch(unittest.TestCase):
                 tmux("new-session", "-d", "-s", "w", "-x", "120", "-y", "30", cmd)
                 tmux.wait_for(rf"drive {NAME} on ")
                 tmux.wait_for(r"state   IDLE")
-                with bldc.Drive(NAME, ARGS.url) as d:
+                with bldc.Drive(NAME, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
                     d.identify(then_control_s=0.0)
                     d.wait_for_mode("CONTROL", 20)
                     d.reference_constant(60.0)
@@ -74,7 +74,7 @@ class Watch(unittest.TestCase):
                                 r"view +[0-9.]+ states/s received"):
                     screen = tmux.wait_for(pattern)
                 print("\n--- captured screen ---\n" + screen, file=sys.stderr)
-                with bldc.Drive(NAME, ARGS.url) as d:
+                with bldc.Drive(NAME, ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
                     d.stop()
                 tmux("send-keys", "-t", "w", "C-c")
                 deadline = time.monotonic() + 10
@@ -95,7 +95,8 @@ class Watch(unittest.TestCase):
             # can fault it.
             bench.pair(NAME + "_RATE", "lockstep")
             import bldc
-            with bldc.Drive(NAME + "_RATE", ARGS.url) as d:  # the drive publishes while it runs
+            # the drive publishes while it runs
+            with bldc.Drive(NAME + "_RATE", ARGS.url, timeout_s=REPLY_TIMEOUT_S) as d:
                 d.identify(then_control_s=0.0)
                 d.wait_for_mode("CONTROL", 20)
             tmux = Tmux(f"bldc-rate-{bench.dir.name}")
@@ -104,7 +105,7 @@ class Watch(unittest.TestCase):
                    f"watch --duration 5; echo $? > {done}; sleep 30")
             # What the drive published meanwhile, counted by a plain subscriber beside the view.
             published = 0
-            with bldc.Drive(NAME + "_RATE", ARGS.url) as ref:
+            with bldc.Drive(NAME + "_RATE", ARGS.url, timeout_s=REPLY_TIMEOUT_S) as ref:
                 try:
                     tmux("new-session", "-d", "-s", "w", "-x", "120", "-y", "30", cmd)
                     deadline = time.monotonic() + 20
