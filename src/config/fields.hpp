@@ -229,10 +229,10 @@ void VisitFields(C& c, V& v) {
     c.gains.emf_advance_periods);
   v(Key{.path = "gains.speed_pll_bandwidth_rad_s",
         .doc = "the cascade's speed from the encoder angle through a PLL of this bandwidth "
-               "(at most 0.5/Ts); 0: the measured w, as the paper [rad/s]",
+               "(its limit falls with the period); 0: the measured w, as the paper [rad/s]",
         .programs = kControlUsers,
         .flag = "--speed-pll-bandwidth",
-        .bound = In(0.0, 1e5),
+        .bound = kNonNegative,
         .feeds = {"speed_pll_bandwidth_rad_s"}},
     c.gains.speed_pll_bandwidth_rad_s);
   v.Section("gains.velocity", "Outer velocity loop (30)-(31); the paper: zeta 1, wn 100.");

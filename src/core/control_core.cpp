@@ -154,16 +154,7 @@ const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) no
   }
   prev_t_s_ = m.t_s;
   const double t = m.t_s - stage_origin_s_;
-  // The PLL runs on every sample, so that it is locked when control starts; it locks on
-  // afresh (at the measured ω) after a gap of more than kPllMaxGapPeriods periods.
-  const double pll_gap_s = m.t_s - pll_prev_t_s_;
-  if (speed_pll_locked_ && pll_gap_s > 0.0 && pll_gap_s <= kPllMaxGapPeriods * config_.period_s) {
-    speed_pll_.Step(m.theta_rad, pll_gap_s);
-  } else {
-    speed_pll_locked_ = true;
-    speed_pll_.Reset(m.theta_rad, m.omega_rad_s);
-  }
-  pll_prev_t_s_ = m.t_s;
+  if (config_.speed_pll_bandwidth_rad_s > 0.0) StepSpeedPll(m);
   if (tel != nullptr) {
     *tel = StepTelemetry{};
     tel->stage = stage_;
@@ -188,6 +179,19 @@ const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) no
     tel->estimate = estimate_;
   }
   return u_V_;
+}
+
+void ControlCore::StepSpeedPll(const Measurement& m) noexcept {
+  // The PLL runs on every sample, so that it is locked when control starts; it locks on
+  // afresh (at the measured ω) after a gap of more than kPllMaxGapPeriods periods.
+  const double gap_s = m.t_s - pll_prev_t_s_;
+  if (speed_pll_locked_ && gap_s > 0.0 && gap_s <= kPllMaxGapPeriods * config_.period_s) {
+    speed_pll_.Step(m.theta_rad, gap_s);
+  } else {
+    speed_pll_locked_ = true;
+    speed_pll_.Reset(m.theta_rad, m.omega_rad_s);
+  }
+  pll_prev_t_s_ = m.t_s;
 }
 
 void ControlCore::StepIdentify(const Measurement& m, double t, double dt,

@@ -114,6 +114,7 @@ class ControlCore {
 
  private:
   void UpdateEstimate() noexcept;
+  void StepSpeedPll(const Measurement& m) noexcept;
   void StepIdentify(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
   void StepControl(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
 
