@@ -115,8 +115,9 @@ def end_pair(plant: subprocess.Popen, drive: subprocess.Popen, what: str) -> Non
 
 def send_arm(args, drive: subprocess.Popen) -> None:
     """ARM commands (harmless: ARM only opens the arm window) on BLDC_DRIVE_COMMAND every 20 ms
-    until the drive answers on BLDC_DRIVE_COMMAND_REPLY: a lockstep run lasts only a few hundred
-    ms, and a command sent before the drive has subscribed is not heard."""
+    until the drive has answered three on BLDC_DRIVE_COMMAND_REPLY (or the run ended): a lockstep
+    run lasts only a few hundred ms, a command sent before the drive has subscribed is not heard,
+    and lcm-logger, beside the run's sample traffic, can lose one datagram (UDP)."""
     import lcm
     sys.path.insert(0, args.types_dir)
     from bldc_lcm import drive_command_t
@@ -124,7 +125,7 @@ def send_arm(args, drive: subprocess.Popen) -> None:
     replies = []
     lc.subscribe("BLDC_DRIVE_COMMAND_REPLY", lambda channel, data: replies.append(data))
     seq = 0
-    while not replies and drive.poll() is None:
+    while len(replies) < 3 and drive.poll() is None:
         seq += 1
         m = drive_command_t()
         m.utime = int(time.time() * 1e6)
