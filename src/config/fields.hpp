@@ -61,11 +61,14 @@ struct Preset {
 inline const std::vector<Preset>& Presets() {
   static const std::vector<Preset> presets = {
       {"--paper-excitation",
-       "the paper's exact 70 V input (~66 A on its motor; turns the over-current trip off)",
+       "the paper's exact input (38): 70 V, never reversed (~66 A on its motor; turns the "
+       "over-current trip off)",
        kControlUsers,
-       {"identification.excitation", "limits.over_current_trip_A"},
+       {"identification.excitation", "identification.reversal_fraction",
+        "limits.over_current_trip_A"},
        [](BenchConfig& c) {
          c.identification.excitation = "paper";
+         c.identification.reversal_fraction = 0.0;
          c.limits.over_current_trip_A = 0.0;
        }},
       {"--all-phases",
@@ -177,6 +180,12 @@ void VisitFields(C& c, V& v) {
         .programs = kControlUsers,
         .feeds = {"excitation.initial_gain"}},
     c.identification.initial_gain);
+  v(Key{.path = "identification.reversal_fraction",
+        .doc = "the field turns back (wref -> -wref) at this fraction of duration_s; 0: never, "
+               "(38) as printed",
+        .programs = kControlUsers,
+        .feeds = {"excitation.reversal_fraction"}},
+    c.identification.reversal_fraction);
   v(Key{.path = "identification.phases",
         .doc = "phase equations stacked in (18): [1] the paper, [1, 2, 3] all (flag: 1,2,3)",
         .programs = kIdentifierUsers,

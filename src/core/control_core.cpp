@@ -89,10 +89,10 @@ void ControlCore::Stop() noexcept {
   u_V_ = {0.0, 0.0, 0.0};
 }
 
-void ControlCore::StartIdentification() noexcept {
+void ControlCore::StartIdentification(double planned_s) noexcept {
   electrical_.Reset();
   mechanical_.Reset();
-  excitation_.Reset();
+  excitation_.Reset(planned_s);
   estimate_ = {};
   window_.clear();
   blending_ = false;

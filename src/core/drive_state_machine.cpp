@@ -171,8 +171,8 @@ void DriveStateMachine::RestartIdentification() noexcept {
     return;
   }
   ++identification_restarts_;
-  core_.StartIdentification();  // the identifier's time origin is the next sample stepped
-  stage_count_ = 0;             // and the identification runs its full duration from there
+  core_.StartIdentification(planned_identification_s_);  // its origin: the next sample stepped
+  stage_count_ = 0;  // and the identification runs its full duration from there
   identify_bridge_closed_ = false;
 }
 
@@ -229,10 +229,11 @@ CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out
     case CommandType::kNone:
       return CommandResult::kNone;
     case CommandType::kStartIdentification:
-      core_.StartIdentification();
+      identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);
+      planned_identification_s_ = identify_target_ > 0 ? cmd.identification_s : 0.0;
+      core_.StartIdentification(planned_identification_s_);
       identify_bridge_closed_ = false;
       identification_restarts_ = 0;
-      identify_target_ = PeriodsIn(cmd.identification_s, config_.core.period_s);
       control_after_identify_ = PeriodsIn(cmd.control_s, config_.core.period_s);
       control_target_ = 0;
       SetState(DriveState::kIdentify);
@@ -282,7 +283,7 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     } else if (identify_bridge_closed_) {
       RestartIdentification();
     } else if (stage_count_ > 0) {
-      core_.StartIdentification();
+      core_.StartIdentification(planned_identification_s_);
       stage_count_ = 0;
     }
   }

@@ -2,16 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace bldc::core {
 
 IdentificationExcitation::IdentificationExcitation(const ExcitationConfig& config) noexcept
-    : config_(config),
-      gain_(config.mode == ExcitationMode::kCurrentLimited ? config.initial_gain : 1.0) {}
+    : config_(config) {
+  Reset();
+}
 
-void IdentificationExcitation::Reset() noexcept {
+void IdentificationExcitation::Reset(double planned_s) noexcept {
   gain_ = config_.mode == ExcitationMode::kCurrentLimited ? config_.initial_gain : 1.0;
+  reversal_s_ = planned_s > 0.0 && config_.reversal_fraction > 0.0
+                    ? config_.reversal_fraction * planned_s
+                    : std::numeric_limits<double>::infinity();
 }
 
 PhaseArray IdentificationExcitation::Step(double t_s, const PhaseArray& i_meas_A,
@@ -28,7 +33,9 @@ PhaseArray IdentificationExcitation::Step(double t_s, const PhaseArray& i_meas_A
     gain_ = std::clamp(gain_, config_.min_gain, 1.0);
   }
   const double a = gain_ * config_.amplitude_V;
-  const double arg = config_.omega_ref_rad_s * t_s;
+  // The field's angle runs forward to the reversal and back from there: continuous voltages.
+  const double field_s = t_s < reversal_s_ ? t_s : 2.0 * reversal_s_ - t_s;
+  const double arg = config_.omega_ref_rad_s * field_s;
   return {a * BackEmfShape(arg - kPhaseShift_rad[0]), a * BackEmfShape(arg - kPhaseShift_rad[1]),
           a * BackEmfShape(arg - kPhaseShift_rad[2])};
 }
@@ -54,6 +61,9 @@ Invalid ValidateExcitation(const ExcitationConfig& c) {
   }
   if (!(c.initial_gain >= c.min_gain && c.initial_gain <= 1.0)) {
     return Refuse("excitation.initial_gain", "must be in [min_gain, 1], got ", c.initial_gain);
+  }
+  if (!(c.reversal_fraction >= 0.0 && c.reversal_fraction < 1.0)) {
+    return Refuse("excitation.reversal_fraction", "must be in [0, 1), got ", c.reversal_fraction);
   }
   return {};
 }

@@ -106,12 +106,31 @@ TEST(DriveStateMachine, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAF
   EXPECT_EQ(again.fault().value, 4.0);
 }
 
+TEST(DriveStateMachine, TurnsTheExcitationBackHalfWayThroughAPlannedIdentification) {
+  DriveStateMachine timed{DriveStateMachineConfig{}}, manual{DriveStateMachineConfig{}};
+  Motor a, b;
+  const DriveCommand planned = Identify(0.05, 0.0), open_ended = Identify(0.0, 0.0);
+  int first_difference = -1;
+  for (int n = 0; n < 500; ++n) {
+    const CycleOutput x = timed.Cycle(a.Fresh(), n == 0 ? &planned : nullptr, nullptr);
+    const CycleOutput y = manual.Cycle(b.Fresh(), n == 0 ? &open_ended : nullptr, nullptr);
+    if (first_difference < 0 && x.u_V != y.u_V) first_difference = n;
+    a.Advance(x.u_V, x.power_enabled);
+    b.Advance(y.u_V, y.power_enabled);
+  }
+  // Sample 250 is t = 25 ms, the turning point itself (the same angle either way, to the
+  // round-off of the sample times).
+  EXPECT_GE(first_difference, 250) << "the field turns back at half of the planned 50 ms";
+  EXPECT_LE(first_difference, 251) << "the field turns back at half of the planned 50 ms";
+  EXPECT_EQ(timed.state(), DriveState::kIdentify);
+}
+
 TEST(DriveStateMachine, GivesTheSameVoltagesAsControlCoreSequencedByHand) {
   DriveStateMachine dc{DriveStateMachineConfig{}};
   ControlCore reference{ControlCoreConfig{}};
   Motor a, b;
   const DriveCommand start = Identify(0.05, 0.0);
-  reference.StartIdentification();
+  reference.StartIdentification(0.05);
   for (int n = 0; n < 2000; ++n) {
     if (n == 500) {
       ASSERT_EQ(reference.StartControl(), PlausibilityStatus::kOk);

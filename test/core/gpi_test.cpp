@@ -195,6 +195,44 @@ TEST(IdentificationExcitation, PaperModeIsExactlyEquation38) {
   }
 }
 
+TEST(IdentificationExcitation, TurnsTheFieldBackAtItsFractionOfAPlannedIdentification) {
+  ExcitationConfig cfg;
+  cfg.mode = ExcitationMode::kPaperOpenLoop;  // no fold-back: the voltages are (38)'s shape
+  cfg.reversal_fraction = 0.4;
+  IdentificationExcitation x(cfg);
+  x.Reset(0.05);
+  EXPECT_NEAR(x.reversal_s(), 0.02, 1e-15);
+  for (int k = 0; k < 500; ++k) {
+    const double t = 1e-4 * k;
+    const double field = t < 0.02 ? 600.0 * t : 600.0 * (0.04 - t);  // forward, then back
+    const PhaseArray u = x.Step(t, {0.0, 0.0, 0.0}, 1e-4);
+    for (std::size_t p = 0; p < 3; ++p) {
+      EXPECT_NEAR(u[p], 70.0 * BackEmfShape(field - kPhaseShift_rad[p]), 1e-9) << "t = " << t;
+    }
+  }
+  // Continuous at the reversal: the field's angle turns, it does not jump.
+  x.Reset(0.05);
+  const PhaseArray before = x.Step(0.02 - 1e-9, {0.0, 0.0, 0.0}, 1e-4);
+  const PhaseArray after = x.Step(0.02 + 1e-9, {0.0, 0.0, 0.0}, 1e-4);
+  for (std::size_t p = 0; p < 3; ++p) EXPECT_NEAR(before[p], after[p], 1e-3);
+
+  x.Reset();  // open-ended: no end to take a fraction of, so (38) throughout
+  EXPECT_TRUE(std::isinf(x.reversal_s()));
+  cfg.reversal_fraction = 0.0;  // never: (38) as printed
+  IdentificationExcitation never(cfg);
+  never.Reset(0.05);
+  EXPECT_TRUE(std::isinf(never.reversal_s()));
+  EXPECT_DOUBLE_EQ(never.Step(0.04, {0.0, 0.0, 0.0}, 1e-4)[0], 70.0 * BackEmfShape(600.0 * 0.04));
+
+  for (const double bad_fraction : {-0.1, 1.0, std::nan("")}) {
+    ExcitationConfig bad;
+    bad.reversal_fraction = bad_fraction;
+    EXPECT_NE(ValidateExcitation(bad).Message().find("excitation.reversal_fraction"),
+              std::string::npos)
+        << bad_fraction;
+  }
+}
+
 TEST(IdentificationExcitation, CurrentLimitedModeFoldsBackWhenACurrentExceedsItsThreshold) {
   IdentificationExcitation x;  // default: current limited, 10 A, fold back above 6 A
   const double g0 = x.gain();

@@ -194,7 +194,7 @@ TEST(PlantProcess, TheControlCoreThroughTheProcessSeesExactlyTheSamplesOfRunScen
   EmulatorDriver driver(plant.Driver(true));
   driver.Open();
   core::ControlCore drive(cfg.drive.core);
-  drive.StartIdentification();
+  drive.StartIdentification(cfg.identification_s);
   driver.Enable();
   for (std::size_t n = 0; n < expected.trace.size(); ++n) {
     Feedback fb;

@@ -85,8 +85,9 @@ class ControlCore {
 
   /// IDLE: zero voltage from the next step on.
   void Stop() noexcept;
-  /// IDENTIFY: resets both identifiers and the excitation.
-  void StartIdentification() noexcept;
+  /// IDENTIFY: resets both identifiers and the excitation, for an identification planned to
+  /// last planned_s [s] (0: open-ended; the excitation's reversal needs a planned end).
+  void StartIdentification(double planned_s = 0.0) noexcept;
   /// CONTROL with the latest identified estimate, if plausible; otherwise stays in the current
   /// stage and returns why.
   PlausibilityStatus StartControl() noexcept;

@@ -165,7 +165,8 @@ class DriveStateMachine {
   Fault fault_{};
   std::int64_t cycle_ = 0;
   int missed_ = 0;
-  std::int64_t identify_target_ = 0;  // samples; 0 = manual
+  std::int64_t identify_target_ = 0;       // samples; 0 = manual
+  double planned_identification_s_ = 0.0;  // as commanded; 0: manual, open-ended
   std::int64_t control_target_ = 0;
   std::int64_t control_after_identify_ = 0;
   std::int64_t stage_count_ = 0;         // samples stepped in the current stage

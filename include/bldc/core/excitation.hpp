@@ -1,5 +1,6 @@
 #pragma once
-/// The open-loop identification excitation (38) and its current-limited variant.
+/// The open-loop identification excitation (38), its current-limited variant, and the
+/// reversal of its field half-way through a planned identification.
 
 #include <cstdint>
 #include <string>
@@ -30,21 +31,31 @@ struct ExcitationConfig {
   double min_gain = 0.02;          ///< g never falls below this (keeps the input rich)
   double initial_gain = 0.1;       ///< g at the start: a soft start, since the first samples
                                    ///< see no current yet and cannot fold back in time
+  /// The field turns back (ωref → −ωref, the voltages continuous) at this fraction of a
+  /// planned identification's duration; 0: never, (38) as printed. The rotor then decelerates
+  /// through standstill, where the back-EMF vanishes: Rs is seen apart from ep·ω, and the
+  /// torque's change of sign shows J.
+  double reversal_fraction = 0.5;
 };
 
 /// Generates the identification voltages, one call per sample. Single-threaded, noexcept.
 class IdentificationExcitation {
  public:
   explicit IdentificationExcitation(const ExcitationConfig& config = {}) noexcept;
-  void Reset() noexcept;
+  /// Starts afresh (time 0 is the next Step's) for an identification planned to last
+  /// planned_s [s]; 0 (open-ended): the field never reverses.
+  void Reset(double planned_s = 0.0) noexcept;
   /// Voltages to hold over the next period, for time t_s since identification start, given the
   /// currents measured at t_s; dt_s is the period (for the gain's recovery rate).
   PhaseArray Step(double t_s, const PhaseArray& i_meas_A, double dt_s) noexcept;
   double gain() const noexcept { return gain_; }
+  /// When the field turns back [s since the start]; +∞: never.
+  double reversal_s() const noexcept { return reversal_s_; }
 
  private:
   ExcitationConfig config_;
   double gain_ = 0.1;
+  double reversal_s_ = 0.0;
 };
 
 /// Valid (empty), or the bad field and why.
