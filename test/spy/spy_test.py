@@ -94,9 +94,12 @@ def start_pair(args, socket: str, extra: list[str]) -> tuple[subprocess.Popen, s
     """bldc-plant and bldc-drive in lockstep on the paper's sequence; extra: drive flags."""
     plant = subprocess.Popen([args.plant, "--socket", socket, "--timing", "lockstep",
                               "--lcm-url", args.lcm_url, "--quiet"])
+    # The test is about what lcm-spy shows, not the link's safety nets: a host stall (a vCPU
+    # taken for 50-100 ms) or a sanitizer build's 5-15x slowdown must not end the run, so the
+    # drive waits up to 2 s for a lockstep reply (default 200 ms).
     drive = subprocess.Popen([args.drive, "--socket", socket, "--timing", "lockstep",
                               "--lcm-url", args.lcm_url, "--run", "paper", "--exit-when-done",
-                              "--exit-on-fault", *extra],
+                              "--exit-on-fault", "--lockstep-timeout-ms", "2000", *extra],
                              stdout=subprocess.DEVNULL)
     return plant, drive
 
