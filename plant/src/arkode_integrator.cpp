@@ -79,6 +79,9 @@ struct ArkodeErkIntegrator::Impl {
   void* mem = nullptr;
   double t_s = 0.0;
   bool reuse_step = true;
+  bool fixed_step = false;
+  double max_step_s = 0.0;
+  long max_steps = 0;
   int last_flag = ARK_SUCCESS;
   // ARKODE's last error message, copied into a fixed buffer: the handler runs on the
   // real-time path and must not allocate.
@@ -164,13 +167,19 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(OdeSystem& system, std::span<const doub
   m.system = &system;
   m.n = n;
   m.t_s = t0_s;
-  m.reuse_step = options.reuse_step_across_reinit;
+  m.reuse_step = options.reuse_step_across_reinit && !options.fixed_step;
+  m.fixed_step = options.fixed_step;
+  m.max_step_s = options.max_step_s;
+  m.max_steps = options.max_steps_per_call;
   if (const int rc = SUNContext_Create(nullptr, &m.ctx); rc != 0 || m.ctx == nullptr) {
     throw std::runtime_error("ArkodeErkIntegrator: SUNContext_Create failed (" +
                              std::to_string(rc) + ")");
   }
   m.y = N_VNew_Serial(n, m.ctx);
   if (m.y == nullptr) throw std::runtime_error("ArkodeErkIntegrator: N_VNew_Serial failed");
+  // The fused kernels (one loop for a stage's linear combination instead of one N_VLinearSum
+  // per term); ERKStep's work vectors are cloned from y and inherit them.
+  m.Check(N_VEnableFusedOps_Serial(m.y, SUNTRUE), "N_VEnableFusedOps_Serial");
   std::copy(x0.begin(), x0.end(), N_VGetArrayPointer(m.y));
   m.mem = ERKStepCreate(&Impl::Rhs, t0_s, m.y, m.ctx);
   if (m.mem == nullptr) throw std::runtime_error("ArkodeErkIntegrator: ERKStepCreate failed");
@@ -206,6 +215,30 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
   if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
 
+  if (m.fixed_step) {
+    // Equal steps of at most max_step_s ending exactly at t_s: no stop time, so no
+    // interpolation to it.
+    const double t_start_s = m.t_s;
+    const double span_s = t_s - t_start_s;
+    const double wanted = m.max_step_s > 0.0 ? std::ceil(span_s / m.max_step_s) : 1.0;
+    if (!(wanted <= static_cast<double>(m.max_steps))) return Status::kTooMuchWork;
+    const long steps = std::max(1L, static_cast<long>(wanted));
+    for (long k = 1; k <= steps; ++k) {
+      const double t_target_s =
+          k == steps ? t_s
+                     : t_start_s + span_s * static_cast<double>(k) / static_cast<double>(steps);
+      double t_reached = m.t_s;
+      int flag = ERKStepSetFixedStep(m.mem, t_target_s - m.t_s);
+      if (flag == ARK_SUCCESS)
+        flag = ERKStepEvolve(m.mem, t_target_s, m.y, &t_reached, ARK_ONE_STEP);
+      if (flag < 0) {
+        m.last_flag = flag;
+        return StatusFromFlag(flag);
+      }
+      m.t_s = t_target_s;
+    }
+    return Status::kOk;
+  }
   int flag = ERKStepSetStopTime(m.mem, t_s);
   if (flag == ARK_SUCCESS) {
     double t_reached = m.t_s;

@@ -122,13 +122,32 @@ Tolerances MakeTolerances(const PlantConfig& c, int n) {
   return Tolerances{c.rtol, std::vector<double>(static_cast<std::size_t>(n), c.atol)};
 }
 
+// The explicit plant's fixed step: kFixedStepRho / ρ, with ρ the largest |λ| of the Jacobian of
+// (1)–(5) at rest. Its current–speed block [−Rs/L·I, ep·e/L; −ep·eᵀ/J, 0] has the eigenvalue
+// −Rs/L (currents orthogonal to e(θ)) and the roots of λ² + (Rs/L)·λ + ep²·|e|²/(L·J) = 0;
+// |e(θ)|² ≤ 3. The adaptive Cash–Karp pair at rtol 1e-7 accepts h·ρ ≈ 0.12 on the paper's motor
+// (1.03 steps per 100 µs period); at 0.15 a fixed step stays in that regime (local error
+// ~(h·ρ)^6/720 ≈ 2e-8) and far inside the stability region (|h·λ| ≲ 3).
+constexpr double kFixedStepRho = 0.15;
+constexpr double kMaxBackEmfNormSquared = 3.0;
+
+double FixedStepBound_s(const core::MotorParams& p) noexcept {
+  const double r = p.Rs_Ohm / p.L_H;
+  const double k = p.ep_Nm_A * p.ep_Nm_A * kMaxBackEmfNormSquared / (p.L_H * p.J_kgm2);
+  const double disc = r * r - 4.0 * k;
+  // Complex roots have |λ| = √k; real ones lie in [−r, 0].
+  const double rho = disc < 0.0 ? std::max(r, std::sqrt(k)) : r;
+  return kFixedStepRho / rho;
+}
+
 std::variant<CvodeIntegrator, ArkodeErkIntegrator> MakeIntegrator(const PlantConfig& c,
                                                                   OdeSystem& ode,
                                                                   std::span<const double> x0) {
   const Tolerances tol = MakeTolerances(c, ode.Size());
   if (c.integrator == IntegratorKind::kArkodeErk) {
     return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(
-        std::in_place_type<ArkodeErkIntegrator>, ode, x0, tol);
+        std::in_place_type<ArkodeErkIntegrator>, ode, x0, tol, 0.0,
+        ErkOptions{.max_step_s = FixedStepBound_s(c.params), .fixed_step = true});
   }
   return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(std::in_place_type<CvodeIntegrator>,
                                                             ode, x0, tol);

@@ -37,6 +37,12 @@ struct ErkOptions {
   /// Dormand–Prince: 1.10 instead of 1.36 steps per period. An input jump that needs a smaller
   /// step costs an error-test failure.
   bool reuse_step_across_reinit = true;
+  /// Equal steps over each AdvanceTo interval, as few as max_step_s allows (one if it is 0),
+  /// the last ending exactly at the target (ERKStepSetFixedStep with ARK_ONE_STEP): no error
+  /// estimate, step-size controller, stop time or interpolation. For a caller that bounds the
+  /// step by the system's time constants itself (MotorPlant); the tolerances then only weigh
+  /// ARKODE's unused error norm.
+  bool fixed_step = false;
 };
 
 /// ARKODE ERKStep for an OdeSystem that must outlive the integrator; OdeSystem::Jacobian is
@@ -72,7 +78,8 @@ class ArkodeErkIntegrator {
   ArkodeErkIntegrator(ArkodeErkIntegrator&&) noexcept;
   ArkodeErkIntegrator& operator=(ArkodeErkIntegrator&&) noexcept;
 
-  /// Integrates to exactly t_s (ARKODE stop time: no step passes t_s). A t_s within round-off
+  /// Integrates to exactly t_s (ARKODE stop time: no step passes t_s; with
+  /// ErkOptions::fixed_step, one step of t_s − Time_s()). A t_s within round-off
   /// of Time_s() is a no-op returning kOk. Returns kInvalidTime if t_s < Time_s() or is not
   /// finite; a 2x code if ARKODE fails (ARK_TOO_MUCH_WORK → kTooMuchWork, ARK_TOO_MUCH_ACC →
   /// kTooMuchAccuracy, ARK_ERR_FAILURE → kErrorTestFailure, RHS failures → kRhsFailure), with

@@ -41,8 +41,10 @@ inline constexpr double kDefaultAtol = 1e-7;
 /// Which SUNDIALS integrator advances the plant over each period.
 enum class IntegratorKind : std::uint8_t {
   kCvodeBdf = 0,  ///< CVODE BDF, dense Newton, analytic Jacobian: the reference ("cvode")
-  /// ARKODE ERKStep, Cash–Karp 5(4) ("arkode-erk"): a restart every period costs a one-step
-  /// method nothing, so it is ~15× cheaper than BDF here. The model is not stiff at the
+  /// ARKODE ERKStep, Cash–Karp 5(4) ("arkode-erk") in fixed steps of at most 0.15/ρ (ρ: the
+  /// motor's fastest |λ|; one step per 100 µs period on the paper's motor), split at the
+  /// corners of e(θ): a restart every period costs a one-step method nothing, so it is ~25×
+  /// cheaper than BDF here. The model is not stiff at the
   /// paper's parameters (L/Rs = 4 ms, electromechanical ~1.5 ms, against one ~100 µs step per
   /// period); a motor with L/Rs of a few µs would make it take many steps (kTooMuchWork).
   kArkodeErk = 1,
