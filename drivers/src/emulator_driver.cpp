@@ -1,5 +1,7 @@
 #include "bldc/drivers/emulator_driver.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -27,7 +29,19 @@ void EmulatorDriver::Open() {
   socket_ = transport::SeqpacketSocket::Connect(config_.socket_path, config_.connect_timeout_ns);
 
   std::size_t n = 0;
-  const transport::SocketStatus s = socket_.Receive(rx_, n, start_ns + config_.connect_timeout_ns);
+  int ring_fd = -1;
+  const transport::SocketStatus s =
+      socket_.ReceiveWithFd(rx_, n, ring_fd, start_ns + config_.connect_timeout_ns);
+  ring_ = transport::LockstepRing();
+  via_ring_ = false;
+  if (ring_fd >= 0) {
+    if (s == transport::SocketStatus::kOk && config_.use_ring &&
+        config_.timing == core::Timing::kLockstep) {
+      ring_ = transport::LockstepRing::Map(ring_fd);  // owns ring_fd from here
+    } else {
+      ::close(ring_fd);
+    }
+  }
   if (s != transport::SocketStatus::kOk) {
     socket_.Close();
     throw std::runtime_error("emulator at " + config_.socket_path +
@@ -119,12 +133,22 @@ DriverStatus EmulatorDriver::RequestShutdown(std::int64_t deadline_ns) noexcept 
 }
 
 /// deadline_ns 0: never wait (the real-time calls); otherwise wait for room until then.
-DriverStatus EmulatorDriver::SendCommand(const wire::CommandFrame& f,
+DriverStatus EmulatorDriver::SendCommand(const wire::CommandFrame& command,
                                          std::int64_t deadline_ns) noexcept {
+  wire::CommandFrame f = command;
+  const bool take_ring = ring_.IsOpen() && !via_ring_;
+  f.via_ring = take_ring;
   Encode(f, tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  const transport::SocketStatus sent =
-      deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
+  transport::SocketStatus sent = transport::SocketStatus::kOk;
+  if (via_ring_) {
+    sent = ring_.Post(transport::LockstepRing::Box::kCommand, tx_)
+               ? transport::SocketStatus::kOk
+               : transport::SocketStatus::kError;
+  } else {
+    sent = deadline_ns > 0 ? socket_.Send(tx_, deadline_ns) : socket_.TrySend(tx_);
+    if (sent == transport::SocketStatus::kOk && take_ring) via_ring_ = true;
+  }
   switch (sent) {
     case transport::SocketStatus::kOk:
       break;
@@ -203,7 +227,8 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
   std::size_t n = 0;
   const std::int64_t spin_until_ns =
       config_.spin_ns > 0 ? rt::MonotonicNowNs() + config_.spin_ns : 0;
-  switch (socket_.Receive(rx_, n, deadline_ns, spin_until_ns)) {
+  switch (via_ring_ ? ReceiveFromRing(n, deadline_ns, spin_until_ns)
+                    : socket_.Receive(rx_, n, deadline_ns, spin_until_ns)) {
     case transport::SocketStatus::kOk:
       break;
     case transport::SocketStatus::kTimeout:
@@ -225,6 +250,26 @@ DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_n
   answer_consumed_ = true;
   NoteRoundTrip(s, received_ns);
   return Deliver(s, out);
+}
+
+transport::SocketStatus EmulatorDriver::ReceiveFromRing(std::size_t& n, std::int64_t deadline_ns,
+                                                        std::int64_t spin_until_ns) noexcept {
+  for (;;) {
+    const std::int64_t slice_end_ns =
+        std::min(deadline_ns, rt::MonotonicNowNs() + kRingSocketCheckNs);
+    const transport::SocketStatus s =
+        ring_.Wait(transport::LockstepRing::Box::kSample, rx_, n, slice_end_ns, spin_until_ns);
+    if (s != transport::SocketStatus::kTimeout) return s;
+    // The socket only carries the emulator's end (EOF) now.
+    std::size_t m = 0;
+    const transport::SocketStatus t = socket_.TryReceive(rx_, m);
+    if (t == transport::SocketStatus::kOk || t == transport::SocketStatus::kTruncated) {
+      return transport::SocketStatus::kTruncated;  // counted as a protocol error
+    }
+    if (t != transport::SocketStatus::kWouldBlock) return t;
+    if (slice_end_ns >= deadline_ns) return transport::SocketStatus::kTimeout;
+    spin_until_ns = 0;
+  }
 }
 
 DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {

@@ -4,6 +4,7 @@
 # and bldc-plant's servers.
 add_library(bldc_transport
   src/unix_seqpacket.cpp
+  src/lockstep_ring.cpp
   src/can_bus.cpp
   src/can_socket_bus.cpp
 )

@@ -18,6 +18,9 @@ using transport::SocketStatus;
 
 /// Bound on blocking sends to the drive (Hello, lockstep answers).
 constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
+/// Lockstep through the ring: how often a waiting emulator looks at the socket for the drive's
+/// EOF [ns].
+constexpr std::int64_t kRingSocketCheckNs = 10 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
 constexpr int kMaxCommandsPerPeriod = 64;
 
@@ -43,7 +46,13 @@ EmulatorServer::EmulatorServer(const PlantAppOptions& options, TruthQueue* telem
       watchdog_ns_(options.Watchdog_ns()),
       spin_ns_(options.Spin_ns()),
       stall_absorb_periods_(options.StallAbsorb_ns() > 0 ? options.stall_absorb_periods : 0),
-      stall_limit_ns_(options.StallLimit_ns()) {}
+      stall_limit_ns_(options.StallLimit_ns()) {
+  // Injected frame faults act on socket messages: with them the ring is not offered.
+  if (options.timing == core::Timing::kLockstep && options.shared_memory &&
+      options.injections.empty()) {
+    ring_ = transport::LockstepRing::Create();
+  }
+}
 
 std::string EmulatorServer::SummaryLine() const {
   const PlantLoopSummary& s = loop_.Summary();
@@ -101,7 +110,12 @@ void EmulatorServer::Greet() noexcept {
   ResetStalls();
   wire::Encode(h, hello_tx_);
   const std::int64_t now_ns = rt::MonotonicNowNs();
-  if (drive_.Send(hello_tx_, now_ns + kSendTimeoutNs) != SocketStatus::kOk) {
+  via_ring_ = false;
+  if (ring_.IsOpen()) ring_.Reset();
+  const SocketStatus sent = ring_.IsOpen()
+                                ? drive_.SendWithFd(hello_tx_, ring_.Fd(), now_ns + kSendTimeoutNs)
+                                : drive_.Send(hello_tx_, now_ns + kSendTimeoutNs);
+  if (sent != SocketStatus::kOk) {
     Disconnect();
     return;
   }
@@ -112,6 +126,7 @@ void EmulatorServer::Greet() noexcept {
 void EmulatorServer::Disconnect() noexcept {
   drive_.Close();
   connected_ = false;
+  via_ring_ = false;
   loop_.Stage().Reset();
   last_command_seq_ = 0;
   ResetStalls();
@@ -253,7 +268,12 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
   SocketStatus s = SocketStatus::kOk;
   for (int k = 0; k < copies && s == SocketStatus::kOk; ++k) {
     const std::int64_t t_ns = rt::MonotonicNowNs();
-    s = wait ? drive_.Send(sample_tx_, t_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
+    if (via_ring_) {
+      s = ring_.Post(transport::LockstepRing::Box::kSample, sample_tx_) ? SocketStatus::kOk
+                                                                        : SocketStatus::kError;
+    } else {
+      s = wait ? drive_.Send(sample_tx_, t_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
+    }
   }
   if (s == SocketStatus::kOk) {
     loop_.Stage().Reported();
@@ -275,7 +295,25 @@ void EmulatorServer::ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns
     return;
   }
   std::size_t n = 0;
-  const SocketStatus s = drive_.Receive(rx_, n, deadline_ns, spin_ns_ > 0 ? now_ns + spin_ns_ : 0);
+  const std::int64_t spin_until_ns = spin_ns_ > 0 ? now_ns + spin_ns_ : 0;
+  SocketStatus s = SocketStatus::kOk;
+  if (via_ring_) {
+    s = ring_.Wait(transport::LockstepRing::Box::kCommand, rx_, n,
+                   std::min(deadline_ns, now_ns + kRingSocketCheckNs), spin_until_ns);
+    if (s == SocketStatus::kTimeout) {
+      // The socket only carries the drive's end: EOF, or a frame that has no business there.
+      std::size_t m = 0;
+      const SocketStatus t = drive_.TryReceive(rx_, m);
+      if (t == SocketStatus::kOk || t == SocketStatus::kTruncated) {
+        ++counters_.protocol_errors;
+      } else if (t != SocketStatus::kWouldBlock) {
+        Disconnect();
+        return;
+      }
+    }
+  } else {
+    s = drive_.Receive(rx_, n, deadline_ns, spin_until_ns);
+  }
   if (s == SocketStatus::kTimeout) {
     loop_.Stage().CheckWatchdog(rt::MonotonicNowNs());
     return;
@@ -299,6 +337,7 @@ void EmulatorServer::ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns
     loop_.Finish("shutdown command", 0);
     return;
   }
+  if (c.via_ring && ring_.IsOpen()) via_ring_ = true;  // this Command's answer included
   ApplyCommand(c, received_ns);
   loop_.StepAndReport(*this, received_ns, true);
 }

@@ -35,6 +35,7 @@
 #include <cstdint>
 #include <string>
 
+#include "bldc/transport/lockstep_ring.hpp"
 #include "bldc/transport/unix_seqpacket.hpp"
 #include "bldc/wire/emulator_protocol.hpp"
 #include "plant_app_options.hpp"
@@ -102,6 +103,8 @@ class EmulatorServer final : public PlantTransport {
   PlantLoop loop_;
   transport::SeqpacketListener listener_;
   transport::SeqpacketSocket drive_;
+  transport::LockstepRing ring_;  // lockstep: offered with each Hello (closed: not offered)
+  bool via_ring_ = false;         // the drive took the ring: frames go through it
   bool connected_ = false;
   double period_s_;
   std::int64_t period_ns_;

@@ -134,6 +134,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   o.priority = static_cast<int>(c.loop.plant.priority);
   o.require_rt = c.loop.plant.require_rt;
   o.spin_us = c.loop.plant.spin_us;
+  o.shared_memory = c.loop.plant.shared_memory;
   o.integrator = plant::ParseIntegratorKind(c.plant.integrator).value_or(o.integrator);
   return o;
 }

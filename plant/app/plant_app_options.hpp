@@ -82,6 +82,7 @@ struct PlantAppOptions {
   int priority = static_cast<int>(config::BenchConfig{}.loop.plant.priority);
   bool require_rt = config::BenchConfig{}.loop.plant.require_rt;  ///< refuse a refused RT set-up
   double spin_us = config::BenchConfig{}.loop.plant.spin_us;      ///< lockstep: busy-poll [µs]
+  bool shared_memory = config::BenchConfig{}.loop.plant.shared_memory;  ///< lockstep ring
   std::int64_t max_periods = 0;  ///< exit after this many periods; 0 = never
   bool quiet = false;            ///< no banner, no exit summary
   plant::IntegratorKind integrator = core::ValueOrAbort(

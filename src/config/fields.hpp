@@ -348,6 +348,13 @@ void VisitFields(C& c, V& v) {
         .flag = "--spin-us",
         .bound = In(0.0, 1e6)},
     c.loop.plant.spin_us);
+  v(Key{.path = "loop.plant.shared_memory",
+        .doc = "lockstep: hand the frames over through shared memory with a futex instead of "
+               "the socket (flag: off)",
+        .programs = kPlant,
+        .flag = "--no-shared-memory",
+        .flag_sets = false},
+    c.loop.plant.shared_memory);
 
   v.Section("driver",
             "The power stage: the emulator over a local socket, or an inverter on CAN FD.");
@@ -362,6 +369,13 @@ void VisitFields(C& c, V& v) {
         .programs = kLinkUsers,
         .flag = "--socket"},
     c.driver.socket);
+  v(Key{.path = "driver.spin_us",
+        .doc = "lockstep: busy-poll for the emulator's answer this long before sleeping [us] "
+               "(faster with the emulator on another CPU, burns one; never on a shared CPU)",
+        .programs = kDrive,
+        .flag = "--spin-us",
+        .bound = In(0.0, 1e6)},
+    c.driver.spin_us);
   v(Key{.path = "driver.connect_timeout_s",
         .doc = "the drive waits this long for the emulator [s]",
         .programs = kDrive,

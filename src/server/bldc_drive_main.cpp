@@ -186,6 +186,7 @@ OpenedDriver OpenEmulatorDriver(const bldc::config::BenchConfig& bench, bldc::co
   ecfg.socket_path = bench.driver.socket;
   ecfg.timing = timing;
   ecfg.connect_timeout_ns = static_cast<std::int64_t>(bench.driver.connect_timeout_s * 1e9);
+  ecfg.spin_ns = static_cast<std::int64_t>(std::llround(bench.driver.spin_us * 1e3));
   auto emulator = std::make_unique<bldc::drivers::EmulatorDriver>(ecfg);
   emulator->Open();
   const auto& hello = emulator->Hello();

@@ -7,5 +7,6 @@ bldc_add_test(NAME drivers_unit_test
                       ../support/alloc_counter.cpp
               LIBS bldc::drivers bldc::wire LABELS unit)
 bldc_add_test(NAME drivers_integration_test
-              SOURCES unix_seqpacket_test.cpp emulator_driver_test.cpp ../support/alloc_counter.cpp
+              SOURCES unix_seqpacket_test.cpp emulator_driver_test.cpp lockstep_ring_test.cpp
+                      ../support/alloc_counter.cpp
               LIBS bldc::drivers bldc::transport bldc::rt LABELS integration)

@@ -244,7 +244,7 @@ TEST(EmulatorProtocol, OutOfRangeEnumsAndReservedBitsAreRejectedAsBadField) {
   {
     CommandBuffer buf{};
     Encode(SomeCommand(), buf);
-    buf[kFrameHeaderBytes + 24] = std::byte{0x04};  // unknown command flag
+    buf[kFrameHeaderBytes + 24] = std::byte{0x08};  // unknown command flag
     EXPECT_EQ(Decode(Bytes(buf), c), DecodeStatus::kBadField);
   }
   {

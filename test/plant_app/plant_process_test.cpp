@@ -487,7 +487,9 @@ TEST(PlantProcess, MaxPeriodsEndsTheRunAfterThatManyCommands) {
   ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kOk);
   EXPECT_EQ(fb.sequence, 5);
   EXPECT_EQ(plant.process.Wait(5s), 0);
-  EXPECT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kLinkLost);
+  // Through the shared-memory ring a Write does not see the close; the Read after it does.
+  const DriverStatus written = driver.Write({0, 0, 0}, DriveModeCode::kIdle);
+  EXPECT_TRUE(written == DriverStatus::kOk || written == DriverStatus::kLinkLost);
   EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 2000 * kMs), DriverStatus::kLinkLost);
   EXPECT_NE(plant.process.Stderr().find("5 periods"), std::string::npos) << plant.process.Stderr();
 }

@@ -209,6 +209,68 @@ SocketStatus SeqpacketSocket::Send(std::span<const std::byte> message,
   }
 }
 
+SocketStatus SeqpacketSocket::SendWithFd(std::span<const std::byte> message, int fd,
+                                         std::int64_t deadline_ns) noexcept {
+  if (fd_ < 0) return SocketStatus::kNotOpen;
+  for (;;) {
+    iovec iov{const_cast<std::byte*>(message.data()), message.size()};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof(control);
+    cmsghdr* c = CMSG_FIRSTHDR(&msg);
+    c->cmsg_level = SOL_SOCKET;
+    c->cmsg_type = SCM_RIGHTS;
+    c->cmsg_len = CMSG_LEN(sizeof(int));
+    std::memcpy(CMSG_DATA(c), &fd, sizeof(int));
+    const ssize_t n = ::sendmsg(fd_, &msg, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n >= 0) {
+      if (static_cast<std::size_t>(n) == message.size()) return SocketStatus::kOk;
+      last_errno_ = EMSGSIZE;
+      return SocketStatus::kError;
+    }
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return Classify(errno);
+    const SocketStatus w = Wait(POLLOUT, deadline_ns);
+    if (w != SocketStatus::kOk) return w;
+  }
+}
+
+SocketStatus SeqpacketSocket::ReceiveWithFd(std::span<std::byte> buffer,
+                                            std::size_t& received_bytes, int& fd,
+                                            std::int64_t deadline_ns) noexcept {
+  received_bytes = 0;
+  fd = -1;
+  if (fd_ < 0) return SocketStatus::kNotOpen;
+  for (;;) {
+    iovec iov{buffer.data(), buffer.size()};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof(control);
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT | MSG_TRUNC | MSG_CMSG_CLOEXEC);
+    if (n > 0) {
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_RIGHTS &&
+            c->cmsg_len == CMSG_LEN(sizeof(int))) {
+          std::memcpy(&fd, CMSG_DATA(c), sizeof(int));
+        }
+      }
+      received_bytes = static_cast<std::size_t>(n);
+      return received_bytes > buffer.size() ? SocketStatus::kTruncated : SocketStatus::kOk;
+    }
+    if (n == 0) return SocketStatus::kClosed;
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return Classify(errno);
+    const SocketStatus w = Wait(POLLIN, deadline_ns);
+    if (w != SocketStatus::kOk) return w;
+  }
+}
+
 SocketStatus SeqpacketSocket::TryReceive(std::span<std::byte> buffer,
                                          std::size_t& received_bytes) noexcept {
   received_bytes = 0;

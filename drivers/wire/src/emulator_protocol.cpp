@@ -161,6 +161,7 @@ void Encode(const CommandFrame& f, std::span<std::byte, kCommandFrameBytes> out)
   std::uint8_t flags = 0;
   if (f.enable) flags |= kCommandEnable;
   if (f.shutdown) flags |= kCommandShutdown;
+  if (f.via_ring) flags |= kCommandViaRing;
   w.U8(flags);
   w.U8(static_cast<std::uint8_t>(f.mode));
   w.Zeros(6);
@@ -267,12 +268,13 @@ DecodeStatus Decode(std::span<const std::byte> bytes, CommandFrame& out) noexcep
   const std::uint8_t mode = r.U8();
   const bool pad_ok = r.Zeros(6);
   f.basis_sequence = r.U64();
-  if ((flags & ~(kCommandEnable | kCommandShutdown)) != 0 ||
+  if ((flags & ~(kCommandEnable | kCommandShutdown | kCommandViaRing)) != 0 ||
       mode > static_cast<std::uint8_t>(DriveModeCode::kFault) || !pad_ok) {
     return DecodeStatus::kBadField;
   }
   f.enable = (flags & kCommandEnable) != 0;
   f.shutdown = (flags & kCommandShutdown) != 0;
+  f.via_ring = (flags & kCommandViaRing) != 0;
   f.mode = static_cast<DriveModeCode>(mode);
   out = f;
   return DecodeStatus::kOk;

@@ -85,7 +85,8 @@ struct PlantLoopSection {
   std::int64_t priority = 0;  ///< SCHED_FIFO priority of the emulator loop (real time; 0: none)
   std::int64_t cpu = -1;
   bool require_rt = false;
-  double spin_us = 0.0;  ///< lockstep: busy-poll for the next command this long [µs]
+  double spin_us = 0.0;       ///< lockstep: busy-poll for the next command this long [µs]
+  bool shared_memory = true;  ///< lockstep: frames through a shared-memory ring, not the socket
 };
 
 struct LoopSection {
@@ -143,6 +144,7 @@ struct DriverSection {
   std::string kind = "emulator";  ///< "emulator" (local socket) or "can"
   std::string socket = DefaultEmulatorSocket(server::kDefaultDriveName);
   double connect_timeout_s = 5.0;
+  double spin_us = 0.0;  ///< lockstep: busy-poll for the emulator's answer this long [µs]
   CanSection can{};
 };
 

@@ -9,6 +9,7 @@
 #include "bldc/core/timing.hpp"
 #include "bldc/drivers/driver.hpp"
 #include "bldc/drivers/link_bookkeeping.hpp"
+#include "bldc/transport/lockstep_ring.hpp"
 #include "bldc/transport/unix_seqpacket.hpp"
 #include "bldc/wire/emulator_protocol.hpp"
 
@@ -25,6 +26,9 @@ struct EmulatorDriverConfig {
   /// cuts the transport from ~90 to ~5 µs per period on a VM, where waking a sleeping CPU is
   /// slow; it burns a CPU. Never on a CPU shared with the emulator: it starves it (~400 µs).
   std::int64_t spin_ns = 0;
+  /// Lockstep: take the shared-memory ring the emulator offers with its Hello (frames through
+  /// shared memory and a futex instead of the socket; see transport::LockstepRing).
+  bool use_ring = true;
 };
 
 /// Counters beyond LinkHealth (telemetry, tests).
@@ -48,6 +52,10 @@ struct EmulatorLinkStats {
 /// Sample answering it (command_sequence == n) — any other answer is kProtocolError. Before the
 /// first Write, Read returns the Sample the emulator sent on connect (t = 0 on a fresh plant).
 /// Each Write must be followed by its Read; a second Read of the same answer is kNoNewSample.
+/// When the Hello offers the shared-memory ring (transport::LockstepRing) and use_ring is set,
+/// the first Write takes it (wire::kCommandViaRing) and every frame after it goes through the
+/// ring; a Write then cannot see a closed emulator, the Read after it does (it looks at the
+/// socket every 10 ms while it waits).
 ///
 /// Real time (polled): Write sends without blocking (a full socket — the emulator has not read
 /// ~10 commands — drops the command, counts it and returns kTimeout); Read drains every queued
@@ -94,6 +102,11 @@ class EmulatorDriver final : public Driver {
   DriverStatus SendCommand(const wire::CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
+  /// Lockstep through the ring: waits for the Sample into rx_, looking at the socket for the
+  /// emulator's EOF every kRingSocketCheckNs.
+  transport::SocketStatus ReceiveFromRing(std::size_t& n, std::int64_t deadline_ns,
+                                          std::int64_t spin_until_ns) noexcept;
+  static constexpr std::int64_t kRingSocketCheckNs = 10'000'000;
   DriverStatus Deliver(const wire::SampleFrame& s, Feedback& out) noexcept;
   void NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept;
   DriverStatus LinkLost() noexcept;
@@ -106,6 +119,8 @@ class EmulatorDriver final : public Driver {
 
   EmulatorDriverConfig config_;
   transport::SeqpacketSocket socket_;
+  transport::LockstepRing ring_;  // lockstep: the ring the Hello offered (closed: none)
+  bool via_ring_ = false;         // the Command that took the ring was sent
   wire::HelloFrame hello_{};
   bool open_ = false;
   bool link_lost_ = false;

@@ -64,6 +64,13 @@ class SeqpacketSocket {
   /// sleeping CPU costs tens of µs on some machines (VMs), spinning costs a CPU. 0: no spin.
   SocketStatus Receive(std::span<std::byte> buffer, std::size_t& received_bytes,
                        std::int64_t deadline_ns, std::int64_t spin_until_ns = 0) noexcept;
+  /// Send, with a descriptor attached (SCM_RIGHTS; the peer gets its own copy, fd stays ours).
+  SocketStatus SendWithFd(std::span<const std::byte> message, int fd,
+                          std::int64_t deadline_ns) noexcept;
+  /// Receive, also taking a descriptor attached to the message (close-on-exec; the caller owns
+  /// it) into fd, or -1 if none came. Start-up only: waits without spinning.
+  SocketStatus ReceiveWithFd(std::span<std::byte> buffer, std::size_t& received_bytes, int& fd,
+                             std::int64_t deadline_ns) noexcept;
   /// Receives one message if one is queued; kWouldBlock otherwise. Messages the peer sent
   /// before closing are delivered before kClosed, even when the close was a reset.
   SocketStatus TryReceive(std::span<std::byte> buffer, std::size_t& received_bytes) noexcept;

@@ -65,6 +65,9 @@ inline constexpr std::uint8_t kSampleFlagsMask = kSampleBridgeEnabled | kSampleA
 /// Bits of Command::flags.
 inline constexpr std::uint8_t kCommandEnable = 1u << 0;    ///< power stage on (else zero voltage)
 inline constexpr std::uint8_t kCommandShutdown = 1u << 1;  ///< emulator: stop and exit cleanly
+/// Lockstep: this Command and all after it, and their Samples, go through the shared-memory
+/// ring the Hello offered (transport::LockstepRing); sent once, over the socket.
+inline constexpr std::uint8_t kCommandViaRing = 1u << 2;
 
 struct FrameHeader {
   std::uint32_t magic = kEmulatorMagic;
@@ -103,6 +106,7 @@ struct CommandFrame {
   core::PhaseArray u_V{0.0, 0.0, 0.0};
   bool enable = false;    ///< false: the emulator applies zero voltage
   bool shutdown = false;  ///< ask the emulator to exit (u_V ignored)
+  bool via_ring = false;  ///< kCommandViaRing
   /// The mode the drive computed this command in. When it differs from the previous command's
   /// (the first command's is compared with kIdle) the emulator restarts its SNR statistics
   /// before the sample that answers it (see bldc-plant).
