@@ -13,6 +13,7 @@
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include "bldc/rt/clock.hpp"
 
@@ -38,7 +39,7 @@ static_assert(std::atomic<std::uint32_t>::is_always_lock_free);
 
 [[noreturn]] void Throw(const char* call, int err) {
   throw std::runtime_error(std::string("lockstep ring: ") + call +
-                           " failed: " + std::strerror(err));
+                           " failed: " + std::generic_category().message(err));
 }
 
 // Polls between reads of the sequence while spinning.

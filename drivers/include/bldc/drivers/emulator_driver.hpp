@@ -99,7 +99,8 @@ class EmulatorDriver final : public Driver {
   DriverStatus RequestShutdown(std::int64_t deadline_ns) noexcept;
 
  private:
-  DriverStatus SendCommand(const wire::CommandFrame& f, std::int64_t deadline_ns = 0) noexcept;
+  DriverStatus SendCommand(const wire::CommandFrame& command,
+                           std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
   /// Lockstep through the ring: waits for the Sample into rx_, looking at the socket for the

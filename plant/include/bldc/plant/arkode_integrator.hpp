@@ -1,7 +1,8 @@
 #pragma once
 /// RAII owner of a SUNDIALS ARKODE ERKStep integrator (explicit adaptive Runge–Kutta) for a
 /// small non-stiff ODE system dx/dt = f(t, x): the same role as CvodeIntegrator, behind the
-/// same OdeSystem, an order of magnitude cheaper for a restart every control period.
+/// same OdeSystem, an order of magnitude cheaper for a restart every control period (more in
+/// ErkOptions::fixed_step).
 
 #include <cstdint>
 #include <memory>
