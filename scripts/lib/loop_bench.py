@@ -4,8 +4,8 @@
 1. cyclictest at the drive's period, on the drive's CPU, at its priority: the machine's limit.
 2. bldc-drive in real time against bldc-plant (real time, the other CPU) for --seconds:
    wake latency p50/p99/p99.9/max, overruns per 1e4 cycles, compute per cycle.
-3. bldc-drive in lockstep against bldc-plant: simulated seconds per wall second, for each
-   plant integrator.
+3. bldc-drive in lockstep against bldc-plant: simulated seconds per wall second (median,
+   min and max of --lockstep-repeats runs), ARKODE on one CPU and on two, CVODE on one.
 
 Prints a table and, with --json FILE, the numbers as JSON. Standard library only.
 """
@@ -71,6 +71,9 @@ def main() -> int:
     ap.add_argument("--cpu", type=int, default=1, help="the drive's control-thread CPU")
     ap.add_argument("--plant-cpu", type=int, default=0)
     ap.add_argument("--priority", type=int, default=80)
+    ap.add_argument("--spin-us", type=float, default=200.0,
+                    help="lockstep on two CPUs: each side's busy-poll before it sleeps [us]")
+    ap.add_argument("--lockstep-repeats", type=int, default=5)
     ap.add_argument("--json", type=Path, help="also write the numbers here")
     args = ap.parse_args()
     for exe in (PLANT, DRIVE):
@@ -115,15 +118,29 @@ def main() -> int:
                          ["--cpu", str(args.cpu), "--priority", str(args.priority),
                           "--max-missed", "1000"])
         lockstep = {}
-        for integrator in ("arkode-erk", "cvode"):
-            # Both ends of the lockstep link on one CPU: a hand-off across CPUs costs a
-            # wake-up of the other CPU (tens of us), on one CPU a few us.
-            summ, wall = run_pair(tmp, "lockstep", args.period_us, 5.0,
-                                  ["--integrator", integrator, "--cpu", str(args.cpu)],
-                                  ["--cpu", str(args.cpu)])
-            sim_s = summ["loop"]["cycles"] * args.period_us * 1e-6
-            lockstep[integrator] = {"sim_s": sim_s, "wall_s": wall, "speed": sim_s / wall,
-                                    "compute_p50_us": summ["loop"]["compute_us"]["p50"]}
+        # (name, integrator, plant args, drive args). Both ends on one CPU: each hand-off
+        # through the shared-memory ring is a futex wake and a context switch. On two CPUs,
+        # each side busy-polls the ring for its answer (bounded by --spin-us, then it sleeps),
+        # so a hand-off is a cache line moving between the CPUs.
+        cpu = str(args.cpu)
+        spin = ["--spin-us", str(args.spin_us)]
+        runs = [("arkode-erk, one CPU", "arkode-erk", ["--cpu", cpu], ["--cpu", cpu]),
+                ("arkode-erk, two CPUs", "arkode-erk", ["--cpu", str(args.plant_cpu), *spin],
+                 ["--cpu", cpu, *spin]),
+                ("cvode, one CPU", "cvode", ["--cpu", cpu], ["--cpu", cpu])]
+        for name, integrator, plant_args, drive_args in runs:
+            speeds = []
+            for _ in range(args.lockstep_repeats):
+                summ, wall = run_pair(tmp, "lockstep", args.period_us, 5.0,
+                                      ["--integrator", integrator, *plant_args], drive_args)
+                sim_s = summ["loop"]["cycles"] * args.period_us * 1e-6
+                speeds.append(sim_s / wall)
+            speeds.sort()
+            lockstep[name] = {"sim_s": sim_s, "speed_median": speeds[len(speeds) // 2],
+                              "speed_min": speeds[0], "speed_max": speeds[-1],
+                              "runs": len(speeds),
+                              "compute_p50_us": summ["loop"]["compute_us"]["p50"],
+                              "telemetry_dropped": summ["loop"]["telemetry_dropped"]}
 
     loop = rt["loop"]
     wl = loop["wake_latency_us"]
@@ -163,8 +180,9 @@ def main() -> int:
     c = loop["compute_us"]
     print(f"  compute per cycle [us]: p50 {c['p50']:.1f}, p99 {c['p99']:.1f}, max {c['max']:.1f}")
     for name, v in lockstep.items():
-        print(f"  lockstep ({name}): {v['sim_s']:.3f} simulated s in {v['wall_s']:.3f} wall s = "
-              f"{v['speed']:.1f}x real time (target >= 10x)")
+        print(f"  lockstep ({name}): {v['speed_median']:.1f}x real time, median of {v['runs']} "
+              f"runs of {v['sim_s']:.2f} simulated s (min {v['speed_min']:.1f}x, max "
+              f"{v['speed_max']:.1f}x; target >= 50x with arkode-erk)")
     if args.json:
         args.json.write_text(json.dumps(result, indent=2) + "\n")
     return 0
