@@ -126,6 +126,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
                                                    : config::PlantSection::kLockstepWatchdog_ms);
   o.trip_current_A = c.plant.trip_current_A;
   o.hold_periods = c.plant.hold_periods;
+  o.setpoint_delay_periods = c.plant.setpoint_delay_periods;
   o.stall_absorb_periods = c.plant.stall_absorb_periods;
   o.stall_limit_ms = c.plant.stall_limit_ms;
   o.lcm_url = c.lcm_url;
@@ -345,6 +346,10 @@ std::string DescribeOptions(const PlantAppOptions& o) {
     } else {
       s << "until the next";
     }
+  }
+  if (o.setpoint_delay_periods > 0) {
+    s << ", set-points applied " << o.setpoint_delay_periods << " period"
+      << (o.setpoint_delay_periods == 1 ? "" : "s") << " late";
   }
   if (o.can_interface.empty()) {
     s << ", socket " << o.socket_path;

@@ -69,6 +69,9 @@ struct PlantAppOptions {
   /// arrives: a real inverter's PWM update timeout. Not a fault. 0 = held until the next
   /// set-point or the watchdog. Only real time can trip it: lockstep steps once per set-point.
   std::int64_t hold_periods = config::BenchConfig{}.plant.hold_periods;
+  /// Each set-point drives the bridge this many periods later than it would (the stage's
+  /// SetpointDelayLine); 0 = at once.
+  std::int64_t setpoint_delay_periods = config::BenchConfig{}.plant.setpoint_delay_periods;
   /// Emulator socket in real time: a silence of the drive, or a late wake of the emulator, of
   /// this many periods is a host stall over which the simulated time holds (emulator_protocol
   /// .hpp, stall absorbing); 0 = off. Never on CAN, never in lockstep.

@@ -23,7 +23,10 @@ bldc_inv_guard_config GuardConfig(const PlantAppOptions& o) noexcept {
 }  // namespace
 
 PowerStage::PowerStage(const PlantAppOptions& options, TruthQueue* telemetry)
-    : telemetry_(telemetry), plant_(MakePlantConfig(options)), period_s_(options.Period_s()) {
+    : telemetry_(telemetry),
+      plant_(MakePlantConfig(options)),
+      period_s_(options.Period_s()),
+      delay_(options.setpoint_delay_periods) {
   const bldc_inv_guard_config guard = GuardConfig(options);
   bldc_inv_guard_init(&guard_, &guard);
   TakeSample();  // t = 0: the first sample of the first noise window (as in RunScenario)
@@ -45,9 +48,12 @@ bool PowerStage::Apply(const core::PhaseArray& u_V, bool enable, wire::DriveMode
     return true;
   }
   bad_setpoint_ = false;
-  const bool on = verdict == BLDC_INV_GUARD_CLOSE && !integrator_failed_;
-  bridge_on_ = on;
-  held_u_V_ = on ? u_V : core::PhaseArray{0.0, 0.0, 0.0};
+  if (verdict != BLDC_INV_GUARD_CLOSE || integrator_failed_) {
+    OpenBridge();  // at once, whatever the delay
+    return true;
+  }
+  bridge_on_ = true;
+  held_u_V_ = u_V;
   return true;
 }
 
@@ -63,15 +69,16 @@ bool PowerStage::Step() noexcept {
   // at that sample.
   if (bldc_inv_guard_check_lifetime(&guard_, bridge_on_)) OpenBridge();
   bldc_inv_guard_period(&guard_);
+  acting_ = delay_.Advance(HeldSetpoint{held_u_V_, bridge_on_});
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
     const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
-                        held_u_V_,      plant_.LoadTorque_Nm()};
+                        acting_.u_V,    plant_.LoadTorque_Nm()};
     if (!telemetry_->TryPush(r)) ++telemetry_drops_;
   }
   // An open bridge opens the phases in the plant too: no current, the rotor coasts.
-  if (plant_.bridge_enabled() != bridge_on_) plant_.SetBridgeEnabled(bridge_on_);
-  const plant::Status st = plant_.Step(held_u_V_, period_s_);
+  if (plant_.bridge_enabled() != acting_.bridge_on) plant_.SetBridgeEnabled(acting_.bridge_on);
+  const plant::Status st = plant_.Step(acting_.u_V, period_s_);
   if (st != plant::Status::kOk) {
     integrator_failed_ = true;
     plant_status_ = st;
@@ -85,8 +92,8 @@ bool PowerStage::Step() noexcept {
   TakeSample();
   if (bldc_inv_guard_check_current_f64(&guard_, sample_.truth.i_A.data())) OpenBridge();
   sample_.period += 1;
-  sample_.u_V = held_u_V_;  // what was applied over the period (zero once a trip opened it)
-  sample_.bridge_on = bridge_on_;
+  sample_.u_V = acting_.u_V;  // what was applied over the period (zero once a trip opened it)
+  sample_.bridge_on = acting_.bridge_on;
   return true;
 }
 
@@ -121,6 +128,8 @@ void PowerStage::Reset() noexcept {
 void PowerStage::OpenBridge() noexcept {
   held_u_V_ = {0.0, 0.0, 0.0};
   bridge_on_ = false;
+  delay_.Clear();
+  acting_ = HeldSetpoint{};
 }
 
 void PowerStage::TakeSample() noexcept {

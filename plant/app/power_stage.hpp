@@ -28,6 +28,13 @@
 /// Over-current: the plant's true phase currents after each period; the latch holds until
 /// Reset (a new connection).
 ///
+/// Actuation delay (setpoint_delay_periods, plant::SetpointDelayLine): a set-point drives the
+/// bridge from that many periods after the one it would drive without delay, as a hardware
+/// inverter applies the voltage computed from sample k from the next PWM period on; in
+/// lockstep (one period per set-point) the delay is exactly that. Opening the bridge — the
+/// drive's disable, a coast, a watchdog or over-current trip, a bad set-point — acts at once.
+/// The guard judges the newest set-point; the Sample reports what drove the period.
+///
 /// Threading: the plant-loop thread only; nothing here allocates, logs or throws after
 /// construction. Telemetry leaves through the TruthQueue.
 
@@ -36,6 +43,7 @@
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
 #include "bldc/plant/motor_plant.hpp"
+#include "bldc/plant/setpoint_delay.hpp"
 #include "bldc/wire/power_stage_codes.hpp"
 #include "bldc_inv/guard.h"
 #include "plant_app_options.hpp"
@@ -116,8 +124,10 @@ class PowerStage {
   MotorPlant plant_;
   double period_s_;
 
-  core::PhaseArray held_u_V_{0.0, 0.0, 0.0};  // applied over the coming period
+  core::PhaseArray held_u_V_{0.0, 0.0, 0.0};  // the newest set-point (zero: bridge open)
   bool bridge_on_ = false;
+  SetpointDelayLine delay_;  // the newest set-point → the one that drives the period
+  HeldSetpoint acting_{};    // what drove the period ending at the newest sample
   bool bad_setpoint_ = false;
   bool integrator_failed_ = false;
   plant::Status plant_status_ = plant::Status::kOk;

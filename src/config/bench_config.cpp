@@ -39,15 +39,18 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.current.omega_n_rad_s = c.gains.current.omega_n_rad_s;
   core.emf_advance_periods = c.gains.emf_advance_periods;
   core.speed_pll_bandwidth_rad_s = c.gains.speed_pll_bandwidth_rad_s;
+  const bool lockstep = c.loop.timing.value_or("realtime") == "lockstep";
+  core.actuation_delay_periods = c.gains.actuation_delay_periods.value_or(
+      static_cast<double>(c.plant.setpoint_delay_periods) +
+      (lockstep ? 0.0 : GainsSection::kRealtimeActuationDelayPeriods));
+  core.predict_currents = c.gains.predict_currents;
   const ReferenceSection& ref = c.scenario.reference;
   core.reference.kind =
       ref.kind == "constant" ? core::ReferenceKind::kConstant : core::ReferenceKind::kPaper;
   core.reference.constant_rad_s = ref.constant_rad_s;
   core.reference.paper = ref.paper;
   // Lockstep cannot miss a sample: each cycle waits for its reply (or times out: a fault).
-  cc.max_missed_samples = c.loop.timing.value_or("realtime") == "lockstep"
-                              ? 0
-                              : static_cast<int>(c.loop.drive.max_missed);
+  cc.max_missed_samples = lockstep ? 0 : static_cast<int>(c.loop.drive.max_missed);
   cc.max_late_cycles_per_block = static_cast<int>(c.loop.drive.max_late_per_block);
   cc.over_current_trip_A = c.limits.over_current_trip_A;
   cc.over_speed_trip_rad_s = c.limits.over_speed_trip_rad_s;

@@ -235,6 +235,24 @@ void VisitFields(C& c, V& v) {
         .bound = kNonNegative,
         .feeds = {"speed_pll_bandwidth_rad_s"}},
     c.gains.speed_pll_bandwidth_rad_s);
+  v(Key{.path = "gains.actuation_delay_periods",
+        .doc = "the power stage applies a voltage this long after the sample it was computed "
+               "from: the current references, Ip and the back-EMF cancellation are taken at "
+               "the angle and speed predicted for that moment; 0 = the law without delay; "
+               "unset: plant.setpoint_delay_periods, +1 in realtime [periods]",
+        .programs = kControlUsers,
+        .flag = "--actuation-delay-periods",
+        .bound = In(0.0, 8.0),
+        .feeds = {"actuation_delay_periods"}},
+    c.gains.actuation_delay_periods);
+  v(Key{.path = "gains.predict_currents",
+        .doc = "with an actuation delay, the current loop also feeds back the currents the "
+               "model predicts under the voltages still to act (off: the measured ones, which "
+               "tracked better on the paper's experiment)",
+        .programs = kControlUsers,
+        .flag = "--predict-currents",
+        .feeds = {"predict_currents"}},
+    c.gains.predict_currents);
   v.Section("gains.velocity", "Outer velocity loop (30)-(31); the paper: zeta 1, wn 100.");
   v(Key{.path = "gains.velocity.zeta",
         .doc = "damping ratio",
@@ -442,6 +460,15 @@ void VisitFields(C& c, V& v) {
         .flag = "--hold-periods",
         .bound = In(0, 1000000)},
     c.plant.hold_periods);
+  v(Key{.path = "plant.setpoint_delay_periods",
+        .doc = "the power stage (emulator, virtual inverter, bldc-sim) applies each set-point "
+               "this many periods late, as hardware does (lockstep: exactly; realtime: on top "
+               "of the link's); opening the bridge acts at once; 0 = at once (the drive: the "
+               "default of gains.actuation_delay_periods)",
+        .programs = kPlantUsers | kDrive,
+        .flag = "--setpoint-delay-periods",
+        .bound = In(0, 8)},
+    c.plant.setpoint_delay_periods);
   v(Key{.path = "plant.stall_absorb_periods",
         .doc = "emulator in real time: the drive silent this many periods, or the emulator "
                "itself this many late, is a host stall: the simulated time holds (counted, "

@@ -12,6 +12,7 @@ add_library(bldc_core
   speed_pll.cpp
   velocity_gpi.cpp
   current_gpi.cpp
+  actuation_predictor.cpp
   identified_params.cpp
   drive_state.cpp
   control_core.cpp

@@ -37,6 +37,11 @@ Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
         c.emf_advance_periods <= 2.0)) {
     return Refuse("emf_advance_periods", "must be in [0, 2], got ", c.emf_advance_periods);
   }
+  if (!(std::isfinite(c.actuation_delay_periods) && c.actuation_delay_periods >= 0.0 &&
+        c.actuation_delay_periods <= ActuationPredictor::kMaxDelayPeriods)) {
+    return Refuse("actuation_delay_periods", "must be in [0, ",
+                  ActuationPredictor::kMaxDelayPeriods, "], got ", c.actuation_delay_periods);
+  }
   if (!(std::isfinite(c.speed_pll_bandwidth_rad_s) && c.speed_pll_bandwidth_rad_s >= 0.0 &&
         c.speed_pll_bandwidth_rad_s * c.period_s <= SpeedPll::kMaxBandwidthTimesPeriod)) {
     return Refuse("speed_pll_bandwidth_rad_s", "must be in [0, ",
@@ -79,7 +84,8 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       excitation_(config_.excitation),
       velocity_(config_.velocity),
       current_(config_.current),
-      speed_pll_(config_.speed_pll_bandwidth_rad_s) {
+      speed_pll_(config_.speed_pll_bandwidth_rad_s),
+      predictor_(config_.actuation_delay_periods) {
   window_.reserve(static_cast<std::size_t>(config_.window_capacity));
 }
 
@@ -174,6 +180,7 @@ const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) no
     case DriveState::kFault:
       BLDC_ABORT("ControlCore's stage is never FAULT");
   }
+  predictor_.Record(u_V_);
   if (tel != nullptr) {
     tel->u_V = u_V_;
     tel->estimate = estimate_;
@@ -239,16 +246,32 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
       config_.speed_pll_bandwidth_rad_s > 0.0 ? speed_pll_.omega_rad_s() : m.omega_rad_s;
   const ReferenceSample ref = EvaluateReference(config_.reference, t);
   const VelocityLoopOutput vel = velocity_.Step(ref, omega, tau_u, dt);
-  const PhaseArray shape = CurrentShapes(m.theta_rad);
+  // The moment the voltage computed now starts to act: the sample itself without delay.
+  double theta_act = m.theta_rad;
+  double ip_act = vel.ip_A;
+  PhaseArray i_act = m.i_A;
+  double omega_act = omega;
+  double emf_advance_periods = config_.emf_advance_periods;
+  if (config_.actuation_delay_periods > 0.0) {
+    const ActuationPrediction p = predictor_.Predict(current_.params(), m.i_A, m.theta_rad, omega,
+                                                     vel.domega_model_rad_s2, dt);
+    theta_act = p.theta_rad;
+    if (config_.predict_currents) i_act = p.i_A;
+    omega_act = p.omega_rad_s;
+    const double limit = config_.limits.current_limit_A;
+    ip_act = std::clamp(vel.ip_A + p.horizon_s * vel.dip_dt_A_s, -limit, limit);
+    emf_advance_periods += config_.actuation_delay_periods;
+  }
+  const PhaseArray shape = CurrentShapes(theta_act);
   PhaseArray i_ref{};
   PhaseArray di_ref{};
   for (std::size_t k = 0; k < 3; ++k) {
-    i_ref[k] = vel.ip_A * shape[k];
+    i_ref[k] = ip_act * shape[k];
     di_ref[k] = vel.dip_dt_A_s * shape[k];  // (35): the impulses of diS/dθ are left out
   }
-  const double advance_rad = config_.emf_advance_periods * omega * dt;
+  const double advance_rad = emf_advance_periods * omega * dt;
   const PhaseArray e_emf = BackEmfShapes(m.theta_rad + advance_rad);
-  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, m.i_A, omega, e_emf, dt);
+  const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, i_act, omega_act, e_emf, dt);
   u_V_ = cur.u_V;
   if (tel != nullptr) {
     tel->reference = ref;
@@ -256,6 +279,7 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
     tel->ip_A = vel.ip_A;
     tel->dip_dt_A_s = vel.dip_dt_A_s;
     tel->i_ref_A = i_ref;
+    tel->i_control_A = i_act;
     tel->tau_u_A = tau_u;
     tel->velocity_integral_rad = vel.integral_rad;
     tel->current_integral_As = cur.integral_As;

@@ -21,10 +21,11 @@ VelocityLoopOutput VelocityGpi::Step(const ReferenceSample& ref, double omega_ra
   out.ip_A = std::clamp(ip_unclamped, -limit, limit);
   out.saturated = out.ip_A != ip_unclamped;
 
+  const double domega_model = -ep_over_J_ * tau_u_A + k0 * integral_rad_;
+  out.domega_model_rad_s2 = domega_model;
   if (out.saturated) {
     out.dip_dt_A_s = 0.0;
   } else {
-    const double domega_model = -ep_over_J_ * tau_u_A + k0 * integral_rad_;
     const double de = domega_model - ref.domega_rad_s2;
     out.dip_dt_A_s = gain * (ref.ddomega_rad_s3 - k1 * de - k0 * e);
   }

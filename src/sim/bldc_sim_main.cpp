@@ -31,6 +31,7 @@ ScenarioConfig MakeScenario(bldc::config::BenchConfig bench) {
   cfg.plant = bldc::plant::app::MakePlantConfig(bldc::plant::app::MakePlantAppOptions(bench));
   cfg.identification_s = bench.identification.duration_s;
   cfg.control_s = bench.scenario.control_s;
+  cfg.setpoint_delay_periods = bench.plant.setpoint_delay_periods;
   return cfg;
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "bldc/plant/setpoint_delay.hpp"
+
 namespace bldc::sim {
 
 ScenarioConfig PaperScenario() {
@@ -28,6 +30,12 @@ std::string ValidateScenario(const ScenarioConfig& c) {
   if (auto m = plant::ValidatePlantConfig(c.plant); !m.empty()) return "plant." + m;
   if (!(std::isfinite(c.identification_s) && c.identification_s > 0.0)) {
     return "identification_s must be > 0, got " + std::to_string(c.identification_s);
+  }
+  if (c.setpoint_delay_periods < 0 ||
+      c.setpoint_delay_periods > plant::SetpointDelayLine::kMaxDelayPeriods) {
+    return "setpoint_delay_periods must be in [0, " +
+           std::to_string(plant::SetpointDelayLine::kMaxDelayPeriods) + "], got " +
+           std::to_string(c.setpoint_delay_periods);
   }
   if (!(std::isfinite(c.control_s) && c.control_s >= 0.0)) {
     return "control_s must be >= 0, got " + std::to_string(c.control_s);
@@ -62,9 +70,12 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   start.control_s = config.control_s;
 
   // The emulated power stage of bldc-plant in lockstep: the voltages of a cycle are held over
-  // the next period with the bridge as the drive enabled it, and a set-point of a new drive
-  // state restarts the SNR window before the sample that answers it.
+  // the next period (or setpoint_delay_periods later, an open bridge at once) with the bridge
+  // as the drive enabled it, each sample reports what drove the period ending at it, and a
+  // set-point of a new drive state restarts the SNR window before the sample that answers it.
   core::StepTelemetry tel;
+  plant::SetpointDelayLine delay_line(config.setpoint_delay_periods);
+  plant::HeldSetpoint acting{};
   bool bridge_on = false;
   core::DriveState plant_mode = core::DriveState::kIdle;
   bool identified = false;
@@ -73,6 +84,8 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     core::CycleInput in;
     in.status = core::SampleStatus::kFresh;
     in.measurement = motor.Sample();
+    in.measurement.u_applied_valid = true;
+    in.measurement.u_applied_V = acting.u_V;
     in.bridge_open = !bridge_on;
     const core::DriveState before = drive.state();
     const core::CycleOutput out = drive.Cycle(in, command, &tel);
@@ -93,9 +106,12 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     if (out.sequence_done || out.state == core::DriveState::kFault) break;
     if (out.state != plant_mode) motor.RestartNoiseStatistics();
     plant_mode = out.state;
-    bridge_on = out.power_enabled;
+    if (!out.power_enabled) delay_line.Clear();
+    acting = delay_line.Advance(out.power_enabled ? plant::HeldSetpoint{out.u_V, true}
+                                                  : plant::HeldSetpoint{});
+    bridge_on = acting.bridge_on;
     if (motor.bridge_enabled() != bridge_on) motor.SetBridgeEnabled(bridge_on);
-    result.plant_status = motor.Step(out.u_V, period_s);
+    result.plant_status = motor.Step(acting.u_V, period_s);
     if (result.plant_status != plant::Status::kOk) break;
   }
 

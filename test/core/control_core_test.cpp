@@ -88,7 +88,10 @@ TEST(ControlCore, IdentifiesThenTracksTheFirstReferenceStep) {
 }
 
 TEST(ControlCore, StepDoesNotAllocateInAnyMode) {
-  ControlCore core(ControlCoreConfig{});
+  ControlCoreConfig config;
+  config.actuation_delay_periods = 1.5;  // the prediction too
+  config.predict_currents = true;
+  ControlCore core(config);
   Bench bench;
   StepTelemetry tel;
   {
@@ -106,6 +109,51 @@ TEST(ControlCore, StepDoesNotAllocateInAnyMode) {
   test::AllocationScope scope;
   std::vector<int> v(10);
   EXPECT_GE(scope.allocations(), 1u);
+}
+
+TEST(ControlCore, WithoutDelayTheCurrentLoopWorksOnTheSampleItself) {
+  ControlCore core(ControlCoreConfig{});
+  Bench bench;
+  core.StartIdentification();
+  bench.Run(core, 501);
+  ASSERT_EQ(core.StartControl(), PlausibilityStatus::kOk);
+  StepTelemetry tel;
+  for (int n = 0; n < 200; ++n) {
+    bench.Run(core, 1, &tel);
+    ASSERT_EQ(tel.i_control_A, tel.measurement.i_A) << "sample " << n;
+    const PhaseArray shape = CurrentShapes(tel.measurement.theta_rad);
+    for (std::size_t k = 0; k < 3; ++k) ASSERT_EQ(tel.i_ref_A[k], tel.ip_A * shape[k]);
+  }
+}
+
+TEST(ControlCore, WithADelayTheReferencesAreTakenWhereTheVoltageActs) {
+  ControlCoreConfig c;
+  c.actuation_delay_periods = 1.0;
+  ControlCore core(c);
+  Bench bench;
+  core.StartIdentification();
+  bench.Run(core, 501);
+  ASSERT_EQ(core.StartControl(), PlausibilityStatus::kOk);
+  StepTelemetry tel;
+  int commutations_seen_early = 0;
+  for (int n = 0; n < 2000; ++n) {
+    bench.Run(core, 1, &tel);
+    EXPECT_EQ(tel.i_control_A, tel.measurement.i_A) << "the measured currents by default";
+    const PhaseArray now = CurrentShapes(tel.measurement.theta_rad);
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (tel.ip_A != 0.0 && tel.i_ref_A[k] != 0.0 && now[k] == 0.0) ++commutations_seen_early;
+    }
+  }
+  // θ advances ~0.03 rad per period at 300 rad/s: the reference commutes a sample early.
+  EXPECT_GT(commutations_seen_early, 10);
+  c.predict_currents = true;
+  ControlCore predicting(c);
+  Bench b2;
+  predicting.StartIdentification();
+  b2.Run(predicting, 501);
+  ASSERT_EQ(predicting.StartControl(), PlausibilityStatus::kOk);
+  b2.Run(predicting, 100, &tel);
+  EXPECT_NE(tel.i_control_A, tel.measurement.i_A) << "predicted currents when asked for";
 }
 
 TEST(ValidateControlCoreConfig, NamesTheBadField) {

@@ -134,6 +134,35 @@ TEST_F(Processes, BldcSimAndTheTwoProcessesRunTheSameExperimentFromTheSameFlags)
   EXPECT_EQ(run.summary["peaks"]["abs_i_A"], in_process["peaks"]["abs_i_A"]);
 }
 
+TEST_F(Processes, DelayedLockstepRunGivesExactlyTheNumbersOfTheInProcessSimulation) {
+  // The emulator applies each set-point a period late and the drive predicts over it (its
+  // default for --setpoint-delay-periods 1 in lockstep); bldc-sim delays the same way.
+  const std::string sim_summary = dir_.path() + "/sim.json";
+  ChildProcess sim({BLDC_SIM_BIN, "--seed", "4", "--snr-db", "20", "--setpoint-delay-periods", "1",
+                    "--summary", sim_summary},
+                   dir_.path() + "/sim.log");
+  ASSERT_EQ(sim.WaitExit(120.0), 0) << test::ReadFile(dir_.path() + "/sim.log");
+  const nlohmann::json in_process = nlohmann::json::parse(test::ReadFile(sim_summary));
+
+  auto plant =
+      StartRepeatablePlant({"--seed", "4", "--snr-db", "20", "--setpoint-delay-periods", "1"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done",
+                           "--setpoint-delay-periods", "1"});
+  const PairRun run = Finish(*drive, 120.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
+    EXPECT_EQ(Param(run.summary, "estimated", name), Param(in_process, "estimated", name)) << name;
+  }
+  ASSERT_EQ(run.summary.at("tracking").size(), 3u);
+  for (std::size_t w = 0; w < 3; ++w) {
+    EXPECT_EQ(run.summary["tracking"][w]["rms_rad_s"], in_process["tracking"][w]["rms_rad_s"]);
+    EXPECT_EQ(run.summary["tracking"][w]["max_abs_rad_s"],
+              in_process["tracking"][w]["max_abs_rad_s"]);
+  }
+  EXPECT_EQ(run.summary["peaks"]["abs_i_A"], in_process["peaks"]["abs_i_A"]);
+  EXPECT_EQ(run.summary["peaks"]["abs_u_V"], in_process["peaks"]["abs_u_V"]);
+}
+
 TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndRespectsTheLimits) {
   auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
   auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done"});

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <ostream>
+#include <string>
 
 #include "bldc/sim/scenario.hpp"
 
@@ -136,6 +138,79 @@ TEST(EmfAdvance, HalfAPeriodCancelsTheZeroOrderHoldLagAndCutsTheRippleSeveralFol
   }
 }
 
+/// The paper's experiment on a power stage that applies each set-point one period late, with
+/// the current loop predicting over `predicted` periods.
+ScenarioConfig Delayed(ScenarioConfig c, double predicted) {
+  c.setpoint_delay_periods = 1;
+  c.drive.core.actuation_delay_periods = predicted;
+  return c;
+}
+
+struct DelayBounds {
+  const char* name;
+  bool noisy;
+  double max_ratio_predicted;    // delayed + predicted / undelayed, each window
+  double min_ratio_unpredicted;  // delayed, no prediction / delayed + predicted, some window
+};
+
+void PrintTo(const DelayBounds& b, std::ostream* os) { *os << b.name; }
+
+class OnePeriodDelay : public ::testing::TestWithParam<DelayBounds> {};
+
+TEST_P(OnePeriodDelay, PredictionKeepsTrackingWithinTwentyPercentOfTheUndelayedRun) {
+  const DelayBounds b = GetParam();
+  const int seeds = b.noisy ? 10 : 1;  // the target: the mean over seeds 1-10
+  std::array<double, 3> undelayed{}, unpredicted{}, predicted{};
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const ScenarioConfig base =
+        b.noisy ? Noisy(PaperScenario(), static_cast<std::uint64_t>(seed)) : PaperScenario();
+    const ScenarioResult r0 = RunScenario(base);
+    const ScenarioResult off = RunScenario(Delayed(base, 0.0));
+    const ScenarioResult on = RunScenario(Delayed(base, 1.0));
+    for (const ScenarioResult* r : {&r0, &off, &on}) {
+      ASSERT_EQ(r->control_status, core::PlausibilityStatus::kOk) << "seed " << seed;
+      ASSERT_TRUE(r->summary.faults.empty()) << "seed " << seed;
+      ASSERT_EQ(r->summary.tracking.size(), 3u);
+    }
+    for (std::size_t w = 0; w < 3; ++w) {
+      undelayed[w] += r0.summary.tracking[w].rms_rad_s / seeds;
+      unpredicted[w] += off.summary.tracking[w].rms_rad_s / seeds;
+      predicted[w] += on.summary.tracking[w].rms_rad_s / seeds;
+    }
+  }
+  double worst_unpredicted_ratio = 0.0;
+  for (std::size_t w = 0; w < 3; ++w) {
+    EXPECT_LE(predicted[w], b.max_ratio_predicted * undelayed[w])
+        << "window " << w << ": " << predicted[w] << " vs undelayed " << undelayed[w];
+    worst_unpredicted_ratio = std::max(worst_unpredicted_ratio, unpredicted[w] / predicted[w]);
+  }
+  EXPECT_GE(worst_unpredicted_ratio, b.min_ratio_unpredicted)
+      << "without prediction the delay should cost clearly more";
+}
+
+INSTANTIATE_TEST_SUITE_P(Noise, OnePeriodDelay,
+                         ::testing::Values(DelayBounds{"NoiseFree", false, 1.2, 2.0},
+                                           DelayBounds{"TwentyDecibels", true, 1.2, 1.2}),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+TEST(OnePeriodDelay, ThePowerStageReportsTheVoltageThatActedAPeriodLate) {
+  ScenarioConfig c = Delayed(PaperScenario(), 1.0);
+  c.record_trace = true;
+  c.control_s = 0.05;
+  const ScenarioResult r = RunScenario(c);
+  ASSERT_GT(r.trace.size(), 100u);
+  // Sample n reports what drove the period before it: the command of sample n − 2.
+  int compared = 0;
+  for (std::size_t n = 2; n < r.trace.size(); ++n) {
+    const core::Measurement& m = r.trace[n].telemetry.measurement;
+    if (r.trace[n - 1].telemetry.stage != r.trace[n - 2].telemetry.stage) continue;
+    ASSERT_TRUE(m.u_applied_valid);
+    EXPECT_EQ(m.u_applied_V, r.trace[n - 2].telemetry.u_V) << "sample " << n;
+    ++compared;
+  }
+  EXPECT_GT(compared, 100);
+}
+
 TEST(Scenario, SameSeedGivesTheSameRunAndAnotherSeedDoesNot) {
   const ScenarioResult a = RunScenario(Noisy(PaperScenario(), 7));
   const ScenarioResult b = RunScenario(Noisy(PaperScenario(), 7));
@@ -161,6 +236,12 @@ TEST(Scenario, RejectsABadConfigurationNamingTheField) {
   c = PaperScenario();
   c.plant.params.L_H = 0.0;
   EXPECT_THROW(RunScenario(c), std::invalid_argument);
+  c = PaperScenario();
+  c.setpoint_delay_periods = 9;
+  EXPECT_NE(ValidateScenario(c).find("setpoint_delay_periods"), std::string::npos);
+  c = PaperScenario();
+  c.drive.core.actuation_delay_periods = -1.0;
+  EXPECT_NE(ValidateScenario(c).find("actuation_delay_periods"), std::string::npos);
 }
 
 }  // namespace

@@ -63,6 +63,16 @@ struct GainsSection {
   LoopGains current{core::CurrentLoopConfig{}.zeta, core::CurrentLoopConfig{}.omega_n_rad_s};
   double emf_advance_periods = core::ControlCoreConfig{}.emf_advance_periods;
   double speed_pll_bandwidth_rad_s = core::ControlCoreConfig{}.speed_pll_bandwidth_rad_s;
+  /// In real time the voltage computed from sample k acts from the power stage's next period
+  /// on: the drive polls the newest sample and the stage takes the newest set-point at the
+  /// start of each of its periods.
+  static constexpr double kRealtimeActuationDelayPeriods = 1.0;
+  /// The power stage's actuation delay the current loop predicts over [periods]; 0 = the law
+  /// without delay. Unset: plant.setpoint_delay_periods, plus kRealtimeActuationDelayPeriods
+  /// in real time.
+  std::optional<double> actuation_delay_periods;
+  /// With a delay, also feed back the predicted currents (not the measured ones).
+  bool predict_currents = core::ControlCoreConfig{}.predict_currents;
 };
 
 struct DriveLoopSection {
@@ -112,6 +122,10 @@ struct PlantSection {
   /// A set-point drives the bridge for at most this many periods, then it coasts until the
   /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.
   std::int64_t hold_periods = 3;
+  /// The power stage applies each set-point this many periods late, as hardware applies the
+  /// voltage computed from sample k from the next PWM period on (lockstep: exactly; real time:
+  /// on top of the link's own delay); 0 = from the period that answers it.
+  std::int64_t setpoint_delay_periods = 0;
   /// Emulator, real time: the drive silent for this many periods, or the emulator's own wake
   /// this many periods late, is a host stall whose time the emulator holds (the wire's stall
   /// absorbing); 0 = off, the safety nets act on every stall. Below hold_periods.

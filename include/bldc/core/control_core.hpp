@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bldc/core/actuation_predictor.hpp"
 #include "bldc/core/current_gpi.hpp"
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/electrical_identifier.hpp"
@@ -35,6 +36,19 @@ struct ControlCoreConfig {
   /// The held voltage acts over the coming period while θ advances by ω·Ts; the back-EMF is
   /// cancelled at θ + emf_advance_periods·ω·Ts (0.5: the period's mid-point; 0: the paper).
   double emf_advance_periods = 0.5;
+  /// The power stage applies the voltage computed from a sample this many periods after it
+  /// (0: at once, as lockstep; 1: the next period, as hardware). > 0: the current loop works
+  /// on the state at that moment, h = delay·Ts later (ActuationPredictor): the current
+  /// references at the predicted θ with Ip + h·dIp/dt, the back-EMF cancelled at the predicted
+  /// speed ω + h·dω/dt (the velocity loop's model of dω/dt) and at θ + (delay +
+  /// emf_advance_periods)·ω·Ts. 0 is the law without delay, bit for bit. In
+  /// [0, ActuationPredictor::kMaxDelayPeriods].
+  double actuation_delay_periods = 0.0;
+  /// With a delay: the current loop also feeds back the currents predicted under the voltages
+  /// still to act, instead of the measured ones. Off by default: on the paper's experiment the
+  /// model's prediction (its θ quantised, its ω the PLL's) cost more tracking than the
+  /// one-period-old currents did.
+  bool predict_currents = false;
   /// The cascade's speed (both loops and the back-EMF cancellation) from the encoder's angle
   /// through a SpeedPll of this bandwidth [rad/s]; 0: the measured ω, as the paper. At most
   /// SpeedPll::kMaxBandwidthTimesPeriod / period_s. The identifiers always take the measured ω.
@@ -64,8 +78,11 @@ struct StepTelemetry {
   ReferenceSample reference{};    ///< ω* and derivatives (control)
   double ip_A = 0.0;              ///< DC-equivalent current Ip (control)
   double dip_dt_A_s = 0.0;
-  PhaseArray i_ref_A{0.0, 0.0, 0.0};  ///< ik* = Ip·iS(θk)
-  double tau_u_A = 0.0;               ///< Σ e(θk)·ik from the measurement
+  PhaseArray i_ref_A{0.0, 0.0, 0.0};  ///< ik* = Ip·iS(θk), at the time the voltage acts
+  /// The currents the current loop fed back: measured, or predicted at the time the voltage
+  /// acts (predict_currents) (control)
+  PhaseArray i_control_A{0.0, 0.0, 0.0};
+  double tau_u_A = 0.0;  ///< Σ e(θk)·ik from the measurement
   double velocity_integral_rad = 0.0;
   PhaseArray current_integral_As{0.0, 0.0, 0.0};
   double excitation_gain = 0.0;      ///< fold-back gain of the excitation (identify)
@@ -125,6 +142,7 @@ class ControlCore {
   VelocityGpi velocity_;
   CurrentGpi current_;
   SpeedPll speed_pll_;
+  ActuationPredictor predictor_;   // the voltages commanded, not yet acting
   bool speed_pll_locked_ = false;  // false: the next sample locks it on afresh
   double pll_prev_t_s_ = 0.0;      // the PLL's previous sample
   DriveState stage_ = DriveState::kIdle;

@@ -33,6 +33,8 @@ class CurrentGpi {
   void Reset() noexcept;
   /// Estimated Rs, L, ep used for the cancellation (values as identified).
   void SetParams(const MotorParams& estimate) noexcept { estimate_ = estimate; }
+  /// The estimate in use (during a blend: the mix of this step).
+  const MotorParams& params() const noexcept { return estimate_; }
   /// i_ref_A, di_ref_A_s: references and their feed-forward derivative; i_meas_A, omega_rad_s:
   /// measured; e_emf: e(θk) at the angle the back-EMF should be cancelled at; dt_s: period.
   CurrentLoopOutput Step(const PhaseArray& i_ref_A, const PhaseArray& di_ref_A_s,

@@ -13,9 +13,12 @@ struct VelocityLoopConfig {
 };
 
 struct VelocityLoopOutput {
-  double ip_A = 0.0;         ///< Ip, clamped
-  double dip_dt_A_s = 0.0;   ///< dIp/dt for the feed-forward (35), from the model, not a difference
-  double error_rad_s = 0.0;  ///< eω = ω − ω*
+  double ip_A = 0.0;        ///< Ip, clamped
+  double dip_dt_A_s = 0.0;  ///< dIp/dt for the feed-forward (35), from the model, not a difference
+  /// dω/dt as the loop's model has it, −(ep/J)·τu + k0·∫eω (the integrator standing for −τL/J)
+  /// [rad/s²]
+  double domega_model_rad_s2 = 0.0;
+  double error_rad_s = 0.0;   ///< eω = ω − ω*
   double integral_rad = 0.0;  ///< ∫eω (the GPI integrator state)
   bool saturated = false;
 };

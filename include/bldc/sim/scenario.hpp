@@ -18,9 +18,12 @@ namespace bldc::sim {
 struct ScenarioConfig {
   core::DriveStateMachineConfig drive{};  ///< drive.core.period_s is the control period
   plant::PlantConfig plant{};             ///< the true motor, load and noise
-  double identification_s = 0.05;         ///< identification stage length (paper: 0.05 s)
-  double control_s = 1.0;                 ///< control stage length, control time runs from 0
-  bool record_trace = false;              ///< keep every sample in ScenarioResult::trace
+  /// The power stage applies each set-point this many periods late (plant::SetpointDelayLine,
+  /// as bldc-plant's PowerStage with plant.setpoint_delay_periods); 0 = at once.
+  std::int64_t setpoint_delay_periods = 0;
+  double identification_s = 0.05;  ///< identification stage length (paper: 0.05 s)
+  double control_s = 1.0;          ///< control stage length, control time runs from 0
+  bool record_trace = false;       ///< keep every sample in ScenarioResult::trace
 };
 
 /// The paper's section V set-up: its motor, τL = 0.01 N·m, gains, reference, 10 kHz; noise as
