@@ -40,9 +40,8 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.emf_advance_periods = c.gains.emf_advance_periods;
   core.speed_pll_bandwidth_rad_s = c.gains.speed_pll_bandwidth_rad_s;
   const bool lockstep = c.loop.timing.value_or("realtime") == "lockstep";
-  core.actuation_delay_periods = c.gains.actuation_delay_periods.value_or(
-      static_cast<double>(c.plant.setpoint_delay_periods) +
-      (lockstep ? 0.0 : GainsSection::kRealtimeActuationDelayPeriods));
+  core.actuation_delay_periods =
+      c.gains.actuation_delay_periods.value_or(static_cast<double>(c.plant.setpoint_delay_periods));
   core.predict_currents = c.gains.predict_currents;
   const ReferenceSection& ref = c.scenario.reference;
   core.reference.kind =

@@ -239,7 +239,8 @@ void VisitFields(C& c, V& v) {
         .doc = "the power stage applies a voltage this long after the sample it was computed "
                "from: the current references, Ip and the back-EMF cancellation are taken at "
                "the angle and speed predicted for that moment; 0 = the law without delay; "
-               "unset: plant.setpoint_delay_periods, +1 in realtime [periods]",
+               "unset: plant.setpoint_delay_periods (the emulator's own delay is 0, also in "
+               "realtime; on CAN set it from the measured delay) [periods]",
         .programs = kControlUsers,
         .flag = "--actuation-delay-periods",
         .bound = In(0.0, 8.0),

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Compares two bldc-drive --summary JSON files of the same scenario (e.g. the emulator link as
 the reference and the CAN link as the candidate): the identified parameters (relative), the RMS
-speed error per tracking window and the peak current (absolute). Prints both side by side with
+speed error per tracking window (absolute, or as a ratio to the reference's) and the peak
+current (absolute). Prints both side by side with
 the candidate's link statistics; exits 1 when a difference exceeds its tolerance, when either
 run faulted, or when a field is missing."""
 
@@ -22,12 +23,17 @@ def main() -> int:
     ap.add_argument("--candidate", required=True)
     ap.add_argument("--estimate-rel-tol", type=float, required=True)
     ap.add_argument("--rms-abs-tol", type=float, help="[rad/s]")
+    ap.add_argument("--rms-max-ratio", type=float,
+                    help="instead of --rms-abs-tol: the candidate's RMS at most this times the "
+                         "reference's, per window (the peak current then only with its tol)")
     ap.add_argument("--peak-i-abs-tol", type=float, help="[A]")
     ap.add_argument("--estimates-only", action="store_true",
                     help="compare the estimates only (tracking and peaks printed, not checked)")
     args = ap.parse_args()
-    if not args.estimates_only and (args.rms_abs_tol is None or args.peak_i_abs_tol is None):
-        ap.error("--rms-abs-tol and --peak-i-abs-tol are needed unless --estimates-only")
+    if (not args.estimates_only and args.rms_max_ratio is None
+            and (args.rms_abs_tol is None or args.peak_i_abs_tol is None)):
+        ap.error("--rms-abs-tol and --peak-i-abs-tol (or --rms-max-ratio) are needed unless "
+                 "--estimates-only")
     try:
         with open(args.reference) as f:
             ref = json.load(f)
@@ -58,12 +64,20 @@ def main() -> int:
                 continue
             print(f"RMS speed error [{w_ref['from_s']:.2f}, {w_ref['to_s']:.2f}) s: "
                   f"{a:.4f} vs {b:.4f} rad/s (on the {speed(ref)} / {speed(can)} speed)")
-            if not args.estimates_only and abs(b - a) > args.rms_abs_tol:
+            if args.estimates_only:
+                continue
+            if args.rms_max_ratio is not None:
+                print(f"  ratio {b / a:.3f} (at most {args.rms_max_ratio})")
+                if b > args.rms_max_ratio * a:
+                    failures.append(f"window [{w_ref['from_s']}, {w_ref['to_s']}): {b} rad/s is "
+                                    f"{b / a:.3f} x the reference's {a}")
+            elif abs(b - a) > args.rms_abs_tol:
                 failures.append(f"window [{w_ref['from_s']}, {w_ref['to_s']}): {b} vs {a} rad/s")
         a, b = ref["peaks"]["abs_i_A"], can["peaks"]["abs_i_A"]
         print(f"peak |i|: {a:.3f} vs {b:.3f} A; peak |u|: {ref['peaks']['abs_u_V']:.2f} vs "
               f"{can['peaks']['abs_u_V']:.2f} V")
-        if not args.estimates_only and abs(b - a) > args.peak_i_abs_tol:
+        if (not args.estimates_only and args.peak_i_abs_tol is not None
+                and abs(b - a) > args.peak_i_abs_tol):
             failures.append(f"peak |i| {b} vs {a} A")
         for name, run in (("reference", ref), ("candidate", can)):
             k = run["link"]

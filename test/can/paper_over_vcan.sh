@@ -91,6 +91,7 @@ stop "${p}"
 
 # --- the paper's scenario, emulator link and CAN ---------------------------------------------
 common_drive=(--timing lockstep --run paper --exit-when-done --exit-on-fault --no-lcm)
+both=()  # flags both programs of the next runs take (period, actuation delay)
 run_timeout=120  # s per run: a hung run fails here, not at the VM's timeout
 
 run_emulator() {  # run_emulator NAME PLANT_ARGS...
@@ -98,9 +99,9 @@ run_emulator() {  # run_emulator NAME PLANT_ARGS...
   shift
   local t0 p rc
   t0="${EPOCHREALTIME}"
-  "${plant}" --socket "${sock}" --timing lockstep --no-lcm --quiet "$@" &
+  "${plant}" --socket "${sock}" --timing lockstep --no-lcm --quiet "${both[@]}" "$@" &
   p=$!
-  timeout "${run_timeout}" "${drive}" --socket "${sock}" "${common_drive[@]}" \
+  timeout "${run_timeout}" "${drive}" --socket "${sock}" "${common_drive[@]}" "${both[@]}" \
     --summary "${out}/${name}.json" \
     >"${out}/${name}.txt" 2>"${out}/${name}.err"
   rc=$?
@@ -116,12 +117,12 @@ run_can() {  # run_can NAME PLANT_ARGS...
   t0="${EPOCHREALTIME}"
   start_candump "${out}/${name}.candump"
   d=$!
-  "${plant}" --can-if vcan0 --node-id "${node}" --timing lockstep --no-lcm "$@" \
+  "${plant}" --can-if vcan0 --node-id "${node}" --timing lockstep --no-lcm "${both[@]}" "$@" \
     2>"${out}/${name}.plant.err" &
   p=$!
   sleep 0.3
   timeout "${run_timeout}" "${drive}" --driver can --can-if vcan0 --node-id "${node}" \
-    --true-params paper "${common_drive[@]}" --summary "${out}/${name}.json" \
+    --true-params paper "${common_drive[@]}" "${both[@]}" --summary "${out}/${name}.json" \
     >"${out}/${name}.txt" 2>"${out}/${name}.err"
   rc=$?
   stop "${p}"
@@ -146,7 +147,20 @@ cat "${out}/can_nf.txt"
 "${python}" "${src}/compare_summaries.py" --reference "${out}/emulator_20db.json" \
   --candidate "${out}/can_20db.json" --estimate-rel-tol 2e-3 --estimates-only ||
   fail "20 dB: CAN estimates differ from the emulator link's"
-for name in can_nf can_20db; do
+# Delay-aware control over CAN: at 250 us the virtual inverter applies each set-point a period
+# late, as hardware does, and the drive predicts over it (its default for that delay in
+# lockstep); its tracking must stay within 1.2 x the emulator link's without delay. Noise-free:
+# CAN scores on the measured speed, which is then the true one.
+both=(--period-us 250)
+run_emulator emulator_250us --no-noise
+both=(--period-us 250 --setpoint-delay-periods 1)
+run_can can_250us_delayed --no-noise
+both=()
+"${python}" "${src}/compare_summaries.py" --reference "${out}/emulator_250us.json" \
+  --candidate "${out}/can_250us_delayed.json" --estimate-rel-tol 2e-3 --rms-max-ratio 1.2 ||
+  fail "250 us: delayed CAN tracking beyond 1.2 x the emulator link's"
+
+for name in can_nf can_20db can_250us_delayed; do
   "${python}" "${src}/dbc_check.py" --dbc "${dbc}" --candump "${out}/${name}.candump" \
     --node "${node}" --expect Command --expect Feedback --expect Heartbeat ||
     fail "${name}: candump does not decode with the DBC"

@@ -193,6 +193,21 @@ TEST(BenchConfig, AnOutOfRangeValueIsAnErrorNamingTheKeyTheFileAndTheLine) {
                "or >= limits.current_limit_A");
 }
 
+TEST(BenchConfig, TheActuationDelayFollowsThePowerStagesUnlessSetAndOutOfRangeNamesTheKey) {
+  EXPECT_PRED2(Contains, ErrorOf("[gains]\nactuation_delay_periods = 9.0\n"),
+               "bench.toml:2:27: gains.actuation_delay_periods: ");
+  EXPECT_PRED2(Contains, ErrorOf("[plant]\nsetpoint_delay_periods = -1\n"),
+               "bench.toml:2:26: plant.setpoint_delay_periods: ");
+  BenchConfig c;
+  EXPECT_EQ(MakeDriveStateMachineConfig(c).core.actuation_delay_periods, 0.0);
+  c.plant.setpoint_delay_periods = 1;
+  EXPECT_EQ(MakeDriveStateMachineConfig(c).core.actuation_delay_periods, 1.0);
+  c.gains.actuation_delay_periods = 0.0;  // told: no prediction over the stage's delay
+  EXPECT_EQ(MakeDriveStateMachineConfig(c).core.actuation_delay_periods, 0.0);
+  c.gains.actuation_delay_periods = 2.5;
+  EXPECT_EQ(MakeDriveStateMachineConfig(c).core.actuation_delay_periods, 2.5);
+}
+
 TEST(BenchConfig, EveryProblemOfAFileIsListedInFileOrder) {
   const std::string e = ErrorOf("[motor]\nRs = 1\n[loop.drive]\ncpu = \"a\"\n[bogus]\n");
   EXPECT_PRED2(Contains, e, "bench.toml:2:6: unknown key 'motor.Rs'");

@@ -63,13 +63,12 @@ struct GainsSection {
   LoopGains current{core::CurrentLoopConfig{}.zeta, core::CurrentLoopConfig{}.omega_n_rad_s};
   double emf_advance_periods = core::ControlCoreConfig{}.emf_advance_periods;
   double speed_pll_bandwidth_rad_s = core::ControlCoreConfig{}.speed_pll_bandwidth_rad_s;
-  /// In real time the voltage computed from sample k acts from the power stage's next period
-  /// on: the drive polls the newest sample and the stage takes the newest set-point at the
-  /// start of each of its periods.
-  static constexpr double kRealtimeActuationDelayPeriods = 1.0;
   /// The power stage's actuation delay the current loop predicts over [periods]; 0 = the law
-  /// without delay. Unset: plant.setpoint_delay_periods, plus kRealtimeActuationDelayPeriods
-  /// in real time.
+  /// without delay. Unset: plant.setpoint_delay_periods, in real time too: the emulator takes
+  /// the newest set-point at the start of each of its periods and steps that period with it,
+  /// and the drive's set-point computed from the sample of period k is there by then (99.7 % of
+  /// the samples of a real-time run here), so it acts over the period that follows its sample,
+  /// as in lockstep. On a CAN inverter set it from the measured delay.
   std::optional<double> actuation_delay_periods;
   /// With a delay, also feed back the predicted currents (not the measured ones).
   bool predict_currents = core::ControlCoreConfig{}.predict_currents;
