@@ -64,6 +64,15 @@ struct GainsSection {
   LoopGains current{core::CurrentLoopConfig{}.zeta, core::CurrentLoopConfig{}.omega_n_rad_s};
   double emf_advance_periods = core::ControlCoreConfig{}.emf_advance_periods;
   double speed_pll_bandwidth_rad_s = core::ControlCoreConfig{}.speed_pll_bandwidth_rad_s;
+  /// The power stage's actuation delay the current loop predicts over [periods]; 0 = the law
+  /// without delay. Unset: plant.setpoint_delay_periods, in real time too: the emulator takes
+  /// the newest set-point at the start of each of its periods and steps that period with it,
+  /// and the drive's set-point computed from the sample of period k is there by then (99.7 % of
+  /// the samples of a real-time run here), so it acts over the period that follows its sample,
+  /// as in lockstep. On a CAN inverter set it from the measured delay.
+  std::optional<double> actuation_delay_periods;
+  /// With a delay, also feed back the predicted currents (not the measured ones).
+  bool predict_currents = core::ControlCoreConfig{}.predict_currents;
 };
 
 struct DriveLoopSection {
@@ -114,6 +123,10 @@ struct PlantSection {
   /// A set-point drives the bridge for at most this many periods, then it coasts until the
   /// next one (a missed deadline in real time); 0 = held until the next or the watchdog.
   std::int64_t hold_periods = 3;
+  /// The power stage applies each set-point this many periods late, as hardware applies the
+  /// voltage computed from sample k from the next PWM period on (lockstep: exactly; real time:
+  /// on top of the link's own delay); 0 = from the period that answers it.
+  std::int64_t setpoint_delay_periods = 0;
   /// Emulator, real time: the drive silent for this many periods, or the emulator's own wake
   /// this many periods late, is a host stall whose time the emulator holds (the wire's stall
   /// absorbing); 0 = off, the safety nets act on every stall. Below hold_periods.
