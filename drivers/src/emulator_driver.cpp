@@ -256,7 +256,7 @@ transport::SocketStatus EmulatorDriver::ReceiveFromRing(std::size_t& n, std::int
                                                         std::int64_t spin_until_ns) noexcept {
   for (;;) {
     const std::int64_t slice_end_ns =
-        std::min(deadline_ns, rt::MonotonicNowNs() + kRingSocketCheckNs);
+        std::min(deadline_ns, rt::MonotonicNowNs() + transport::LockstepRing::kPeerCheckNs);
     const transport::SocketStatus s =
         ring_.Wait(transport::LockstepRing::Box::kSample, rx_, n, slice_end_ns, spin_until_ns);
     if (s != transport::SocketStatus::kTimeout) return s;

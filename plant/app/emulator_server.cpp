@@ -18,9 +18,6 @@ using transport::SocketStatus;
 
 /// Bound on blocking sends to the drive (Hello, lockstep answers).
 constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
-/// Lockstep through the ring: how often a waiting emulator looks at the socket for the drive's
-/// EOF [ns].
-constexpr std::int64_t kRingSocketCheckNs = 10 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
 constexpr int kMaxCommandsPerPeriod = 64;
 
@@ -299,7 +296,8 @@ void EmulatorServer::ServeLockstep(std::int64_t now_ns, std::int64_t deadline_ns
   SocketStatus s = SocketStatus::kOk;
   if (via_ring_) {
     s = ring_.Wait(transport::LockstepRing::Box::kCommand, rx_, n,
-                   std::min(deadline_ns, now_ns + kRingSocketCheckNs), spin_until_ns);
+                   std::min(deadline_ns, now_ns + transport::LockstepRing::kPeerCheckNs),
+                   spin_until_ns);
     if (s == SocketStatus::kTimeout) {
       // The socket only carries the drive's end: EOF, or a frame that has no business there.
       std::size_t m = 0;

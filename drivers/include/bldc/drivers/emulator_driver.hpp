@@ -104,10 +104,9 @@ class EmulatorDriver final : public Driver {
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
   DriverStatus ReadPolled(Feedback& out) noexcept;
   /// Lockstep through the ring: waits for the Sample into rx_, looking at the socket for the
-  /// emulator's EOF every kRingSocketCheckNs.
+  /// emulator's EOF every LockstepRing::kPeerCheckNs.
   transport::SocketStatus ReceiveFromRing(std::size_t& n, std::int64_t deadline_ns,
                                           std::int64_t spin_until_ns) noexcept;
-  static constexpr std::int64_t kRingSocketCheckNs = 10'000'000;
   DriverStatus Deliver(const wire::SampleFrame& s, Feedback& out) noexcept;
   void NoteRoundTrip(const wire::SampleFrame& s, std::int64_t received_ns) noexcept;
   DriverStatus LinkLost() noexcept;

@@ -28,6 +28,9 @@ class LockstepRing {
   /// Frames a mailbox queues.
   static constexpr std::uint32_t kSlots = 4;
   enum class Box : std::uint8_t { kCommand = 0, kSample = 1 };
+  /// A side waiting on the ring looks at the socket this often for the peer's EOF [ns]: the
+  /// bound on how late a dead peer is seen while the ring is quiet.
+  static constexpr std::int64_t kPeerCheckNs = 10'000'000;
 
   LockstepRing() noexcept = default;
   /// A new, zeroed ring in a memfd (close-on-exec).
