@@ -60,6 +60,12 @@ Invalid ValidateControlCoreConfig(const ControlCoreConfig& c) {
   }
   if (auto m = ValidateOutputErrorConfig(c.fit); !m.empty()) return m.Within("fit");
   if (c.solve_every < 1) return Refuse("solve_every", "must be >= 1, got ", c.solve_every);
+  if (auto m = ValidateOnlineEstimatorConfig(c.online_estimator); !m.empty()) {
+    return m.Within("online_estimator");
+  }
+  if (!(std::isfinite(c.online_max_rate_per_s) && c.online_max_rate_per_s > 0.0)) {
+    return Refuse("online_max_rate_per_s", "must be > 0, got ", c.online_max_rate_per_s);
+  }
   return {};
 }
 
@@ -73,6 +79,7 @@ ControlCoreConfig WithLimits(ControlCoreConfig c) {
   c.velocity.ip_limit_A = c.limits.current_limit_A;
   c.current.voltage_limit_V = c.limits.phase_voltage_limit_V;
   c.excitation.current_limit_A = c.limits.current_limit_A;
+  c.online_estimator.encoder_count_rad = c.fit.sensor.encoder_count_rad;
   return c;
 }
 }  // namespace
@@ -85,11 +92,13 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       velocity_(config_.velocity),
       current_(config_.current),
       speed_pll_(config_.speed_pll_bandwidth_rad_s),
-      predictor_(config_.actuation_delay_periods) {
+      predictor_(config_.actuation_delay_periods),
+      online_(config_.online_estimator, config_.period_s) {
   window_.reserve(static_cast<std::size_t>(config_.window_capacity));
 }
 
 void ControlCore::Stop() noexcept {
+  online_.Stop();
   stage_ = DriveState::kIdle;
   stage_started_ = false;
   u_V_ = {0.0, 0.0, 0.0};
@@ -101,6 +110,7 @@ void ControlCore::StartIdentification(double planned_s) noexcept {
   excitation_.Reset(planned_s);
   estimate_ = {};
   window_.clear();
+  online_.Stop();
   blending_ = false;
   identify_samples_ = 0;
   speed_pll_locked_ = false;
@@ -137,6 +147,10 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   velocity_.SetEpOverJ(params.ep_over_J);
   current_.Reset();
   current_.SetParams(params.params);
+  if (config_.online) {
+    online_.Start(params.params, params.sigma);
+    online_in_use_ = params.params;
+  }
   stage_ = DriveState::kControl;
   stage_started_ = false;
   return status;
@@ -148,6 +162,25 @@ void ControlCore::ApplyRefined(const IdentifiedParams& params) noexcept {
   estimate_ = params;
   blending_ = true;
   blend_started_ = false;
+  if (online_.running()) online_.Rebase(params.params, params.sigma);
+}
+
+void ControlCore::FollowOnline(double dt) noexcept {
+  const OnlineEstimate& est = online_.estimate();
+  if (!est.plausible) return;  // held; DriveStateMachine trips on it
+  const OnlineEstimatorConfig& oc = config_.online_estimator;
+  const MotorParams& p0 = online_.start();
+  const auto follow = [&](double& in_use, double target, double start) {
+    const double goal = std::clamp(target, oc.min_ratio * start, oc.max_ratio * start);
+    const double step = config_.online_max_rate_per_s * start * dt;
+    in_use += std::clamp(goal - in_use, -step, step);
+  };
+  follow(online_in_use_.Rs_Ohm, est.params.Rs_Ohm, p0.Rs_Ohm);
+  follow(online_in_use_.L_H, est.params.L_H, p0.L_H);
+  follow(online_in_use_.ep_Nm_A, est.params.ep_Nm_A, p0.ep_Nm_A);
+  follow(online_in_use_.J_kgm2, est.params.J_kgm2, p0.J_kgm2);
+  current_.SetParams(online_in_use_);
+  velocity_.SetEpOverJ(online_in_use_.ep_Nm_A / online_in_use_.J_kgm2);
 }
 
 const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
@@ -238,10 +271,16 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
                           blend_from_.J_kgm2 + s * (to.J_kgm2 - blend_from_.J_kgm2)};
     current_.SetParams(mix);
     velocity_.SetEpOverJ(mix.ep_Nm_A / mix.J_kgm2);
-    if (s >= 1.0) blending_ = false;
+    if (s >= 1.0) {
+      blending_ = false;
+      online_in_use_ = to;
+    }
+  } else if (online_.running()) {
+    FollowOnline(dt);
   }
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
+  if (online_.running()) online_.Update(m, m.u_applied_valid ? m.u_applied_V : u_V_, tau_u);
   const double omega =
       config_.speed_pll_bandwidth_rad_s > 0.0 ? speed_pll_.omega_rad_s() : m.omega_rad_s;
   const ReferenceSample ref = EvaluateReference(config_.reference, t);
@@ -262,18 +301,35 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
     ip_act = std::clamp(vel.ip_A + p.horizon_s * vel.dip_dt_A_s, -limit, limit);
     emf_advance_periods += config_.actuation_delay_periods;
   }
+  const double limit_A = config_.limits.current_limit_A;
+  double dip_act = vel.dip_dt_A_s;
+  const ExcitationRequest& req = online_.request();
+  if (req.ip_dither_A > 0.0) {
+    const double phase = req.dither_frequency_rad_s * t;
+    ip_act = std::clamp(ip_act + req.ip_dither_A * std::sin(phase), -limit_A, limit_A);
+    dip_act += req.ip_dither_A * req.dither_frequency_rad_s * std::cos(phase);
+  }
   const PhaseArray shape = CurrentShapes(theta_act);
   PhaseArray i_ref{};
   PhaseArray di_ref{};
   for (std::size_t k = 0; k < 3; ++k) {
     i_ref[k] = ip_act * shape[k];
-    di_ref[k] = vel.dip_dt_A_s * shape[k];  // (35): the impulses of diS/dθ are left out
+    di_ref[k] = dip_act * shape[k];  // (35): the impulses of diS/dθ are left out
+  }
+  if (req.zero_torque_A > 0.0) {
+    const PhaseArray z = ZeroTorqueShapes(theta_act);
+    const PhaseArray z_next = ZeroTorqueShapes(theta_act + omega_act * dt);
+    for (std::size_t k = 0; k < 3; ++k) {
+      i_ref[k] = std::clamp(i_ref[k] + req.zero_torque_A * z[k], -limit_A, limit_A);
+      di_ref[k] += req.zero_torque_A * (z_next[k] - z[k]) / dt;
+    }
   }
   const double advance_rad = emf_advance_periods * omega * dt;
   const PhaseArray e_emf = BackEmfShapes(m.theta_rad + advance_rad);
   const CurrentLoopOutput cur = current_.Step(i_ref, di_ref, i_act, omega_act, e_emf, dt);
   u_V_ = cur.u_V;
   if (tel != nullptr) {
+    tel->online = online_.estimate();
     tel->reference = ref;
     tel->omega_control_rad_s = omega;
     tel->ip_A = vel.ip_A;

@@ -17,6 +17,7 @@
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/mechanical_identifier.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/online_estimator.hpp"
 #include "bldc/core/output_error_fit.hpp"
 #include "bldc/core/reference.hpp"
 #include "bldc/core/speed_pll.hpp"
@@ -64,6 +65,14 @@ struct ControlCoreConfig {
   int window_capacity = 20000;
   /// A refined estimate replaces the one in use gradually, linearly over this time [s].
   double refine_blend_s = 0.005;
+  /// Re-identification in CONTROL (identification.online): the OnlineEstimator runs on every
+  /// control sample, its excitation requests are injected, and the cascade follows its
+  /// estimate, each parameter rate-limited to online_max_rate_per_s × its control-start value
+  /// per second and held within the estimator's plausible range; an implausible estimate is
+  /// not followed.
+  bool online = false;
+  OnlineEstimatorConfig online_estimator{};
+  double online_max_rate_per_s = 2.0;
 };
 
 /// Valid (empty) when the whole configuration is, else the first bad field and why.
@@ -89,6 +98,7 @@ struct StepTelemetry {
   double omega_control_rad_s = 0.0;  ///< the speed the cascade fed back (control)
   std::uint8_t saturation_mask = 0;  ///< bit k: phase k voltage clamped; bit 3: Ip clamped
   IdentifiedParams estimate{};       ///< latest estimate (identify) or the one in use (control)
+  OnlineEstimate online{};           ///< the on-line estimator's (control, when it runs)
 };
 
 /// Owns the identifiers, the excitation and the cascade. Stage changes are requested between
@@ -128,6 +138,10 @@ class ControlCore {
   DriveState stage() const noexcept { return stage_; }
   /// Solves both identifiers with the data so far (identify) / the estimate in use (control).
   const IdentifiedParams& estimate() const noexcept { return estimate_; }
+  /// The on-line estimator (running in CONTROL when config().online).
+  const OnlineEstimator& online() const noexcept { return online_; }
+  /// The parameters the cascade uses now (control).
+  const MotorParams& params_in_use() const noexcept { return current_.params(); }
   const ControlCoreConfig& config() const noexcept { return config_; }
 
  private:
@@ -135,6 +149,7 @@ class ControlCore {
   void StepSpeedPll(const Measurement& m) noexcept;
   void StepIdentify(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
   void StepControl(const Measurement& m, double t, double dt, StepTelemetry* tel) noexcept;
+  void FollowOnline(double dt) noexcept;
 
   ControlCoreConfig config_;
   ElectricalIdentifier electrical_;
@@ -160,6 +175,8 @@ class ControlCore {
   bool blend_started_ = false;
   double blend_t0_s_ = 0.0;
   MotorParams blend_from_{};
+  OnlineEstimator online_;
+  MotorParams online_in_use_{};  // what the cascade follows the on-line estimate with
 };
 
 }  // namespace bldc::core
