@@ -95,6 +95,19 @@ def _lines(drive: bd.Drive, rate: StateRate, now: float, redraws: int, started: 
                        f"  ep {rel(ident.ep_sigma_Nm_A, ident.ep_Nm_A)}"
                        f"  J {rel(ident.J_sigma_kgm2, ident.J_kgm2)}; "
                        f"{1e3 * ident.fit_compute_s:.1f} ms, {ident.fit_iterations} iterations")
+        elif ident is not None and ident.estimator == ident.ESTIMATOR_ONLINE:
+            def rel(sd, v):
+                return f"{100.0 * sd / v:.2f} %" if v else "-"
+            names = {ident.ONLINE_OFF: "off", ident.ONLINE_FROZEN: "frozen",
+                     ident.ONLINE_UPDATING: "updating", ident.ONLINE_EXCITING: "exciting",
+                     ident.ONLINE_IMPLAUSIBLE: "IMPLAUSIBLE"}
+            states = [names.get(s, str(s)) for s in ident.online_state]
+            out.append(f"           on-line, sigma Rs {rel(ident.Rs_sigma_Ohm, ident.Rs_Ohm)} "
+                       f"({states[0]})  L {rel(ident.L_sigma_H, ident.L_H)} ({states[1]})  "
+                       f"ep {rel(ident.ep_sigma_Nm_A, ident.ep_Nm_A)} ({states[2]})  "
+                       f"J {rel(ident.J_sigma_kgm2, ident.J_kgm2)} ({states[3]})")
+            out.append(f"           load {ident.tau_load_Nm:.4f} +- {ident.tau_load_sigma_Nm:.4f} N*m"
+                       f" ({states[4]})")
         elif ident is not None:
             out.append("           algebraic estimate (no sigma)")
     if loop is not None:

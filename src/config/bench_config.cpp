@@ -34,6 +34,8 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.bounds.max_relative_sigma = id.max_relative_sigma;
   core.fit.sensor.encoder_count_rad = core::EncoderCount_rad(c.sensor.encoder_counts_per_rev);
   cc.refine_after_s = id.refine_after_s;
+  core.online = id.online;
+  core.online_estimator.excitation_enabled = id.online_excitation;
   core.velocity.zeta = c.gains.velocity.zeta;
   core.velocity.omega_n_rad_s = c.gains.velocity.omega_n_rad_s;
   core.current.zeta = c.gains.current.zeta;

@@ -227,6 +227,20 @@ void VisitFields(C& c, V& v) {
         .bound = In(1e-6, 10.0),
         .feeds = {"bounds.max_relative_sigma"}},
     c.identification.max_relative_sigma);
+  v(Key{.path = "identification.online",
+        .doc = "re-identify Rs, L, ep, J and the load in CONTROL (the on-line estimator) and let "
+               "the cascade follow it, rate-limited; an estimate out of its plausible range "
+               "faults (online_estimate_implausible)",
+        .programs = kControlUsers,
+        .flag = "--online",
+        .feeds = {"online"}},
+    c.identification.online);
+  v(Key{.path = "identification.online_excitation",
+        .doc = "the on-line estimator may inject what it lacks: a zero-torque current for Rs, a "
+               "dither on Ip for J",
+        .programs = kControlUsers,
+        .feeds = {"online_estimator.excitation_enabled"}},
+    c.identification.online_excitation);
 
   v.Section("gains", "The GPI cascade: error polynomials s^2 + 2*zeta*wn*s + wn^2 (32), (37).");
   v(Key{.path = "gains.emf_advance_periods",

@@ -1,6 +1,7 @@
 #include "bldc/core/drive_state_machine.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "bldc/core/check.hpp"
@@ -318,6 +319,15 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     u_V_ = core_.Step(input.measurement, telemetry);
     out.stepped = true;
     ++stage_count_;
+    if (core_.online().running() && !core_.online().estimate().plausible) {
+      // The cascade already holds its parameters; a motor this far off is stopped.
+      constexpr std::array<std::string_view, 4> kFields{
+          kPlausibilityFields[2], kPlausibilityFields[3], kPlausibilityFields[4],
+          kPlausibilityFields[5]};
+      const std::size_t bad = std::min<std::size_t>(core_.online().estimate().implausible_param, 3);
+      Trip(FaultCode::kOnlineEstimateImplausible,
+           PlausibilityFaultValue(PlausibilityStatus::kOutOfBounds, kFields[bad]));
+    }
     // Defence in depth: the cascade clamps to the bus limit, so this never trips; if it does,
     // nothing beyond the limit leaves the drive.
     const double limit_V = config_.core.limits.phase_voltage_limit_V * (1.0 + 1e-12);

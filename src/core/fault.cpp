@@ -7,7 +7,7 @@ namespace {
 
 using V = FaultValueKind;
 
-constexpr std::array<FaultInfo, 14> kTable{{
+constexpr std::array<FaultInfo, 15> kTable{{
     {FaultCode::kLinkLost, "link_lost",
      "the driver reports the link down: emulator socket closed or failed, CAN interface gone or "
      "down, no usable CAN frame for {can_watchdog_ms}",
@@ -77,6 +77,12 @@ constexpr std::array<FaultInfo, 14> kTable{{
      "identification interrupted {value} times by an open bridge (late set-points coasted; "
      "limit {max_identification_restarts} restarts)",
      V::kNumber, true},
+    {FaultCode::kOnlineEstimateImplausible, "online_estimate_implausible",
+     "identification.online: the on-line estimate of Rs, L, ep or J left the plausible range "
+     "around its value at the control start (a winding far too hot, a payload far off, a "
+     "sensor gone wrong); the cascade holds its parameters from that estimate on",
+     "the estimator's block that leaves the range (5 ms electrical, 10 ms mechanical)",
+     "on-line re-identification refused its estimate: {value}", V::kPlausibility, true},
     {FaultCode::kOverrunBurst, "overrun_burst",
      "real time: more than {max_late_cycles_per_block} of a block of {overrun_block_cycles} "
      "cycles woke one period or more late (the loop cannot keep its period: a starved or "

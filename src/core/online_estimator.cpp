@@ -88,9 +88,8 @@ Invalid ValidateOnlineEstimatorConfig(const OnlineEstimatorConfig& c) {
   if (!positive(c.max_tau_load_sigma_Nm)) {
     return Refuse("max_tau_load_sigma_Nm", "must be > 0, got ", c.max_tau_load_sigma_Nm);
   }
-  if (!positive(c.excite_above_relative_sigma)) {
-    return Refuse("excite_above_relative_sigma", "must be > 0, got ",
-                  c.excite_above_relative_sigma);
+  if (!(positive(c.excite_rs_above_relative_sigma) && positive(c.excite_j_above_relative_sigma))) {
+    return Refuse("excite_rs_above_relative_sigma", "the excitation thresholds must be > 0");
   }
   if (!(non_negative(c.zero_torque_current_A) && non_negative(c.ip_dither_A) &&
         non_negative(c.dither_frequency_rad_s))) {
@@ -428,16 +427,15 @@ void OnlineEstimator::Publish() noexcept {
   // A request starts when σ / value exceeds the threshold and holds until it is below half
   // of it: the recent information decays over information_time_s, so a request that stopped
   // as soon as the data pinned the parameter would flicker.
-  const double want = config_.excite_above_relative_sigma;
-  const auto hold = [&](bool on, bool allowed, double rel) {
+  const auto hold = [](bool on, bool allowed, double rel, double want) {
     return allowed && (on ? rel > 0.5 * want : rel > want);
   };
-  const bool rs_on =
-      hold(request_.zero_torque_A > 0.0,
-           config_.excitation_enabled && config_.zero_torque_current_A > 0.0, rel_sigma[kOnlineRs]);
+  const bool rs_on = hold(request_.zero_torque_A > 0.0,
+                          config_.excitation_enabled && config_.zero_torque_current_A > 0.0,
+                          rel_sigma[kOnlineRs], config_.excite_rs_above_relative_sigma);
   const bool j_on =
       hold(request_.ip_dither_A > 0.0, config_.excitation_enabled && config_.ip_dither_A > 0.0,
-           rel_sigma[kOnlineJ]);
+           rel_sigma[kOnlineJ], config_.excite_j_above_relative_sigma);
   request_.zero_torque_A = rs_on ? config_.zero_torque_current_A : 0.0;
   request_.ip_dither_A = j_on ? config_.ip_dither_A : 0.0;
   request_.dither_frequency_rad_s = j_on ? config_.dither_frequency_rad_s : 0.0;

@@ -148,6 +148,31 @@ struct TelemetryEncoder::Impl {
     Publish(channels.identified, m);
   }
 
+  void PublishOnline(const CycleRecord& r) {
+    const core::OnlineEstimate& e = r.telemetry.online;
+    bldc_lcm::identified_params_t m{};
+    m.utime = rt::RealtimeNowUs();
+    m.sample_utime = r.sample_utime;
+    m.Rs_Ohm = e.params.Rs_Ohm;
+    m.L_H = e.params.L_H;
+    m.ep_Nm_A = e.params.ep_Nm_A;
+    m.J_kgm2 = e.params.J_kgm2;
+    m.ep_over_J = e.params.ep_Nm_A / e.params.J_kgm2;
+    m.electrical_conditioned = m.mechanical_conditioned = e.plausible;
+    m.estimator = bldc_lcm::identified_params_t::ESTIMATOR_ONLINE;
+    m.Rs_sigma_Ohm = e.sigma.Rs_Ohm;
+    m.L_sigma_H = e.sigma.L_H;
+    m.ep_sigma_Nm_A = e.sigma.ep_Nm_A;
+    m.J_sigma_kgm2 = e.sigma.J_kgm2;
+    m.refine_status = bldc_lcm::identified_params_t::REFINE_NONE;
+    m.tau_load_Nm = e.tau_load_Nm;
+    m.tau_load_sigma_Nm = e.tau_load_sigma_Nm;
+    for (std::size_t k = 0; k < core::kOnlineParams; ++k) {
+      m.online_state[k] = static_cast<std::int8_t>(e.state[k]);
+    }
+    Publish(channels.identified, m);
+  }
+
   void PublishStatus() {
     bldc_lcm::drive_status_t m{};
     m.utime = rt::RealtimeNowUs();
@@ -242,6 +267,9 @@ struct TelemetryEncoder::Impl {
     if ((r.state == core::DriveState::kControl && !control_seen) || r.refined) {
       control_seen = true;
       PublishIdentified(r);
+    } else if (r.state == core::DriveState::kControl && r.sequence % decimation == 0 &&
+               r.telemetry.online.state[0] != core::OnlineState::kOff) {
+      PublishOnline(r);
     }
   }
 };

@@ -306,6 +306,7 @@ TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
                            FaultCode::kVoltageCommandOutOfRange,
                            FaultCode::kIdentificationImplausible,
                            FaultCode::kIdentificationInterrupted,
+                           FaultCode::kOnlineEstimateImplausible,
                            FaultCode::kOverrunBurst};
   const auto table = FaultTable();
   ASSERT_EQ(table.size(), std::size(all));
@@ -491,6 +492,55 @@ TEST(ValidateDriveStateMachineConfig, RejectsATripLevelBelowTheCurrentLimit) {
             std::string::npos);
   c.over_current_trip_A = 0.0;
   EXPECT_TRUE(ValidateDriveStateMachineConfig(c).empty());
+}
+
+}  // namespace
+}  // namespace bldc::core
+
+namespace bldc::core {
+namespace {
+
+TEST(DriveStateMachine, AnOnlineEstimateOutOfItsRangeFaultsNamingTheParameter) {
+  DriveStateMachineConfig config;
+  config.core.online = true;
+  config.core.estimator = Estimator::kAlgebraic;
+  Motor motor;
+  DriveStateMachine dc{config};
+  const DriveCommand start = Identify(0.05, 2.0);
+  for (int n = 0; n < 12000 && dc.state() != DriveState::kFault; ++n) {
+    if (n == 3000) motor.params.Rs_Ohm = 2.0 * 0.7;  // 0.25 s into control
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  ASSERT_EQ(dc.state(), DriveState::kFault);
+  EXPECT_EQ(dc.fault().code, FaultCode::kOnlineEstimateImplausible);
+  EXPECT_EQ(DescribePlausibilityFault(dc.fault().value), "identified value out of bounds (Rs_Ohm)");
+  EXPECT_GT(dc.fault().sequence, 3000);
+  EXPECT_LT(dc.fault().sequence, 4000);  // within 100 ms
+}
+
+TEST(DriveStateMachine, AnOnlineControlStepDoesNotAllocate) {
+  DriveStateMachineConfig config;
+  config.core.online = true;
+  config.core.estimator = Estimator::kAlgebraic;
+  config.core.online_estimator.excite_j_above_relative_sigma = 0.01;  // dither as well
+  Motor motor;
+  DriveStateMachine dc{config};
+  const DriveCommand start = Identify(0.05, 2.0);
+  for (int n = 0; n < 1000; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, nullptr);
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  ASSERT_EQ(dc.state(), DriveState::kControl);
+  StepTelemetry tel;
+  test::AllocationScope scope;
+  for (int n = 0; n < 2000; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), nullptr, &tel);
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(dc.state(), DriveState::kControl);
+  EXPECT_NE(tel.online.state[kOnlineRs], OnlineState::kOff);
 }
 
 }  // namespace

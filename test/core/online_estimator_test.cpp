@@ -214,6 +214,9 @@ TEST(OnlineEstimator, FollowsAJStepAtConstantSpeedWithTheIpDither) {
   // The dither alone (no zero-torque current, whose amps would raise the 20 dB noise).
   ControlCoreConfig config = OnlineConfig(true);
   config.online_estimator.zero_torque_current_A = 0.0;
+  // Dither by configuration: as soon as J's σ / value passes 0.5 %.
+  config.online_estimator.excite_j_above_relative_sigma = 0.01;
+  config.online_estimator.drift_per_sqrt_s.J_kgm2 = 0.1;
   ClosedLoop loop(config, [](double t) {
     Truth truth;
     if (t >= 0.5) truth.params.J_kgm2 = 3.0e-4;
@@ -264,6 +267,7 @@ TEST(OnlineEstimator, TheExcitationCostsLittleSpeedError) {
     config.online_estimator.zero_torque_current_A = zero_torque_A;
     config.online_estimator.ip_dither_A = dither_A;
     config.online_estimator.excitation_enabled = zero_torque_A > 0.0 || dither_A > 0.0;
+    config.online_estimator.excite_j_above_relative_sigma = 0.01;  // dither throughout
     ClosedLoop loop(config, [](double) { return Truth{}; });
     ControlCore core(loop.config);
     EXPECT_EQ(core.StartControlWith(Known(PaperMotor())), PlausibilityStatus::kOk);

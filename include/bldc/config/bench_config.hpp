@@ -52,6 +52,8 @@ struct IdentificationSection {
   std::string estimator = "output-error";  ///< "output-error" or "algebraic"
   double refine_after_s = core::DriveStateMachineConfig{}.refine_after_s;
   double max_relative_sigma = core::PlausibilityBounds{}.max_relative_sigma;
+  bool online = core::ControlCoreConfig{}.online;
+  bool online_excitation = core::OnlineEstimatorConfig{}.excitation_enabled;
 };
 
 struct LoopGains {

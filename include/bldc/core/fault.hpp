@@ -26,6 +26,7 @@ enum class FaultCode : std::uint16_t {
   kVoltageCommandOutOfRange = 205,   ///< the computed voltage beyond the bus limit or not finite
   kIdentificationImplausible = 301,  ///< the estimate failed the plausibility check
   kIdentificationInterrupted = 302,  ///< the bridge opened during identification too often
+  kOnlineEstimateImplausible = 303,  ///< the on-line estimate left its plausible range
   kOverrunBurst = 401,               ///< too many late cycles in a block of cycles
 };
 

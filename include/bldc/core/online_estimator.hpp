@@ -21,7 +21,7 @@
 /// others). So J freezes at constant speed (τL then absorbs Ip), and Rs freezes while the current
 /// is too small to tell it from ep·ω. A run of large innovations (a step) reopens the
 /// covariance. An excitation is requested for a frozen parameter whose σ exceeds
-/// excite_above_relative_sigma: a zero-torque current for Rs and L, a dither on Ip for J.
+/// its excitation threshold: a zero-torque current for Rs and L, a dither on Ip for J.
 ///
 /// Single-threaded (the control thread); Update is noexcept, O(1) per sample and never
 /// allocates (Eigen fixed-size). Once per block it runs a 3×3 and a 2×2 filter update.
@@ -77,7 +77,7 @@ struct OnlineEstimatorConfig {
   double mechanical_window_s = 0.01;  ///< mechanical block length [s]
   /// Random-walk drift of each parameter relative to its start value [1/√s]: the Kalman
   /// model's process noise, so how fast the estimate may follow a change (Rs: +30 % in 1 s).
-  MotorParams drift_per_sqrt_s{0.05, 0.01, 0.01, 0.1};
+  MotorParams drift_per_sqrt_s{0.05, 0.01, 0.01, 0.02};
   double tau_load_drift_Nm_per_sqrt_s = 0.02;  ///< the same for τL [N·m/√s]
   /// σ / value of a start estimate that comes without σ (the algebraic one).
   double prior_relative_sigma = 0.05;
@@ -93,7 +93,11 @@ struct OnlineEstimatorConfig {
   /// τL's σ never grows beyond this [N·m].
   double max_tau_load_sigma_Nm = 0.5;
   /// An excitation is asked for a frozen parameter whose σ / value exceeds this.
-  double excite_above_relative_sigma = 0.01;
+  double excite_rs_above_relative_sigma = 0.01;
+  /// The same for J. A J change at constant speed is invisible and harmless (the loop needs J
+  /// only to accelerate), so J is re-checked only when its random walk has grown its σ this far:
+  /// a burst of dither every few seconds of constant speed.
+  double excite_j_above_relative_sigma = 0.05;
   bool excitation_enabled = true;
   double zero_torque_current_A = 1.5;       ///< amplitude of the zero-torque current (Rs, L)
   double ip_dither_A = 0.1;                 ///< amplitude of the dither on Ip (J)

@@ -2,7 +2,8 @@
 /// Cycle records into LCM messages on the drive's channels (lcm_channels.hpp): every stepped
 /// sample in batches of 20 (drive_samples_t), a decimated drive_state_t at state_rate_Hz, the
 /// status (drive_status_t) on every state change and at 10 Hz, the identified parameters at
-/// the state rate in IDENTIFY and once at the start of CONTROL, link statistics at 10 Hz and
+/// the state rate in IDENTIFY and once at the start of CONTROL (then, with the on-line
+/// estimator running, its estimate at the state rate), link statistics at 10 Hz and
 /// loop statistics at 1 Hz. Publisher thread only: it allocates (the status strings) and
 /// publishes; the control thread hands it records through the server's queue.
 
