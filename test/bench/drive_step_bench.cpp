@@ -1,5 +1,5 @@
 // Cost of one per-sample step of the drive's algorithm: the identifier (with and without the
-// 3×3 solve) and the GPI cascade. Inputs are a pre-recorded noise-free trajectory so the plant's
+// 3×3 solve), the GPI cascade, and the cascade with the on-line estimator. Inputs are a pre-recorded noise-free trajectory so the plant's
 // cost is not measured.
 
 #include <benchmark/benchmark.h>
@@ -75,6 +75,23 @@ void BM_ControlStep(benchmark::State& state) {
   state.SetLabel("GPI cascade + telemetry");
 }
 BENCHMARK(BM_ControlStep);
+
+void BM_ControlStepOnline(benchmark::State& state) {
+  const Recording& rec = Record();
+  core::ControlCoreConfig cfg;
+  cfg.online = true;
+  cfg.online_estimator.excite_j_above_relative_sigma = 0.01;  // both excitations, throughout
+  core::ControlCore drive{cfg};
+  drive.StartControlWith(rec.estimate);
+  core::StepTelemetry tel;
+  std::size_t i = 0;
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): benchmark's idiom
+    benchmark::DoNotOptimize(drive.Step(rec.control[i], &tel));
+    i = (i + 1) % rec.control.size();
+  }
+  state.SetLabel("GPI cascade + on-line estimator + excitation + telemetry");
+}
+BENCHMARK(BM_ControlStepOnline);
 
 }  // namespace
 

@@ -120,7 +120,8 @@ struct Tracking {
 };
 
 TEST(OnlineEstimator, BackEmfShapeIntegralIsTheAntiderivativeOfTheTrapezoid) {
-  for (double th = -7.0; th < 7.0; th += 0.013) {
+  for (int n = 0; n < 1000; ++n) {
+    const double th = -7.0 + 0.014 * n;
     const double h = 1e-6;
     const double slope = (BackEmfShapeIntegral(th + h) - BackEmfShapeIntegral(th - h)) / (2 * h);
     EXPECT_NEAR(slope, BackEmfShape(th), 1e-5) << th;
@@ -129,7 +130,8 @@ TEST(OnlineEstimator, BackEmfShapeIntegralIsTheAntiderivativeOfTheTrapezoid) {
 }
 
 TEST(OnlineEstimator, ZeroTorqueShapesMakeNoTorqueAndKeepTheirSign) {
-  for (double th = 0.0; th < 2 * std::numbers::pi; th += 0.01) {
+  for (int n = 0; n < 629; ++n) {
+    const double th = 0.01 * n;
     const PhaseArray z = ZeroTorqueShapes(th);
     EXPECT_NEAR(TorqueCurrent(BackEmfShapes(th), z), 0.0, 1e-12) << th;
     for (double v : z) EXPECT_GT(v, 0.0) << th;
