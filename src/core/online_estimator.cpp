@@ -71,6 +71,9 @@ Invalid ValidateOnlineEstimatorConfig(const OnlineEstimatorConfig& c) {
         non_negative(d.J_kgm2) && non_negative(c.tau_load_drift_Nm_per_sqrt_s))) {
     return Refuse("drift_per_sqrt_s", "every drift must be finite and >= 0");
   }
+  if (!(non_negative(c.Rs_rate_drift_per_s_sqrt_s) && positive(c.max_Rs_rate_sigma_per_s))) {
+    return Refuse("Rs_rate_drift_per_s_sqrt_s", "the rate's drift must be >= 0, its cap > 0");
+  }
   if (!positive(c.prior_relative_sigma)) {
     return Refuse("prior_relative_sigma", "must be > 0, got ", c.prior_relative_sigma);
   }
@@ -228,7 +231,8 @@ void OnlineEstimator::Rebase(const MotorParams& params, const MotorParams& sigma
     const double rel = s > 0.0 ? s / v : config_.prior_relative_sigma;
     return rel * rel * (v / v0) * (v / v0);
   };
-  xe_ << params.L_H / start_.L_H, params.Rs_Ohm / start_.Rs_Ohm, params.ep_Nm_A / start_.ep_Nm_A;
+  xe_ << params.L_H / start_.L_H, params.Rs_Ohm / start_.Rs_Ohm, params.ep_Nm_A / start_.ep_Nm_A,
+      0.0;
   pe_.setZero();
   pe_(0, 0) = rel_var(sigma.L_H, params.L_H, start_.L_H);
   pe_(1, 1) = rel_var(sigma.Rs_Ohm, params.Rs_Ohm, start_.Rs_Ohm);
@@ -313,17 +317,30 @@ void OnlineEstimator::Update(const Measurement& m, const PhaseArray& u_held_V,
 void OnlineEstimator::CloseElectricalBlock() noexcept {
   if (!(s_e_ > 0.0)) return;
   const double block_s = n_e_ * period_s_;
+  // Prediction: Rs moves at its rate while it is updated (a frozen Rs is held), then the
+  // random walks, each up to its cap.
+  if (informed_e_[1]) {
+    Eigen::Matrix4d f = Eigen::Matrix4d::Identity();
+    f(1, 3) = block_s;
+    xe_ = f * xe_;
+    pe_ = f * pe_ * f.transpose();
+  }
   const Eigen::Vector3d drift(config_.drift_per_sqrt_s.L_H, config_.drift_per_sqrt_s.Rs_Ohm,
                               config_.drift_per_sqrt_s.ep_Nm_A);
   const double cap2 = config_.max_relative_sigma * config_.max_relative_sigma;
   for (int i = 0; i < 3; ++i) {
     if (pe_(i, i) < cap2) pe_(i, i) = std::min(cap2, pe_(i, i) + drift(i) * drift(i) * block_s);
   }
-  std::array<Eigen::Vector3d, 3> phi;
+  const double rate_cap2 = config_.max_Rs_rate_sigma_per_s * config_.max_Rs_rate_sigma_per_s;
+  const double rate_drift = config_.Rs_rate_drift_per_s_sqrt_s;
+  if (pe_(3, 3) < rate_cap2) {
+    pe_(3, 3) = std::min(rate_cap2, pe_(3, 3) + rate_drift * rate_drift * block_s);
+  }
+  std::array<Eigen::Vector4d, 3> phi;
   std::array<double, 3> y{};
   for (std::size_t k = 0; k < 3; ++k) {
     phi[k] << d_e_[k] * start_.L_H / s_e_, b_e_[k] * start_.Rs_Ohm / s_e_,
-        -c_e_[k] * start_.ep_Nm_A / s_e_;
+        -c_e_[k] * start_.ep_Nm_A / s_e_, 0.0;
     y[k] = y_e_[k] / s_e_;
   }
   if (re_ <= 0.0) {
@@ -334,7 +351,10 @@ void OnlineEstimator::CloseElectricalBlock() noexcept {
     return;
   }
   me_ *= std::exp(-block_s / config_.information_time_s);
-  for (const Eigen::Vector3d& row : phi) me_ += row * row.transpose() / re_;
+  for (const Eigen::Vector4d& row : phi) {
+    const Eigen::Vector3d r3 = row.head<3>();
+    me_ += r3 * r3.transpose() / re_;
+  }
   informed_e_ = Informed<3>(me_, Eigen::Vector3d::Constant(config_.max_relative_sigma),
                             Eigen::Vector3d(config_.freeze_above_relative_sigma.L_H,
                                             config_.freeze_above_relative_sigma.Rs_Ohm,
@@ -346,12 +366,15 @@ void OnlineEstimator::CloseElectricalBlock() noexcept {
       informed_e_[i] = false;
     }
   }
+  // Rs's rate is learnt when Rs is.
+  const std::array<bool, 4> informed{informed_e_[0], informed_e_[1], informed_e_[2],
+                                     informed_e_[1] && rate_drift > 0.0};
   double nis_sum = 0.0;
   for (std::size_t k = 0; k < 3; ++k) {
     const double nu = y[k] - phi[k].dot(xe_);
-    const Eigen::Matrix3d p_before = pe_;
-    nis_sum += KalmanRow<3>(xe_, pe_, phi[k], y[k], re_, informed_e_);
-    UpdateNoise<3>(re_, estimate_.electrical_rows + static_cast<std::int64_t>(k), phi[k], nu * nu,
+    const Eigen::Matrix4d p_before = pe_;
+    nis_sum += KalmanRow<4>(xe_, pe_, phi[k], y[k], re_, informed);
+    UpdateNoise<4>(re_, estimate_.electrical_rows + static_cast<std::int64_t>(k), phi[k], nu * nu,
                    p_before);
     re_ = std::max(re_, config_.model_error_V * config_.model_error_V);
   }

@@ -155,35 +155,38 @@ TEST(OnlineEstimator, HoldsTheTruthOnANoiseFreeMotorThatDoesNotChange) {
 
 TEST(OnlineEstimator, FollowsAThirtyPercentRsRampAtConstantSpeedWithTheZeroTorqueCurrent) {
   const auto rs = [](double t) { return 0.7 * (1.0 + 0.3 * std::clamp(t - 0.3, 0.0, 1.0)); };
-  ClosedLoop loop(OnlineConfig(true), [&](double t) {
-    Truth truth;
-    truth.params.Rs_Ohm = rs(t);
-    return truth;
-  });
-  ControlCore core(loop.config);
-  ASSERT_EQ(core.StartControlWith(Known(PaperMotor())), PlausibilityStatus::kOk);
-  Tracking rs_err{0.5, 1.6}, ep_err{0.2, 1.6}, l_err{0.2, 1.6};
-  bool excited = false;
-  loop.Run(core, 1.6, [&](const ControlCore& c) {
-    const OnlineEstimate& e = c.online().estimate();
-    rs_err.See(loop.t_s, e.params.Rs_Ohm, rs(loop.t_s));
-    ep_err.See(loop.t_s, e.params.ep_Nm_A, 0.5128);
-    l_err.See(loop.t_s, e.params.L_H, 2.87e-3);
-    excited = excited || e.state[kOnlineRs] == OnlineState::kExciting;
-  });
-  std::printf(
-      "Rs ramp: max |error| after 200 ms: Rs %.2f %%, L %.2f %%, ep %.2f %%; speed error "
-      "max %.3f rad/s, peak |i| %.2f A\n",
-      100 * rs_err.max_error, 100 * l_err.max_error, 100 * ep_err.max_error,
-      loop.max_speed_error_rad_s, loop.max_current_A);
-  EXPECT_TRUE(excited);
-  EXPECT_LT(rs_err.max_error, 0.06);
-  EXPECT_LT(ep_err.max_error, 0.02);
-  EXPECT_LT(l_err.max_error, 0.1);
-  EXPECT_TRUE(core.online().estimate().plausible);
-  // The cascade followed: it uses the new Rs, rate-limited but there by now.
-  EXPECT_NEAR(core.params_in_use().Rs_Ohm / rs(1.6), 1.0, 0.06);
-  EXPECT_LT(loop.max_current_A, 10.0);
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    ClosedLoop loop(OnlineConfig(true), [&](double t) {
+      Truth truth;
+      truth.params.Rs_Ohm = rs(t);
+      return truth;
+    });
+    loop.rng.seed(seed);
+    ControlCore core(loop.config);
+    ASSERT_EQ(core.StartControlWith(Known(PaperMotor())), PlausibilityStatus::kOk);
+    Tracking rs_err{0.5, 1.6}, ep_err{0.2, 1.6}, l_err{0.2, 1.6};
+    bool excited = false;
+    loop.Run(core, 1.6, [&](const ControlCore& c) {
+      const OnlineEstimate& e = c.online().estimate();
+      rs_err.See(loop.t_s, e.params.Rs_Ohm, rs(loop.t_s));
+      ep_err.See(loop.t_s, e.params.ep_Nm_A, 0.5128);
+      l_err.See(loop.t_s, e.params.L_H, 2.87e-3);
+      excited = excited || e.state[kOnlineRs] == OnlineState::kExciting;
+    });
+    std::printf(
+        "Rs ramp, seed %u: max |error| from 200 ms after its start: Rs %.2f %%, L %.2f %%, "
+        "ep %.2f %%; speed error max %.3f rad/s, peak |i| %.2f A\n",
+        seed, 100 * rs_err.max_error, 100 * l_err.max_error, 100 * ep_err.max_error,
+        loop.max_speed_error_rad_s, loop.max_current_A);
+    EXPECT_TRUE(excited);
+    EXPECT_LT(rs_err.max_error, 0.04);
+    EXPECT_LT(ep_err.max_error, 0.01);
+    EXPECT_LT(l_err.max_error, 0.1);
+    EXPECT_TRUE(core.online().estimate().plausible);
+    // The cascade followed: it uses the new Rs, rate-limited but there by now.
+    EXPECT_NEAR(core.params_in_use().Rs_Ohm / rs(1.6), 1.0, 0.04);
+    EXPECT_LT(loop.max_current_A, 10.0);
+  }
 }
 
 TEST(OnlineEstimator, FreezesJAtConstantSpeedWithoutExcitation) {

@@ -77,8 +77,13 @@ struct OnlineEstimatorConfig {
   double mechanical_window_s = 0.01;  ///< mechanical block length [s]
   /// Random-walk drift of each parameter relative to its start value [1/√s]: the Kalman
   /// model's process noise, so how fast the estimate may follow a change (Rs: +30 % in 1 s).
-  MotorParams drift_per_sqrt_s{0.05, 0.01, 0.01, 0.02};
-  double tau_load_drift_Nm_per_sqrt_s = 0.02;  ///< the same for τL [N·m/√s]
+  MotorParams drift_per_sqrt_s{0.02, 0.002, 0.01, 0.02};
+  double tau_load_drift_Nm_per_sqrt_s = 0.02;
+  /// Rs also has a rate of change in the filter (a winding heats at a rate that itself changes
+  /// slowly), so that a ramp is followed without lag: the rate's random walk [1/(s·√s)],
+  /// relative to Rs at the start, and the largest σ of the rate [1/s]. 0: no rate.
+  double Rs_rate_drift_per_s_sqrt_s = 0.3;
+  double max_Rs_rate_sigma_per_s = 1.0;  ///< the same for τL [N·m/√s]
   /// σ / value of a start estimate that comes without σ (the algebraic one).
   double prior_relative_sigma = 0.05;
   /// The recent information that decides freezing decays with this time constant [s].
@@ -175,9 +180,9 @@ class OnlineEstimator {
   MotorParams start_{};
   double tau_scale_Nm_ = 1.0;  // τL's unit in the mechanical state
 
-  // Electrical filter: x = [L, Rs, ep] / start.
-  Eigen::Vector3d xe_ = Eigen::Vector3d::Ones();
-  Eigen::Matrix3d pe_ = Eigen::Matrix3d::Zero();
+  // Electrical filter: x = [L, Rs, ep] / start, then dRs/dt / Rs0 [1/s].
+  Eigen::Vector4d xe_ = Eigen::Vector4d(1.0, 1.0, 1.0, 0.0);
+  Eigen::Matrix4d pe_ = Eigen::Matrix4d::Zero();
   Eigen::Matrix3d me_ = Eigen::Matrix3d::Zero();  // recent information
   std::array<bool, 3> informed_e_{false, false, false};
   double re_ = 0.0;  // row noise variance (0: not yet known)
