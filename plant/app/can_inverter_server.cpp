@@ -18,7 +18,7 @@ using transport::CanStatus;
 using wire::CanFrame;
 
 /// Bound on a send waiting for room in the transmit queue.
-constexpr std::int64_t kSendTimeoutNs = 2 * rt::kNsPerMs;
+constexpr std::int64_t kCanSendTimeoutNs = 2 * rt::kNsPerMs;
 /// Frames taken per real-time period at most (the rest waits a period).
 constexpr int kMaxFramesPerPeriod = 64;
 /// Largest alive-counter jump of the drive's Commands still accepted.
@@ -121,7 +121,8 @@ CanInverterServer::CanInverterServer(const PlantAppOptions& options, transport::
 
 bool CanInverterServer::PortSend(void* ctx, const bldc_inv_frame* frame) {
   auto* self = static_cast<CanInverterServer*>(ctx);
-  const CanStatus s = self->bus_.Send(FromLibrary(*frame), rt::MonotonicNowNs() + kSendTimeoutNs);
+  const CanStatus s =
+      self->bus_.Send(FromLibrary(*frame), rt::MonotonicNowNs() + kCanSendTimeoutNs);
   if (s == CanStatus::kOk || s == CanStatus::kErrorPassive) return true;
   if (self->pending_bus_status_ == CanStatus::kOk) self->pending_bus_status_ = s;
   return false;

@@ -17,7 +17,7 @@ namespace {
 using transport::SocketStatus;
 
 /// Bound on blocking sends to the drive (Hello, lockstep answers).
-constexpr std::int64_t kSendTimeoutNs = 500 * rt::kNsPerMs;
+constexpr std::int64_t kSocketSendTimeoutNs = 500 * rt::kNsPerMs;
 /// Commands drained per real-time period at most (the rest waits a period).
 constexpr int kMaxCommandsPerPeriod = 64;
 
@@ -109,9 +109,9 @@ void EmulatorServer::Greet() noexcept {
   const std::int64_t now_ns = rt::MonotonicNowNs();
   via_ring_ = false;
   if (ring_.IsOpen()) ring_.Reset();
-  const SocketStatus sent = ring_.IsOpen()
-                                ? drive_.SendWithFd(hello_tx_, ring_.Fd(), now_ns + kSendTimeoutNs)
-                                : drive_.Send(hello_tx_, now_ns + kSendTimeoutNs);
+  const SocketStatus sent =
+      ring_.IsOpen() ? drive_.SendWithFd(hello_tx_, ring_.Fd(), now_ns + kSocketSendTimeoutNs)
+                     : drive_.Send(hello_tx_, now_ns + kSocketSendTimeoutNs);
   if (sent != SocketStatus::kOk) {
     Disconnect();
     return;
@@ -269,7 +269,7 @@ SocketStatus EmulatorServer::SendSample(std::int64_t service_start_ns, bool wait
       s = ring_.Post(transport::LockstepRing::Box::kSample, sample_tx_) ? SocketStatus::kOk
                                                                         : SocketStatus::kError;
     } else {
-      s = wait ? drive_.Send(sample_tx_, t_ns + kSendTimeoutNs) : drive_.TrySend(sample_tx_);
+      s = wait ? drive_.Send(sample_tx_, t_ns + kSocketSendTimeoutNs) : drive_.TrySend(sample_tx_);
     }
   }
   if (s == SocketStatus::kOk) {

@@ -22,7 +22,7 @@ namespace {
 using detail::AllFinite;
 using detail::kRecoverable;
 
-Status StatusFromFlag(int flag) noexcept {
+Status ArkodeStatus(int flag) noexcept {
   switch (flag) {
     case ARK_SUCCESS:
     case ARK_TSTOP_RETURN:
@@ -58,7 +58,7 @@ ARKODE_ERKTableID TableOf(ErkMethod m) noexcept {
   return ARKODE_ERK_NONE;
 }
 
-constexpr const char* kMovedFrom = "ArkodeErkIntegrator used after move";
+constexpr const char* kArkodeMovedFrom = "ArkodeErkIntegrator used after move";
 
 }  // namespace
 
@@ -210,7 +210,7 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(ArkodeErkIntegrator&&) noexcept = defau
 ArkodeErkIntegrator& ArkodeErkIntegrator::operator=(ArkodeErkIntegrator&&) noexcept = default;
 
 Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   Impl& m = *impl_;
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
   if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
@@ -233,7 +233,7 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
         flag = ERKStepEvolve(m.mem, t_target_s, m.y, &t_reached, ARK_ONE_STEP);
       if (flag < 0) {
         m.last_flag = flag;
-        return StatusFromFlag(flag);
+        return ArkodeStatus(flag);
       }
       m.t_s = t_target_s;
     }
@@ -247,7 +247,7 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
   }
   if (flag < 0) {
     m.last_flag = flag;
-    return StatusFromFlag(flag);
+    return ArkodeStatus(flag);
   }
   // With a stop time ARKODE lands on t_s up to round-off; report the requested time exactly.
   m.t_s = t_s;
@@ -255,7 +255,7 @@ Status ArkodeErkIntegrator::AdvanceTo(double t_s) noexcept {
 }
 
 Status ArkodeErkIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   Impl& m = *impl_;
   if (x.size() != static_cast<std::size_t>(m.n) || !AllFinite(x.data(), m.n)) {
     return Status::kInvalidInput;
@@ -274,7 +274,7 @@ Status ArkodeErkIntegrator::Reinit(double t_s, std::span<const double> x) noexce
   }
   if (flag != ARK_SUCCESS) {
     m.last_flag = flag;
-    return StatusFromFlag(flag);
+    return ArkodeStatus(flag);
   }
   // Whether a reset clears ARKODE's counters differs between SUNDIALS versions: keep what it
   // cleared.
@@ -288,22 +288,22 @@ Status ArkodeErkIntegrator::Reinit(double t_s, std::span<const double> x) noexce
 }
 
 std::span<const double> ArkodeErkIntegrator::State() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   return {N_VGetArrayPointer(impl_->y), static_cast<std::size_t>(impl_->n)};
 }
 
 double ArkodeErkIntegrator::Time_s() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   return impl_->t_s;
 }
 
 int ArkodeErkIntegrator::Size() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   return impl_->n;
 }
 
 IntegratorCounters ArkodeErkIntegrator::Counters() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   const IntegratorCounters run = impl_->CurrentRun();
   IntegratorCounters c = impl_->done;
   c.steps += run.steps;
@@ -313,12 +313,12 @@ IntegratorCounters ArkodeErkIntegrator::Counters() const noexcept {
 }
 
 int ArkodeErkIntegrator::LastFlag() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   return impl_->last_flag;
 }
 
 std::string ArkodeErkIntegrator::LastErrorMessage() const {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kArkodeMovedFrom);
   return std::string(impl_->last_message.data());
 }
 

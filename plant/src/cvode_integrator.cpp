@@ -51,7 +51,7 @@ namespace {
 using detail::AllFinite;
 using detail::kRecoverable;
 
-Status StatusFromFlag(int flag) noexcept {
+Status CvodeStatus(int flag) noexcept {
   switch (flag) {
     case CV_SUCCESS:
     case CV_TSTOP_RETURN:
@@ -82,7 +82,7 @@ Status StatusFromFlag(int flag) noexcept {
   }
 }
 
-constexpr const char* kMovedFrom = "CvodeIntegrator used after move";
+constexpr const char* kCvodeMovedFrom = "CvodeIntegrator used after move";
 
 }  // namespace
 
@@ -239,7 +239,7 @@ CvodeIntegrator::CvodeIntegrator(CvodeIntegrator&&) noexcept = default;
 CvodeIntegrator& CvodeIntegrator::operator=(CvodeIntegrator&&) noexcept = default;
 
 Status CvodeIntegrator::AdvanceTo(double t_s) noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   Impl& m = *impl_;
   if (!std::isfinite(t_s) || t_s < m.t_s) return Status::kInvalidTime;
   if (detail::WithinRoundOff(t_s, m.t_s)) return Status::kOk;
@@ -252,7 +252,7 @@ Status CvodeIntegrator::AdvanceTo(double t_s) noexcept {
   }
   if (flag < 0) {
     m.last_flag = flag;
-    return StatusFromFlag(flag);
+    return CvodeStatus(flag);
   }
   // With a stop time CVODE lands on t_s up to round-off; report the requested time exactly.
   m.t_s = t_s;
@@ -260,7 +260,7 @@ Status CvodeIntegrator::AdvanceTo(double t_s) noexcept {
 }
 
 Status CvodeIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   Impl& m = *impl_;
   if (x.size() != static_cast<std::size_t>(m.n) || !AllFinite(x.data(), m.n)) {
     return Status::kInvalidInput;
@@ -273,7 +273,7 @@ Status CvodeIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
   const int flag = CVodeReInit(m.mem, t_s, m.y);
   if (flag != CV_SUCCESS) {
     m.last_flag = flag;
-    return StatusFromFlag(flag);
+    return CvodeStatus(flag);
   }
   m.done.steps += run.steps;
   m.done.rhs_evals += run.rhs_evals;
@@ -285,22 +285,22 @@ Status CvodeIntegrator::Reinit(double t_s, std::span<const double> x) noexcept {
 }
 
 std::span<const double> CvodeIntegrator::State() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   return {N_VGetArrayPointer(impl_->y), static_cast<std::size_t>(impl_->n)};
 }
 
 double CvodeIntegrator::Time_s() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   return impl_->t_s;
 }
 
 int CvodeIntegrator::Size() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   return impl_->n;
 }
 
 IntegratorCounters CvodeIntegrator::Counters() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   const IntegratorCounters run = impl_->CurrentRun();
   IntegratorCounters c = impl_->done;
   c.steps += run.steps;
@@ -311,12 +311,12 @@ IntegratorCounters CvodeIntegrator::Counters() const noexcept {
 }
 
 int CvodeIntegrator::LastFlag() const noexcept {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   return impl_->last_flag;
 }
 
 std::string CvodeIntegrator::LastErrorMessage() const {
-  BLDC_CHECK(impl_ != nullptr, kMovedFrom);
+  BLDC_CHECK(impl_ != nullptr, kCvodeMovedFrom);
   return std::string(impl_->last_message.data());
 }
 

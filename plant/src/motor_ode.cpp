@@ -2,11 +2,9 @@
 
 namespace bldc::plant {
 namespace {
-constexpr int kOmega = 3;
-constexpr int kTheta = 4;
 
 core::MotorStateVector MotorPart(const double* x) noexcept {
-  return {x[0], x[1], x[2], x[kOmega], x[kTheta]};
+  return {x[0], x[1], x[2], x[MotorOde::kOmega], x[MotorOde::kTheta]};
 }
 }  // namespace
 

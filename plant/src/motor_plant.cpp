@@ -30,8 +30,6 @@ decltype(auto) VisitIntegrator(Variant& v, F&& f) noexcept {
 }  // namespace
 namespace {
 
-constexpr int kOmega = 3;
-constexpr int kTheta = 4;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 // Load-step times closer than this fraction of a period to a segment end are taken at that
 // end: the accumulated time base is not more accurate than that.
@@ -103,8 +101,8 @@ Status AdvanceSplitAtCorners(ArkodeErkIntegrator& integrator, OdeSystem& ode, do
     const double t_s = integrator.Time_s();
     const std::span<const double> x = integrator.State();
     if (ode.Derivatives(t_s, x.data(), dxdt.data()) != 0) break;  // MotorOde never fails
-    const double tau_s =
-        TimeToNextCorner_s(x[kTheta], x[kOmega], dxdt[kOmega], t_end_s - t_s - min_gap_s);
+    const double tau_s = TimeToNextCorner_s(x[MotorOde::kTheta], x[MotorOde::kOmega],
+                                            dxdt[MotorOde::kOmega], t_end_s - t_s - min_gap_s);
     if (tau_s == kNever) break;
     if (const Status s = integrator.AdvanceTo(t_s + tau_s); s != Status::kOk) return s;
   }
@@ -226,7 +224,7 @@ MotorPlant::MotorPlant(const PlantConfig& config)
          config.initial.omega_rad_s, config.initial.theta_rad},
       integrator_(MakeIntegrator(
           config, *ode_, std::span<const double>(x_.data(), static_cast<std::size_t>(n_)))) {
-  WrapAngle(x_[kTheta], turns_);
+  WrapAngle(x_[MotorOde::kTheta], turns_);
 }
 
 void MotorPlant::SetBridgeEnabled(bool enabled) noexcept {
@@ -243,7 +241,7 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
   // Work on copies and commit at the end, so that a failed step leaves the plant unchanged.
   StateArray x = x_;
   std::int64_t turns = turns_;
-  WrapAngle(x[kTheta], turns);
+  WrapAngle(x[MotorOde::kTheta], turns);
   const std::span<double> xs(x.data(), static_cast<std::size_t>(n_));
 
   const double t_end_s = t_s_ + period_s;
@@ -285,12 +283,12 @@ double MotorPlant::ActiveTorque_Nm(double t_s) const noexcept {
 double MotorPlant::LoadTorque_Nm() const noexcept {
   const double active_Nm = ActiveTorque_Nm(t_s_);
   const FrictionModel& f = config_.load.friction;
-  return f.enabled() ? active_Nm + f.Torque_Nm(x_[kOmega]) : active_Nm;
+  return f.enabled() ? active_Nm + f.Torque_Nm(x_[MotorOde::kOmega]) : active_Nm;
 }
 
 core::MotorState MotorPlant::TrueState() const noexcept {
   return core::MotorState{
-      {x_[0], x_[1], x_[2]}, x_[3], static_cast<double>(turns_) * kTwoPi + x_[kTheta]};
+      {x_[0], x_[1], x_[2]}, x_[3], static_cast<double>(turns_) * kTwoPi + x_[MotorOde::kTheta]};
 }
 
 core::Measurement MotorPlant::Sample() noexcept { return noise_.Apply(t_s_, TrueState()); }

@@ -9,7 +9,7 @@
 #include "../support/rk4_motor.hpp"
 #include "bldc/core/excitation.hpp"
 
-namespace bldc::core {
+namespace bldc::core::fit_test {
 namespace {
 
 constexpr double kTauLoad_Nm = 0.01;
@@ -139,4 +139,4 @@ TEST(OutputErrorFit, ValidatesItsConfiguration) {
 }
 
 }  // namespace
-}  // namespace bldc::core
+}  // namespace bldc::core::fit_test

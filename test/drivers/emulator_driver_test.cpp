@@ -20,8 +20,8 @@
 namespace bldc::drivers {
 namespace {
 
+using rt::kNsPerMs;
 using rt::MonotonicNowNs;
-constexpr std::int64_t kMs = 1'000'000;
 
 /// The emulator's side of the link, scripted by the test on its own thread.
 class FakeEmulator {
@@ -40,13 +40,14 @@ class FakeEmulator {
   /// Opens driver while this side accepts and sends the Hello and the connect Sample.
   void Connect(EmulatorDriver& driver) {
     std::thread server([this] {
-      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kMs) != transport::SocketStatus::kOk)
+      if (listener_.Accept(conn_, MonotonicNowNs() + 2000 * kNsPerMs) !=
+          transport::SocketStatus::kOk)
         return;
       wire::HelloBuffer h{};
       Encode(hello_, h);
-      conn_.Send(h, MonotonicNowNs() + 1000 * kMs);
+      conn_.Send(h, MonotonicNowNs() + 1000 * kNsPerMs);
       // Not asserted: a driver that refuses the Hello may have closed the link already.
-      conn_.Send(EncodedSample(0, 0, 0), MonotonicNowNs() + 1000 * kMs);
+      conn_.Send(EncodedSample(0, 0, 0), MonotonicNowNs() + 1000 * kNsPerMs);
     });
     try {
       driver.Open();
@@ -60,7 +61,7 @@ class FakeEmulator {
   void SendSample(std::uint64_t sequence, std::uint64_t command_sequence,
                   std::uint32_t status = 0) {
     ASSERT_EQ(conn_.Send(EncodedSample(sequence, command_sequence, status),
-                         MonotonicNowNs() + 1000 * kMs),
+                         MonotonicNowNs() + 1000 * kNsPerMs),
               transport::SocketStatus::kOk);
   }
 
@@ -85,7 +86,8 @@ class FakeEmulator {
     std::array<std::byte, wire::kMaxFrameBytes + 1> buf{};
     std::size_t n = 0;
     wire::CommandFrame c;
-    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), transport::SocketStatus::kOk);
+    EXPECT_EQ(conn_.Receive(buf, n, MonotonicNowNs() + 1000 * kNsPerMs),
+              transport::SocketStatus::kOk);
     EXPECT_EQ(Decode(std::span<const std::byte>(buf.data(), n), c), wire::DecodeStatus::kOk);
     return c;
   }
@@ -107,7 +109,7 @@ class FakeEmulator {
 EmulatorDriverConfig ConfigFor(const FakeEmulator& fake, bool lockstep) {
   EmulatorDriverConfig c;
   c.socket_path = fake.Path();
-  c.connect_timeout_ns = 2000 * kMs;
+  c.connect_timeout_ns = 2000 * kNsPerMs;
   c.timing = lockstep ? core::Timing::kLockstep : core::Timing::kRealtime;
   return c;
 }
@@ -137,7 +139,7 @@ TEST(EmulatorDriver, OpenRefusesAnEmulatorRunningTheOtherTiming) {
 TEST(EmulatorDriver, OpenWithoutAnEmulatorThrowsNamingTheSocketPath) {
   EmulatorDriverConfig c;
   c.socket_path = "/tmp/bldc-emudrv-test-nobody.sock";
-  c.connect_timeout_ns = 10 * kMs;
+  c.connect_timeout_ns = 10 * kNsPerMs;
   EmulatorDriver driver(c);
   try {
     driver.Open();
@@ -161,13 +163,13 @@ TEST(EmulatorDriver, InLockstepTheFirstReadReturnsTheConnectSampleWithTruth) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   EXPECT_EQ(fb.sequence, 0);
   EXPECT_TRUE(fb.has_truth);
   EXPECT_EQ(fb.truth.omega_rad_s, 10.0);
   EXPECT_EQ(fb.tau_load_Nm, 0.01);
   EXPECT_GT(fb.sample_utime, 0);
-  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kNoNewSample);
+  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kNoNewSample);
 }
 
 TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence) {
@@ -175,7 +177,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
 
   // Disabled: the command carries zero voltage and no enable flag.
   ASSERT_EQ(driver.Write({5.0, -5.0, 0.0}, DriveModeCode::kIdle), DriverStatus::kOk);
@@ -184,7 +186,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
   EXPECT_FALSE(c.enable);
   EXPECT_EQ(c.u_V[0], 0.0);
   fake.SendSample(1, 1);
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   EXPECT_EQ(fb.sequence, 1);
 
   ASSERT_EQ(driver.Enable(), DriverStatus::kOk);
@@ -195,7 +197,7 @@ TEST(EmulatorDriver, InLockstepEachWriteIsAnsweredByTheSampleCarryingItsSequence
   EXPECT_EQ(c.mode, DriveModeCode::kIdentify);
   EXPECT_EQ(c.u_V[2], 0.25);
   fake.SendSample(2, 2);
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   EXPECT_EQ(fb.sequence, 2);
   EXPECT_DOUBLE_EQ(fb.measurement.i_A[0], 0.2);
   EXPECT_TRUE(fb.measurement.u_applied_valid);
@@ -214,11 +216,11 @@ TEST(EmulatorDriver, InLockstepAReplyWithAnotherSequenceIsAProtocolError) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kOk);
   fake.ReceiveCommand();
   fake.SendSample(1, 7);
-  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kProtocolError);
+  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kProtocolError);
   EXPECT_EQ(driver.Health().protocol_errors, 1u);
 }
 
@@ -227,12 +229,12 @@ TEST(EmulatorDriver, InLockstepAGarbledReplyIsAProtocolError) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kOk);
   fake.ReceiveCommand();
   const std::array<std::byte, 8> junk{};
   fake.SendRaw(junk);
-  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kProtocolError);
+  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kProtocolError);
 }
 
 TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
@@ -240,11 +242,11 @@ TEST(EmulatorDriver, InLockstepNoReplyByTheDeadlineIsATimeout) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kOk);
   const std::int64_t start = MonotonicNowNs();
-  EXPECT_EQ(driver.Read(fb, start + 3 * kMs), DriverStatus::kTimeout);
-  EXPECT_GE(MonotonicNowNs() - start, 3 * kMs);
+  EXPECT_EQ(driver.Read(fb, start + 3 * kNsPerMs), DriverStatus::kTimeout);
+  EXPECT_GE(MonotonicNowNs() - start, 3 * kNsPerMs);
   EXPECT_EQ(driver.Health().timeouts, 1u);
 }
 
@@ -253,10 +255,10 @@ TEST(EmulatorDriver, APeerThatClosesMakesEveryLaterCallReturnLinkLost) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   ASSERT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kOk);
   fake.Close();
-  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kLinkLost);
+  EXPECT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kLinkLost);
   EXPECT_EQ(driver.Write({0, 0, 0}, DriveModeCode::kIdle), DriverStatus::kLinkLost);
   EXPECT_EQ(driver.Enable(), DriverStatus::kLinkLost);
   EXPECT_FALSE(driver.Health().connected);
@@ -324,7 +326,7 @@ TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull
   }
   EXPECT_EQ(drops, 10) << "the fake never reads, so the socket must fill";
   EXPECT_EQ(driver.Stats().send_drops, 10u);
-  EXPECT_LT(worst_ns, 5 * kMs) << "a Write must not block";
+  EXPECT_LT(worst_ns, 5 * kNsPerMs) << "a Write must not block";
 }
 
 TEST(EmulatorDriver, InRealTimeTheRoundTripIsTakenFromTheFirstSampleThatAppliedTheCommand) {
@@ -362,7 +364,7 @@ TEST(EmulatorDriver, RequestShutdownSendsTheShutdownFlag) {
   FakeEmulator fake(core::Timing::kLockstep, "shutdown");
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
-  ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kNsPerMs), DriverStatus::kOk);
   EXPECT_TRUE(fake.ReceiveCommand().shutdown);
 }
 
@@ -373,13 +375,13 @@ TEST(EmulatorDriver, RequestShutdownWaitsForRoomInAFullSocketUntilItsDeadline) {
   int sent = 0;
   while (driver.Write({0, 0, 0}, DriveModeCode::kIdle) == DriverStatus::kOk) ++sent;
   const std::int64_t start = MonotonicNowNs();
-  EXPECT_EQ(driver.RequestShutdown(start + 5 * kMs), DriverStatus::kTimeout);
-  EXPECT_GE(MonotonicNowNs() - start, 5 * kMs);
+  EXPECT_EQ(driver.RequestShutdown(start + 5 * kNsPerMs), DriverStatus::kTimeout);
+  EXPECT_GE(MonotonicNowNs() - start, 5 * kNsPerMs);
   std::thread reader([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
     for (int k = 0; k < sent; ++k) fake.ReceiveCommand();
   });
-  EXPECT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs), DriverStatus::kOk);
+  EXPECT_EQ(driver.RequestShutdown(MonotonicNowNs() + 1000 * kNsPerMs), DriverStatus::kOk);
   reader.join();
   EXPECT_TRUE(fake.ReceiveCommand().shutdown);
 }
@@ -389,7 +391,7 @@ TEST(EmulatorDriver, WriteAndReadDoNotAllocate) {
   EmulatorDriver driver(ConfigFor(fake, true));
   fake.Connect(driver);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kMs), DriverStatus::kOk);
+  ASSERT_EQ(driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs), DriverStatus::kOk);
   driver.Enable();
   std::size_t allocations = 0;
   for (std::uint64_t k = 1; k <= 50; ++k) {
@@ -400,7 +402,7 @@ TEST(EmulatorDriver, WriteAndReadDoNotAllocate) {
     fake.ReceiveCommand();
     fake.SendSample(k, k);
     test::AllocationScope read_scope;
-    const DriverStatus r = driver.Read(fb, MonotonicNowNs() + 100 * kMs);
+    const DriverStatus r = driver.Read(fb, MonotonicNowNs() + 100 * kNsPerMs);
     const LinkHealth h = driver.Health();
     allocations += read_scope.allocations();
     ASSERT_EQ(r, DriverStatus::kOk);

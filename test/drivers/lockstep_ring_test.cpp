@@ -18,7 +18,7 @@ namespace bldc::transport {
 namespace {
 
 using Box = LockstepRing::Box;
-constexpr std::int64_t kMs = 1'000'000;
+using rt::kNsPerMs;
 
 std::array<std::byte, 8> Frame(std::uint8_t tag) {
   std::array<std::byte, 8> f{};
@@ -32,13 +32,13 @@ TEST(LockstepRing, AFramePostedInOneMappingArrivesWholeInAnotherMappingOfTheSame
   ASSERT_TRUE(drive.Post(Box::kCommand, Frame(1)));
   std::array<std::byte, 16> rx{};
   std::size_t n = 0;
-  ASSERT_EQ(plant.Wait(Box::kCommand, rx, n, rt::MonotonicNowNs() + 100 * kMs, 0),
+  ASSERT_EQ(plant.Wait(Box::kCommand, rx, n, rt::MonotonicNowNs() + 100 * kNsPerMs, 0),
             SocketStatus::kOk);
   ASSERT_EQ(n, 8u);
   EXPECT_EQ(rx[0], std::byte{1});
   EXPECT_EQ(rx[7], std::byte{8});
   ASSERT_TRUE(plant.Post(Box::kSample, Frame(20)));
-  ASSERT_EQ(drive.Wait(Box::kSample, rx, n, rt::MonotonicNowNs() + 100 * kMs, 0),
+  ASSERT_EQ(drive.Wait(Box::kSample, rx, n, rt::MonotonicNowNs() + 100 * kNsPerMs, 0),
             SocketStatus::kOk);
   EXPECT_EQ(rx[0], std::byte{20});
 }
@@ -48,10 +48,12 @@ TEST(LockstepRing, AWaitWithNothingNewTimesOutAtItsDeadline) {
   ASSERT_TRUE(ring.Post(Box::kSample, Frame(1)));
   std::array<std::byte, 16> rx{};
   std::size_t n = 0;
-  ASSERT_EQ(ring.Wait(Box::kSample, rx, n, rt::MonotonicNowNs() + 10 * kMs, 0), SocketStatus::kOk);
+  ASSERT_EQ(ring.Wait(Box::kSample, rx, n, rt::MonotonicNowNs() + 10 * kNsPerMs, 0),
+            SocketStatus::kOk);
   const std::int64_t t0 = rt::MonotonicNowNs();
-  EXPECT_EQ(ring.Wait(Box::kSample, rx, n, t0 + 20 * kMs, t0 + 5 * kMs), SocketStatus::kTimeout);
-  EXPECT_GE(rt::MonotonicNowNs() - t0, 20 * kMs);
+  EXPECT_EQ(ring.Wait(Box::kSample, rx, n, t0 + 20 * kNsPerMs, t0 + 5 * kNsPerMs),
+            SocketStatus::kTimeout);
+  EXPECT_GE(rt::MonotonicNowNs() - t0, 20 * kNsPerMs);
 }
 
 TEST(LockstepRing, ASleepingWaiterIsWokenByAPostFromAnotherThread) {
@@ -64,8 +66,8 @@ TEST(LockstepRing, ASleepingWaiterIsWokenByAPostFromAnotherThread) {
   std::array<std::byte, 16> rx{};
   std::size_t n = 0;
   const std::int64_t t0 = rt::MonotonicNowNs();
-  EXPECT_EQ(drive.Wait(Box::kSample, rx, n, t0 + 5000 * kMs, 0), SocketStatus::kOk);
-  EXPECT_LT(rt::MonotonicNowNs() - t0, 2000 * kMs);
+  EXPECT_EQ(drive.Wait(Box::kSample, rx, n, t0 + 5000 * kNsPerMs, 0), SocketStatus::kOk);
+  EXPECT_LT(rt::MonotonicNowNs() - t0, 2000 * kNsPerMs);
   EXPECT_EQ(rx[0], std::byte{7});
   poster.join();
 }
@@ -77,7 +79,7 @@ TEST(LockstepRing, AFrameLongerThanTheBufferIsTruncatedAndTooLongAPostIsRefused)
   ASSERT_TRUE(ring.Post(Box::kCommand, Frame(1)));
   std::array<std::byte, 4> small{};
   std::size_t n = 0;
-  EXPECT_EQ(ring.Wait(Box::kCommand, small, n, rt::MonotonicNowNs() + 10 * kMs, 0),
+  EXPECT_EQ(ring.Wait(Box::kCommand, small, n, rt::MonotonicNowNs() + 10 * kNsPerMs, 0),
             SocketStatus::kTruncated);
   EXPECT_EQ(n, 8u);
 }
@@ -91,7 +93,7 @@ TEST(LockstepRing, PostAndWaitDoNotAllocate) {
   const test::AllocationScope allocations;
   for (int k = 0; k < 100; ++k) {
     ASSERT_TRUE(drive.Post(Box::kCommand, f));
-    ASSERT_EQ(plant.Wait(Box::kCommand, rx, n, rt::MonotonicNowNs() + 10 * kMs, 0),
+    ASSERT_EQ(plant.Wait(Box::kCommand, rx, n, rt::MonotonicNowNs() + 10 * kNsPerMs, 0),
               SocketStatus::kOk);
   }
   EXPECT_EQ(allocations.allocations(), 0u);

@@ -21,8 +21,8 @@
 namespace bldc::transport {
 namespace {
 
+using rt::kNsPerMs;
 using rt::MonotonicNowNs;
-constexpr std::int64_t kMs = 1'000'000;
 
 std::string TempSocketPath(const char* tag) {
   return "/tmp/bldc-seqpacket-test-" + std::to_string(::getpid()) + "-" + tag + ".sock";
@@ -43,7 +43,7 @@ TEST(UnixSeqpacket, MessagesArriveWholeAndInOrder) {
   std::array<std::byte, 64> buf{};
   for (std::uint8_t k = 0; k < 5; ++k) {
     std::size_t n = 0;
-    ASSERT_EQ(b.Receive(buf, n, MonotonicNowNs() + 100 * kMs), SocketStatus::kOk);
+    ASSERT_EQ(b.Receive(buf, n, MonotonicNowNs() + 100 * kNsPerMs), SocketStatus::kOk);
     EXPECT_EQ(n, 4u);
     EXPECT_EQ(std::to_integer<int>(buf[0]), k);
   }
@@ -56,11 +56,11 @@ TEST(UnixSeqpacket, AReceiveWithNothingQueuedTimesOutAtItsDeadline) {
   std::array<std::byte, 16> buf{};
   std::size_t n = 0;
   const std::int64_t start = MonotonicNowNs();
-  EXPECT_EQ(b.Receive(buf, n, start + 5 * kMs), SocketStatus::kTimeout);
+  EXPECT_EQ(b.Receive(buf, n, start + 5 * kNsPerMs), SocketStatus::kTimeout);
   const std::int64_t waited = MonotonicNowNs() - start;
-  EXPECT_GE(waited, 5 * kMs);
-  EXPECT_LT(waited, 100 * kMs);
-  EXPECT_EQ(b.WaitReadable(MonotonicNowNs() + 1 * kMs), SocketStatus::kTimeout);
+  EXPECT_GE(waited, 5 * kNsPerMs);
+  EXPECT_LT(waited, 100 * kNsPerMs);
+  EXPECT_EQ(b.WaitReadable(MonotonicNowNs() + 1 * kNsPerMs), SocketStatus::kTimeout);
 }
 
 TEST(UnixSeqpacket, AMessageLongerThanTheBufferIsReportedTruncatedWithItsRealLength) {
@@ -81,9 +81,9 @@ TEST(UnixSeqpacket, APeerThatClosedIsReportedAsClosedOnReceiveAndSendWithoutSigp
   std::array<std::byte, 16> buf{};
   std::size_t n = 0;
   EXPECT_EQ(b.TryReceive(buf, n), SocketStatus::kOk) << "queued data is still delivered";
-  EXPECT_EQ(b.Receive(buf, n, MonotonicNowNs() + 100 * kMs), SocketStatus::kClosed);
+  EXPECT_EQ(b.Receive(buf, n, MonotonicNowNs() + 100 * kNsPerMs), SocketStatus::kClosed);
   EXPECT_EQ(b.TrySend(Msg(1)), SocketStatus::kClosed);  // EPIPE, and the process lives on
-  EXPECT_EQ(b.Send(Msg(1), MonotonicNowNs() + 10 * kMs), SocketStatus::kClosed);
+  EXPECT_EQ(b.Send(Msg(1), MonotonicNowNs() + 10 * kNsPerMs), SocketStatus::kClosed);
 }
 
 TEST(UnixSeqpacket, MessagesSentBeforeAResettingCloseAreStillDeliveredBeforeClosed) {
@@ -108,8 +108,8 @@ TEST(UnixSeqpacket, AFullSendQueueMakesTrySendReturnWouldBlockAndSendTimeOut) {
   EXPECT_EQ(s, SocketStatus::kWouldBlock);
   EXPECT_GT(sent, 0);
   const std::int64_t start = MonotonicNowNs();
-  EXPECT_EQ(a.Send(msg, start + 3 * kMs), SocketStatus::kTimeout);
-  EXPECT_GE(MonotonicNowNs() - start, 3 * kMs);
+  EXPECT_EQ(a.Send(msg, start + 3 * kNsPerMs), SocketStatus::kTimeout);
+  EXPECT_GE(MonotonicNowNs() - start, 3 * kNsPerMs);
   // Draining one message makes room again.
   std::array<std::byte, 512> buf{};
   std::size_t n = 0;
@@ -131,16 +131,16 @@ TEST(UnixSeqpacket, AClientConnectsToAListenerAndBothDirectionsWork) {
   const std::string path = TempSocketPath("connect");
   SeqpacketListener listener(path);
   EXPECT_TRUE(PathExists(path));
-  SeqpacketSocket client = SeqpacketSocket::Connect(path, 500 * kMs);
+  SeqpacketSocket client = SeqpacketSocket::Connect(path, 500 * kNsPerMs);
   SeqpacketSocket server;
-  ASSERT_EQ(listener.Accept(server, MonotonicNowNs() + 500 * kMs), SocketStatus::kOk);
+  ASSERT_EQ(listener.Accept(server, MonotonicNowNs() + 500 * kNsPerMs), SocketStatus::kOk);
   ASSERT_EQ(client.TrySend(Msg(7)), SocketStatus::kOk);
   std::array<std::byte, 16> buf{};
   std::size_t n = 0;
-  ASSERT_EQ(server.Receive(buf, n, MonotonicNowNs() + 100 * kMs), SocketStatus::kOk);
+  ASSERT_EQ(server.Receive(buf, n, MonotonicNowNs() + 100 * kNsPerMs), SocketStatus::kOk);
   EXPECT_EQ(std::to_integer<int>(buf[0]), 7);
   ASSERT_EQ(server.TrySend(Msg(8)), SocketStatus::kOk);
-  ASSERT_EQ(client.Receive(buf, n, MonotonicNowNs() + 100 * kMs), SocketStatus::kOk);
+  ASSERT_EQ(client.Receive(buf, n, MonotonicNowNs() + 100 * kNsPerMs), SocketStatus::kOk);
   EXPECT_EQ(std::to_integer<int>(buf[0]), 8);
 }
 
@@ -148,7 +148,7 @@ TEST(UnixSeqpacket, AcceptWithoutAClientTimesOutAndTryAcceptWouldBlock) {
   SeqpacketListener listener(TempSocketPath("accept"));
   SeqpacketSocket s;
   EXPECT_EQ(listener.TryAccept(s), SocketStatus::kWouldBlock);
-  EXPECT_EQ(listener.Accept(s, MonotonicNowNs() + 2 * kMs), SocketStatus::kTimeout);
+  EXPECT_EQ(listener.Accept(s, MonotonicNowNs() + 2 * kNsPerMs), SocketStatus::kTimeout);
 }
 
 TEST(UnixSeqpacket, ConnectRetriesUntilTheServerAppears) {
@@ -157,16 +157,16 @@ TEST(UnixSeqpacket, ConnectRetriesUntilTheServerAppears) {
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
     SeqpacketListener listener(path);
     SeqpacketSocket s;
-    listener.Accept(s, MonotonicNowNs() + 2000 * kMs);
+    listener.Accept(s, MonotonicNowNs() + 2000 * kNsPerMs);
     s.TrySend(Msg(1));
     std::array<std::byte, 8> buf{};
     std::size_t n = 0;
-    s.Receive(buf, n, MonotonicNowNs() + 2000 * kMs);  // until the client closes
+    s.Receive(buf, n, MonotonicNowNs() + 2000 * kNsPerMs);  // until the client closes
   });
-  SeqpacketSocket client = SeqpacketSocket::Connect(path, 2000 * kMs);
+  SeqpacketSocket client = SeqpacketSocket::Connect(path, 2000 * kNsPerMs);
   std::array<std::byte, 8> buf{};
   std::size_t n = 0;
-  EXPECT_EQ(client.Receive(buf, n, MonotonicNowNs() + 1000 * kMs), SocketStatus::kOk);
+  EXPECT_EQ(client.Receive(buf, n, MonotonicNowNs() + 1000 * kNsPerMs), SocketStatus::kOk);
   client.Close();
   late_server.join();
 }
@@ -175,12 +175,12 @@ TEST(UnixSeqpacket, ConnectGivesUpAfterItsTimeoutNamingThePath) {
   const std::string path = TempSocketPath("nobody");
   const std::int64_t start = MonotonicNowNs();
   try {
-    SeqpacketSocket::Connect(path, 20 * kMs);
+    SeqpacketSocket::Connect(path, 20 * kNsPerMs);
     ADD_FAILURE() << "connected to nobody";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
-  EXPECT_GE(MonotonicNowNs() - start, 20 * kMs);
+  EXPECT_GE(MonotonicNowNs() - start, 20 * kNsPerMs);
 }
 
 TEST(UnixSeqpacket, TheListenerRemovesItsSocketFileWhenDestroyed) {
@@ -204,7 +204,7 @@ TEST(UnixSeqpacket, AStaleSocketFileFromADeadServerIsReplaced) {
   ::close(fd);
   ASSERT_TRUE(PathExists(path));
   SeqpacketListener listener(path);
-  SeqpacketSocket client = SeqpacketSocket::Connect(path, 200 * kMs);
+  SeqpacketSocket client = SeqpacketSocket::Connect(path, 200 * kNsPerMs);
   EXPECT_TRUE(client.IsOpen());
 }
 
@@ -228,7 +228,7 @@ TEST(UnixSeqpacket, ALiveServerOrARegularFileAtThePathIsNeverReplaced) {
 
 TEST(UnixSeqpacket, APathTooLongForSunPathIsRefusedAtSetUp) {
   EXPECT_THROW(SeqpacketListener(std::string(200, 'x')), std::runtime_error);
-  EXPECT_THROW(SeqpacketSocket::Connect(std::string(200, 'x'), kMs), std::runtime_error);
+  EXPECT_THROW(SeqpacketSocket::Connect(std::string(200, 'x'), kNsPerMs), std::runtime_error);
 }
 
 }  // namespace

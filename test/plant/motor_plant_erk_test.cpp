@@ -17,7 +17,7 @@
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/motor_plant.hpp"
 
-namespace bldc::plant {
+namespace bldc::plant::erk_test {
 namespace {
 
 constexpr double kPeriod_s = 1e-4;  // the drive's 10 kHz control period
@@ -307,4 +307,4 @@ TEST(IntegratorKind, AnUnknownKindIsRejectedWithAMessageNamingTheField) {
 }
 
 }  // namespace
-}  // namespace bldc::plant
+}  // namespace bldc::plant::erk_test

@@ -23,6 +23,8 @@ namespace bldc::plant {
 /// Derivatives and Jacobian never fail (they return 0); the integrator checks finiteness.
 class MotorOde final : public OdeSystem {
  public:
+  static constexpr int kOmega = 3;  ///< index of ω (core::ToVector's layout: i1, i2, i3, ω, θ)
+  static constexpr int kTheta = 4;  ///< index of θ
   static constexpr int kLedgerSize = 3;
   static constexpr int kInputEnergy = core::kMotorStateSize;       ///< index of E_in
   static constexpr int kCopperEnergy = core::kMotorStateSize + 1;  ///< index of E_cu
