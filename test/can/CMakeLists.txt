@@ -23,10 +23,12 @@ bldc_add_test(NAME can_socketcan_vcan_test SOURCES socketcan_vcan_test.cpp
               LIBS bldc::drivers LABELS socketcan)
 # The same tests inside a qemu VM whose kernel has SocketCAN (scripts/vmrun): they must run
 # there, not skip (BLDC_REQUIRE_AF_CAN=1). 77 = qemu or the kernel package is unavailable.
+# The VM tests (label vm) hold the lock qemu_vm: one VM at a time, beside the tests that may
+# share the CPUs (never beside a RUN_SERIAL one, which starts real-time processes).
 add_test(NAME SocketCanInVm
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --rw ${PROJECT_BINARY_DIR} --
                  env BLDC_REQUIRE_AF_CAN=1 $<TARGET_FILE:can_socketcan_vcan_test>)
-set_tests_properties(SocketCanInVm PROPERTIES LABELS "integration;vm" RUN_SERIAL TRUE
+set_tests_properties(SocketCanInVm PROPERTIES LABELS "integration;vm" RESOURCE_LOCK qemu_vm
                      SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The paper's scenario through SocketCAN in the VM: bldc-drive --driver can against bldc-plant
 # --can-if vcan0 (a virtual inverter), compared with the emulator link's summary; candump of the
@@ -35,6 +37,6 @@ add_test(NAME PaperOverVcanInVm
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --rw ${PROJECT_BINARY_DIR} --
                  ${CMAKE_CURRENT_SOURCE_DIR}/paper_over_vcan.sh ${PROJECT_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/paper_over_vcan ${BLDC_VENV_PYTHON})
-set_tests_properties(PaperOverVcanInVm PROPERTIES LABELS "integration;vm" RUN_SERIAL TRUE
+set_tests_properties(PaperOverVcanInVm PROPERTIES LABELS "integration;vm" RESOURCE_LOCK qemu_vm
                      SKIP_RETURN_CODE 77 TIMEOUT 600
                      ENVIRONMENT BLDC_VM_TIMEOUT=540)

@@ -47,5 +47,5 @@ add_test(NAME DriveServiceRunsUnderSystemdInVm
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/vmrun --systemd --
                  ${_dir}/service_in_vm.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(DriveServiceRunsUnderSystemdInVm PROPERTIES LABELS "integration;vm"
-                     RUN_SERIAL TRUE SKIP_RETURN_CODE 77 TIMEOUT 600
+                     RESOURCE_LOCK qemu_vm SKIP_RETURN_CODE 77 TIMEOUT 600
                      ENVIRONMENT "BLDC_VM_TIMEOUT=540;BLDC_VM_SMP=2;BLDC_VM_MEM=1G")
