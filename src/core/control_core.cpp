@@ -135,6 +135,7 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   blending_ = false;
   velocity_.Reset();
   velocity_.SetEpOverJ(params.ep_over_J);
+  hold_until_refined_ = false;
   current_.Reset();
   current_.SetParams(params.params);
   stage_ = DriveState::kControl;
@@ -142,12 +143,15 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   return status;
 }
 
+void ControlCore::HoldUntilRefined(bool hold) noexcept { hold_until_refined_ = hold; }
+
 void ControlCore::ApplyRefined(const IdentifiedParams& params) noexcept {
   if (stage_ != DriveState::kControl) return;
   blend_from_ = blending_ ? blend_from_ : estimate_.params;
   estimate_ = params;
   blending_ = true;
   blend_started_ = false;
+  hold_until_refined_ = false;
 }
 
 const PhaseArray& ControlCore::Step(const Measurement& m, StepTelemetry* tel) noexcept {
@@ -244,7 +248,8 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
   const double tau_u = TorqueCurrent(e, m.i_A);
   const double omega =
       config_.speed_pll_bandwidth_rad_s > 0.0 ? speed_pll_.omega_rad_s() : m.omega_rad_s;
-  const ReferenceSample ref = EvaluateReference(config_.reference, t);
+  const ReferenceSample ref =
+      hold_until_refined_ ? ReferenceSample{} : EvaluateReference(config_.reference, t);
   const VelocityLoopOutput vel = velocity_.Step(ref, omega, tau_u, dt);
   // The moment the voltage computed now starts to act: the sample itself without delay.
   double theta_act = m.theta_rad;

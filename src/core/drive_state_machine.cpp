@@ -71,6 +71,7 @@ void DriveStateMachine::SetState(DriveState s) noexcept {
     refiner_->Cancel();
     refine_pending_ = false;
   }
+  if (s != DriveState::kControl) awaiting_refined_ = false;
   state_ = s;
   stage_count_ = 0;
 }
@@ -197,7 +198,21 @@ bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
       !config_.control_params) {
     refiner_->Submit(core_.window(), core_.estimate().params);
     refine_pending_ = true;
+    core_.HoldUntilRefined(true);
   }
+  return true;
+}
+
+bool DriveStateMachine::AwaitRefined() noexcept {
+  if (refiner_ == nullptr || config_.core.estimator != Estimator::kOutputError ||
+      config_.control_params) {
+    return false;
+  }
+  refiner_->Submit(core_.window(), core_.estimate().params);
+  core_.Stop();
+  SetState(DriveState::kControl);
+  refine_pending_ = true;
+  awaiting_refined_ = true;
   return true;
 }
 
@@ -207,17 +222,31 @@ void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
   refine_pending_ = false;
   out.refined = true;
   const IdentifiedParams refined = RefinedEstimate(core_.estimate(), outcome);
-  std::string_view field;
+  std::string_view field = kPlausibilityFields[0];
   out.refine_status = outcome.fit.status == FitStatus::kFailed
                           ? PlausibilityStatus::kNotConditioned
                           : CheckPlausible(refined, config_.core.bounds, &field);
+  if (awaiting_refined_) {
+    // No control yet: the refined estimate is the only one there is.
+    awaiting_refined_ = false;
+    if (out.refine_status == PlausibilityStatus::kOk) {
+      out.refine_status = core_.StartControlWith(refined);
+      field = core_.refused_field();
+    }
+    if (out.refine_status != PlausibilityStatus::kOk) {
+      Trip(FaultCode::kIdentificationImplausible, PlausibilityFaultValue(out.refine_status, field));
+    }
+    return;
+  }
   if (out.refine_status == PlausibilityStatus::kOk) {
     core_.ApplyRefined(refined);
   } else if (out.refine_status == PlausibilityStatus::kTooUncertain) {
     // The window did not carry enough information for this parameter: the algebraic estimate
     // from the same data is no better, so control stops rather than go on with it.
     Trip(FaultCode::kIdentificationImplausible, PlausibilityFaultValue(out.refine_status, field));
-  }  // a failed or otherwise refused fit: the algebraic estimate stays in use
+  } else {
+    core_.HoldUntilRefined(false);  // a failed or refused fit: on with the algebraic estimate
+  }
 }
 
 CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
@@ -293,6 +322,9 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
   if (state_ == DriveState::kIdentify && identify_target_ > 0 && stage_count_ >= identify_target_) {
     if (StartControl(out)) {
       control_target_ = control_after_identify_;
+    } else if (AwaitRefined()) {
+      out.plausibility = PlausibilityStatus::kOk;  // the refined estimate decides
+      control_target_ = control_after_identify_;
     } else {
       Trip(FaultCode::kIdentificationImplausible,
            PlausibilityFaultValue(out.plausibility, core_.refused_field()));
@@ -329,9 +361,9 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     }
   }  // else: no fresh sample, the previous voltages stay held
   active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;  // a trip above
-  if (!active) u_V_ = {0.0, 0.0, 0.0};
+  if (!active || awaiting_refined_) u_V_ = {0.0, 0.0, 0.0};
   out.u_V = u_V_;
-  out.power_enabled = active;
+  out.power_enabled = active && !awaiting_refined_;
   out.state = state_;
   out.state_changed = changed_;
   ++cycle_;

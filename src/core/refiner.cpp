@@ -7,6 +7,9 @@ namespace bldc::core {
 IdentifiedParams RefinedEstimate(const IdentifiedParams& algebraic, const RefineOutcome& outcome) {
   IdentifiedParams refined = algebraic;
   refined.source = Estimator::kOutputError;
+  // The fit's σ says how well the window determines each parameter, whatever the algebraic
+  // identifiers' conditioning was.
+  refined.electrical_conditioned = refined.mechanical_conditioned = true;
   refined.params = outcome.fit.params;
   refined.sigma = outcome.fit.sigma;
   refined.ep_over_J = outcome.fit.params.ep_Nm_A / outcome.fit.params.J_kgm2;

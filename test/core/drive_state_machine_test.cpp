@@ -423,6 +423,82 @@ TEST(DriveStateMachine, ARefinedEstimateTooUncertainStopsControlNamingTheParamet
   EXPECT_EQ(DescribePlausibilityFault(run.fault.value), "identified value too uncertain (J_kgm2)");
 }
 
+TEST(DriveStateMachine, OnTheAlgebraicEstimateTheRotorIsHeldAtRestUntilTheRefinedOneIsApplied) {
+  ScriptedRefiner refiner(0.01);
+  DriveStateMachineConfig cfg;
+  cfg.core.estimator = Estimator::kOutputError;
+  DriveStateMachine dc{cfg, &refiner};
+  Motor motor;
+  const DriveCommand start = Identify(0.05, 1.0);
+  StepTelemetry tel;
+  bool refined = false;
+  int held = 0;
+  for (int n = 0; n < 1200; ++n) {
+    const CycleOutput out = dc.Cycle(motor.Fresh(), n == 0 ? &start : nullptr, &tel);
+    refined = refined || out.refined;
+    if (out.state == DriveState::kControl && out.stepped) {
+      EXPECT_TRUE(out.power_enabled);
+      if (!refined) {
+        EXPECT_EQ(tel.reference.omega_rad_s, 0.0) << "cycle " << n;
+        ++held;
+      } else {
+        EXPECT_EQ(tel.reference.omega_rad_s, cfg.core.reference.paper.step1_rad_s);
+      }
+    }
+    motor.Advance(out.u_V, out.power_enabled);
+  }
+  EXPECT_TRUE(refined);
+  EXPECT_EQ(held, 400);  // refine_after_s = 40 ms of 100 µs samples
+  EXPECT_EQ(dc.state(), DriveState::kControl);
+}
+
+/// A timed identification at rest (nothing to identify) with the output-error estimator.
+RefineRun RunAtRestWithRefiner(ScriptedRefiner& refiner, int cycles, int& open_cycles) {
+  DriveStateMachineConfig cfg;
+  cfg.stuck_samples = 0;  // the constant fake measurement would be a stuck fault first
+  cfg.core.estimator = Estimator::kOutputError;
+  DriveStateMachine dc{cfg, &refiner};
+  const DriveCommand start = Identify(0.005, 1.0);
+  CycleInput in{SampleStatus::kFresh, Measurement{}, 0};
+  RefineRun run;
+  open_cycles = 0;
+  for (int n = 0; n < cycles; ++n) {
+    in.measurement.t_s = n * 1e-4;
+    const CycleOutput out = dc.Cycle(in, n == 0 ? &start : nullptr, nullptr);
+    if (out.state == DriveState::kControl && !out.power_enabled) {
+      ++open_cycles;
+      EXPECT_EQ(out.u_V, (PhaseArray{0.0, 0.0, 0.0}));
+    }
+    if (out.refined) {
+      run.refined = true;
+      run.refine_cycle = out;
+    }
+  }
+  run.final_state = dc.state();
+  run.fault = dc.fault();
+  return run;
+}
+
+TEST(DriveStateMachine, AnImplausibleAlgebraicEstimateWaitsWithTheBridgeOpenForTheRefinedOne) {
+  ScriptedRefiner refiner(0.01);
+  int open_cycles = 0;
+  const RefineRun run = RunAtRestWithRefiner(refiner, 600, open_cycles);
+  EXPECT_EQ(refiner.submitted_window, 50);
+  EXPECT_EQ(open_cycles, 400);  // coasting until refine_after_s
+  ASSERT_TRUE(run.refined);
+  EXPECT_EQ(run.refine_cycle.refine_status, PlausibilityStatus::kOk);
+  EXPECT_TRUE(run.refine_cycle.power_enabled);  // control starts on the refined estimate
+  EXPECT_EQ(run.final_state, DriveState::kControl);
+  EXPECT_EQ(run.fault.code, FaultCode::kNone);
+
+  ScriptedRefiner uncertain(0.08);
+  const RefineRun refused = RunAtRestWithRefiner(uncertain, 600, open_cycles);
+  EXPECT_EQ(refused.final_state, DriveState::kFault);
+  EXPECT_EQ(refused.fault.code, FaultCode::kIdentificationImplausible);
+  EXPECT_EQ(DescribePlausibilityFault(refused.fault.value),
+            "identified value too uncertain (J_kgm2)");
+}
+
 TEST(DriveStateMachine, GivenControlParametersAreUsedFromTheFirstControlSampleWithoutARefit) {
   ScriptedRefiner refiner(0.01);
   DriveStateMachineConfig cfg;

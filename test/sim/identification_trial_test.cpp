@@ -61,6 +61,38 @@ TEST(IdentificationTrial, ControlOnTheFitTracksTheSineWithinOneAndAHalfTimesTheT
   }
 }
 
+// Seeds 3 and 7 of the large motor left its algebraic ep 35–38 % high: control on it tripped
+// the 15 A over-current within 20 ms of the control start. Held at rest until the fit arrives,
+// the worst true current over seeds 1–20 is 9.6 A (scripts/bench identify --motors large).
+TEST(IdentificationTrial, OnTheLargeMotorControlOnTheFitStaysWithinTheCurrentLimit) {
+  for (const std::uint64_t seed : {3u, 7u}) {
+    TrialConfig t;
+    t.motor = BenchMotors()[2];
+    t.seed = seed;
+    t.control_s = 1.0;
+    const TrialResult r = RunIdentificationTrial(t);
+    const ControlOutcome& fit = r.control[static_cast<std::size_t>(ControlOn::kRefined)];
+    ASSERT_TRUE(fit.controlled) << "seed " << seed;
+    EXPECT_EQ(fit.fault, "") << "seed " << seed;
+    EXPECT_LT(fit.peak_true_current_A, 10.5) << "seed " << seed;
+  }
+}
+
+// In a 10 ms window the paper's estimate is implausible (control refused on seeds 1–20); the
+// drive then waits for the fit with the bridge open and controls on it.
+TEST(IdentificationTrial, ATenMillisecondWindowControlsOnTheFitWhenTheAlgebraicOneIsRefused) {
+  TrialConfig t;
+  t.motor = BenchMotors()[0];
+  t.window_s = 0.01;
+  t.control_s = 1.0;
+  const TrialResult r = RunIdentificationTrial(t);
+  const ControlOutcome& fit = r.control[static_cast<std::size_t>(ControlOn::kRefined)];
+  ASSERT_TRUE(fit.controlled);
+  EXPECT_EQ(fit.fault, "");
+  for (double rms : fit.rms_rad_s) EXPECT_LT(rms, 5.0);
+  EXPECT_LT(fit.peak_true_current_A, 10.5);
+}
+
 TEST(IdentificationTrial, NoiseFreeEveryMotorIsWithinFiveHundredthsOfAPercent) {
   for (const BenchMotor& m : BenchMotors()) {
     TrialConfig t;

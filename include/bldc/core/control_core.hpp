@@ -112,6 +112,13 @@ class ControlCore {
   PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
   /// The field the last refused StartControl / StartControlWith named (kPlausibilityFields).
   std::string_view refused_field() const noexcept { return refused_field_; }
+  /// In CONTROL: while `hold`, the cascade holds the rotor at standstill (ω* = 0, its
+  /// derivatives 0) instead of following the reference; ApplyRefined and the next control start
+  /// end the hold. The drive holds while a refinement of the estimate in use is on its way: the
+  /// algebraic ep can be tens of percent off, and the back-EMF the current loop then fails to
+  /// cancel grows with the speed (at the commutation edges it drives the currents past the
+  /// trip); at standstill there is none.
+  void HoldUntilRefined(bool hold) noexcept;
   /// In CONTROL: moves the cascade to `params` (already checked plausible) linearly over
   /// refine_blend_s from the next step on, with the loops' states kept (bumpless).
   void ApplyRefined(const IdentifiedParams& params) noexcept;
@@ -155,6 +162,7 @@ class ControlCore {
   IdentifiedParams estimate_{};
   std::string_view refused_field_;
   std::vector<WindowSample> window_;  // reserved to window_capacity: push_back never allocates
+  bool hold_until_refined_ = false;   // ω* = 0 until the refined estimate is applied
   // A refined estimate being blended in: from → estimate_, over refine_blend_s.
   bool blending_ = false;
   bool blend_started_ = false;

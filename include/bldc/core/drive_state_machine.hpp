@@ -80,7 +80,9 @@ struct CycleOutput {
   bool stepped = false;        ///< ControlCore ran on a fresh sample this cycle
   bool sequence_done = false;  ///< a timed control stage ended this cycle (now IDLE)
   CommandResult command_result = CommandResult::kNone;
-  PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
+  /// Of the last control start; kOk also for a timed start that awaits the refined estimate
+  /// (DriveStateMachineConfig::refine_after_s), whose refusal is then a fault.
+  PlausibilityStatus plausibility = PlausibilityStatus::kOk;
   /// The refined estimate arrived this cycle: applied (bumplessly) when refine_status is kOk,
   /// otherwise refused and the algebraic one stays in use.
   bool refined = false;
@@ -110,9 +112,14 @@ struct DriveStateMachineConfig {
   /// restart anywhere is as good as the first start.
   int max_identification_restarts = 3;
   int overrun_block_cycles = 1000;
-  /// With core.estimator = kOutputError: the refined estimate is taken at this control time at
-  /// the earliest (in lockstep and in process exactly then, so that runs repeat bit for bit;
-  /// in real time at the first cycle after it at which the fit is ready) [s].
+  /// With core.estimator = kOutputError, after a timed identification: control starts on the
+  /// algebraic estimate holding the rotor at standstill (ControlCore::HoldUntilRefined) and
+  /// follows the reference once the refined estimate is applied; an algebraic estimate that
+  /// fails the plausibility check is not used at all: control waits for the refined one with
+  /// the bridge open (the rotor coasts), then starts on it, or faults if it is refused too.
+  /// The refined estimate is taken at this control time at the earliest (in lockstep and in
+  /// process exactly then, so that runs repeat bit for bit; in real time at the first cycle
+  /// after it at which the fit is ready) [s].
   double refine_after_s = 0.04;
   /// Set: control on these parameters (a motor known from its datasheet or an earlier
   /// identification) instead of the identified estimate, from the first control sample; the
@@ -152,6 +159,7 @@ class DriveStateMachine {
   void SetState(DriveState s) noexcept;
   CommandResult Apply(const DriveCommand& cmd, CycleOutput& out) noexcept;
   bool StartControl(CycleOutput& out) noexcept;
+  bool AwaitRefined() noexcept;
   void TakeRefined(CycleOutput& out) noexcept;
   void CheckSample(const CycleInput& in) noexcept;
   void CheckStuck(const Measurement& m) noexcept;
@@ -181,6 +189,8 @@ class DriveStateMachine {
   std::int64_t block_late_ = 0;
   Refiner* refiner_ = nullptr;
   bool refine_pending_ = false;  // a window was submitted; its estimate not taken yet
+  // CONTROL with the bridge open: the algebraic estimate was refused, the refined one decides.
+  bool awaiting_refined_ = false;
   std::int64_t refine_after_samples_ = 0;
 };
 
