@@ -211,6 +211,9 @@ TEST(PlantProcess, TheControlCoreThroughTheProcessSeesExactlyTheSamplesOfRunScen
     ASSERT_EQ(driver.Write(u, mode), DriverStatus::kOk);
     if (static_cast<int>(n) + 1 == n_identify) {
       ASSERT_EQ(drive.StartControl(), core::PlausibilityStatus::kOk);
+      // As the drive's state machine does while the refined estimate, due after this run's
+      // 10 ms of control (refine_after_s), is on its way.
+      drive.HoldUntilRefined(true);
     }
   }
   driver.RequestShutdown(MonotonicNowNs() + 1000 * kMs);
