@@ -29,6 +29,7 @@ set(BLDC_LCM_TYPES
   plant_samples_t.lcm
   identified_params_t.lcm
   motor_true_state_t.lcm
+  winding_temperature_t.lcm
 )
 
 set(_bldc_lcm_include_dir ${CMAKE_CURRENT_BINARY_DIR}/include)

@@ -116,6 +116,7 @@ PlantAppOptions MakePlantAppOptions(const config::BenchConfig& c) {
   std::stable_sort(
       o.load_steps.begin(), o.load_steps.end(),
       [](const plant::LoadStep& a, const plant::LoadStep& b) { return a.t_s < b.t_s; });
+  o.schedule.changes = c.scenario.schedule;
   o.load_active = core::ValueOrAbort(plant::ParseLoadActive(c.scenario.load_active),
                                      "scenario.load_active: a choice of the schema");
   const config::FrictionSection& f = c.scenario.friction;
@@ -283,6 +284,7 @@ plant::PlantConfig MakePlantConfig(const PlantAppOptions& o) {
   c.load.steps = o.load_steps;
   c.load.active = o.load_active;
   c.load.friction = o.friction;
+  c.schedule = o.schedule;
   c.noise.seed = o.seed;
   c.noise.encoder_counts_per_rev = o.encoder_counts_per_rev;
   if (o.noise) {
@@ -322,6 +324,7 @@ std::string DescribeOptions(const PlantAppOptions& o) {
   s << ", load " << Number(o.load_Nm) << " N*m";
   if (!o.load_steps.empty()) s << " (+" << o.load_steps.size() << " steps)";
   s << (o.load_active == plant::LoadActive::kAlways ? " always" : " while driven");
+  if (!o.schedule.empty()) s << ", " << o.schedule.changes.size() << " scheduled changes";
   if (o.friction.enabled()) {
     s << ", friction " << Number(o.friction.coulomb_Nm) << "/" << Number(o.friction.stiction_Nm)
       << " N*m + " << Number(o.friction.viscous_Nm_s) << " N*m*s/rad";

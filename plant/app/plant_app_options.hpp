@@ -55,7 +55,8 @@ struct PlantAppOptions {
   /// When load_Nm and the steps act (scenario.load_active).
   plant::LoadActive load_active = core::ValueOrAbort(
       plant::ParseLoadActive(config::BenchConfig{}.scenario.load_active), "load_active default");
-  plant::FrictionModel friction{};  ///< scenario.friction
+  plant::FrictionModel friction{};     ///< scenario.friction
+  core::ParameterSchedule schedule{};  ///< scenario.schedule: the parameters' changes
   core::MotorParams params = config::BenchConfig{}.motor;
   /// No command for this long: bridge off, latched until a set-point [ms]; 0 = off
   /// (plant.watchdog_ms, unset: the timing's default).

@@ -72,8 +72,9 @@ bool PowerStage::Step() noexcept {
   acting_ = delay_.Advance(HeldSetpoint{held_u_V_, bridge_on_});
   if (telemetry_ != nullptr) {
     const core::MotorState x = plant_.TrueState();
-    const TruthRecord r{sample_.period, plant_.Time_s(),       x.i_A, x.omega_rad_s, x.theta_rad,
-                        acting_.u_V,    plant_.LoadTorque_Nm()};
+    const TruthRecord r{sample_.period,         plant_.Time_s(),    x.i_A,
+                        x.omega_rad_s,          x.theta_rad,        acting_.u_V,
+                        plant_.LoadTorque_Nm(), plant_.TrueParams()};
     if (!telemetry_->TryPush(r)) ++telemetry_drops_;
   }
   // An open bridge opens the phases in the plant too: no current, the rotor coasts.

@@ -15,6 +15,12 @@ namespace {
 constexpr int kBatchSize = 20;                              // plant_samples_t's arrays
 constexpr std::int64_t kMaxBatchAgeNs = 50 * rt::kNsPerMs;  // a slow lockstep drive
 constexpr std::int64_t kParamsPeriodNs = rt::kNsPerS;       // 1 Hz
+// A ramp changes the parameters every period: published on a change at most this often.
+constexpr std::int64_t kParamsMinIntervalNs = 20 * rt::kNsPerMs;
+
+bool SameParams(const core::MotorParams& a, const core::MotorParams& b) noexcept {
+  return a.Rs_Ohm == b.Rs_Ohm && a.L_H == b.L_H && a.ep_Nm_A == b.ep_Nm_A && a.J_kgm2 == b.J_kgm2;
+}
 constexpr auto kIdleSleep = std::chrono::milliseconds(1);
 
 }  // namespace
@@ -28,6 +34,7 @@ struct TruthPublisher::Impl {
   std::int64_t batch_started_ns = 0;
   std::int64_t periods = 0;
   std::int64_t last_params_ns = 0;
+  core::MotorParams published{};  // the parameters last published
 
   Impl(std::unique_ptr<lcm::LCM> own, lcm::LCM& use, PlantParamsInfo i)
       : owned(std::move(own)), lcm(use), info(std::move(i)) {}
@@ -84,6 +91,7 @@ void TruthPublisher::Run() {
     p.name = m.info.name;
     if (m.lcm.publish(m.channels.plant_params, &p) != 0) ++failures_;
     m.last_params_ns = now_ns;
+    m.published = m.info.params;
   };
   const auto flush = [&] {
     if (m.batch.count == 0) return;
@@ -111,9 +119,14 @@ void TruthPublisher::Run() {
     b.omega_rad_s[k] = r.omega_rad_s;
     b.theta_rad[k] = r.theta_rad;
     b.tau_load_Nm[k] = r.tau_load_Nm;
+    b.Rs_Ohm[k] = r.params.Rs_Ohm;
+    b.L_H[k] = r.params.L_H;
+    b.ep_Nm_A[k] = r.params.ep_Nm_A;
+    b.J_kgm2[k] = r.params.J_kgm2;
     b.count = static_cast<std::int16_t>(k + 1);
     m.periods = r.sequence + 1;
     m.info.tau_load_Nm = r.tau_load_Nm;
+    m.info.params = r.params;
     if (b.count == kBatchSize) flush();
   };
 
@@ -125,7 +138,9 @@ void TruthPublisher::Run() {
     while (queue_.TryPop(r)) add(r, now_ns);
     now_ns = rt::MonotonicNowNs();
     if (m.batch.count > 0 && now_ns - m.batch_started_ns > kMaxBatchAgeNs) flush();
-    if (now_ns - m.last_params_ns >= kParamsPeriodNs) publish_params(now_ns);
+    const bool changed = !SameParams(m.info.params, m.published) &&
+                         now_ns - m.last_params_ns >= kParamsMinIntervalNs;
+    if (changed || now_ns - m.last_params_ns >= kParamsPeriodNs) publish_params(now_ns);
     if (stopping) {
       while (queue_.TryPop(r)) add(r, now_ns);
       flush();

@@ -2,8 +2,9 @@
 /// The emulator's truth telemetry: the plant loop pushes one TruthRecord per period into a
 /// bounded lock-free queue; a separate, non-real-time thread batches them into
 /// bldc_lcm::plant_samples_t (channel NAME_PLANT_TRUTH) and publishes bldc_lcm::plant_params_t
-/// (NAME_PLANT_PARAMS) at start and at 1 Hz; NAME is PlantParamsInfo::name (lcm_channels.hpp). The
-/// loop never touches LCM.
+/// (NAME_PLANT_PARAMS) at start, at 1 Hz and as soon as a record's true parameters differ from
+/// the last published (a scheduled change; a ramp: at most every kParamsMinInterval); NAME is
+/// PlantParamsInfo::name (lcm_channels.hpp). The loop never touches LCM.
 
 #include <atomic>
 #include <cstdint>
@@ -31,6 +32,7 @@ struct TruthRecord {
   double theta_rad = 0.0;               ///< unwrapped [rad]
   core::PhaseArray u_V{0.0, 0.0, 0.0};  ///< applied over [t_s, t_s + period) [V]
   double tau_load_Nm = 0.0;
+  core::MotorParams params{};  ///< the true parameters at t_s (under the schedule)
 };
 
 /// 2^14 records: 1.6 s of telemetry at 10 kHz before the loop starts dropping.
@@ -39,7 +41,7 @@ using TruthQueue = rt::SpscQueue<TruthRecord, 16384>;
 /// The static part of plant_params_t.
 struct PlantParamsInfo {
   std::string name = std::string(server::kDefaultDriveName);  ///< the channels' prefix
-  core::MotorParams params{};
+  core::MotorParams params{};  ///< at start; later the newest record's
   double period_us = 100.0;
   std::string timing = "lockstep";
   std::string noise_mode = "snr";

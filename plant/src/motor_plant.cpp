@@ -140,6 +140,16 @@ double FixedStepBound_s(const core::MotorParams& p) noexcept {
   return kFixedStepRho / rho;
 }
 
+// The parameters that bound the fastest |λ| over a schedule: the largest Rs and ep, the
+// smallest L and J it reaches (exactly `params` without a schedule).
+core::MotorParams FastestParams(const PlantConfig& c) noexcept {
+  if (c.schedule.empty()) return c.params;
+  const core::MotorParams lo = c.schedule.MinFactors();
+  const core::MotorParams hi = c.schedule.MaxFactors();
+  return {c.params.Rs_Ohm * hi.Rs_Ohm, c.params.L_H * lo.L_H, c.params.ep_Nm_A * hi.ep_Nm_A,
+          c.params.J_kgm2 * lo.J_kgm2};
+}
+
 std::variant<CvodeIntegrator, ArkodeErkIntegrator> MakeIntegrator(const PlantConfig& c,
                                                                   OdeSystem& ode,
                                                                   std::span<const double> x0) {
@@ -147,7 +157,7 @@ std::variant<CvodeIntegrator, ArkodeErkIntegrator> MakeIntegrator(const PlantCon
   if (c.integrator == IntegratorKind::kArkodeErk) {
     return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(
         std::in_place_type<ArkodeErkIntegrator>, ode, x0, tol, 0.0,
-        ErkOptions{.max_step_s = FixedStepBound_s(c.params), .fixed_step = true});
+        ErkOptions{.max_step_s = FixedStepBound_s(FastestParams(c)), .fixed_step = true});
   }
   return std::variant<CvodeIntegrator, ArkodeErkIntegrator>(std::in_place_type<CvodeIntegrator>,
                                                             ode, x0, tol);
@@ -185,6 +195,9 @@ std::string ValidatePlantConfig(const PlantConfig& c) {
     return msg.Within("params").Message();
   }
   if (auto msg = ValidateLoadProfile(c.load); !msg.empty()) return msg;
+  if (auto msg = core::ValidateParameterSchedule(c.schedule); !msg.empty()) {
+    return msg.Within("schedule").Message();
+  }
   if (auto msg = ValidateNoiseConfig(c.noise); !msg.empty()) return msg;
   const std::pair<const char*, double> initial[] = {{"initial.i_A[0]", c.initial.i_A[0]},
                                                     {"initial.i_A[1]", c.initial.i_A[1]},
@@ -226,6 +239,7 @@ MotorPlant::MotorPlant(const PlantConfig& config)
          config.initial.omega_rad_s, config.initial.theta_rad},
       integrator_(MakeIntegrator(
           config, *ode_, std::span<const double>(x_.data(), static_cast<std::size_t>(n_)))) {
+  ode_->SetSchedule(config_.schedule);
   WrapAngle(x_[kTheta], turns_);
 }
 
@@ -253,10 +267,13 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
     double t_s = t_s_;
     for (;;) {
       // Torque on [t_s, segment end): steps within the resolution after t_s count as at t_s.
+      // The schedule's steps and ramp corners end segments as the load steps do.
       const double t_probe_s = t_s + resolution_s;
-      const double t_next_step_s = config_.load.NextStepAfter(t_probe_s);
+      const double t_next_step_s = std::min(config_.load.NextStepAfter(t_probe_s),
+                                            config_.schedule.NextBreakAfter(t_probe_s));
       const double t_seg_end_s = t_next_step_s < t_end_s - resolution_s ? t_next_step_s : t_end_s;
       ode_->SetInputs(u_V, ActiveTorque_Nm(t_probe_s));
+      ode_->SetSegment(t_s, t_seg_end_s, t_probe_s, ActiveLoadActs());
       if (const Status s = integrator.Reinit(t_s, xs); s != Status::kOk) return s;
       if constexpr (std::is_same_v<std::decay_t<decltype(integrator)>, ArkodeErkIntegrator>) {
         const Status s = AdvanceSplitAtCorners(integrator, *ode_, t_seg_end_s, resolution_s);
@@ -277,13 +294,18 @@ Status MotorPlant::Step(const core::PhaseArray& u_V_in, double period_s) noexcep
   return Status::kOk;
 }
 
+bool MotorPlant::ActiveLoadActs() const noexcept {
+  return config_.load.active != LoadActive::kWhileDriven || !ode_->phases_open();
+}
+
 double MotorPlant::ActiveTorque_Nm(double t_s) const noexcept {
-  if (config_.load.active == LoadActive::kWhileDriven && ode_->phases_open()) return 0.0;
+  if (!ActiveLoadActs()) return 0.0;
   return config_.load.TorqueAt(t_s);
 }
 
 double MotorPlant::LoadTorque_Nm() const noexcept {
-  const double active_Nm = ActiveTorque_Nm(t_s_);
+  double active_Nm = ActiveTorque_Nm(t_s_);
+  if (!config_.schedule.empty() && ActiveLoadActs()) active_Nm += config_.schedule.LoadAt(t_s_);
   const FrictionModel& f = config_.load.friction;
   return f.enabled() ? active_Nm + f.Torque_Nm(x_[kOmega]) : active_Nm;
 }

@@ -120,7 +120,9 @@ def read_log(path: Path, types_dir: Path) -> Run:
                 m = plant_samples_t.decode(ev.data)
                 n = m.count
                 truth_batches.append({f: np.asarray(getattr(m, f))[:n] for f in truth_fields})
-            elif ev.channel == CH_PLANT_PARAMS:
+            elif ev.channel == CH_PLANT_PARAMS and plant_params is None:
+                # The first: the truth the identification at the start is scored against (a
+                # scheduled change publishes the later ones).
                 plant_params = plant_params_t.decode(ev.data)
             elif ev.channel == CH_LOOP:
                 loop_stats = loop_stats_t.decode(ev.data)

@@ -49,6 +49,8 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
       ref.kind == "constant" ? core::ReferenceKind::kConstant : core::ReferenceKind::kPaper;
   core.reference.constant_rad_s = ref.constant_rad_s;
   core.reference.paper = ref.paper;
+  core.reference.repeat_s = ref.repeat_s;
+  cc.temperature = c.thermal;
   // Lockstep cannot miss a sample: each cycle waits for its reply (or times out: a fault).
   cc.max_missed_samples = lockstep ? 0 : static_cast<int>(c.loop.drive.max_missed);
   cc.max_late_cycles_per_block = static_cast<int>(c.loop.drive.max_late_per_block);

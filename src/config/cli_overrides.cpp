@@ -32,8 +32,9 @@ CLI::Validator BoundValidator(const Bound& b) {
 /// Declares, for each key one of `programs` uses, its flag bound to the key's field.
 class Declarer {
  public:
-  Declarer(CLI::App& app, Programs programs, std::vector<std::string>& load_steps)
-      : app_(app), programs_(programs), load_steps_(load_steps) {}
+  Declarer(CLI::App& app, Programs programs, std::vector<std::string>& load_steps,
+           std::vector<std::string>& schedule)
+      : app_(app), programs_(programs), load_steps_(load_steps), schedule_(schedule) {}
 
   void Section(std::string_view, std::string_view) {}
 
@@ -81,6 +82,14 @@ class Declarer {
             return detail::ParseLoadStep(text, step);
           },
           "T_S:TAU_NM"));
+    } else if constexpr (std::is_same_v<T, std::vector<core::ParameterChange>>) {
+      o = app_.add_option(flag, schedule_, help);
+      o->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            core::ParameterChange change;
+            return detail::ParseScheduleChange(text, change);
+          },
+          "PARAM:KIND:START_S[:END_S]:TO"));
     } else {
       static_assert(sizeof(T) == 0, "a schema key of a type without a flag spelling");
     }
@@ -99,6 +108,7 @@ class Declarer {
   CLI::App& app_;
   Programs programs_;
   std::vector<std::string>& load_steps_;
+  std::vector<std::string>& schedule_;
 };
 
 }  // namespace
@@ -128,7 +138,7 @@ void CliOverrides::AddConfigFlags() {
 }
 
 void CliOverrides::DeclareFlags(Programs programs) {
-  Declarer declarer(app_, programs, load_steps_);
+  Declarer declarer(app_, programs, load_steps_, schedule_);
   detail::VisitFields(loaded_.config, declarer);
   for (auto& [option, key] : declarer.declared_) bindings_.push_back({option, {std::move(key)}});
   for (const detail::Preset& p : detail::Presets()) {
@@ -157,6 +167,17 @@ void CliOverrides::Finish() {
         throw ConfigError("--load-step: " + problem);
       }
       steps.push_back(step);
+    }
+  }
+  if (!schedule_.empty()) {
+    std::vector<core::ParameterChange>& changes = loaded_.config.scenario.schedule;
+    changes.clear();
+    for (const std::string& text : schedule_) {
+      core::ParameterChange change;
+      if (std::string problem = detail::ParseScheduleChange(text, change); !problem.empty()) {
+        throw ConfigError("--schedule: " + problem);
+      }
+      changes.push_back(change);
     }
   }
   for (const Binding& b : bindings_) {

@@ -222,6 +222,74 @@ class Reader {
     return ok;
   }
 
+  bool Read(const Key& k, const toml::node& n, std::vector<core::ParameterChange>& out) {
+    const toml::array* a = n.as_array();
+    if (a == nullptr) return Expect(k, n, "an array of tables ([[scenario.schedule]])");
+    std::vector<core::ParameterChange> changes;
+    bool ok = true;
+    for (std::size_t idx = 0; idx < a->size(); ++idx) {
+      const toml::node& e = *a->get(idx);
+      const toml::table* t = e.as_table();
+      const std::string name = fmt::format("{}[{}]", k.path, idx);
+      if (t == nullptr) {
+        Add(e, fmt::format("{}: expected a table {{ param, kind, start_s, end_s, to }}, got {}",
+                           name, TypeName(e)));
+        ok = false;
+        continue;
+      }
+      core::ParameterChange c{};
+      bool has_end = false;
+      for (const auto& [member, value] : *t) {
+        const std::string m(member.str());
+        const std::string sub_path = name + "." + m;  // outlives sub, whose path views it
+        const Key sub{sub_path, ""};
+        if (m == "param" || m == "kind") {
+          std::string text;
+          if (!Read(sub, value, text)) {
+            ok = false;
+          } else if (m == "param") {
+            if (const auto p = core::ParseScheduledParam(text)) {
+              c.param = *p;
+            } else {
+              Add(value, fmt::format("{}: must be \"Rs_Ohm\", \"L_H\", \"ep_Nm_A\", "
+                                     "\"J_kgm2\" or \"tau_load_Nm\", got {}",
+                                     sub.path, Quoted(text)));
+              ok = false;
+            }
+          } else if (const auto kind = core::ParseChangeKind(text)) {
+            c.kind = *kind;
+          } else {
+            Add(value,
+                fmt::format("{}: must be \"step\" or \"ramp\", got {}", sub.path, Quoted(text)));
+            ok = false;
+          }
+        } else if (m == "start_s" || m == "end_s" || m == "to") {
+          double* target = m == "start_s" ? &c.start_s : m == "end_s" ? &c.end_s : &c.to;
+          if (!Read(sub, value, *target)) ok = false;
+          has_end = has_end || m == "end_s";
+        } else {
+          Add(value, fmt::format("{}: unknown key '{}' (known: param, kind, start_s, end_s, to)",
+                                 name, m));
+          ok = false;
+        }
+      }
+      for (const char* member : {"param", "kind", "start_s", "to"}) {
+        if (!t->contains(member)) {
+          Add(e, fmt::format("{}: missing {}", name, member));
+          ok = false;
+        }
+      }
+      if (c.kind == core::ChangeKind::kRamp && !has_end) {
+        Add(e, fmt::format("{}: missing end_s (a ramp ends there)", name));
+        ok = false;
+      }
+      if (c.kind == core::ChangeKind::kStep && !has_end) c.end_s = c.start_s;
+      changes.push_back(c);
+    }
+    if (ok) out = std::move(changes);
+    return ok;
+  }
+
   const toml::table& root_;
   const std::string& source_;
   Origins& origins_;
@@ -313,6 +381,19 @@ class Writer {
     for (std::size_t k = 0; k < v.size(); ++k) {
       s += fmt::format("{}{{ t_s = {}, tau_Nm = {} }}", k ? ", " : "", FloatText(v[k].t_s),
                        FloatText(v[k].tau_Nm));
+    }
+    return s + "]";
+  }
+
+  static std::string Text(const std::vector<core::ParameterChange>& v) {
+    std::string s = "[";
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      const core::ParameterChange& c = v[k];
+      s += fmt::format("{}{{ param = {}, kind = {}, start_s = {}, ", k ? ", " : "",
+                       Quoted(core::ToString(c.param)), Quoted(core::ToString(c.kind)),
+                       FloatText(c.start_s));
+      if (c.kind == core::ChangeKind::kRamp) s += fmt::format("end_s = {}, ", FloatText(c.end_s));
+      s += fmt::format("to = {} }}", FloatText(c.to));
     }
     return s + "]";
   }
@@ -457,6 +538,11 @@ void ValidateBench(const LoadedConfig& loaded) {
                                                      "tau_Nm, got t_s = {}, tau_Nm = {}",
                                                      k, s.t_s, s.tau_Nm)));
     }
+  }
+  if (const core::Invalid m = core::ValidateParameterSchedule({c.scenario.schedule}); !m.empty()) {
+    // "changes[k].field" → "scenario.schedule[k].field"
+    throw ConfigError(o.Error("scenario.schedule", fmt::format("scenario.schedule{} {}",
+                                                               m.field().substr(7), m.problem())));
   }
   if (c.scenario.friction.stiction_Nm < c.scenario.friction.coulomb_Nm) {
     throw ConfigError(o.Error(

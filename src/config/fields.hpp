@@ -137,6 +137,52 @@ void VisitFields(C& c, V& v) {
         .feeds = {"over_speed_trip_rad_s"}},
     c.limits.over_speed_trip_rad_s);
 
+  v.Section("thermal",
+            "The winding's temperature from its resistance: dT = (Rs/Rs0 - 1)/alpha, from the "
+            "drive's estimate of Rs; above foldback_C the current limit folds back linearly "
+            "to min_current_fraction at trip_C, where the drive faults (over_temperature).");
+  v(Key{.path = "thermal.alpha_per_K",
+        .doc = "temperature coefficient of the winding's resistance (copper 0.00393) [1/K]",
+        .programs = kControlUsers,
+        .bound = In(1e-5, 0.1),
+        .feeds = {"temperature.alpha_per_K"}},
+    c.thermal.alpha_per_K);
+  v(Key{.path = "thermal.reference_C",
+        .doc = "T0: the winding's temperature when Rs0 was measured [C]",
+        .programs = kControlUsers,
+        .bound = In(-60.0, 250.0),
+        .feeds = {"temperature.reference_C"}},
+    c.thermal.reference_C);
+  v(Key{.path = "thermal.reference_Rs_Ohm",
+        .doc = "Rs0, the resistance at reference_C; 0 = the first identification's estimate "
+               "[Ohm]",
+        .programs = kControlUsers,
+        .flag = "--reference-Rs-Ohm",
+        .bound = kNonNegative,
+        .feeds = {"temperature.reference_Rs_Ohm"}},
+    c.thermal.reference_Rs_Ohm);
+  v(Key{.path = "thermal.foldback_C",
+        .doc = "the current limit folds back above this winding temperature; 0 = off [C]",
+        .programs = kControlUsers,
+        .flag = "--foldback-C",
+        .bound = In(0.0, 400.0),
+        .feeds = {"temperature.foldback_C"}},
+    c.thermal.foldback_C);
+  v(Key{.path = "thermal.trip_C",
+        .doc = "FAULT (over_temperature) at this winding temperature; 0 = off [C]",
+        .programs = kControlUsers,
+        .flag = "--trip-C",
+        .bound = In(0.0, 400.0),
+        .feeds = {"temperature.trip_C"}},
+    c.thermal.trip_C);
+  v(Key{.path = "thermal.min_current_fraction",
+        .doc = "the current limit's share left at trip_C (folded back linearly from 1 at "
+               "foldback_C)",
+        .programs = kControlUsers,
+        .bound = In(0.01, 1.0),
+        .feeds = {"temperature.min_current_fraction"}},
+    c.thermal.min_current_fraction);
+
   v.Section("identification", "The algebraic identification (8)-(24) and its input (38).");
   v(Key{.path = "identification.excitation",
         .doc = "current-limited (folds back on current) or paper ((38) exactly: ~66 A on the "
@@ -562,6 +608,17 @@ void VisitFields(C& c, V& v) {
         .flag = "--load-active",
         .choices = {"driven", "always"}},
     c.scenario.load_active);
+  v(Key{.path = "scenario.schedule",
+        .doc = "the plant's parameters changing at plant times: [[scenario.schedule]] tables "
+               "{ param, kind, start_s, end_s, to }; param Rs_Ohm, L_H, ep_Nm_A, J_kgm2 (to: "
+               "a factor of [motor], 1.3 = +30 %) or tau_load_Nm (to: N*m added to the active "
+               "load); kind step (at start_s) or ramp (linear from start_s to end_s); the "
+               "changes of one parameter in time order [s] (flag "
+               "PARAM:step:START_S:TO or PARAM:ramp:START_S:END_S:TO, repeatable, replaces "
+               "the file's list)",
+        .programs = kPlantUsers,
+        .flag = "--schedule"},
+    c.scenario.schedule);
   v(Key{.path = "scenario.noise",
         .doc = "measurement noise on (flag: off)",
         .programs = kPlantUsers,
@@ -621,6 +678,14 @@ void VisitFields(C& c, V& v) {
         .programs = kControlUsers,
         .feeds = {"reference.paper.frequency_rad_s"}},
     c.scenario.reference.paper.frequency_rad_s);
+  v(Key{.path = "scenario.reference.repeat_s",
+        .doc = "paper: the reference starts over every repeat_s of control time (> t2_s), "
+               "so a run can last longer than one pass; 0 = never [s]",
+        .programs = kControlUsers,
+        .flag = "--reference-repeat-s",
+        .bound = In(0.0, 3600.0),
+        .feeds = {"reference.repeat_s"}},
+    c.scenario.reference.repeat_s);
   v.Section("scenario.friction",
             "The bench's friction on the rotor, always acting: "
             "tau_f = [coulomb + (stiction - coulomb)*exp(-(w/stribeck)^2)]*tanh(w/smoothing) "

@@ -25,4 +25,8 @@ std::optional<std::vector<std::int64_t>> ParseIntList(std::string_view text);
 /// "T_S:TAU_NM" (both finite, T_S >= 0) → step; "" on success, else the problem.
 std::string ParseLoadStep(const std::string& text, LoadStep& step);
 
+/// "PARAM:step:START_S:TO" or "PARAM:ramp:START_S:END_S:TO" → change (numbers finite; the
+/// schedule's own rules are ValidateBench's); "" on success, else the problem.
+std::string ParseScheduleChange(const std::string& text, core::ParameterChange& change);
+
 }  // namespace bldc::config::detail

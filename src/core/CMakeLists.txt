@@ -20,6 +20,8 @@ add_library(bldc_core
   fault.cpp
   output_error_fit.cpp
   refiner.cpp
+  parameter_schedule.cpp
+  winding_temperature.cpp
 )
 add_library(bldc::core ALIAS bldc_core)
 target_include_directories(bldc_core PUBLIC

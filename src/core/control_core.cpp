@@ -85,8 +85,15 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       velocity_(config_.velocity),
       current_(config_.current),
       speed_pll_(config_.speed_pll_bandwidth_rad_s),
-      predictor_(config_.actuation_delay_periods) {
+      predictor_(config_.actuation_delay_periods),
+      current_limit_A_(config_.limits.current_limit_A) {
   window_.reserve(static_cast<std::size_t>(config_.window_capacity));
+}
+
+void ControlCore::SetCurrentLimitFactor(double factor) noexcept {
+  const double f = std::isfinite(factor) ? std::clamp(factor, 0.0, 1.0) : 0.0;
+  current_limit_A_ = config_.limits.current_limit_A * f;
+  velocity_.SetIpLimit(current_limit_A_);
 }
 
 void ControlCore::Stop() noexcept {
@@ -258,7 +265,7 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
     theta_act = p.theta_rad;
     if (config_.predict_currents) i_act = p.i_A;
     omega_act = p.omega_rad_s;
-    const double limit = config_.limits.current_limit_A;
+    const double limit = current_limit_A_;
     ip_act = std::clamp(vel.ip_A + p.horizon_s * vel.dip_dt_A_s, -limit, limit);
     emf_advance_periods += config_.actuation_delay_periods;
   }

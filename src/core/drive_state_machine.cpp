@@ -44,6 +44,9 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
       return m.Within("control_params");
     }
   }
+  if (Invalid m = ValidateWindingTemperatureConfig(c.temperature); !m.empty()) {
+    return m.Within("temperature");
+  }
   return {};
 }
 
@@ -63,7 +66,20 @@ DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config, Refi
     : config_(Checked(config)),
       core_(config_.core),
       refiner_(refiner),
-      refine_after_samples_(PeriodsIn(config_.refine_after_s, config_.core.period_s)) {}
+      refine_after_samples_(PeriodsIn(config_.refine_after_s, config_.core.period_s)),
+      temperature_(config_.temperature) {}
+
+void DriveStateMachine::FeedTemperature(bool reference) noexcept {
+  const IdentifiedParams& e = core_.estimate();
+  if (reference) temperature_.SetReference(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
+  temperature_.Update(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
+}
+
+void DriveStateMachine::CheckTemperature() noexcept {
+  const WindingTemperatureEstimate& t = temperature_.estimate();
+  core_.SetCurrentLimitFactor(t.current_limit_factor);
+  if (t.over_temperature) Trip(FaultCode::kOverTemperature, t.temperature_C);
+}
 
 void DriveStateMachine::SetState(DriveState s) noexcept {
   if (s != state_) changed_ = true;
@@ -193,6 +209,11 @@ bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
   if (status != PlausibilityStatus::kOk) return false;
   const bool identified = state_ == DriveState::kIdentify;
   SetState(DriveState::kControl);
+  if (identified) {
+    FeedTemperature(first_identification_);
+    refine_sets_reference_ = first_identification_;
+    first_identification_ = false;
+  }
   if (identified && refiner_ != nullptr && config_.core.estimator == Estimator::kOutputError &&
       !config_.control_params) {
     refiner_->Submit(core_.window(), core_.estimate().params);
@@ -213,6 +234,7 @@ void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
                           : CheckPlausible(refined, config_.core.bounds, &field);
   if (out.refine_status == PlausibilityStatus::kOk) {
     core_.ApplyRefined(refined);
+    FeedTemperature(refine_sets_reference_);
   } else if (out.refine_status == PlausibilityStatus::kTooUncertain) {
     // The window did not carry enough information for this parameter: the algebraic estimate
     // from the same data is no better, so control stops rather than go on with it.
@@ -310,6 +332,8 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
       stage_count_ >= refine_after_samples_) {
     TakeRefined(out);
   }
+
+  if (state_ == DriveState::kControl) CheckTemperature();
 
   bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
   if (!active) {

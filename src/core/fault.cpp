@@ -7,7 +7,7 @@ namespace {
 
 using V = FaultValueKind;
 
-constexpr std::array<FaultInfo, 14> kTable{{
+constexpr std::array<FaultInfo, 15> kTable{{
     {FaultCode::kLinkLost, "link_lost",
      "the driver reports the link down: emulator socket closed or failed, CAN interface gone or "
      "down, no usable CAN frame for {can_watchdog_ms}",
@@ -60,6 +60,15 @@ constexpr std::array<FaultInfo, 14> kTable{{
      "output is zeroed instead of sent",
      "the cycle it is computed",
      "computed phase voltage {value} V beyond the bus limit {phase_voltage_limit_V} V (not sent)",
+     V::kNumber, true},
+    {FaultCode::kOverTemperature, "over_temperature",
+     "in CONTROL, the winding's temperature from the estimate of Rs in use, T0 + (Rs/Rs0 - 1)/α "
+     "(Rs0: {winding_reference_Rs_Ohm}, or the first identification's when that is 0), at or "
+     "above {winding_trip_C}, unless that is 0; from {winding_foldback_C} on, the current limit "
+     "{current_limit_A} has been folded back linearly to {winding_min_current_fraction} of it at "
+     "the trip",
+     "the cycle after the estimate that reaches it",
+     "winding temperature {value:.1f} C from Rs at or above the trip level {winding_trip_C:.1f} C",
      V::kNumber, true},
     {FaultCode::kIdentificationImplausible, "identification_implausible",
      "the estimate at the end of a timed identification is not conditioned, not finite, not "

@@ -8,6 +8,7 @@ namespace bldc::core {
 ReferenceSample EvaluateReference(const ReferenceConfig& config, double t_s) noexcept {
   if (config.kind == ReferenceKind::kConstant) return {config.constant_rad_s, 0.0, 0.0};
   const PaperTrajectory& p = config.paper;
+  if (config.repeat_s > 0.0 && t_s >= config.repeat_s) t_s = std::fmod(t_s, config.repeat_s);
   if (t_s < p.t1_s) return {p.step1_rad_s, 0.0, 0.0};
   if (t_s < p.t2_s) return {p.step2_rad_s, 0.0, 0.0};
   const double w = p.frequency_rad_s;
@@ -32,6 +33,10 @@ Invalid ValidateReference(const ReferenceConfig& config) {
   if (!(p.t1_s > 0.0) || !(p.t2_s > p.t1_s)) {
     return Refuse("reference.paper.t2_s", "need 0 < t1_s < t2_s, got t1_s=", p.t1_s,
                   " t2_s=", p.t2_s);
+  }
+  if (!(std::isfinite(config.repeat_s) && (config.repeat_s == 0.0 || config.repeat_s > p.t2_s))) {
+    return Refuse("reference.repeat_s", "must be 0 (once) or after t2_s = ", p.t2_s, ", got ",
+                  config.repeat_s);
   }
   return {};
 }

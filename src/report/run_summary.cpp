@@ -134,6 +134,15 @@ nlohmann::json ToJson(const RunSummary& s) {
         {"round_trip_max_us", s.link.round_trip_max_us}}},
       {"commands", {{"received", s.commands.received}, {"undecodable", s.commands.undecodable}}},
       {"faults", faults},
+      {"winding",
+       {{"valid", s.winding.valid},
+        {"Rs_Ohm", s.winding.Rs_Ohm},
+        {"reference_Rs_Ohm", s.winding.reference_Rs_Ohm},
+        {"rise_K", s.winding.rise_K},
+        {"temperature_C", s.winding.temperature_C},
+        {"sigma_K", s.winding.sigma_K},
+        {"current_limit_factor", s.winding.current_limit_factor},
+        {"over_temperature", s.winding.over_temperature}}},
   };
 }
 
@@ -171,6 +180,14 @@ std::string FormatSummaryTable(const RunSummary& s) {
   }
   out += fmt::format("\n  peak |u| = {:.2f} V, peak |i| = {:.2f} A (control stage {:.2f} A)\n",
                      s.peak_abs_u_V, s.peak_abs_i_A, s.peak_abs_i_control_A);
+  if (s.winding.valid) {
+    out += fmt::format(
+        "  winding {:.1f} C ({:+.1f} K +- {:.1f} K from Rs {:.5g} Ohm / Rs0 {:.5g} Ohm), current "
+        "limit x {:.3f}{}\n",
+        s.winding.temperature_C, s.winding.rise_K, s.winding.sigma_K, s.winding.Rs_Ohm,
+        s.winding.reference_Rs_Ohm, s.winding.current_limit_factor,
+        s.winding.over_temperature ? " OVER TEMPERATURE" : "");
+  }
   const LoopTiming& l = s.loop;
   if (l.timing != "in-process") {
     out += fmt::format(

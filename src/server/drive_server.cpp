@@ -191,6 +191,8 @@ void DriveServer::Impl::ControlThread() noexcept {
     rec.refined = out.refined;
     rec.refine_status = out.refine_status;
     rec.fault = controller.fault();
+    rec.winding = controller.winding_temperature();
+    rec.current_limit_A = controller.core().current_limit_A();
     rec.driver_status = status;
     rec.u_V = out.u_V;
     rec.has_truth = fb.has_truth && status == drivers::DriverStatus::kOk;

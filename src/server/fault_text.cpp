@@ -40,6 +40,12 @@ void ForEachSetting(const FaultSettings& s, Visit&& visit) {
   visit("max_identification_restarts", "", std::optional(c.max_identification_restarts), "");
   visit("max_relative_sigma", keys::kMaxRelativeSigma,
         std::optional(c.core.bounds.max_relative_sigma), "");
+  visit("winding_foldback_C", keys::kThermalFoldback, std::optional(c.temperature.foldback_C), "C");
+  visit("winding_trip_C", keys::kThermalTrip, std::optional(c.temperature.trip_C), "C");
+  visit("winding_min_current_fraction", keys::kThermalMinCurrent,
+        std::optional(c.temperature.min_current_fraction), "");
+  visit("winding_reference_Rs_Ohm", keys::kThermalReferenceRs,
+        std::optional(c.temperature.reference_Rs_Ohm), "Ohm");
   visit("can_watchdog_ms", keys::kCanWatchdog, s.can_watchdog_ms, "ms");
   visit("can_max_e2e_failures", keys::kCanMaxE2eFailures, s.can_max_e2e_failures, "");
   visit("plant_hold_periods", keys::kPlantHoldPeriods, std::optional<int>(), "");

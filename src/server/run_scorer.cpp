@@ -56,6 +56,7 @@ struct RunScorer::Impl {
   void Add(const CycleRecord& r) {
     ++records;
     last_link = r.link;
+    summary.winding = r.winding;
     if (r.state_changed && r.state == core::DriveState::kFault &&
         first_fault.code == core::FaultCode::kNone) {
       first_fault = r.fault;

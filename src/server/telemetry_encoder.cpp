@@ -14,6 +14,7 @@
 #include "bldc_lcm/identified_params_t.hpp"
 #include "bldc_lcm/link_stats_t.hpp"
 #include "bldc_lcm/loop_stats_t.hpp"
+#include "bldc_lcm/winding_temperature_t.hpp"
 
 namespace bldc::server {
 namespace {
@@ -42,7 +43,8 @@ struct TelemetryEncoder::Impl {
   CommandCounters commands{};
   std::int64_t mode_since = 0;
   core::DriveState previous_state = core::DriveState::kIdle;
-  std::chrono::steady_clock::time_point next_status{}, next_link{}, next_loop{};
+  std::chrono::steady_clock::time_point next_status{}, next_link{}, next_loop{}, next_winding{};
+  core::WindingTemperatureEstimate winding_published{};  // the estimate published last
 
   Impl(const DriveServerConfig& c, lcm::LCM* l) : cfg(c), lcm(l) {
     decimation = std::max<std::int64_t>(
@@ -223,7 +225,33 @@ struct TelemetryEncoder::Impl {
     Publish(channels.loop_stats, m);
   }
 
+  void PublishWinding(const CycleRecord& r) {
+    const core::WindingTemperatureEstimate& w = r.winding;
+    bldc_lcm::winding_temperature_t m{};
+    m.utime = rt::RealtimeNowUs();
+    m.valid = w.valid;
+    m.Rs_Ohm = w.Rs_Ohm;
+    m.reference_Rs_Ohm = w.reference_Rs_Ohm;
+    m.reference_C = cfg.controller.temperature.reference_C;
+    m.rise_K = w.rise_K;
+    m.temperature_C = w.temperature_C;
+    m.sigma_K = w.sigma_K;
+    m.current_limit_factor = w.current_limit_factor;
+    m.current_limit_A = r.current_limit_A;
+    m.foldback_C = cfg.controller.temperature.foldback_C;
+    m.trip_C = cfg.controller.temperature.trip_C;
+    m.over_temperature = w.over_temperature;
+    Publish(channels.winding_temperature, m);
+    winding_published = w;
+  }
+
   void Add(const CycleRecord& r) {
+    const core::WindingTemperatureEstimate& w = r.winding;
+    if (!have_last || w.valid != winding_published.valid || w.Rs_Ohm != winding_published.Rs_Ohm ||
+        w.reference_Rs_Ohm != winding_published.reference_Rs_Ohm ||
+        w.current_limit_factor != winding_published.current_limit_factor) {
+      PublishWinding(r);
+    }
     if (r.state_changed || !have_last) {
       previous_state = have_last ? last.state : core::DriveState::kIdle;
       mode_since = r.sequence;
@@ -265,6 +293,10 @@ void TelemetryEncoder::Periodic(std::chrono::steady_clock::time_point now,
   if (now >= s.next_status) {
     s.PublishStatus();
     s.next_status = now + std::chrono::milliseconds(100);
+  }
+  if (now >= s.next_winding) {
+    s.PublishWinding(s.last);
+    s.next_winding = now + std::chrono::milliseconds(100);
   }
   if (now >= s.next_link) {
     s.PublishLink();

@@ -130,6 +130,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   summary.estimate = result.estimate;
   summary.algebraic = result.algebraic;
   summary.loop.cycles = result.samples;
+  summary.winding = drive.winding_temperature();
   report::TakeTracking(acc, summary);
   const core::Fault& fault = drive.fault();
   if (fault.code == core::FaultCode::kIdentificationImplausible) {

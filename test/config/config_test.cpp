@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -346,6 +347,92 @@ TEST(PlantConfig, ABadFileValueExitsTwoNamingKeyAndFile) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_PRED2(Contains, r.message, path + ":2:10: scenario.snr_db: ");
   EXPECT_PRED2(Contains, r.message, "--snr-db");
+}
+
+}  // namespace
+}  // namespace bldc::config
+
+namespace bldc::config {
+namespace {
+
+constexpr const char* kSchedule = R"([scenario]
+load_Nm = 0.01
+
+[[scenario.schedule]]
+param = "Rs_Ohm"
+kind = "ramp"
+start_s = 0.3
+end_s = 1.3
+to = 1.3
+
+[[scenario.schedule]]
+param = "J_kgm2"
+kind = "step"
+start_s = 0.5
+to = 1.5
+)";
+
+TEST(ParameterScheduleConfig, ArraysOfTablesReadIntoTheScheduleAndPrintBackToTheSame) {
+  const LoadedConfig loaded = ParseConfigText(kSchedule, "bench.toml", {});
+  EXPECT_NO_THROW(ValidateBench(loaded));
+  const auto& s = loaded.config.scenario.schedule;
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].param, core::ScheduledParam::kRs);
+  EXPECT_EQ(s[0].kind, core::ChangeKind::kRamp);
+  EXPECT_EQ(s[0].end_s, 1.3);
+  EXPECT_EQ(s[1].param, core::ScheduledParam::kJ);
+  EXPECT_EQ(s[1].end_s, 0.5) << "a step ends where it starts";
+  const LoadedConfig back = ParseConfigText(ToToml(loaded.config), "printed.toml", {});
+  EXPECT_TRUE(SameValues(back.config, loaded.config)) << ToToml(loaded.config);
+  // The plant gets it as it is.
+  EXPECT_EQ(plant::app::MakePlantAppOptions(loaded.config).schedule.changes.size(), 2u);
+}
+
+TEST(ParameterScheduleConfig, ABadChangeIsAnErrorNamingTheKeyTheEntryAndTheRule) {
+  const std::string head = "[[scenario.schedule]]\n";
+  EXPECT_PRED2(Contains, ErrorOf(head + "param = \"Rs\"\nkind = \"step\"\nstart_s = 1\nto = 2\n"),
+               "bench.toml:2:9: scenario.schedule[0].param: must be \"Rs_Ohm\", \"L_H\", "
+               "\"ep_Nm_A\", \"J_kgm2\" or \"tau_load_Nm\", got \"Rs\"");
+  EXPECT_PRED2(Contains, ErrorOf(head + "param = \"L_H\"\nkind = \"ramp\"\nstart_s = 1\nto = 2\n"),
+               "scenario.schedule[0]: missing end_s (a ramp ends there)");
+  EXPECT_PRED2(Contains, ErrorOf(head + "param = \"L_H\"\nkind = \"step\"\nto = 2\nat = 3\n"),
+               "scenario.schedule[0]: unknown key 'at' (known: param, kind, start_s, end_s, to)");
+  EXPECT_PRED2(Contains, ErrorOf(head + "param = \"L_H\"\nkind = \"step\"\nto = 2\nat = 3\n"),
+               "scenario.schedule[0]: missing start_s");
+  EXPECT_PRED2(Contains,
+               ErrorOf(head + "param = \"ep_Nm_A\"\nkind = \"step\"\nstart_s = 1\nto = -2\n"),
+               "bench.toml:1:1: scenario.schedule: scenario.schedule[0].to must be finite and > 0 "
+               "(a factor of the nominal ep_Nm_A), got -2");
+  EXPECT_PRED2(Contains,
+               ErrorOf(std::string(kSchedule) + head +
+                       "param = \"Rs_Ohm\"\nkind = \"step\"\nstart_s = 1.0\nto = 1.0\n"),
+               "scenario.schedule[2].start_s = 1 is before the end of changes[0] of Rs_Ohm");
+}
+
+TEST(ParameterScheduleConfig, TheScheduleFlagReplacesTheFilesListAndABadOneNamesTheFlag) {
+  const auto r = plant::app::ParsePlantAppOptions(
+      6, std::array<const char*, 7>{"bldc-plant", "--schedule", "Rs_Ohm:ramp:0.3:1.3:1.3",
+                                    "--schedule", "tau_load_Nm:step:0.8:0.02", "--print-config",
+                                    nullptr}
+             .data());
+  ASSERT_EQ(r.exit_code, 0) << r.message;
+  const LoadedConfig back = ParseConfigText(r.message, "printed.toml", plant::app::PlantDefaults());
+  ASSERT_EQ(back.config.scenario.schedule.size(), 2u);
+  EXPECT_EQ(back.config.scenario.schedule[1].param, core::ScheduledParam::kLoad);
+  EXPECT_EQ(back.config.scenario.schedule[1].to, 0.02);
+  const auto bad = plant::app::ParsePlantAppOptions(
+      3, std::array<const char*, 4>{"bldc-plant", "--schedule", "Rs_Ohm:ramp:0.3:1.3", nullptr}
+             .data());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_PRED2(Contains, bad.message, "--schedule");
+  EXPECT_PRED2(Contains, bad.message, "PARAM:ramp:START_S:END_S:TO");
+}
+
+TEST(ParameterScheduleConfig, TheReferenceRepeatsAfterT2AndANonsenseRepeatNamesTheKey) {
+  EXPECT_PRED2(Contains, ErrorOf("[scenario.reference]\nrepeat_s = 0.3\n"),
+               "scenario.reference.repeat_s: must be 0 (once) or after t2_s = 0.5, got 0.3");
+  EXPECT_PRED2(Contains, ErrorOf("[thermal]\nfoldback_C = 120.0\n"),
+               "thermal.foldback_C: needs trip_C");
 }
 
 }  // namespace

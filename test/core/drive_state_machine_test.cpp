@@ -304,6 +304,7 @@ TEST(FaultTable, EveryFaultHasOneNamedRowInCodeOrder) {
                            FaultCode::kOverSpeed,
                            FaultCode::kStuckMeasurement,
                            FaultCode::kVoltageCommandOutOfRange,
+                           FaultCode::kOverTemperature,
                            FaultCode::kIdentificationImplausible,
                            FaultCode::kIdentificationInterrupted,
                            FaultCode::kOverrunBurst};

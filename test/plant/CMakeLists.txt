@@ -5,6 +5,7 @@
 bldc_add_test(NAME plant_test
               SOURCES cvode_integrator_test.cpp motor_plant_test.cpp load_profile_test.cpp
                       noise_model_test.cpp no_allocation_test.cpp motor_plant_erk_test.cpp
+                      scheduled_plant_test.cpp
               LIBS bldc::plant LABELS plant)
 bldc_add_test(NAME plant_unit_test SOURCES motor_jacobian_test.cpp arkode_integrator_test.cpp
               LIBS bldc::plant LABELS unit)

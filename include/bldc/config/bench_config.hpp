@@ -13,6 +13,8 @@
 #include "bldc/core/drive_state_machine.hpp"
 #include "bldc/core/motor_params.hpp"
 #include "bldc/core/output_error_fit.hpp"
+#include "bldc/core/parameter_schedule.hpp"
+#include "bldc/core/winding_temperature.hpp"
 #include "bldc/server/lcm_channels.hpp"
 
 namespace bldc::config {
@@ -166,6 +168,7 @@ struct ReferenceSection {
   std::string kind = "paper";  ///< "paper" (section V) or "constant"
   double constant_rad_s = 0.0;
   core::PaperTrajectory paper{};
+  double repeat_s = core::ReferenceConfig{}.repeat_s;  ///< paper: starts over every repeat_s
 };
 
 /// The bench's friction on the rotor (plant::FrictionModel): all zero, none.
@@ -184,6 +187,9 @@ struct ScenarioSection {
   std::string true_params = "auto";  ///< score against: auto, paper, motor ([motor]), none
   double load_Nm = 0.01;
   std::vector<LoadStep> load_steps;
+  /// The plant's parameter schedule ([[scenario.schedule]]): the changes of Rs, L, ep, J (as
+  /// factors of [motor]) and of an added load torque (N·m) at plant times.
+  std::vector<core::ParameterChange> schedule;
   /// When load_Nm and the steps act: "driven" (while the bridge is closed) or "always".
   std::string load_active = "driven";
   FrictionSection friction{};
@@ -201,6 +207,7 @@ struct SensorSection {
 struct BenchConfig {
   core::MotorParams motor = core::PaperMotor();
   LimitsSection limits{};
+  core::WindingTemperatureConfig thermal{};  ///< the winding's temperature from Rs
   IdentificationSection identification{};
   GainsSection gains{};
   LoopSection loop{};

@@ -45,7 +45,7 @@ class CliOverrides {
 
   /// After app.parse(): records the flags given as the origins of their keys; a driver.socket
   /// set nowhere follows lcm.name (DefaultEmulatorSocket). Throws ConfigError for a
-  /// --load-step that does not parse.
+  /// --load-step or --schedule that does not parse.
   void Finish();
 
   bool print_config() const { return print_config_; }
@@ -60,6 +60,7 @@ class CliOverrides {
   LoadedConfig& loaded_;
   std::vector<Binding> bindings_;
   std::vector<std::string> load_steps_;  // --load-step texts, parsed by Finish
+  std::vector<std::string> schedule_;    // --schedule texts, parsed by Finish
   std::string config_path_;
   bool print_config_ = false;
 };

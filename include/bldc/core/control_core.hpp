@@ -118,6 +118,13 @@ class ControlCore {
   /// The samples of the last identification, as recorded for the fit (at most window_capacity).
   std::span<const WindowSample> window() const noexcept { return window_; }
 
+  /// Folds the current limit back to factor·limits.current_limit_A (factor in (0, 1]; 1: the
+  /// full limit), for the |Ip| clamp of the cascade from the next step on. The
+  /// identification's excitation keeps the full limit.
+  void SetCurrentLimitFactor(double factor) noexcept;
+  /// The |Ip| clamp in use [A].
+  double current_limit_A() const noexcept { return current_limit_A_; }
+
   /// Replaces the velocity reference; control time keeps running from the control start.
   void SetReference(const ReferenceConfig& reference) noexcept { config_.reference = reference; }
 
@@ -152,6 +159,7 @@ class ControlCore {
   double prev_t_s_ = 0.0;
   int identify_samples_ = 0;
   PhaseArray u_V_{0.0, 0.0, 0.0};
+  double current_limit_A_ = 0.0;  // the |Ip| clamp: limits.current_limit_A, folded back
   IdentifiedParams estimate_{};
   std::string_view refused_field_;
   std::vector<WindowSample> window_;  // reserved to window_capacity: push_back never allocates

@@ -11,6 +11,7 @@
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
 #include "bldc/core/refiner.hpp"
+#include "bldc/core/winding_temperature.hpp"
 
 namespace bldc::core {
 
@@ -119,6 +120,9 @@ struct DriveStateMachineConfig {
   /// identification still runs as configured, and no refinement follows. The reference run a
   /// benchmark compares an estimator's run with.
   std::optional<MotorParams> control_params;
+  /// The winding's temperature from the estimate of Rs in use, its current-limit fold-back and
+  /// over-temperature trip (all off by default).
+  WindingTemperatureConfig temperature{};
 };
 
 /// Valid (empty), or the first bad field and why.
@@ -146,6 +150,15 @@ class DriveStateMachine {
   std::int64_t cycles() const noexcept { return cycle_; }
   std::int64_t last_applied_command_seq() const noexcept { return last_applied_seq_; }
   int missed_samples() const noexcept { return missed_; }
+  /// The winding's temperature from the estimate of Rs in use.
+  const WindingTemperatureEstimate& winding_temperature() const noexcept {
+    return temperature_.estimate();
+  }
+  /// A new estimate of the winding's resistance with its σ [Ω] (an on-line estimator's): the
+  /// temperature, the fold-back and the over-temperature check act on it from the next cycle.
+  void UpdateWindingResistance(double Rs_Ohm, double sigma_Ohm) noexcept {
+    temperature_.Update(Rs_Ohm, sigma_Ohm);
+  }
 
  private:
   void Trip(FaultCode code, double value) noexcept;
@@ -157,6 +170,8 @@ class DriveStateMachine {
   void CheckStuck(const Measurement& m) noexcept;
   void CheckOverruns(std::int64_t missed_slots) noexcept;
   void RestartIdentification() noexcept;
+  void FeedTemperature(bool reference) noexcept;
+  void CheckTemperature() noexcept;
 
   DriveStateMachineConfig config_;
   ControlCore core_;
@@ -182,6 +197,10 @@ class DriveStateMachine {
   Refiner* refiner_ = nullptr;
   bool refine_pending_ = false;  // a window was submitted; its estimate not taken yet
   std::int64_t refine_after_samples_ = 0;
+  WindingTemperature temperature_;
+  // Rs0 is the first identification's estimate: its refinement, when one follows, replaces it.
+  bool first_identification_ = true;
+  bool refine_sets_reference_ = false;
 };
 
 }  // namespace bldc::core

@@ -24,6 +24,7 @@ enum class FaultCode : std::uint16_t {
   kOverSpeed = 203,             ///< |ω| above the trip level
   kStuckMeasurement = 204,      ///< the measurement frozen while voltage is applied
   kVoltageCommandOutOfRange = 205,   ///< the computed voltage beyond the bus limit or not finite
+  kOverTemperature = 206,            ///< the winding's temperature from Rs at the trip level
   kIdentificationImplausible = 301,  ///< the estimate failed the plausibility check
   kIdentificationInterrupted = 302,  ///< the bridge opened during identification too often
   kOverrunBurst = 401,               ///< too many late cycles in a block of cycles
@@ -43,7 +44,9 @@ enum class FaultValueKind : std::uint8_t {
 /// std::format syntax. `{name}` is a setting: a DriveStateMachineConfig field (max_missed_samples,
 /// over_current_trip_A, over_speed_trip_rad_s, stuck_samples, stuck_min_voltage_V,
 /// max_late_cycles_per_block, overrun_block_cycles, max_identification_restarts), a limit or
-/// bound of its core (phase_voltage_limit_V, current_limit_A, max_relative_sigma), or a setting of
+/// bound of its core (phase_voltage_limit_V, current_limit_A, max_relative_sigma), its winding
+/// temperature's (winding_foldback_C, winding_trip_C, winding_min_current_fraction,
+/// winding_reference_Rs_Ohm), or a setting of
 /// the drive around it (lockstep_timeout_ms, can_watchdog_ms, can_max_e2e_failures,
 /// plant_hold_periods). In the detection and the bound a setting reads as its configuration key
 /// with the effective value; in the reason as the value alone, where `{value}` is the value that

@@ -32,6 +32,10 @@ struct ReferenceConfig {
   ReferenceKind kind = ReferenceKind::kPaper;
   double constant_rad_s = 0.0;  ///< used by kConstant
   PaperTrajectory paper{};
+  /// kPaper: > 0, the trajectory starts over every repeat_s of control time (t mod repeat_s;
+  /// its restart is a step, as the paper's first one), so a run can last longer than one pass;
+  /// 0: once, the sine from t2 on for ever. 0 or > paper.t2_s.
+  double repeat_s = 0.0;
 };
 
 /// Evaluates the reference at control time t_s (negative t gives the value at 0). noexcept.

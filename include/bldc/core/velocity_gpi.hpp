@@ -36,6 +36,8 @@ class VelocityGpi {
   void Reset() noexcept;
   /// The identified ep/J [rad/(s²·A)]; must be > 0 (the caller checks plausibility).
   void SetEpOverJ(double ep_over_J) noexcept { ep_over_J_ = ep_over_J; }
+  /// Replaces the |Ip| clamp [A] (a folded-back current limit), from the next step on.
+  void SetIpLimit(double ip_limit_A) noexcept { config_.ip_limit_A = ip_limit_A; }
   /// One control period: reference, measured ω, measured τu = Σ e(θk)·ik [A], period dt_s.
   VelocityLoopOutput Step(const ReferenceSample& ref, double omega_rad_s, double tau_u_A,
                           double dt_s) noexcept;

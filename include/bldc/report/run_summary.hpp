@@ -12,6 +12,7 @@
 
 #include "bldc/core/identified_params.hpp"
 #include "bldc/core/phase_profiles.hpp"
+#include "bldc/core/winding_temperature.hpp"
 
 namespace bldc::report {
 
@@ -115,6 +116,8 @@ struct RunSummary {
   LinkSummary link{};
   CommandSummary commands{};
   std::vector<FaultRecord> faults;
+  /// The winding's temperature from the estimate of Rs at the end of the run.
+  core::WindingTemperatureEstimate winding{};
 };
 
 /// Fills the tracking and peak fields from an accumulator.
@@ -127,7 +130,9 @@ void TakeTracking(const SummaryAccumulator& acc, RunSummary& summary);
 /// link{driver,commands_sent,samples_received,timeouts,protocol_errors,e2e_failures,
 /// frames_lost,coasted_samples,stalls_absorbed,stall_held_total_ms,stall_held_max_ms,
 /// round_trip_mean_us,round_trip_max_us},
-/// commands{received,undecodable}, faults[].
+/// commands{received,undecodable}, faults[],
+/// winding{valid,Rs_Ohm,reference_Rs_Ohm,rise_K,temperature_C,sigma_K,current_limit_factor,
+/// over_temperature}.
 nlohmann::json ToJson(const RunSummary& summary);
 
 /// Relative errors estimate/truth − 1 in the order Rs, L, ep, J.

@@ -17,5 +17,9 @@ inline constexpr std::string_view kCanMaxE2eFailures = "driver.can.max_e2e_failu
 inline constexpr std::string_view kPlantHoldPeriods = "plant.hold_periods";
 inline constexpr std::string_view kMaxLatePerBlock = "loop.drive.max_late_per_block";
 inline constexpr std::string_view kMaxRelativeSigma = "identification.max_relative_sigma";
+inline constexpr std::string_view kThermalFoldback = "thermal.foldback_C";
+inline constexpr std::string_view kThermalTrip = "thermal.trip_C";
+inline constexpr std::string_view kThermalMinCurrent = "thermal.min_current_fraction";
+inline constexpr std::string_view kThermalReferenceRs = "thermal.reference_Rs_Ohm";
 
 }  // namespace bldc::server::config_keys

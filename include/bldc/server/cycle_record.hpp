@@ -26,6 +26,8 @@ struct CycleRecord {
   bool refined = false;  ///< the refined estimate arrived this cycle (see refine_status)
   core::PlausibilityStatus refine_status = core::PlausibilityStatus::kOk;
   core::Fault fault{};
+  core::WindingTemperatureEstimate winding{};  ///< the winding's temperature from Rs
+  double current_limit_A = 0.0;                ///< the cascade's |Ip| clamp (folded back)
   drivers::DriverStatus driver_status = drivers::DriverStatus::kOk;
   core::StepTelemetry telemetry{};  ///< valid when stepped
   core::PhaseArray u_V{0.0, 0.0, 0.0};

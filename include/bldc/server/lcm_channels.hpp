@@ -26,6 +26,7 @@ inline constexpr std::string_view kSuffixLoopStats = "_LOOP_STATS";
 inline constexpr std::string_view kSuffixLinkStats = "_LINK_STATS";
 inline constexpr std::string_view kSuffixCommand = "_DRIVE_COMMAND";
 inline constexpr std::string_view kSuffixCommandReply = "_DRIVE_COMMAND_REPLY";
+inline constexpr std::string_view kSuffixWindingTemperature = "_WINDING_TEMPERATURE";
 // The emulator's channels.
 inline constexpr std::string_view kSuffixPlantTruth = "_PLANT_TRUTH";
 inline constexpr std::string_view kSuffixPlantParams = "_PLANT_PARAMS";
@@ -65,6 +66,7 @@ struct DriveChannels {
         link_stats(ChannelName(drive_name, kSuffixLinkStats)),
         command(ChannelName(drive_name, kSuffixCommand)),
         command_reply(ChannelName(drive_name, kSuffixCommandReply)),
+        winding_temperature(ChannelName(drive_name, kSuffixWindingTemperature)),
         plant_truth(ChannelName(drive_name, kSuffixPlantTruth)),
         plant_params(ChannelName(drive_name, kSuffixPlantParams)) {}
 
@@ -77,6 +79,7 @@ struct DriveChannels {
   std::string link_stats;
   std::string command;
   std::string command_reply;
+  std::string winding_temperature;
   std::string plant_truth;
   std::string plant_params;
 };

@@ -3,8 +3,11 @@
 /// held constant between calls to SetInputs (zero-order hold), an optional rotor lock and an
 /// optional energy ledger.
 
+#include <utility>
+
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/parameter_schedule.hpp"
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/cvode_integrator.hpp"
 #include "bldc/plant/load_profile.hpp"
@@ -18,7 +21,11 @@ namespace bldc::plant {
 /// where τL = τa + τf(ω): the active torque τa held by SetInputs and the friction
 /// (FrictionModel, a smooth function of ω, so E_load includes the friction losses).
 /// Since the coupling is lossless, ΔStoredEnergy = E_in − E_cu − E_load exactly; the ledger
-/// lets a test (or a report) check the integration against that identity.
+/// lets a test (or a report) check the integration against that identity. (Not with a
+/// schedule of L or J: changing them changes the stored energy without a power term here.)
+/// With a ParameterSchedule the parameters are those of the schedule at the integrator's time
+/// t (a ramp inside the segment) with its steps taken as at the segment's start (SetSegment),
+/// and the scheduled load is added to the active torque while that acts.
 /// With the rotor locked dω/dt = 0 (the lock absorbs the torque; start it at ω = 0).
 /// Derivatives and Jacobian never fail (they return 0); the integrator checks finiteness.
 class MotorOde final : public OdeSystem {
@@ -37,6 +44,20 @@ class MotorOde final : public OdeSystem {
   /// between integration segments, followed by CvodeIntegrator::Reinit.
   void SetInputs(const core::PhaseArray& u_V, double tau_load_Nm) noexcept;
 
+  /// The parameter schedule (a copy; empty: the constant parameters). Set-up only: allocates.
+  void SetSchedule(core::ParameterSchedule schedule) { schedule_ = std::move(schedule); }
+  /// The segment about to be integrated: ramps are evaluated at t clamped to
+  /// [ramp_from_s, ramp_to_s] (an integrator may probe past its end), steps as at steps_at_s;
+  /// load_acts: the scheduled load torque acts (it follows the active torque's rule). Between
+  /// segments only, like SetInputs.
+  void SetSegment(double ramp_from_s, double ramp_to_s, double steps_at_s,
+                  bool load_acts) noexcept {
+    ramp_from_s_ = ramp_from_s;
+    ramp_to_s_ = ramp_to_s;
+    steps_at_s_ = steps_at_s;
+    schedule_load_acts_ = load_acts;
+  }
+
   /// Open phases (power stage off): no current can flow, so the currents' derivatives are
   /// zero; the caller zeroes the current states when it opens them. Between segments only.
   void SetPhasesOpen(bool open) noexcept { phases_open_ = open; }
@@ -46,10 +67,20 @@ class MotorOde final : public OdeSystem {
   int Derivatives(double t_s, const double* x, double* dxdt) noexcept override;
   int Jacobian(double t_s, const double* x, DenseMatrixRef jac) noexcept override;
 
-  /// τL = τa + τf(ω) at speed omega_rad_s [N·m].
-  double LoadTorque_Nm(double omega_rad_s) const noexcept;
+  /// τL = τa + τf(ω) at speed omega_rad_s [N·m], with the schedule at plant time t_s.
+  double LoadTorque_Nm(double t_s, double omega_rad_s) const noexcept;
 
  private:
+  /// The parameters and the active torque at integrator time t_s.
+  core::MotorParams ParamsAt(double t_s) const noexcept;
+  double ActiveTorqueAt(double t_s) const noexcept;
+  double RampTime(double t_s) const noexcept;
+
+  core::ParameterSchedule schedule_;
+  double ramp_from_s_ = 0.0;
+  double ramp_to_s_ = 0.0;
+  double steps_at_s_ = 0.0;
+  bool schedule_load_acts_ = false;
   core::MotorParams params_;
   bool lock_rotor_;
   bool track_energy_;

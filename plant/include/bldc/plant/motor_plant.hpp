@@ -14,6 +14,7 @@
 #include "bldc/core/measurement.hpp"
 #include "bldc/core/motor_model.hpp"
 #include "bldc/core/motor_params.hpp"
+#include "bldc/core/parameter_schedule.hpp"
 #include "bldc/core/phase_profiles.hpp"
 #include "bldc/plant/arkode_integrator.hpp"
 #include "bldc/plant/cvode_integrator.hpp"
@@ -58,6 +59,8 @@ const char* ToString(IntegratorKind kind) noexcept;
 struct PlantConfig {
   core::MotorParams params{};  ///< motor parameters, see core::ValidateMotorParams
   LoadProfile load{};          ///< load torque τL(t) [N·m]
+  /// Steps and ramps of the parameters (factors of `params`) and of an added active load.
+  core::ParameterSchedule schedule{};
   NoiseConfig noise{};         ///< measurement noise of Sample()
   core::MotorState initial{};  ///< state at t = 0
   /// The integrator; its rtol / atol are the two fields below.
@@ -87,7 +90,8 @@ struct EnergyLedger {
 /// Integrates core::MotorDerivatives, eqs. (1)–(5), over each control period with the phase
 /// voltages held constant (zero-order hold), with the analytic Jacobian.
 ///
-/// Each period (and each load-step segment inside it) starts with CvodeIntegrator::Reinit:
+/// Each period (and each segment inside it: a load step, a scheduled step, a ramp's start or
+/// end) starts with CvodeIntegrator::Reinit:
 /// the input jumps there, so di/dt jumps, and a BDF history reaching back across the jump
 /// fails error tests until CVODE has cut order and step itself (measured: more steps per
 /// period than restarting, and CV_ERR_FAILURE at rtol 1e-7). ArkodeErkIntegrator is reset at
@@ -125,9 +129,14 @@ class MotorPlant {
   /// Starts a new RMS window of the SNR noise (NoiseModel::RestartStatistics).
   void RestartNoiseStatistics() noexcept;
 
-  /// τL at Time_s() [N·m]: the active torque (zero while the bridge is open, with
-  /// LoadActive::kWhileDriven) plus the friction at the present speed.
+  /// τL at Time_s() [N·m]: the active torque with the scheduled one (zero while the bridge is
+  /// open, with LoadActive::kWhileDriven) plus the friction at the present speed.
   double LoadTorque_Nm() const noexcept;
+  /// The true motor parameters at Time_s(): PlantConfig::params under the schedule (a step at
+  /// Time_s() included).
+  core::MotorParams TrueParams() const noexcept {
+    return config_.schedule.ParamsAt(config_.params, t_s_);
+  }
   /// Energy integrals since construction, nullopt unless PlantConfig::track_energy.
   std::optional<EnergyLedger> Energy() const noexcept;
   /// Integrator work since construction.
@@ -143,8 +152,11 @@ class MotorPlant {
  private:
   using StateArray = std::array<double, MotorOde::kMaxSize>;
 
-  /// The active torque acting at t_s with the bridge as it is now [N·m].
+  /// The active torque acting at t_s with the bridge as it is now, without the schedule's
+  /// [N·m] (MotorOde adds that, ramps being continuous in time).
   double ActiveTorque_Nm(double t_s) const noexcept;
+  /// The active torque (and the scheduled one) act: always, or while the bridge is closed.
+  bool ActiveLoadActs() const noexcept;
 
   PlantConfig config_;
   NoiseModel noise_;
