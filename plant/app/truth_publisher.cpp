@@ -144,6 +144,7 @@ void TruthPublisher::Run() {
     if (stopping) {
       while (queue_.TryPop(r)) add(r, now_ns);
       flush();
+      if (!SameParams(m.info.params, m.published)) publish_params(now_ns);  // the final truth
       return;
     }
     std::this_thread::sleep_for(kIdleSleep);

@@ -20,6 +20,7 @@
 #include "bldc_lcm/motor_true_state_t.hpp"
 #include "bldc_lcm/plant_params_t.hpp"
 #include "bldc_lcm/plant_samples_t.hpp"
+#include "bldc_lcm/winding_temperature_t.hpp"
 
 namespace bldc::lcm_types {
 namespace {
@@ -92,6 +93,8 @@ void Fill(bldc_lcm::plant_samples_t& m) {
   FillArray(m.t_s);
   FillArray(m.i_A);
   FillArray(m.tau_load_Nm);
+  FillArray(m.Rs_Ohm);
+  FillArray(m.J_kgm2);
 }
 void Fill(bldc_lcm::plant_params_t& m) {
   m.Rs_Ohm = 0.7;
@@ -113,6 +116,12 @@ void Fill(bldc_lcm::identified_params_t& m) {
   m.mechanical_conditioned = true;
 }
 void Fill(bldc_lcm::motor_true_state_t& m) { FillArray(m.i_A); }
+void Fill(bldc_lcm::winding_temperature_t& m) {
+  m.valid = true;
+  m.Rs_Ohm = R();
+  m.temperature_C = R();
+  m.over_temperature = true;
+}
 
 template <typename T>
 std::vector<std::uint8_t> Encode(const T& m) {
@@ -128,7 +137,8 @@ using AllTypes =
     ::testing::Types<bldc_lcm::drive_samples_t, bldc_lcm::drive_state_t, bldc_lcm::drive_status_t,
                      bldc_lcm::loop_stats_t, bldc_lcm::drive_command_t, bldc_lcm::command_reply_t,
                      bldc_lcm::plant_samples_t, bldc_lcm::plant_params_t, bldc_lcm::link_stats_t,
-                     bldc_lcm::identified_params_t, bldc_lcm::motor_true_state_t>;
+                     bldc_lcm::identified_params_t, bldc_lcm::motor_true_state_t,
+                     bldc_lcm::winding_temperature_t>;
 TYPED_TEST_SUITE(LcmAllTypes, AllTypes);
 
 TYPED_TEST(LcmAllTypes, ARoundTripThroughMemqGivesBackTheSameBytes) {

@@ -79,6 +79,45 @@ TEST(TruthPublisher, RecordsArePublishedInBatchesOfTwentyConsecutivePeriods) {
   EXPECT_EQ(queue->SizeApprox(), 0u);
 }
 
+TEST(TruthPublisher, ScheduledParametersAreInEverySampleAndPublishedWhenTheyChange) {
+  lcm::LCM lcm("memq://");
+  ASSERT_TRUE(lcm.good());
+  std::vector<bldc_lcm::plant_samples_t> batches;
+  std::vector<bldc_lcm::plant_params_t> params;
+  lcm.subscribe<bldc_lcm::plant_samples_t>(
+      bldc::server::DriveChannels().plant_truth,
+      [&](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::plant_samples_t* m) {
+        batches.push_back(*m);
+      });
+  lcm.subscribe<bldc_lcm::plant_params_t>(
+      bldc::server::DriveChannels().plant_params,
+      [&](const lcm::ReceiveBuffer*, const std::string&, const bldc_lcm::plant_params_t* m) {
+        params.push_back(*m);
+      });
+  auto queue = std::make_unique<TruthQueue>();
+  PlantParamsInfo info;  // the paper's motor at start
+  for (std::int64_t n = 0; n < 40; ++n) {
+    TruthRecord r = Record(n);
+    if (n >= 30) r.params.Rs_Ohm = 0.91;  // a step in Rs at period 30
+    ASSERT_TRUE(queue->TryPush(r));
+  }
+  {
+    TruthPublisher publisher(lcm, info, *queue);
+    publisher.Start();
+    publisher.Stop();
+  }
+  while (lcm.handleTimeout(10) > 0) {
+  }
+  ASSERT_EQ(batches.size(), 2u);
+  EXPECT_EQ(batches[1].Rs_Ohm[9], 0.7) << "period 29";
+  EXPECT_EQ(batches[1].Rs_Ohm[10], 0.91) << "period 30";
+  EXPECT_EQ(batches[1].J_kgm2[10], info.params.J_kgm2);
+  ASSERT_GE(params.size(), 2u);
+  EXPECT_EQ(params.front().Rs_Ohm, 0.7);
+  EXPECT_EQ(params.back().Rs_Ohm, 0.91) << "the change is published";
+  EXPECT_EQ(params.back().periods, 40);
+}
+
 TEST(TruthPublisher, AnUnusableLcmUrlIsRefusedNamingTheFlag) {
   auto queue = std::make_unique<TruthQueue>();
   try {

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -161,6 +162,90 @@ TEST_F(Processes, DelayedLockstepRunGivesExactlyTheNumbersOfTheInProcessSimulati
   }
   EXPECT_EQ(run.summary["peaks"]["abs_i_A"], in_process["peaks"]["abs_i_A"]);
   EXPECT_EQ(run.summary["peaks"]["abs_u_V"], in_process["peaks"]["abs_u_V"]);
+}
+
+/// A plant that changes while the drive controls it: an Rs ramp (+30 % over 0.6 s), a J step
+/// (+50 %) and a load ramp, over 1.5 s of control on the paper's reference repeated every
+/// second (README, "A plant that changes").
+constexpr const char* kChangingMotor = R"([scenario]
+control_s = 1.5
+
+[scenario.reference]
+repeat_s = 1.0
+
+[[scenario.schedule]]
+param = "Rs_Ohm"
+kind = "ramp"
+start_s = 0.2
+end_s = 0.8
+to = 1.3
+
+[[scenario.schedule]]
+param = "J_kgm2"
+kind = "step"
+start_s = 0.61234
+to = 1.5
+
+[[scenario.schedule]]
+param = "tau_load_Nm"
+kind = "ramp"
+start_s = 1.1
+end_s = 1.2
+to = 0.02
+)";
+
+TEST_F(Processes, AScheduledPlantInLockstepGivesExactlyTheNumbersOfTheInProcessSimulation) {
+  const std::string config = dir_.path() + "/changing.toml";
+  std::ofstream(config) << kChangingMotor;
+  const std::string sim_summary = dir_.path() + "/sim.json";
+  ChildProcess sim({BLDC_SIM_BIN, "--config", config, "--seed", "6", "--summary", sim_summary},
+                   dir_.path() + "/sim.log");
+  ASSERT_EQ(sim.WaitExit(180.0), 0) << test::ReadFile(dir_.path() + "/sim.log");
+  const nlohmann::json in_process = nlohmann::json::parse(test::ReadFile(sim_summary));
+  // The schedule acted: the same run on the constant motor tracks otherwise.
+  const std::string still_summary = dir_.path() + "/still.json";
+  ChildProcess still({BLDC_SIM_BIN, "--seed", "6", "--control-s", "1.5", "--reference-repeat-s",
+                      "1.0", "--summary", still_summary},
+                     dir_.path() + "/still.log");
+  ASSERT_EQ(still.WaitExit(180.0), 0) << test::ReadFile(dir_.path() + "/still.log");
+  const nlohmann::json constant = nlohmann::json::parse(test::ReadFile(still_summary));
+  EXPECT_NE(in_process["tracking"][2]["rms_rad_s"], constant["tracking"][2]["rms_rad_s"]);
+
+  auto plant = StartRepeatablePlant({"--config", config, "--seed", "6"});
+  auto drive = StartDrive(
+      {"--config", config, "--timing", "lockstep", "--run", "paper", "--exit-when-done"});
+  const PairRun run = Finish(*drive, 180.0);
+  ASSERT_EQ(run.drive_exit, 0) << run.drive_log;
+  for (const char* name : {"Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2"}) {
+    EXPECT_EQ(Param(run.summary, "estimated", name), Param(in_process, "estimated", name)) << name;
+  }
+  ASSERT_EQ(run.summary.at("tracking").size(), in_process.at("tracking").size());
+  for (std::size_t w = 0; w < in_process["tracking"].size(); ++w) {
+    EXPECT_EQ(run.summary["tracking"][w]["rms_rad_s"], in_process["tracking"][w]["rms_rad_s"]);
+    EXPECT_EQ(run.summary["tracking"][w]["max_abs_rad_s"],
+              in_process["tracking"][w]["max_abs_rad_s"]);
+  }
+  EXPECT_EQ(run.summary["peaks"]["abs_i_A"], in_process["peaks"]["abs_i_A"]);
+  EXPECT_EQ(run.summary["peaks"]["abs_u_V"], in_process["peaks"]["abs_u_V"]);
+  EXPECT_EQ(run.summary["loop"]["cycles"].get<std::int64_t>(), 15501);  // 500 + 15000 + stop
+  EXPECT_EQ(run.summary["winding"], in_process["winding"]);
+}
+
+TEST_F(Processes, AWindingIdentifiedHotFaultsOverTemperatureWithTheReasonAndItsKeys) {
+  // Rs0 = 0.45 Ohm at 25 C: the identified 0.7 Ohm reads as ~166 C, beyond the 150 C trip.
+  auto plant = StartPlant({"--timing", "lockstep", "--no-noise"});
+  auto drive = StartDrive({"--timing", "lockstep", "--run", "paper", "--exit-when-done",
+                           "--reference-Rs-Ohm", "0.45", "--foldback-C", "120", "--trip-C", "150"});
+  const PairRun run = Finish(*drive, 60.0);
+  ASSERT_EQ(run.drive_exit, 1) << run.drive_log;
+  ASSERT_FALSE(run.summary["faults"].empty()) << run.summary.dump(2);
+  const nlohmann::json& f = run.summary["faults"][0];
+  EXPECT_EQ(f["name"], "over_temperature") << f.dump();
+  EXPECT_NE(f["reason"].get<std::string>().find("winding temperature"), std::string::npos);
+  EXPECT_NEAR(f["value"].get<double>(), 25.0 + (0.7 / 0.45 - 1.0) / 0.00393, 5.0);
+  EXPECT_LT(f["t_s"].get<double>(), 0.06) << "at the start of control";
+  EXPECT_TRUE(run.summary["winding"]["over_temperature"].get<bool>());
+  EXPECT_NEAR(run.summary["winding"]["current_limit_factor"].get<double>(), 0.2, 1e-12);
 }
 
 TEST_F(Processes, NoiseFreeLockstepRunIdentifiesWithinAFractionOfAPercentAndRespectsTheLimits) {

@@ -4,7 +4,9 @@
 ///   Rs(T) = Rs0·(1 + α·(T − T0))   ⇒   ΔT = T − T0 = (Rs/Rs0 − 1)/α,
 /// with α = 0.00393 /K for copper and Rs0 the resistance at the reference temperature T0 (the
 /// first identification's, taken with the motor at T0, or a configured one). Fed by whatever
-/// estimate of Rs the drive has, with its σ; σ(ΔT) follows from both σ(Rs) and σ(Rs0).
+/// estimate of Rs the drive has, with its σ; σ(ΔT) follows from both σ(Rs) and σ(Rs0), taken
+/// as independent (so the first identification read against itself shows 0 K ± √2·σ/(α·Rs0),
+/// where the truth is ± 0; any later estimate is independent of Rs0).
 ///
 /// Protection: at or above foldback_C the current limit is folded back linearly, from the full
 /// limit at foldback_C to min_current_fraction of it at trip_C; at or above trip_C the drive
