@@ -241,7 +241,9 @@ class Reader {
       bool has_end = false;
       for (const auto& [member, value] : *t) {
         const std::string m(member.str());
-        const std::string sub_path = name + "." + m;  // outlives sub, whose path views it
+        std::string sub_path = name;  // outlives sub, whose path views it
+        sub_path += ".";
+        sub_path += m;
         const Key sub{sub_path, ""};
         if (m == "param" || m == "kind") {
           std::string text;

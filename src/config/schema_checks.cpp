@@ -67,8 +67,8 @@ bool ParseFinite(const std::string& s, double& v) {
 }  // namespace
 
 std::string ParseScheduleChange(const std::string& text, core::ParameterChange& change) {
-  const std::string bad =
-      "'" + text + "': expected PARAM:step:START_S:TO or PARAM:ramp:START_S:END_S:TO";
+  std::string bad = "'" + text;
+  bad += "': expected PARAM:step:START_S:TO or PARAM:ramp:START_S:END_S:TO";
   std::vector<std::string> parts;
   for (std::size_t from = 0;;) {
     const auto colon = text.find(':', from);

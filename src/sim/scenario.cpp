@@ -99,7 +99,8 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
       acc.Add(out.state == core::DriveState::kControl, tel.stage_time_s, truth.omega_rad_s,
               tel.reference.omega_rad_s, out.u_V, truth.i_A);
       if (config.record_trace) {
-        result.trace.push_back(TraceSample{in.measurement.t_s, tel, truth, motor.LoadTorque_Nm()});
+        result.trace.push_back(
+            TraceSample{in.measurement.t_s, tel, truth, motor.LoadTorque_Nm(), motor.TrueParams()});
       }
       ++result.samples;
     }

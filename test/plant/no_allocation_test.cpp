@@ -63,7 +63,7 @@ void ExpectStepAndSampleDoNotAllocate(MotorPlant& plant) {
   for (int n = 0; n < 100; ++n) {
     const double u = 50.0 * ((n / 10) % 2 == 0 ? 1.0 : -1.0);
     all_ok = all_ok && plant.Step({u, -u, 0.0}, 1e-4) == Status::kOk;
-    sink += plant.Sample().omega_rad_s + plant.TrueState().i_A[0];
+    sink += plant.Sample().omega_rad_s + plant.TrueState().i_A[0] + plant.TrueParams().Rs_Ohm;
   }
   all_ok = all_ok && plant.Step({0.0, 0.0, 0.0}, std::numeric_limits<double>::quiet_NaN()) ==
                          Status::kInvalidInput;
@@ -84,6 +84,8 @@ TEST(MotorPlant, StepAndSampleDoNotAllocate) {
   c.load.steps = {{0.0042, 0.02}};  // exercises the split period too
   c.noise.mode = NoiseMode::kSnr;
   c.track_energy = true;
+  c.schedule.changes = {{core::ScheduledParam::kRs, core::ChangeKind::kRamp, 0.001, 0.003, 1.3},
+                        {core::ScheduledParam::kJ, core::ChangeKind::kStep, 0.0037, 0.0037, 1.5}};
   MotorPlant plant(c);
   ExpectStepAndSampleDoNotAllocate(plant);
 #endif
@@ -100,6 +102,8 @@ TEST(MotorPlant, ErkStepAndSampleDoNotAllocate) {
   c.noise.mode = NoiseMode::kSnr;
   c.track_energy = true;
   c.initial.omega_rad_s = 300.0;  // and the step boundaries at the corners of e(θ)
+  c.schedule.changes = {{core::ScheduledParam::kRs, core::ChangeKind::kRamp, 0.001, 0.003, 1.3},
+                        {core::ScheduledParam::kJ, core::ChangeKind::kStep, 0.0037, 0.0037, 1.5}};
   MotorPlant plant(c);
   ExpectStepAndSampleDoNotAllocate(plant);
   EXPECT_EQ(plant.Counters().jac_evals, 0);

@@ -43,6 +43,7 @@ struct TraceSample {
   core::StepTelemetry telemetry{};  ///< what the drive saw and computed
   core::MotorState truth{};         ///< the plant's true state at t_s
   double tau_load_Nm = 0.0;
+  core::MotorParams true_params{};  ///< the plant's parameters at t_s (PlantConfig::schedule)
 };
 
 struct ScenarioResult {
