@@ -20,6 +20,8 @@ add_library(bldc_core
   fault.cpp
   output_error_fit.cpp
   refiner.cpp
+  parameter_schedule.cpp
+  winding_temperature.cpp
   online_estimator.cpp
 )
 add_library(bldc::core ALIAS bldc_core)

@@ -93,8 +93,15 @@ ControlCore::ControlCore(const ControlCoreConfig& config)
       current_(config_.current),
       speed_pll_(config_.speed_pll_bandwidth_rad_s),
       predictor_(config_.actuation_delay_periods),
+      current_limit_A_(config_.limits.current_limit_A),
       online_(config_.online_estimator, config_.period_s) {
   window_.reserve(static_cast<std::size_t>(config_.window_capacity));
+}
+
+void ControlCore::SetCurrentLimitFactor(double factor) noexcept {
+  const double f = std::isfinite(factor) ? std::clamp(factor, 0.0, 1.0) : 0.0;
+  current_limit_A_ = config_.limits.current_limit_A * f;
+  velocity_.SetIpLimit(current_limit_A_);
 }
 
 void ControlCore::Stop() noexcept {
@@ -145,6 +152,7 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   blending_ = false;
   velocity_.Reset();
   velocity_.SetEpOverJ(params.ep_over_J);
+  hold_until_refined_ = false;
   current_.Reset();
   current_.SetParams(params.params);
   if (config_.online) {
@@ -156,12 +164,15 @@ PlausibilityStatus ControlCore::StartControlWith(const IdentifiedParams& params)
   return status;
 }
 
+void ControlCore::HoldUntilRefined(bool hold) noexcept { hold_until_refined_ = hold; }
+
 void ControlCore::ApplyRefined(const IdentifiedParams& params) noexcept {
   if (stage_ != DriveState::kControl) return;
   blend_from_ = blending_ ? blend_from_ : estimate_.params;
   estimate_ = params;
   blending_ = true;
   blend_started_ = false;
+  hold_until_refined_ = false;
   if (online_.running()) online_.Rebase(params.params, params.sigma);
 }
 
@@ -283,7 +294,8 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
   if (online_.running()) online_.Update(m, m.u_applied_valid ? m.u_applied_V : u_V_, tau_u);
   const double omega =
       config_.speed_pll_bandwidth_rad_s > 0.0 ? speed_pll_.omega_rad_s() : m.omega_rad_s;
-  const ReferenceSample ref = EvaluateReference(config_.reference, t);
+  const ReferenceSample ref =
+      hold_until_refined_ ? ReferenceSample{} : EvaluateReference(config_.reference, t);
   const VelocityLoopOutput vel = velocity_.Step(ref, omega, tau_u, dt);
   // The moment the voltage computed now starts to act: the sample itself without delay.
   double theta_act = m.theta_rad;
@@ -297,11 +309,11 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
     theta_act = p.theta_rad;
     if (config_.predict_currents) i_act = p.i_A;
     omega_act = p.omega_rad_s;
-    const double limit = config_.limits.current_limit_A;
+    const double limit = current_limit_A_;
     ip_act = std::clamp(vel.ip_A + p.horizon_s * vel.dip_dt_A_s, -limit, limit);
     emf_advance_periods += config_.actuation_delay_periods;
   }
-  const double limit_A = config_.limits.current_limit_A;
+  const double limit_A = current_limit_A_;  // the injections stay within the folded-back limit
   double dip_act = vel.dip_dt_A_s;
   const ExcitationRequest& req = online_.request();
   if (req.ip_dither_A > 0.0) {

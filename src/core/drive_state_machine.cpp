@@ -45,6 +45,9 @@ Invalid ValidateDriveStateMachineConfig(const DriveStateMachineConfig& c) {
       return m.Within("control_params");
     }
   }
+  if (Invalid m = ValidateWindingTemperatureConfig(c.temperature); !m.empty()) {
+    return m.Within("temperature");
+  }
   return {};
 }
 
@@ -64,7 +67,20 @@ DriveStateMachine::DriveStateMachine(const DriveStateMachineConfig& config, Refi
     : config_(Checked(config)),
       core_(config_.core),
       refiner_(refiner),
-      refine_after_samples_(PeriodsIn(config_.refine_after_s, config_.core.period_s)) {}
+      refine_after_samples_(PeriodsIn(config_.refine_after_s, config_.core.period_s)),
+      temperature_(config_.temperature) {}
+
+void DriveStateMachine::FeedTemperature(bool reference) noexcept {
+  const IdentifiedParams& e = core_.estimate();
+  if (reference) temperature_.SetReference(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
+  temperature_.Update(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
+}
+
+void DriveStateMachine::CheckTemperature() noexcept {
+  const WindingTemperatureEstimate& t = temperature_.estimate();
+  core_.SetCurrentLimitFactor(t.current_limit_factor);
+  if (t.over_temperature) Trip(FaultCode::kOverTemperature, t.temperature_C);
+}
 
 void DriveStateMachine::SetState(DriveState s) noexcept {
   if (s != state_) changed_ = true;
@@ -72,6 +88,7 @@ void DriveStateMachine::SetState(DriveState s) noexcept {
     refiner_->Cancel();
     refine_pending_ = false;
   }
+  if (s != DriveState::kControl) awaiting_refined_ = false;
   state_ = s;
   stage_count_ = 0;
 }
@@ -194,11 +211,30 @@ bool DriveStateMachine::StartControl(CycleOutput& out) noexcept {
   if (status != PlausibilityStatus::kOk) return false;
   const bool identified = state_ == DriveState::kIdentify;
   SetState(DriveState::kControl);
+  if (identified) {
+    FeedTemperature(first_identification_);
+    refine_sets_reference_ = first_identification_;
+    first_identification_ = false;
+  }
   if (identified && refiner_ != nullptr && config_.core.estimator == Estimator::kOutputError &&
       !config_.control_params) {
     refiner_->Submit(core_.window(), core_.estimate().params);
     refine_pending_ = true;
+    core_.HoldUntilRefined(true);
   }
+  return true;
+}
+
+bool DriveStateMachine::AwaitRefined() noexcept {
+  if (refiner_ == nullptr || config_.core.estimator != Estimator::kOutputError ||
+      config_.control_params) {
+    return false;
+  }
+  refiner_->Submit(core_.window(), core_.estimate().params);
+  core_.Stop();
+  SetState(DriveState::kControl);
+  refine_pending_ = true;
+  awaiting_refined_ = true;
   return true;
 }
 
@@ -208,17 +244,32 @@ void DriveStateMachine::TakeRefined(CycleOutput& out) noexcept {
   refine_pending_ = false;
   out.refined = true;
   const IdentifiedParams refined = RefinedEstimate(core_.estimate(), outcome);
-  std::string_view field;
+  std::string_view field = kPlausibilityFields[0];
   out.refine_status = outcome.fit.status == FitStatus::kFailed
                           ? PlausibilityStatus::kNotConditioned
                           : CheckPlausible(refined, config_.core.bounds, &field);
+  if (awaiting_refined_) {
+    // No control yet: the refined estimate is the only one there is.
+    awaiting_refined_ = false;
+    if (out.refine_status == PlausibilityStatus::kOk) {
+      out.refine_status = core_.StartControlWith(refined);
+      field = core_.refused_field();
+    }
+    if (out.refine_status != PlausibilityStatus::kOk) {
+      Trip(FaultCode::kIdentificationImplausible, PlausibilityFaultValue(out.refine_status, field));
+    }
+    return;
+  }
   if (out.refine_status == PlausibilityStatus::kOk) {
     core_.ApplyRefined(refined);
+    FeedTemperature(refine_sets_reference_);
   } else if (out.refine_status == PlausibilityStatus::kTooUncertain) {
     // The window did not carry enough information for this parameter: the algebraic estimate
     // from the same data is no better, so control stops rather than go on with it.
     Trip(FaultCode::kIdentificationImplausible, PlausibilityFaultValue(out.refine_status, field));
-  }  // a failed or otherwise refused fit: the algebraic estimate stays in use
+  } else {
+    core_.HoldUntilRefined(false);  // a failed or refused fit: on with the algebraic estimate
+  }
 }
 
 CommandResult DriveStateMachine::Apply(const DriveCommand& cmd, CycleOutput& out) noexcept {
@@ -294,6 +345,9 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
   if (state_ == DriveState::kIdentify && identify_target_ > 0 && stage_count_ >= identify_target_) {
     if (StartControl(out)) {
       control_target_ = control_after_identify_;
+    } else if (AwaitRefined()) {
+      out.plausibility = PlausibilityStatus::kOk;  // the refined estimate decides
+      control_target_ = control_after_identify_;
     } else {
       Trip(FaultCode::kIdentificationImplausible,
            PlausibilityFaultValue(out.plausibility, core_.refused_field()));
@@ -311,6 +365,8 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
       stage_count_ >= refine_after_samples_) {
     TakeRefined(out);
   }
+
+  if (state_ == DriveState::kControl) CheckTemperature();
 
   bool active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;
   if (!active) {
@@ -339,9 +395,9 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
     }
   }  // else: no fresh sample, the previous voltages stay held
   active = state_ == DriveState::kIdentify || state_ == DriveState::kControl;  // a trip above
-  if (!active) u_V_ = {0.0, 0.0, 0.0};
+  if (!active || awaiting_refined_) u_V_ = {0.0, 0.0, 0.0};
   out.u_V = u_V_;
-  out.power_enabled = active;
+  out.power_enabled = active && !awaiting_refined_;
   out.state = state_;
   out.state_changed = changed_;
   ++cycle_;

@@ -122,11 +122,25 @@ class ControlCore {
   PlausibilityStatus StartControlWith(const IdentifiedParams& params) noexcept;
   /// The field the last refused StartControl / StartControlWith named (kPlausibilityFields).
   std::string_view refused_field() const noexcept { return refused_field_; }
+  /// In CONTROL: while `hold`, the cascade holds the rotor at standstill (ω* = 0, its
+  /// derivatives 0) instead of following the reference; ApplyRefined and the next control start
+  /// end the hold. The drive holds while a refinement of the estimate in use is on its way: the
+  /// algebraic ep can be tens of percent off, and the back-EMF the current loop then fails to
+  /// cancel grows with the speed (at the commutation edges it drives the currents past the
+  /// trip); at standstill there is none.
+  void HoldUntilRefined(bool hold) noexcept;
   /// In CONTROL: moves the cascade to `params` (already checked plausible) linearly over
   /// refine_blend_s from the next step on, with the loops' states kept (bumpless).
   void ApplyRefined(const IdentifiedParams& params) noexcept;
   /// The samples of the last identification, as recorded for the fit (at most window_capacity).
   std::span<const WindowSample> window() const noexcept { return window_; }
+
+  /// Folds the current limit back to factor·limits.current_limit_A (factor in (0, 1]; 1: the
+  /// full limit), for the |Ip| clamp of the cascade from the next step on. The
+  /// identification's excitation keeps the full limit.
+  void SetCurrentLimitFactor(double factor) noexcept;
+  /// The |Ip| clamp in use [A].
+  double current_limit_A() const noexcept { return current_limit_A_; }
 
   /// Replaces the velocity reference; control time keeps running from the control start.
   void SetReference(const ReferenceConfig& reference) noexcept { config_.reference = reference; }
@@ -167,9 +181,11 @@ class ControlCore {
   double prev_t_s_ = 0.0;
   int identify_samples_ = 0;
   PhaseArray u_V_{0.0, 0.0, 0.0};
+  double current_limit_A_ = 0.0;  // the |Ip| clamp: limits.current_limit_A, folded back
   IdentifiedParams estimate_{};
   std::string_view refused_field_;
   std::vector<WindowSample> window_;  // reserved to window_capacity: push_back never allocates
+  bool hold_until_refined_ = false;   // ω* = 0 until the refined estimate is applied
   // A refined estimate being blended in: from → estimate_, over refine_blend_s.
   bool blending_ = false;
   bool blend_started_ = false;

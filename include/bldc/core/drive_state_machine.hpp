@@ -11,6 +11,7 @@
 #include "bldc/core/drive_state.hpp"
 #include "bldc/core/fault.hpp"
 #include "bldc/core/refiner.hpp"
+#include "bldc/core/winding_temperature.hpp"
 
 namespace bldc::core {
 
@@ -80,7 +81,9 @@ struct CycleOutput {
   bool stepped = false;        ///< ControlCore ran on a fresh sample this cycle
   bool sequence_done = false;  ///< a timed control stage ended this cycle (now IDLE)
   CommandResult command_result = CommandResult::kNone;
-  PlausibilityStatus plausibility = PlausibilityStatus::kOk;  ///< of the last control start
+  /// Of the last control start; kOk also for a timed start that awaits the refined estimate
+  /// (DriveStateMachineConfig::refine_after_s), whose refusal is then a fault.
+  PlausibilityStatus plausibility = PlausibilityStatus::kOk;
   /// The refined estimate arrived this cycle: applied (bumplessly) when refine_status is kOk,
   /// otherwise refused and the algebraic one stays in use.
   bool refined = false;
@@ -110,15 +113,23 @@ struct DriveStateMachineConfig {
   /// restart anywhere is as good as the first start.
   int max_identification_restarts = 3;
   int overrun_block_cycles = 1000;
-  /// With core.estimator = kOutputError: the refined estimate is taken at this control time at
-  /// the earliest (in lockstep and in process exactly then, so that runs repeat bit for bit;
-  /// in real time at the first cycle after it at which the fit is ready) [s].
+  /// With core.estimator = kOutputError, after a timed identification: control starts on the
+  /// algebraic estimate holding the rotor at standstill (ControlCore::HoldUntilRefined) and
+  /// follows the reference once the refined estimate is applied; an algebraic estimate that
+  /// fails the plausibility check is not used at all: control waits for the refined one with
+  /// the bridge open (the rotor coasts), then starts on it, or faults if it is refused too.
+  /// The refined estimate is taken at this control time at the earliest (in lockstep and in
+  /// process exactly then, so that runs repeat bit for bit; in real time at the first cycle
+  /// after it at which the fit is ready) [s].
   double refine_after_s = 0.04;
   /// Set: control on these parameters (a motor known from its datasheet or an earlier
   /// identification) instead of the identified estimate, from the first control sample; the
   /// identification still runs as configured, and no refinement follows. The reference run a
   /// benchmark compares an estimator's run with.
   std::optional<MotorParams> control_params;
+  /// The winding's temperature from the estimate of Rs in use, its current-limit fold-back and
+  /// over-temperature trip (all off by default).
+  WindingTemperatureConfig temperature{};
 };
 
 /// Valid (empty), or the first bad field and why.
@@ -146,17 +157,29 @@ class DriveStateMachine {
   std::int64_t cycles() const noexcept { return cycle_; }
   std::int64_t last_applied_command_seq() const noexcept { return last_applied_seq_; }
   int missed_samples() const noexcept { return missed_; }
+  /// The winding's temperature from the estimate of Rs in use.
+  const WindingTemperatureEstimate& winding_temperature() const noexcept {
+    return temperature_.estimate();
+  }
+  /// A new estimate of the winding's resistance with its σ [Ω] (an on-line estimator's): the
+  /// temperature, the fold-back and the over-temperature check act on it from the next cycle.
+  void UpdateWindingResistance(double Rs_Ohm, double sigma_Ohm) noexcept {
+    temperature_.Update(Rs_Ohm, sigma_Ohm);
+  }
 
  private:
   void Trip(FaultCode code, double value) noexcept;
   void SetState(DriveState s) noexcept;
   CommandResult Apply(const DriveCommand& cmd, CycleOutput& out) noexcept;
   bool StartControl(CycleOutput& out) noexcept;
+  bool AwaitRefined() noexcept;
   void TakeRefined(CycleOutput& out) noexcept;
   void CheckSample(const CycleInput& in) noexcept;
   void CheckStuck(const Measurement& m) noexcept;
   void CheckOverruns(std::int64_t missed_slots) noexcept;
   void RestartIdentification() noexcept;
+  void FeedTemperature(bool reference) noexcept;
+  void CheckTemperature() noexcept;
 
   DriveStateMachineConfig config_;
   ControlCore core_;
@@ -181,7 +204,13 @@ class DriveStateMachine {
   std::int64_t block_late_ = 0;
   Refiner* refiner_ = nullptr;
   bool refine_pending_ = false;  // a window was submitted; its estimate not taken yet
+  // CONTROL with the bridge open: the algebraic estimate was refused, the refined one decides.
+  bool awaiting_refined_ = false;
   std::int64_t refine_after_samples_ = 0;
+  WindingTemperature temperature_;
+  // Rs0 is the first identification's estimate: its refinement, when one follows, replaces it.
+  bool first_identification_ = true;
+  bool refine_sets_reference_ = false;
 };
 
 }  // namespace bldc::core
