@@ -9,7 +9,7 @@
 
 #include "bldc/plant/motor_plant.hpp"
 
-namespace bldc::plant {
+namespace bldc::plant::schedule_test {
 namespace {
 
 constexpr double kPeriod_s = 1e-4;
@@ -140,4 +140,4 @@ TEST(ScheduledPlantConfig, ABadScheduleIsRefusedNamingTheChange) {
 }
 
 }  // namespace
-}  // namespace bldc::plant
+}  // namespace bldc::plant::schedule_test
