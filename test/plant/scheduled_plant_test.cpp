@@ -127,9 +127,9 @@ TEST_P(ScheduledPlant, AnEmptyScheduleIsBitForBitThePlantWithout) {
 
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, ScheduledPlant,
                          ::testing::Values(IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeErk),
-                         [](const auto& info) {
-                           return std::string(
-                               info.param == IntegratorKind::kCvodeBdf ? "Cvode" : "ArkodeErk");
+                         [](const auto& p) {
+                           return std::string(p.param == IntegratorKind::kCvodeBdf ? "Cvode"
+                                                                                   : "ArkodeErk");
                          });
 
 TEST(ScheduledPlantConfig, ABadScheduleIsRefusedNamingTheChange) {
