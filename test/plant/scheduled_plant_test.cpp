@@ -9,7 +9,7 @@
 
 #include "bldc/plant/motor_plant.hpp"
 
-namespace bldc::plant {
+namespace bldc::plant::schedule_test {
 namespace {
 
 constexpr double kPeriod_s = 1e-4;
@@ -127,9 +127,9 @@ TEST_P(ScheduledPlant, AnEmptyScheduleIsBitForBitThePlantWithout) {
 
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, ScheduledPlant,
                          ::testing::Values(IntegratorKind::kCvodeBdf, IntegratorKind::kArkodeErk),
-                         [](const auto& info) {
-                           return std::string(
-                               info.param == IntegratorKind::kCvodeBdf ? "Cvode" : "ArkodeErk");
+                         [](const auto& p) {
+                           return std::string(p.param == IntegratorKind::kCvodeBdf ? "Cvode"
+                                                                                   : "ArkodeErk");
                          });
 
 TEST(ScheduledPlantConfig, ABadScheduleIsRefusedNamingTheChange) {
@@ -140,4 +140,4 @@ TEST(ScheduledPlantConfig, ABadScheduleIsRefusedNamingTheChange) {
 }
 
 }  // namespace
-}  // namespace bldc::plant
+}  // namespace bldc::plant::schedule_test
