@@ -13,7 +13,7 @@
 #include "../support/rk4_motor.hpp"
 #include "bldc/core/control_core.hpp"
 
-namespace bldc::core {
+namespace bldc::core::online_test {
 namespace {
 
 constexpr double kTs = 1e-4;
@@ -343,4 +343,4 @@ TEST(OnlineEstimator, UpdateNeitherAllocatesNorCostsMuch) {
 }
 
 }  // namespace
-}  // namespace bldc::core
+}  // namespace bldc::core::online_test
