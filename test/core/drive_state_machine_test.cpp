@@ -7,27 +7,12 @@
 #include <string>
 
 #include "../support/alloc_counter.hpp"
-#include "../support/rk4_motor.hpp"
+#include "../support/rk4_drive_motor.hpp"
 
 namespace bldc::core {
 namespace {
 
-struct Motor {
-  MotorParams params = PaperMotor();
-  MotorStateVector x{};
-  double t_s = 0.0;
-  CycleInput Fresh() const {
-    const MotorState s = FromVector(x);
-    return CycleInput{SampleStatus::kFresh, Measurement{t_s, s.i_A, s.omega_rad_s, s.theta_rad}, 0};
-  }
-  /// A disabled power stage opens the phases: no current flows (the back-EMF of the paper's
-  /// motor stays below the 200 V bus, so the free-wheeling diodes do not conduct).
-  void Advance(const PhaseArray& u, bool power_enabled = true) {
-    test::Rk4Advance(params, x, u, 0.01, 1e-4, 4);
-    if (!power_enabled) x[0] = x[1] = x[2] = 0.0;
-    t_s += 1e-4;
-  }
-};
+using Motor = test::Rk4DriveMotor;
 
 DriveCommand Identify(double identification_s, double control_s, std::int64_t seq = 1) {
   DriveCommand c;

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "../support/rk4_motor.hpp"
+#include "../support/rk4_drive_motor.hpp"
 #include "bldc/core/drive_state_machine.hpp"
 
 namespace bldc::core {
@@ -82,19 +82,7 @@ TEST(WindingTemperature, RefusesABadConfigurationNamingTheKey) {
 }
 
 // The drive: a motor identified hotter than its configured Rs0 folds back, then faults.
-struct Motor {
-  MotorParams params = PaperMotor();
-  MotorStateVector x{};
-  double t_s = 0.0;
-  CycleInput Fresh() const {
-    const MotorState s = FromVector(x);
-    return CycleInput{SampleStatus::kFresh, Measurement{t_s, s.i_A, s.omega_rad_s, s.theta_rad}, 0};
-  }
-  void Advance(const PhaseArray& u) {
-    test::Rk4Advance(params, x, u, 0.01, 1e-4, 4);
-    t_s += 1e-4;
-  }
-};
+using Motor = test::Rk4DriveMotor;
 
 DriveCommand Identify() {
   DriveCommand c;
