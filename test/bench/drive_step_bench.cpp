@@ -1,6 +1,6 @@
 // Cost of one per-sample step of the drive's algorithm: the identifier (with and without the
-// 3×3 solve), the GPI cascade, and the cascade with the on-line estimator. Inputs are a pre-recorded noise-free trajectory so the plant's
-// cost is not measured.
+// 3×3 solve), the GPI cascade, and the cascade with the on-line estimator. Inputs are a
+// pre-recorded noise-free trajectory so the plant's cost is not measured.
 
 #include <benchmark/benchmark.h>
 

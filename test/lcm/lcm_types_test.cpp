@@ -72,8 +72,7 @@ TEST(IdentifiedParamsT, EncodeThenDecodeGivesBackEveryField) {
 TEST(IdentifiedParamsT, EncodedSizeIsFixedAtFingerprintPlusFields) {
   // 8-byte fingerprint + 2 int64 + 13 double + 2 boolean + 2 int8 (1 byte each) + 1 int32
   // + int8[5].
-  EXPECT_EQ(SampleIdentifiedParams().getEncodedSize(),
-            8 + 2 * 8 + 13 * 8 + 2 * 1 + 2 * 1 + 4 + 5);
+  EXPECT_EQ(SampleIdentifiedParams().getEncodedSize(), 8 + 2 * 8 + 13 * 8 + 2 * 1 + 2 * 1 + 4 + 5);
   EXPECT_EQ(bldc_lcm::identified_params_t{}.getEncodedSize(),
             SampleIdentifiedParams().getEncodedSize());
 }
