@@ -35,7 +35,10 @@ struct TelemetryEncoder::Impl {
   lcm::LCM* lcm;
   bldc_lcm::drive_samples_t batch{};
   std::int64_t decimation = 1;
-  bool control_seen = false;
+  bool control_seen = false;  // this control stage's start estimate was published
+  // The block of `decimation` cycles (sequence / decimation) of the last on-line estimate
+  // published: one per block, at its first stepped cycle.
+  std::int64_t online_block = -1;
 
   // The latest record, for the status and link statistics.
   CycleRecord last{};
@@ -130,6 +133,7 @@ struct TelemetryEncoder::Impl {
     bldc_lcm::identified_params_t m{};
     m.utime = rt::RealtimeNowUs();
     m.sample_utime = r.sample_utime;
+    m.sample_t_s = r.telemetry.measurement.t_s;
     m.Rs_Ohm = e.params.Rs_Ohm;
     m.L_H = e.params.L_H;
     m.ep_Nm_A = e.params.ep_Nm_A;
@@ -155,6 +159,7 @@ struct TelemetryEncoder::Impl {
     bldc_lcm::identified_params_t m{};
     m.utime = rt::RealtimeNowUs();
     m.sample_utime = r.sample_utime;
+    m.sample_t_s = r.telemetry.measurement.t_s;
     m.Rs_Ohm = e.params.Rs_Ohm;
     m.L_H = e.params.L_H;
     m.ep_Nm_A = e.params.ep_Nm_A;
@@ -284,6 +289,7 @@ struct TelemetryEncoder::Impl {
     last = r;
     have_last = true;
     if (r.state_changed) PublishStatus();
+    if (r.state != core::DriveState::kControl) control_seen = false;
     if (!r.stepped) return;
 
     AddToBatch(r);
@@ -291,12 +297,17 @@ struct TelemetryEncoder::Impl {
     if (r.state == core::DriveState::kIdentify && r.sequence % decimation == 0) {
       PublishIdentified(r);
     }
-    // The estimate control starts on, and the refined one when it arrives (applied or not).
-    if ((r.state == core::DriveState::kControl && !control_seen) || r.refined) {
-      control_seen = true;
-      PublishIdentified(r);
-    } else if (r.state == core::DriveState::kControl && r.sequence % decimation == 0 &&
-               r.telemetry.online.state[0] != core::OnlineState::kOff) {
+    // The estimate each control stage starts on, and the refined one when it arrives (applied
+    // or not).
+    const bool control = r.state == core::DriveState::kControl;
+    if ((control && !control_seen) || r.refined) PublishIdentified(r);
+    if (control) control_seen = true;
+    // The on-line estimate at the state rate, beside those: one per block of cycles, so that a
+    // block whose tick was not stepped (real time) or carried another message still has one.
+    const std::int64_t block = r.sequence / decimation;
+    if (control && block != online_block &&
+        r.telemetry.online.state[0] != core::OnlineState::kOff) {
+      online_block = block;
       PublishOnline(r);
     }
   }

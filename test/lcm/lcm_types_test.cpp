@@ -27,6 +27,7 @@ bldc_lcm::identified_params_t SampleIdentifiedParams() {
   bldc_lcm::identified_params_t m{};
   m.utime = 1'734'000'000'123'457;  // beyond 2^53: must not pass through a double
   m.sample_utime = 1'734'000'000'120'001;
+  m.sample_t_s = 12.3456;
   m.Rs_Ohm = 0.7031;
   m.L_H = 2.87e-3;
   m.ep_Nm_A = 0.5128;
@@ -59,6 +60,7 @@ TEST(IdentifiedParamsT, EncodeThenDecodeGivesBackEveryField) {
   const auto out = EncodeThenDecode(in);
   EXPECT_EQ(out.utime, in.utime);
   EXPECT_EQ(out.sample_utime, in.sample_utime);
+  EXPECT_EQ(out.sample_t_s, in.sample_t_s);
   EXPECT_EQ(out.Rs_Ohm, in.Rs_Ohm);
   EXPECT_EQ(out.L_H, in.L_H);
   EXPECT_EQ(out.ep_Nm_A, in.ep_Nm_A);
@@ -70,9 +72,9 @@ TEST(IdentifiedParamsT, EncodeThenDecodeGivesBackEveryField) {
 }
 
 TEST(IdentifiedParamsT, EncodedSizeIsFixedAtFingerprintPlusFields) {
-  // 8-byte fingerprint + 2 int64 + 13 double + 2 boolean + 2 int8 (1 byte each) + 1 int32
+  // 8-byte fingerprint + 2 int64 + 14 double + 2 boolean + 2 int8 (1 byte each) + 1 int32
   // + int8[5].
-  EXPECT_EQ(SampleIdentifiedParams().getEncodedSize(), 8 + 2 * 8 + 13 * 8 + 2 * 1 + 2 * 1 + 4 + 5);
+  EXPECT_EQ(SampleIdentifiedParams().getEncodedSize(), 8 + 2 * 8 + 14 * 8 + 2 * 1 + 2 * 1 + 4 + 5);
   EXPECT_EQ(bldc_lcm::identified_params_t{}.getEncodedSize(),
             SampleIdentifiedParams().getEncodedSize());
 }
