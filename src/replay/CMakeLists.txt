@@ -1,6 +1,8 @@
-# Offline replay of the identification stage of a recorded log: the replay itself (core only)
-# and the log reader (LCM's LogFile), and the bldc-replay program.
-add_library(bldc_replay identification_log.cpp replay_identification.cpp)
+# Offline replays of a recorded log: of the identification stage (the identifiers) and of a
+# control stage (the on-line estimator); the replays themselves (core only), the log readers
+# (LCM's LogFile), and the bldc-replay program.
+add_library(bldc_replay identification_log.cpp control_log.cpp log_events.cpp
+            replay_identification.cpp replay_online.cpp)
 add_library(bldc::replay ALIAS bldc_replay)
 target_include_directories(bldc_replay PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)

@@ -27,6 +27,7 @@ namespace {
 bool InWindow(double stage_time_s, double window_s, double period_s) {
   return window_s == 0.0 || stage_time_s <= window_s + 0.5 * period_s;
 }
+}  // namespace
 
 double NominalPeriod(const std::vector<LoggedSample>& s) {
   if (s.size() < 2) return 1e-4;
@@ -37,7 +38,6 @@ double NominalPeriod(const std::vector<LoggedSample>& s) {
   const double p = dt[dt.size() / 2];
   return p > 0.0 && p <= 0.1 ? p : 1e-4;
 }
-}  // namespace
 
 ReplayResult ReplayIdentification(const std::vector<LoggedSample>& samples,
                                   const ReplayConfig& config) {

@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Records the LCM log of one lockstep paper run (bldc-plant + bldc-drive + lcm-logger) for the
-plot and replay tests: the ctest fixture RecordedLockstepRun. A recording that lost messages
-is made again (up to three times).
+plot and replay tests: the ctest fixtures RecordedLockstepRun and RecordedOnlineLockstepRun. A
+recording that lost messages is made again (up to three times).
 
   record_lockstep_log.py --plant BIN --drive BIN --logger BIN --url URL --out FILE
-                         --types-dir BUILD/lcm_types/python
+                         --types-dir BUILD/lcm_types/python [--seed N]
+                         [--plant-arg=ARG]... [--drive-arg=ARG]...
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def record(a: argparse.Namespace, out: Path) -> None:
             # Both ends on one CPU, as scripts/hil runs lockstep; the logger keeps the other.
             plant = subprocess.Popen([a.plant, "--socket", sock, "--timing", "lockstep",
                                       "--seed", a.seed, "--snr-db", "20", "--lcm-url", a.url,
-                                      "--cpu", "1", "--quiet"])
+                                      "--cpu", "1", "--quiet", *a.plant_arg])
             deadline = time.monotonic() + 10.0
             while not os.path.exists(sock):
                 if time.monotonic() > deadline or plant.poll() is not None:
@@ -93,7 +94,8 @@ def record(a: argparse.Namespace, out: Path) -> None:
                 time.sleep(0.01)
             drive = subprocess.run(
                 [a.drive, "--socket", sock, "--timing", "lockstep", "--lcm-url", a.url,
-                 "--cpu", "1", "--run", "paper", "--exit-when-done", "--exit-on-fault"],
+                 "--cpu", "1", "--run", "paper", "--exit-when-done", "--exit-on-fault",
+                 *a.drive_arg],
                 timeout=60, stdout=subprocess.DEVNULL)
             if drive.returncode != 0:
                 sys.exit(f"bldc-drive exited with {drive.returncode}")
@@ -113,6 +115,9 @@ def main() -> int:
     for name in ("plant", "drive", "logger", "url", "out", "types-dir"):
         ap.add_argument(f"--{name}", required=True)
     ap.add_argument("--seed", default="1")
+    # One more flag for either program each (--plant-arg=--schedule, --plant-arg=Rs_Ohm:...).
+    ap.add_argument("--plant-arg", action="append", default=[])
+    ap.add_argument("--drive-arg", action="append", default=[])
     a = ap.parse_args()
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)

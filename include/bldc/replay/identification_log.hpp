@@ -28,10 +28,11 @@ struct LoggedStage {
 
 struct IdentificationLog {
   std::vector<LoggedStage> stages;
-  std::optional<core::MotorParams> true_params;  ///< BLDC_PLANT_PARAMS (emulator runs)
-  std::int64_t events = 0;                       ///< events in the file
-  std::int64_t sample_messages = 0;              ///< BLDC_DRIVE_SAMPLES messages
-  double period_s = 0.0;                         ///< median sample step of the stages [s]
+  /// The first BLDC_PLANT_PARAMS (emulator runs): the truth at the start.
+  std::optional<core::MotorParams> true_params;
+  std::int64_t events = 0;           ///< events in the file
+  std::int64_t sample_messages = 0;  ///< BLDC_DRIVE_SAMPLES messages
+  double period_s = 0.0;             ///< median sample step of the stages [s]
 };
 
 /// Reads the whole file. Throws std::runtime_error with a message naming the file and what is
