@@ -7,10 +7,13 @@ scripts/plot and scripts/hil).
   fig4_currents.png    phase currents vs their references (Fig. 4)
   fig5_voltages.png    phase voltages with the bus limit (Fig. 5)
   loop_timing.png      wake-latency and compute-time histograms of the control loop
+  online_parameters.png  the on-line estimator's Rs, L, ep, J, tauL over control with their ±σ
+                       and state, against the truth, and the winding's temperature (only for a
+                       log with ESTIMATOR_ONLINE estimates: a run with identification.online)
 
 Needs BLDC_DRIVE_SAMPLES (every control sample); uses BLDC_PLANT_PARAMS (true parameters),
-BLDC_PLANT_TRUTH (true speed and currents) and BLDC_LOOP_STATS (loop percentiles) when the log
-has them. The Python classes of bldc_lcm come from the build (build/lcm_types/python).
+BLDC_PLANT_TRUTH (true speed, currents and parameters), BLDC_LOOP_STATS (loop percentiles),
+BLDC_IDENTIFIED_PARAMS and BLDC_WINDING_TEMPERATURE when the log has them. The Python classes of bldc_lcm come from the build (build/lcm_types/python).
 Exit codes: 0 figures written, 2 bad input (missing / empty / non-LCM file, missing channel).
 """
 
@@ -26,12 +29,12 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_TYPES = ROOT / "build" / "lcm_types" / "python"
 
 # The channels read, set by use_drive() from the build's bldc package (lcm_channels.hpp).
-CH_SAMPLES = CH_PLANT_PARAMS = CH_TRUTH = CH_LOOP = CH_IDENTIFIED = ""
+CH_SAMPLES = CH_PLANT_PARAMS = CH_TRUTH = CH_LOOP = CH_IDENTIFIED = CH_WINDING = ""
 
 
 def use_drive(types_dir: Path, name: str | None) -> None:
     """Reads the channels of drive `name` (None: the default name): NAME_DRIVE_SAMPLES, ..."""
-    global CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED
+    global CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED, CH_WINDING
     sys.path[:0] = [str(types_dir.parent.parent / "python"), str(types_dir)]
     try:
         import bldc
@@ -39,8 +42,9 @@ def use_drive(types_dir: Path, name: str | None) -> None:
         raise InputError(f"the bldc Python package is not built next to {types_dir} ({e}): "
                          "run scripts/setup") from e
     ch = bldc.Channels(name or bldc.DEFAULT_NAME)
-    CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED = (
-        ch.samples, ch.plant_params, ch.plant_truth, ch.loop_stats, ch.identified)
+    CH_SAMPLES, CH_PLANT_PARAMS, CH_TRUTH, CH_LOOP, CH_IDENTIFIED, CH_WINDING = (
+        ch.samples, ch.plant_params, ch.plant_truth, ch.loop_stats, ch.identified,
+        ch.winding_temperature)
 # identified_params_t's standard deviation field of each parameter field.
 SIGMA_FIELD = {"Rs_Ohm": "Rs_sigma_Ohm", "L_H": "L_sigma_H", "ep_Nm_A": "ep_sigma_Nm_A",
                "J_kgm2": "J_sigma_kgm2"}
@@ -76,6 +80,16 @@ class Run:
     loop_stats: object | None
     channels: dict = field(default_factory=dict)
     refined: object | None = None  # the first output-error identified_params_t, if any
+    # The on-line estimates (ESTIMATOR_ONLINE) as arrays over messages in time order: t_s (the
+    # sample each follows), each parameter of ONLINE_PARAMS, its "<name>_sigma", and "state"
+    # (messages × 5); None when the log has none.
+    online: dict | None = None
+    # The winding_temperature_t messages with valid values, as arrays (utime, temperature_C,
+    # sigma_K, ...); None when there are none.
+    winding: dict | None = None
+    # (first_sample_utime, t_s of sample 0) of every drive batch: the host clock against the
+    # drive's time base, for messages that carry only the host's time.
+    clock: object | None = None
 
 
 def _concat(batches: list[dict]) -> dict:
@@ -99,13 +113,14 @@ def read_log(path: Path, types_dir: Path) -> Run:
     import lcm
     import numpy as np
     from bldc_lcm import (drive_samples_t, identified_params_t, loop_stats_t, plant_params_t,
-                          plant_samples_t)
+                          plant_samples_t, winding_temperature_t)
 
     drive_fields = ("mode", "t_s", "stage_time_s", "i_A", "omega_rad_s", "theta_rad", "u_V",
                     "omega_ref_rad_s", "i_ref_A", "Rs_Ohm", "L_H", "ep_Nm_A", "J_kgm2",
                     "saturation_mask", "wake_latency_us", "compute_us")
-    truth_fields = ("t_s", "i_A", "omega_rad_s", "u_V")
-    drive_batches, truth_batches = [], []
+    truth_fields = ("t_s", "i_A", "omega_rad_s", "u_V", "tau_load_Nm", "Rs_Ohm", "L_H",
+                    "ep_Nm_A", "J_kgm2")
+    drive_batches, truth_batches, online, winding, clock = [], [], [], [], []
     plant_params = loop_stats = refined = None
     channels: dict[str, int] = {}
     log = lcm.EventLog(str(path), "r")
@@ -116,6 +131,8 @@ def read_log(path: Path, types_dir: Path) -> Run:
                 m = drive_samples_t.decode(ev.data)
                 n = m.count
                 drive_batches.append({f: np.asarray(getattr(m, f))[:n] for f in drive_fields})
+                if n > 0:
+                    clock.append((m.first_sample_utime, m.t_s[0]))
             elif ev.channel == CH_TRUTH:
                 m = plant_samples_t.decode(ev.data)
                 n = m.count
@@ -126,10 +143,16 @@ def read_log(path: Path, types_dir: Path) -> Run:
                 plant_params = plant_params_t.decode(ev.data)
             elif ev.channel == CH_LOOP:
                 loop_stats = loop_stats_t.decode(ev.data)
-            elif ev.channel == CH_IDENTIFIED and refined is None:
+            elif ev.channel == CH_IDENTIFIED:
                 m = identified_params_t.decode(ev.data)
-                if m.estimator == identified_params_t.ESTIMATOR_OUTPUT_ERROR:
+                if m.estimator == identified_params_t.ESTIMATOR_OUTPUT_ERROR and refined is None:
                     refined = m
+                elif m.estimator == identified_params_t.ESTIMATOR_ONLINE:
+                    online.append(m)
+            elif ev.channel == CH_WINDING:
+                m = winding_temperature_t.decode(ev.data)
+                if m.valid:
+                    winding.append(m)
         except ValueError as e:  # lcm's decode: wrong fingerprint
             raise InputError(f"{path}: a message on {ev.channel} does not decode with this "
                              f"build's bldc_lcm types ({e}): a log of another version?") from e
@@ -162,7 +185,39 @@ def read_log(path: Path, types_dir: Path) -> Run:
         truth = _concat(truth_batches)
         order = np.argsort(truth["t_s"], kind="stable")
         truth = {k: v[order] for k, v in truth.items()}
-    return Run(drive, truth, plant_params, loop_stats, channels, refined)
+    return Run(drive, truth, plant_params, loop_stats, channels, refined,
+               online_arrays(online), winding_arrays(winding),
+               np.asarray(sorted(clock), dtype=float) if clock else None)
+
+
+# The on-line estimator's values in its order (bldc::core::OnlineParam), with their σ fields.
+ONLINE_PARAMS = (("Rs_Ohm", "Rs_sigma_Ohm"), ("L_H", "L_sigma_H"), ("ep_Nm_A", "ep_sigma_Nm_A"),
+                 ("J_kgm2", "J_sigma_kgm2"), ("tau_load_Nm", "tau_load_sigma_Nm"))
+WINDING_FIELDS = ("utime", "temperature_C", "sigma_K", "rise_K", "Rs_Ohm", "reference_Rs_Ohm",
+                  "reference_C", "current_limit_factor", "foldback_C", "trip_C")
+
+
+def online_arrays(msgs: list) -> dict | None:
+    import numpy as np
+
+    if not msgs:
+        return None
+    msgs = sorted(msgs, key=lambda m: m.sample_t_s)
+    out = {"t_s": np.array([m.sample_t_s for m in msgs]),
+           "state": np.array([list(m.online_state) for m in msgs], dtype=int)}
+    for name, sigma in ONLINE_PARAMS:
+        out[name] = np.array([getattr(m, name) for m in msgs])
+        out[name + "_sigma"] = np.array([getattr(m, sigma) for m in msgs])
+    return out
+
+
+def winding_arrays(msgs: list) -> dict | None:
+    import numpy as np
+
+    if not msgs:
+        return None
+    msgs = sorted(msgs, key=lambda m: m.utime)
+    return {f: np.array([getattr(m, f) for m in msgs], dtype=float) for f in WINDING_FIELDS}
 
 
 def align_truth(run: Run, t_s):
@@ -543,6 +598,113 @@ def fig_loop(plt, run: Run, out_dir: Path, written: list[Path]) -> None:
     save(fig, out_dir, "loop_timing.png", written)
 
 
+# The on-line estimator's states (bldc::core::OnlineState, identified_params_t.ONLINE_*) as
+# shaded: colour, label; "updating" is left clear.
+ONLINE_STATE_SHADES = {1: ("0.55", "frozen"), 3: ("tab:orange", "exciting"),
+                       4: ("tab:red", "implausible")}
+COPPER_ALPHA_PER_K = 0.00393  # when the log does not show the drive's (thermal.alpha_per_K)
+
+
+def fig_online(plt, run: Run, tl: Timeline, out_dir: Path, written: list[Path]) -> None:
+    """Each on-line estimate against the truth over control, with its ±σ band and the state
+    shaded; and the winding's temperature from Rs when the log has it."""
+    import numpy as np
+    from matplotlib.patches import Patch
+
+    o = run.online
+    t = o["t_s"] - tl.t_control0
+    truth = run.truth
+    t_true = truth["t_s"] - tl.t_control0 if truth is not None else None
+    in_control = (t_true >= t[0]) & (t_true <= t[-1]) if truth is not None else None
+    panels = (
+        ("Rs_Ohm", "$\\hat R_s$", "Ω", 1.0, "resistance $R_s$"),
+        ("L_H", "$\\hat L$", "mH", 1e3, "inductance $L = L_s + M$"),
+        ("ep_Nm_A", "$\\hat e_p$", "N·m/A", 1.0, "torque constant $e_p$"),
+        ("J_kgm2", "$\\hat J$", "10⁻⁴ kg·m²", 1e4, "inertia $J$"),
+        ("tau_load_Nm", "$\\hat τ_L$", "mN·m", 1e3, "load torque $τ_L$"),
+    )
+    winding = run.winding
+    rows = len(panels) + (1 if winding is not None else 0)
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 2.0 * rows + 1.0), sharex=True,
+                             constrained_layout=True)
+    for k, (ax, (key, sym, unit, scale, title)) in enumerate(zip(axes, panels)):
+        est, sd = o[key] * scale, o[key + "_sigma"] * scale
+        states = o["state"][:, k]
+        for code, (color, _) in ONLINE_STATE_SHADES.items():
+            if (states == code).any():
+                ax.fill_between(t, 0.0, 1.0, where=states == code, step="post", color=color,
+                                alpha=0.18, lw=0, transform=ax.get_xaxis_transform())
+        band = ax.fill_between(t, est - sd, est + sd, step="post", color="tab:blue", alpha=0.25,
+                               lw=0, label="±σ")
+        label = f"on-line estimate {sym} (end {est[-1]:.4g} {unit}"
+        if truth is not None and in_control.any():
+            true = truth[key][in_control] * scale
+            ax.step(t_true[in_control], true, where="post", color="k", ls="--", lw=1.1,
+                    label=f"true (end {true[-1]:.4g} {unit})")
+            if key != "tau_load_Nm" and true[-1] != 0.0:
+                label += f", {100.0 * (est[-1] / true[-1] - 1.0):+.2f} %"
+            else:
+                label += f", {est[-1] - true[-1]:+.2g} {unit}"
+            lo, hi = float(min(true.min(), est.min())), float(max(true.max(), est.max()))
+        else:
+            lo, hi = float(est.min()), float(est.max())
+        (line,) = ax.step(t, est, where="post", color="tab:blue", lw=1.2, label=label + ")")
+        # The band may be wide while a parameter is frozen: the axis follows the values.
+        pad = 0.15 * max(hi - lo, 0.05 * max(abs(hi), abs(lo)), 1e-12)
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.set_ylabel(f"{sym} [{unit}]")
+        ax.set_title(title, loc="left")
+        handles, _ = ax.get_legend_handles_labels()
+        rest = [h for h in handles if h is not line and h is not band]
+        ax.legend(handles=[line, band, *rest], loc="upper left", ncols=3)
+    if winding is not None:
+        ax = axes[-1]
+        clock = run.clock
+        tw = np.interp(winding["utime"], clock[:, 0], clock[:, 1]) - tl.t_control0
+        keep = (tw >= t[0]) & (tw <= t[-1])
+        temp, sk = winding["temperature_C"][keep], winding["sigma_K"][keep]
+        tw = tw[keep]
+        alpha = COPPER_ALPHA_PER_K
+        if tw.size:
+            # Published on change (and at 10 Hz of the host's clock): each value holds until
+            # the next, the last to the end.
+            tw, temp, sk = (np.append(tw, t[-1]), np.append(temp, temp[-1]),
+                            np.append(sk, sk[-1]))
+            ax.fill_between(tw, temp - sk, temp + sk, step="post", color="tab:red", alpha=0.2,
+                            lw=0, label="±σ")
+            ax.step(tw, temp, where="post", color="tab:red", lw=1.2,
+                    label=f"from the drive's Rs (end {temp[-1]:.1f} °C)")
+            rise = winding["rise_K"][keep]
+            ratio = winding["Rs_Ohm"][keep] / winding["reference_Rs_Ohm"][keep] - 1.0
+            known = np.abs(rise) > 1e-6
+            if known.any():  # the drive's α, from what it published
+                alpha = float(np.median(ratio[known] / rise[known]))
+            if truth is not None and in_control.any() and run.plant_params is not None:
+                # The truth's: the true Rs against the one the identification saw, at T0.
+                t0_c = float(winding["reference_C"][keep][-1])
+                true_c = t0_c + (truth["Rs_Ohm"][in_control] / run.plant_params.Rs_Ohm - 1.0) \
+                    / alpha
+                ax.step(t_true[in_control], true_c, where="post", color="k", ls="--", lw=1.1,
+                        label=f"from the true Rs (end {true_c[-1]:.1f} °C)")
+            for level, name in ((winding["foldback_C"][keep][-1], "fold-back"),
+                                (winding["trip_C"][keep][-1], "trip")):
+                if level > 0.0:
+                    ax.axhline(level, color="tab:purple", ls=":", lw=1.0,
+                               label=f"{name} {level:g} °C")
+            ax.legend(loc="upper left", ncols=3)
+        ax.set_ylabel("winding T [°C]")
+        ax.set_title(f"winding temperature from $R_s$ (α = {alpha:.5g} /K)", loc="left")
+    handles = [Patch(color=c, alpha=0.3, label=name) for c, name in ONLINE_STATE_SHADES.values()]
+    handles.append(Patch(facecolor="white", edgecolor="0.7", label="updating"))
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles),
+               title="estimator state (shaded)")
+    axes[-1].set_xlabel("control time t [s]")
+    axes[-1].set_xlim(float(t[0]), float(t[-1]))
+    fig.suptitle(f"On-line re-identification in CONTROL: each estimate against the truth, ±σ, "
+                 f"and the estimator's state\n{subtitle(run)}", fontsize=11)
+    save(fig, out_dir, "online_parameters.png", written)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="scripts/plot",
@@ -578,6 +740,8 @@ def main(argv: list[str] | None = None) -> int:
         fig_velocity(plt, run, tl, out_dir, written)
         fig_currents(plt, run, tl, out_dir, written)
         fig_voltages(plt, run, tl, out_dir, written)
+        if run.online is not None:
+            fig_online(plt, run, tl, out_dir, written)
     fig_loop(plt, run, out_dir, written)
     for p in written:
         print(p)

@@ -1,7 +1,7 @@
 # The log tools on recorded runs (integration): each fixture records one lockstep paper run with
 # lcm-logger on a private LCM port; scripts/plot draws it and bldc-replay re-identifies it. The
 # second runs the on-line estimator on a plant whose Rs ramps (+30 %) and whose J steps (+50 %,
-# in the sine), for bldc-replay --online.
+# in the sine), for bldc-replay --online and the on-line figure.
 set(BLDC_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
 set(_log ${CMAKE_CURRENT_BINARY_DIR}/lockstep_run.lcmlog)
 set(_types ${PROJECT_BINARY_DIR}/lcm_types/python)
@@ -16,7 +16,8 @@ set_tests_properties(RecordedLockstepRun PROPERTIES LABELS integration RUN_SERIA
 
 add_test(NAME PlotDrawsEveryFigureOfARecordedRun
          COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py
-                 --log ${_log} --types-dir ${_types} --workdir ${CMAKE_CURRENT_BINARY_DIR}/plot)
+                 --log ${_log} --types-dir ${_types} --workdir ${CMAKE_CURRENT_BINARY_DIR}/plot
+                 Plot)
 set_tests_properties(PlotDrawsEveryFigureOfARecordedRun PROPERTIES LABELS integration
                      FIXTURES_REQUIRED bldc_recorded_run TIMEOUT 60)
 
@@ -44,6 +45,13 @@ add_test(NAME ReplayOnlineGivesTheOnlineEstimatesTheLiveRunPublished
                  --workdir ${CMAKE_CURRENT_BINARY_DIR}/replay-online)
 set_tests_properties(ReplayOnlineGivesTheOnlineEstimatesTheLiveRunPublished PROPERTIES
                      LABELS integration FIXTURES_REQUIRED bldc_recorded_online_run TIMEOUT 60)
+
+add_test(NAME PlotDrawsTheOnlineFigureOfARecordedOnlineRun
+         COMMAND ${BLDC_VENV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py
+                 --log ${_online_log} --types-dir ${_types}
+                 --workdir ${CMAKE_CURRENT_BINARY_DIR}/plot-online PlotOnline)
+set_tests_properties(PlotDrawsTheOnlineFigureOfARecordedOnlineRun PROPERTIES LABELS integration
+                     FIXTURES_REQUIRED bldc_recorded_online_run TIMEOUT 60)
 
 # The replays' own bookkeeping on synthetic samples (unit).
 bldc_add_test(NAME replay_unit_test SOURCES replay_identification_test.cpp replay_online_test.cpp

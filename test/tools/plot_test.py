@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """scripts/plot (scripts/lib/plot_log.py) on a recorded lockstep run: every figure is written,
-is a real PNG of report size with content, and bad input gives exit code 2 and a reason.
+is a real PNG of report size with content, and bad input gives exit code 2 and a reason (class
+Plot, on a run without the on-line estimator: no on-line figure); on a run with it, the on-line
+figure too (class PlotOnline).
 
-  plot_test.py --log RUN.lcmlog --types-dir DIR --workdir DIR
+  plot_test.py --log RUN.lcmlog --types-dir DIR --workdir DIR [Plot | PlotOnline]
 """
 
 from __future__ import annotations
@@ -25,31 +27,36 @@ def run_plot(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+def check_figures(test: unittest.TestCase, out: Path, figures: tuple[str, ...]) -> None:
+    """Plots ARGS.log into `out`: exactly `figures` are listed, each a nonblank PNG."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    for f in figures:
+        (out / f).unlink(missing_ok=True)
+    r = run_plot(ARGS.log, "--out", str(out))
+    test.assertEqual(r.returncode, 0, r.stderr)
+    listed = [Path(line).name for line in r.stdout.split()]
+    test.assertEqual(sorted(listed), sorted(figures), r.stdout)
+    for f in figures:
+        path = out / f
+        test.assertTrue(path.is_file(), f)
+        test.assertEqual(path.read_bytes()[:8], b"\x89PNG\r\n\x1a\n", f)
+        test.assertGreater(path.stat().st_size, 30_000, f)
+        img = mpimg.imread(path)
+        h, w = img.shape[:2]
+        test.assertGreater(w, 1000, f)
+        test.assertGreater(h, 500, f)
+        # Mostly white background with plotted content: not blank, not one colour.
+        gray = img[..., :3].mean(axis=2)
+        test.assertGreater(float((gray < 0.5).mean()), 0.005, f"{f} looks blank")
+        test.assertGreater(float(np.std(gray)), 0.05, f"{f} looks blank")
+
+
 class Plot(unittest.TestCase):
     def test_a_recorded_run_gives_every_figure_as_a_nonblank_png_and_lists_it(self):
-        import matplotlib.image as mpimg
-        import numpy as np
-
-        out = Path(ARGS.workdir) / "figures"
-        for f in FIGURES:
-            (out / f).unlink(missing_ok=True)
-        r = run_plot(ARGS.log, "--out", str(out))
-        self.assertEqual(r.returncode, 0, r.stderr)
-        listed = [Path(line).name for line in r.stdout.split()]
-        self.assertEqual(sorted(listed), sorted(FIGURES), r.stdout)
-        for f in FIGURES:
-            path = out / f
-            self.assertTrue(path.is_file(), f)
-            self.assertEqual(path.read_bytes()[:8], b"\x89PNG\r\n\x1a\n", f)
-            self.assertGreater(path.stat().st_size, 30_000, f)
-            img = mpimg.imread(path)
-            h, w = img.shape[:2]
-            self.assertGreater(w, 1000, f)
-            self.assertGreater(h, 500, f)
-            # Mostly white background with plotted content: not blank, not one colour.
-            gray = img[..., :3].mean(axis=2)
-            self.assertGreater(float((gray < 0.5).mean()), 0.005, f"{f} looks blank")
-            self.assertGreater(float(np.std(gray)), 0.05, f"{f} looks blank")
+        # A run without the on-line estimator has no on-line figure.
+        check_figures(self, Path(ARGS.workdir) / "figures", FIGURES)
 
     def test_a_missing_file_is_an_error_that_names_it(self):
         r = run_plot(str(Path(ARGS.workdir) / "no-such.lcmlog"))
@@ -85,6 +92,17 @@ class Plot(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("no BLDC_DRIVE_SAMPLES", r.stderr)
         self.assertIn("BLDC_PLANT_TRUTH", r.stderr)  # and says what the log has
+
+
+class PlotOnline(unittest.TestCase):
+    def test_a_run_with_the_online_estimator_also_gives_the_online_figure(self):
+        out = Path(ARGS.workdir) / "figures"
+        check_figures(self, out, FIGURES + ("online_parameters.png",))
+        # Six panels (five estimates and the winding's temperature) make a tall figure.
+        import matplotlib.image as mpimg
+
+        h, w = mpimg.imread(out / "online_parameters.png").shape[:2]
+        self.assertGreater(h, w)
 
 
 def main() -> int:
