@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Records the LCM log of one lockstep paper run (bldc-plant + bldc-drive + lcm-logger) for the
 plot and replay tests: the ctest fixtures RecordedLockstepRun and RecordedOnlineLockstepRun. A
-recording that lost messages is made again (up to three times).
+recording that lost messages is made again (up to five times).
 
   record_lockstep_log.py --plant BIN --drive BIN --logger BIN --url URL --out FILE
                          --types-dir BUILD/lcm_types/python [--seed N]
@@ -124,7 +124,7 @@ def main() -> int:
     # Lockstep publishes ~13x faster than real time: on a loaded machine lcm-logger can still
     # fall behind and the kernel drop datagrams. That is not what the plot and replay tests
     # test, so a lossy recording is made again (and reported).
-    for attempt in range(1, 4):
+    for attempt in range(1, 6):
         record(a, out)
         problems = lost_messages(out, a.types_dir)
         if not problems:
