@@ -149,7 +149,11 @@ void CanInverterServer::PortReadSample(void* ctx, bldc_inv_sample* out) {
   constexpr double kTwoPi = 6.283185307179586;
   double theta = std::fmod(x.measured.theta_rad, kTwoPi);  // in double, before the float
   if (theta < 0.0) theta += kTwoPi;
-  for (std::size_t k = 0; k < 3; ++k) out->i_A[k] = static_cast<float>(x.measured.i_A[k]);
+  out->bridge_closed = x.bridge_on;  // what drove the period: the delay line's, not the newest
+  for (std::size_t k = 0; k < 3; ++k) {
+    out->u_V[k] = static_cast<float>(x.u_V[k]);
+    out->i_A[k] = static_cast<float>(x.measured.i_A[k]);
+  }
   out->theta_rad = static_cast<float>(theta);
   out->omega_rad_s = static_cast<float>(x.measured.omega_rad_s);
   out->bus_V = static_cast<float>(self->loop_.Options().bus_V);

@@ -10,9 +10,10 @@
 ///
 /// The port: send → CanBus::Send (bounded wait); the clock → the monotonic clock; set_bridge →
 /// PowerStage::Apply, the stage's guard configured off (the library runs its own, on the
-/// measured currents); the sample →
-/// the stage's newest measurement (angle wrapped to [0, 2π)), the plant time in µs as the
-/// sample clock, an integrator failure as the hardware fault bit.
+/// measured currents); the sample → the stage's newest measurement (angle wrapped to
+/// [0, 2π)) with the voltage and bridge that drove its period (the delay line's set-point, so
+/// the Feedback is right with plant.setpoint_delay_periods), the plant time in µs as the sample
+/// clock, an integrator failure as the hardware fault bit.
 ///
 /// Lockstep: each set-point the library takes (applied, or refused as stale) steps the plant
 /// exactly one period and the period's call sends the Feedback sampled at its end. Real time:

@@ -149,19 +149,23 @@ cat "${out}/can_nf.txt"
   fail "20 dB: CAN estimates differ from the emulator link's"
 # Delay-aware control over CAN: at 250 us the virtual inverter applies each set-point a period
 # late, as hardware does, and the drive predicts over it (its default for that delay in
-# lockstep); its tracking must stay within 1.2 x the emulator link's without delay. Noise-free:
-# CAN scores on the measured speed, which is then the true one.
+# lockstep). Noise-free: CAN scores on the measured speed, which is then the true one.
 both=(--period-us 250)
 run_emulator emulator_250us --no-noise
 both=(--period-us 250 --setpoint-delay-periods 1)
+run_emulator emulator_250us_delayed --no-noise
 run_can can_250us_delayed --no-noise
 both=()
-# Reported, not yet checked: the virtual inverter's Feedback reports the newest set-point as
-# the applied voltage, not the one the delayed stage held, so the identifier integrates the
-# wrong voltage over CAN (2.5x / 6.8x / - the emulator link's RMS when last measured).
+# The transport: the Feedback reports the voltage that drove each period (the delayed stage's,
+# from the port), so CAN gives the delayed emulator link's run.
+"${python}" "${src}/compare_summaries.py" --reference "${out}/emulator_250us_delayed.json" \
+  --candidate "${out}/can_250us_delayed.json" --estimate-rel-tol 1e-3 --rms-abs-tol 0.05 \
+  --peak-i-abs-tol 0.05 || fail "250 us delayed: CAN summary differs from the emulator link's"
+# The delay-aware law against the undelayed run (issue 15's target is 1.2 x; 1.35 x in the
+# second window when last measured): guarded against regressions at 1.5 x.
 "${python}" "${src}/compare_summaries.py" --reference "${out}/emulator_250us.json" \
-  --candidate "${out}/can_250us_delayed.json" --estimate-rel-tol 1 --rms-max-ratio 1.2 ||
-  say "250 us: delayed CAN tracking beyond 1.2 x the emulator link's (known, not yet a failure)"
+  --candidate "${out}/can_250us_delayed.json" --estimate-rel-tol 1e-3 --rms-max-ratio 1.5 ||
+  fail "250 us: delayed CAN tracking beyond 1.5 x the undelayed emulator link's"
 
 for name in can_nf can_20db can_250us_delayed; do
   "${python}" "${src}/dbc_check.py" --dbc "${dbc}" --candump "${out}/${name}.candump" \

@@ -184,8 +184,7 @@ static bldc_inv_rx on_setpoint(bldc_inv* inv, const bldc_inv_command* c, uint64_
 }
 
 bldc_inv_rx bldc_inv_on_frame(bldc_inv* inv, const bldc_inv_frame* frame) {
-  if (frame->extended ||
-      frame->id != bldc_inv_can_id(BLDC_INV_MSG_COMMAND, inv->config.node_id)) {
+  if (frame->extended || frame->id != bldc_inv_can_id(BLDC_INV_MSG_COMMAND, inv->config.node_id)) {
     return BLDC_INV_RX_IGNORED;
   }
   bldc_inv_command c;
@@ -221,15 +220,15 @@ void bldc_inv_on_period(bldc_inv* inv) {
   inv->hw_fault_bits = s.hw_fault_bits;
   bldc_inv_guard_period(&inv->guard);
 
-  /* What the period that ended at this sample had applied. */
-  bool on = inv->bridge.closed;
+  /* What the period that ended at this sample had applied, as the port saw it. */
+  bool on = s.bridge_closed;
   const bool latched = bldc_inv_guard_check_current_f32(&inv->guard, s.i_A);
   if (latched || (s.hw_fault_bits & BLDC_INV_STATUS_HW_FAULT) != 0u) {
     if (inv->bridge.closed) open_bridge(inv);
     on = false; /* reported as open from the trip on */
   }
   inv->reported_bridge_on = on;
-  for (int k = 0; k < 3; ++k) inv->reported_u_V[k] = on ? inv->bridge.u_V[k] : 0.0f;
+  for (int k = 0; k < 3; ++k) inv->reported_u_V[k] = on ? s.u_V[k] : 0.0f;
   send_feedback(inv, &s);
   report_faults(inv);
 

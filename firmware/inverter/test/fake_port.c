@@ -14,7 +14,13 @@ static void fake_set_bridge(void* ctx, const bldc_inv_bridge* b) {
   p->bridge = *b;
   ++p->bridge_calls;
 }
-static void fake_read(void* ctx, bldc_inv_sample* out) { *out = ((fake_port*)ctx)->sample; }
+static void fake_read(void* ctx, bldc_inv_sample* out) {
+  const fake_port* p = (const fake_port*)ctx;
+  *out = p->sample;
+  if (p->hold_applied) return;
+  out->bridge_closed = p->bridge.closed;
+  for (int k = 0; k < 3; ++k) out->u_V[k] = p->bridge.u_V[k];
+}
 
 void fake_port_init(fake_port* p, bldc_inv_port* port) {
   memset(p, 0, sizeof *p);

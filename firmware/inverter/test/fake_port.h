@@ -1,6 +1,8 @@
 #ifndef BLDC_INV_TEST_FAKE_PORT_H
 #define BLDC_INV_TEST_FAKE_PORT_H
-/* A port that records: the frames sent, the bridge as last set, a settable clock and sample. */
+/* A port that records: the frames sent, the bridge as last set, a settable clock and sample.
+ * Unless hold_applied is set, a sample reports the bridge as last set as what drove its period
+ * (a stage without delay); with it, the sample's own bridge_closed and u_V are reported. */
 
 #include "bldc_inv/inverter.h"
 
@@ -14,6 +16,7 @@ typedef struct {
   bldc_inv_frame sent[FAKE_PORT_MAX_FRAMES];
   int n_sent;
   bool refuse_sends;
+  bool hold_applied;
 } fake_port;
 
 void fake_port_init(fake_port* p, bldc_inv_port* port);

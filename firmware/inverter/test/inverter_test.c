@@ -2,10 +2,11 @@
  * against a recording fake port (the guard's own are in guard_test.c). Built for the host and
  * for the Cortex-M4F image. */
 
+#include "bldc_inv/inverter.h"
+
 #include <string.h>
 
 #include "bldc_inv/e2e.h"
-#include "bldc_inv/inverter.h"
 #include "bldc_inv/protocol.h"
 #include "check.h"
 #include "fake_port.h"
@@ -86,7 +87,8 @@ static void test_the_command_codec_round_trips_and_rejects_every_corruption(void
   CHECK(bldc_inv_decode_command(&g, NODE, &c) == BLDC_INV_CODEC_WRONG_ID);
   g = f; /* a reserved bit with a valid CRC */
   g.data[3] |= 0x80u;
-  const uint16_t crc = bldc_inv_crc16(bldc_inv_data_id(BLDC_INV_MSG_COMMAND, NODE), g.data + 2, 14u);
+  const uint16_t crc =
+      bldc_inv_crc16(bldc_inv_data_id(BLDC_INV_MSG_COMMAND, NODE), g.data + 2, 14u);
   g.data[0] = (uint8_t)crc;
   g.data[1] = (uint8_t)(crc >> 8);
   CHECK(bldc_inv_decode_command(&g, NODE, &c) == BLDC_INV_CODEC_BAD_FIELD);
@@ -182,6 +184,36 @@ static void test_a_probe_is_answered_and_a_set_point_closes_the_bridge(void) {
   CHECK(u32_at(fb, 24) == 0u && u32_at(fb, 28) == 100u);
   CHECK(bldc_inv_get_state(&b.inv) == BLDC_INV_STATE_RUNNING);
   CHECK(b.inv.counters.commands == 2u && b.inv.counters.sync_requests == 1u);
+}
+
+/* A stage that applies each set-point a period late: the Feedback reports the voltage the
+ * port says drove the period, not the newest set-point, and a trip still reports it open. */
+static void test_the_feedback_reports_what_the_port_applied_not_the_newest_set_point(void) {
+  bench b;
+  bldc_inv_config c;
+  bldc_inv_default_config(&c, NODE);
+  c.trip_current_A = 20.0f;
+  bench_init(&b, &c);
+  b.fake.hold_applied = true;
+  bldc_inv_frame f = command(&b.drv, 10.0f, true, false, 0);
+  CHECK(bldc_inv_on_frame(&b.inv, &f) == BLDC_INV_RX_SETPOINT);
+  period(&b); /* the bridge still open over this period */
+  const bldc_inv_frame* fb = fake_port_last(&b.fake, BLDC_INV_FEEDBACK_BASE_ID);
+  CHECK(fb->data[3] == 0u && (int16_t)u16_at(fb, 18) == 0);
+  CHECK(bldc_inv_get_state(&b.inv) == BLDC_INV_STATE_READY);
+  b.fake.sample.bridge_closed = true; /* now the 10 V set-point drives the stage */
+  b.fake.sample.u_V[0] = 10.0f;
+  b.fake.sample.u_V[1] = -10.0f;
+  f = command(&b.drv, 20.0f, true, false, 0);
+  CHECK(bldc_inv_on_frame(&b.inv, &f) == BLDC_INV_RX_SETPOINT);
+  period(&b);
+  fb = fake_port_last(&b.fake, BLDC_INV_FEEDBACK_BASE_ID);
+  CHECK(fb->data[3] == 1u && (int16_t)u16_at(fb, 18) == 1000 && (int16_t)u16_at(fb, 20) == -1000);
+  CHECK(bldc_inv_get_state(&b.inv) == BLDC_INV_STATE_RUNNING);
+  b.fake.sample.i_A[0] = 25.0f; /* over the trip: reported open from the trip on */
+  period(&b);
+  fb = fake_port_last(&b.fake, BLDC_INV_FEEDBACK_BASE_ID);
+  CHECK(fb->data[3] == 0u && (int16_t)u16_at(fb, 18) == 0 && !b.fake.bridge.closed);
 }
 
 static void test_corrupted_repeated_and_misaddressed_commands_are_never_acted_on(void) {
@@ -290,7 +322,7 @@ static void test_an_over_current_trip_latches_until_a_disabling_command(void) {
   CHECK(bldc_inv_on_frame(&b.inv, &f) == BLDC_INV_RX_SETPOINT && !b.fake.bridge.closed);
   period(&b);
   CHECK(fake_port_count(&b.fake, BLDC_INV_FAULT_BASE_ID) == 1); /* per new condition */
-  f = command(&b.drv, 0.0f, false, false, 0); /* the fault reset */
+  f = command(&b.drv, 0.0f, false, false, 0);                   /* the fault reset */
   CHECK(bldc_inv_on_frame(&b.inv, &f) == BLDC_INV_RX_SETPOINT);
   period(&b);
   CHECK(u32_at(fake_port_last(&b.fake, BLDC_INV_FEEDBACK_BASE_ID), 24) == 0u);
@@ -358,6 +390,8 @@ static const test_case kTests[] = {
      test_a_probe_is_answered_and_a_set_point_closes_the_bridge},
     {"CorruptedRepeatedAndMisaddressedCommandsAreNeverActedOn",
      test_corrupted_repeated_and_misaddressed_commands_are_never_acted_on},
+    {"TheFeedbackReportsWhatThePortAppliedNotTheNewestSetPoint",
+     test_the_feedback_reports_what_the_port_applied_not_the_newest_set_point},
     {"AStaleSetPointIsRefusedALateOneCoastsAndADisableNever",
      test_a_stale_set_point_is_refused_a_late_one_coasts_and_a_disable_never},
     {"TheWatchdogOpensTheBridgeAndSendsOneFaultFrame",

@@ -37,8 +37,13 @@
 extern "C" {
 #endif
 
-/* The newest sample of the power stage, taken at the end of a period. */
+/* The newest sample of the power stage, taken at the end of a period, with the bridge state
+ * that drove that period: the port knows it, the library does not (a set-point given to
+ * set_bridge drives the bridge from the next PWM update on, and a stage may hold it longer
+ * still), so the Feedback reports what the port says was applied, not the newest set-point. */
 typedef struct {
+  bool bridge_closed;      /* the bridge over the period this sample ends */
+  float u_V[3];            /* the phase voltages applied over that period [V]; 0 when open */
   float i_A[3];            /* phase currents [A] */
   float theta_rad;         /* electrical rotor angle [rad], [0, 2pi) */
   float omega_rad_s;       /* electrical speed [rad/s] */
@@ -64,17 +69,17 @@ typedef struct {
   uint64_t (*now_us)(void* ctx);
   /* Applies the bridge state from the next PWM update on. */
   void (*set_bridge)(void* ctx, const bldc_inv_bridge* bridge);
-  /* The newest sample (the one the current period ended with). */
+  /* The newest sample (the one the current period ended with) and what drove that period. */
   void (*read_sample)(void* ctx, bldc_inv_sample* out);
 } bldc_inv_port;
 
 typedef struct {
-  uint8_t node_id;          /* 0..BLDC_INV_MAX_NODE_ID */
-  uint32_t period_us;       /* the control period [us], > 0 */
-  uint32_t hold_periods;    /* set-point lifetime [periods]; 0: held until the next */
-  uint32_t watchdog_us;     /* no set-point for longer opens the bridge; 0: none */
-  float trip_current_A;     /* |i_k| above it trips and latches; 0: none */
-  uint32_t heartbeat_us;    /* Heartbeat period [us]; 0: none */
+  uint8_t node_id;           /* 0..BLDC_INV_MAX_NODE_ID */
+  uint32_t period_us;        /* the control period [us], > 0 */
+  uint32_t hold_periods;     /* set-point lifetime [periods]; 0: held until the next */
+  uint32_t watchdog_us;      /* no set-point for longer opens the bridge; 0: none */
+  float trip_current_A;      /* |i_k| above it trips and latches; 0: none */
+  uint32_t heartbeat_us;     /* Heartbeat period [us]; 0: none */
   uint8_t command_max_delta; /* largest Command counter jump still accepted */
 } bldc_inv_config;
 
@@ -85,7 +90,7 @@ void bldc_inv_default_config(bldc_inv_config* c, uint8_t node_id);
 /* Counters; they wrap at 2^32. Those of the protections (setpoints, stale_setpoints, coast_*,
  * watchdog_trips, over_current_trips) are the guard's, copied at the end of every call. */
 typedef struct {
-  uint32_t commands;        /* usable Commands (set-points and sync requests) */
+  uint32_t commands; /* usable Commands (set-points and sync requests) */
   uint32_t sync_requests;
   uint32_t e2e_rejected;    /* this node's Commands that failed the E2E check */
   uint32_t lost_commands;   /* Commands skipped by accepted counter jumps */
@@ -109,12 +114,12 @@ typedef struct {
   bldc_inv_port port;
   bldc_inv_e2e_receiver command_rx;
   bldc_inv_counters counters;
-  bldc_inv_bridge bridge;          /* as last set */
-  float reported_u_V[3];           /* applied over the period ending at the newest sample */
+  bldc_inv_bridge bridge; /* as last set */
+  float reported_u_V[3];  /* the port's, for the newest sample; 0 from a trip on */
   bool reported_bridge_on;
-  uint32_t latest_sample_time_us;  /* of the newest sample */
-  uint32_t hw_fault_bits;          /* of the newest sample */
-  bldc_inv_guard guard;            /* lifetime, watchdog, over-current latch */
+  uint32_t latest_sample_time_us; /* of the newest sample */
+  uint32_t hw_fault_bits;         /* of the newest sample */
+  bldc_inv_guard guard;           /* lifetime, watchdog, over-current latch */
   uint64_t start_us;
   uint64_t next_heartbeat_us;
   uint32_t reported_fault_bits;
@@ -173,9 +178,7 @@ static inline const bldc_inv_bridge* bldc_inv_get_bridge(const bldc_inv* inv) {
   return &inv->bridge;
 }
 /* The protections' state (watchdog trip, over-current latch: bldc_inv/guard.h). */
-static inline const bldc_inv_guard* bldc_inv_get_guard(const bldc_inv* inv) {
-  return &inv->guard;
-}
+static inline const bldc_inv_guard* bldc_inv_get_guard(const bldc_inv* inv) { return &inv->guard; }
 
 #ifdef __cplusplus
 }

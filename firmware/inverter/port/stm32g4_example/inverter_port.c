@@ -26,11 +26,12 @@
 
 typedef struct {
   FDCAN_HandleTypeDef* fdcan;
-  uint32_t clock_high;  /* extends TIM2's 32 bits to 64 */
+  uint32_t clock_high; /* extends TIM2's 32 bits to 64 */
   uint32_t clock_last;
-  float bus_V;          /* of the newest sample: also scales the duty */
+  float bus_V; /* of the newest sample: also scales the duty */
   float omega_rad_s;
   uint32_t theta_last_counts;
+  bldc_inv_bridge pending; /* as last set: preloaded, in force from the next update event */
   bldc_inv_sample sample;
 } g4_port;
 
@@ -73,7 +74,8 @@ static uint32_t compare_of(float u_V, float bus_V, uint32_t arr) {
 }
 
 static void port_set_bridge(void* ctx, const bldc_inv_bridge* b) {
-  const g4_port* p = (const g4_port*)ctx;
+  g4_port* p = (g4_port*)ctx;
+  p->pending = *b;
   if (!b->closed) {
     board_tim1_outputs(0);
     return;
@@ -106,6 +108,10 @@ void inverter_port_adc_done(void);
 void inverter_port_adc_done(void) {
   g4_port* p = &g_port;
   bldc_inv_sample* s = &p->sample;
+  /* What drove the period ending now: the set-point written in the previous interrupt, taken
+   * over by the update event since (this interrupt's own writes act from the next one). */
+  s->bridge_closed = p->pending.closed;
+  for (int k = 0; k < 3; ++k) s->u_V[k] = p->pending.closed ? p->pending.u_V[k] : 0.0f;
   for (int k = 0; k < 3; ++k) {
     s->i_A[k] = ((float)board_adc_injected(k + 1) - CURRENT_ZERO_COUNTS) * CURRENT_A_PER_COUNT;
   }
@@ -119,8 +125,7 @@ void inverter_port_adc_done(void) {
   int32_t d = step;
   if (d > (int32_t)(ENCODER_COUNTS_PER_ELEC_TURN / 2u)) d -= (int32_t)ENCODER_COUNTS_PER_ELEC_TURN;
   if (d < -(int32_t)(ENCODER_COUNTS_PER_ELEC_TURN / 2u)) d += (int32_t)ENCODER_COUNTS_PER_ELEC_TURN;
-  s->omega_rad_s = (float)d * (6.2831853f / (float)ENCODER_COUNTS_PER_ELEC_TURN) *
-                   (float)PWM_HZ;
+  s->omega_rad_s = (float)d * (6.2831853f / (float)ENCODER_COUNTS_PER_ELEC_TURN) * (float)PWM_HZ;
   s->sample_time_us = board_tim2_count_us();
   s->hw_fault_bits = 0u; /* e.g. the gate driver's fault pin: BLDC_INV_STATUS_HW_FAULT */
 
@@ -132,7 +137,9 @@ void inverter_port_adc_done(void) {
     f.extended = h.IdType != FDCAN_STANDARD_ID;
     f.fd = h.FDFormat == FDCAN_FD_CAN;
     f.brs = h.BitRateSwitch == FDCAN_BRS_ON;
-    f.len = h.DataLength == FDCAN_DLC_BYTES_16 ? 16u : h.DataLength == FDCAN_DLC_BYTES_32 ? 32u : 8u;
+    f.len = h.DataLength == FDCAN_DLC_BYTES_16   ? 16u
+            : h.DataLength == FDCAN_DLC_BYTES_32 ? 32u
+                                                 : 8u;
     (void)bldc_inv_on_frame(&g_inverter, &f);
   }
   bldc_inv_on_period(&g_inverter);
