@@ -16,9 +16,9 @@ namespace {
 // Frame age is not checked (see the class comment): the receivers get an unbounded age.
 constexpr std::int64_t kNoAgeLimit = std::numeric_limits<std::int64_t>::max();
 constexpr int kMaxDrainOnOpen = 1024;
-/// Frames taken per polled Read at most (a Feedback and a few heartbeats per period are normal;
-/// the rest waits for the next period, so one Read stays bounded in time).
-constexpr int kMaxFramesPerPoll = 64;
+/// Frames one real-time Read takes at most while it waits for a Feedback (one Feedback and a
+/// few heartbeats per period are normal): a flood of other frames cannot hold it longer.
+constexpr int kMaxFramesPerRead = 64;
 
 bool IsLinkFailure(transport::CanStatus s) noexcept {
   return s == transport::CanStatus::kBusOff || s == transport::CanStatus::kNoInterface ||
@@ -287,7 +287,7 @@ DriverStatus CanDriver::Read(Feedback& out, std::int64_t deadline_ns) noexcept {
     return Deliver(probe_sample_, out, rt::MonotonicNowNs());
   }
   return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns)
-                                                   : ReadPolled(out);
+                                                   : ReadNext(out, deadline_ns);
 }
 
 DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
@@ -314,21 +314,23 @@ DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) no
   }
 }
 
-DriverStatus CanDriver::ReadPolled(Feedback& out) noexcept {
-  wire::InverterFeedback newest;
-  bool got = false;
-  std::int64_t now_ns = rt::MonotonicNowNs();
-  for (int k = 0; k < kMaxFramesPerPoll; ++k) {
+DriverStatus CanDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept {
+  for (int k = 0; k < kMaxFramesPerRead; ++k) {
     wire::CanFrame f{};
-    const transport::CanStatus s =
-        bus_.Receive(f, now_ns);  // deadline now: take only what is queued
-    now_ns = rt::MonotonicNowNs();
+    const transport::CanStatus s = bus_.Receive(f, deadline_ns);
+    const std::int64_t now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) return LinkFailure(s);
-    if (s != transport::CanStatus::kOk) break;
-    const DriverStatus h = Handle(f, now_ns, newest, got, out);
+    if (s == transport::CanStatus::kTimeout || s == transport::CanStatus::kInvalidFrame) {
+      if (s == transport::CanStatus::kTimeout && now_ns >= deadline_ns) break;
+      continue;  // a bus that does not wait (test::FakeCanBus): poll on
+    }
+    wire::InverterFeedback m;
+    bool got = false;
+    const DriverStatus h = Handle(f, now_ns, m, got, out);
     if (h != DriverStatus::kOk) return h;
+    if (got) return Deliver(m, out, now_ns);
   }
-  if (got) return Deliver(newest, out, now_ns);
+  const std::int64_t now_ns = rt::MonotonicNowNs();
   if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) return LinkLost();
   return DriverStatus::kNoNewSample;
 }

@@ -12,10 +12,6 @@
 namespace bldc::drivers {
 namespace {
 
-/// Upper bound on the messages one polled Read drains (keeps the call bounded in time even if
-/// the peer floods the socket; the rest waits for the next Read).
-constexpr int kMaxDrainPerRead = 256;
-
 bool AllFinite(const core::PhaseArray& u) noexcept {
   return std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
 }
@@ -219,7 +215,7 @@ DriverStatus EmulatorDriver::Read(Feedback& out, std::int64_t deadline_ns) noexc
   if (!open_) return DriverStatus::kNotOpen;
   if (link_lost_) return DriverStatus::kLinkLost;
   return config_.timing == core::Timing::kLockstep ? ReadLockstep(out, deadline_ns)
-                                                   : ReadPolled(out);
+                                                   : ReadNext(out, deadline_ns);
 }
 
 DriverStatus EmulatorDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept {
@@ -272,49 +268,26 @@ transport::SocketStatus EmulatorDriver::ReceiveFromRing(std::size_t& n, std::int
   }
 }
 
-DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
-  wire::SampleFrame newest;
-  bool have_newest = false;
-  bool closed = false;
-  bool bad_frame = false;
-  std::uint8_t stall_flag = 0;
-  std::int64_t stall_sum_ns = 0;
-  for (int k = 0; k < kMaxDrainPerRead; ++k) {
+DriverStatus EmulatorDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept {
+  for (;;) {
     std::size_t n = 0;
-    const transport::SocketStatus st = socket_.TryReceive(rx_, n);
-    if (st == transport::SocketStatus::kWouldBlock) break;
+    const transport::SocketStatus st = socket_.Receive(rx_, n, deadline_ns, 0);
+    if (st == transport::SocketStatus::kTimeout) break;
     if (st == transport::SocketStatus::kTruncated) {
       link_.CountProtocolError();
-      bad_frame = true;
-      continue;
+      return DriverStatus::kProtocolError;
     }
-    if (st != transport::SocketStatus::kOk) {
-      closed = true;
-      break;
-    }
+    if (st != transport::SocketStatus::kOk) return LinkLost();
     wire::SampleFrame s;
-    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk) {
-      link_.CountProtocolError();
-      bad_frame = true;
-      continue;
+    if (Decode(std::span<const std::byte>(rx_.data(), n), s) != wire::DecodeStatus::kOk ||
+        (have_sample_ && s.sequence <= last_returned_sample_)) {
+      link_.CountProtocolError();  // malformed, or not after the last one: never reordered
+      return DriverStatus::kProtocolError;
     }
     NoteRoundTrip(s, rt::MonotonicNowNs());
-    // A stall reported by a sample drained and skipped is the newest one's to report.
-    if ((s.flags & wire::kSampleAfterStall) != 0) {
-      stall_flag = wire::kSampleAfterStall;
-      stall_sum_ns += s.stall_ns;
-    }
-    if (have_newest) ++stats_.samples_skipped;
-    if (!have_newest || s.sequence > newest.sequence) newest = s;
-    have_newest = true;
+    if (have_sample_) stats_.samples_lost += s.sequence - last_returned_sample_ - 1;
+    return Deliver(s, out);
   }
-  if (have_newest && (!have_sample_ || newest.sequence > last_returned_sample_)) {
-    newest.flags |= stall_flag;
-    newest.stall_ns = stall_sum_ns;
-    return Deliver(newest, out);  // a close seen meanwhile is reported by the next Read
-  }
-  if (closed) return LinkLost();
-  if (bad_frame) return DriverStatus::kProtocolError;
   if (hello_.stall_absorb_ns > 0 && have_sample_) {
     const std::int64_t silent_ns = rt::MonotonicNowNs() - last_sample_ns_;
     if (silent_ns >= hello_.stall_absorb_ns && silent_ns <= hello_.stall_limit_ns) {
@@ -326,6 +299,7 @@ DriverStatus EmulatorDriver::ReadPolled(Feedback& out) noexcept {
 
 LinkHealth EmulatorDriver::Health() const noexcept {
   LinkHealth h = link_.Health();
+  h.frames_lost = stats_.samples_lost;
   h.stalls_absorbed = stalls_absorbed_;
   h.stall_held_total_ms = stall_held_total_ms_;
   h.stall_held_max_ms = stall_held_max_ms_;

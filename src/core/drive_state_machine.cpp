@@ -164,8 +164,12 @@ void DriveStateMachine::CheckStuck(const Measurement& m) noexcept {
                     m.omega_rad_s == last_fresh_.omega_rad_s;
   last_fresh_ = m;
   have_last_fresh_ = true;
+  // The voltage that drove the period ending at this sample, as the power stage reports it
+  // (else the last command): a measurement frozen under it is stuck.
   double u_max_V = 0.0;
-  for (const double u : u_V_) u_max_V = std::max(u_max_V, std::abs(u));
+  for (const double u : m.u_applied_valid ? m.u_applied_V : u_V_) {
+    u_max_V = std::max(u_max_V, std::abs(u));
+  }
   const bool driving = (state_ == DriveState::kIdentify || state_ == DriveState::kControl) &&
                        u_max_V > config_.stuck_min_voltage_V;
   stuck_count_ = same && driving ? stuck_count_ + 1 : 0;

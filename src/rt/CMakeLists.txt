@@ -1,5 +1,5 @@
 # Real-time primitives: clock reads, the SPSC telemetry queue, the latest-value command mailbox,
-# the absolute-deadline periodic timer, RT thread set-up, the latency histogram, the stop flag.
+# the absolute-deadline periodic timer, the sample clock's phase, RT thread set-up, the latency histogram, the stop flag.
 # Standard library and POSIX only; nothing here links the core, the plant or LCM (the header-only
 # defect check bldc/core/check.hpp is the one core header used).
 find_package(Threads REQUIRED)
@@ -10,6 +10,7 @@ add_library(bldc_rt
   realtime_setup.cpp
   cpu_latency_guard.cpp
   latency_histogram.cpp
+  sample_clock.cpp
   stop_flag.cpp
 )
 add_library(bldc::rt ALIAS bldc_rt)

@@ -1,5 +1,6 @@
 #include "bldc/rt/clock.hpp"
 
+#include <cerrno>
 #include <ctime>
 
 namespace bldc::rt {
@@ -17,5 +18,14 @@ std::int64_t ReadNs(clockid_t clock) noexcept {
 std::int64_t MonotonicNowNs() noexcept { return ReadNs(CLOCK_MONOTONIC); }
 
 std::int64_t RealtimeNowUs() noexcept { return ReadNs(CLOCK_REALTIME) / kNsPerUs; }
+
+void SleepUntilNs(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / kNsPerS);
+  ts.tv_nsec = static_cast<long>(deadline_ns % kNsPerS);
+  // clock_nanosleep returns the error number instead of setting errno.
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
 
 }  // namespace bldc::rt

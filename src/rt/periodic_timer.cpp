@@ -1,25 +1,9 @@
 #include "bldc/rt/periodic_timer.hpp"
 
-#include <cerrno>
-#include <ctime>
-
 #include "bldc/core/check.hpp"
 #include "bldc/rt/clock.hpp"
 
 namespace bldc::rt {
-namespace {
-
-void SleepUntilNs(std::int64_t deadline_ns) noexcept {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline_ns / kNsPerS);
-  ts.tv_nsec = static_cast<long>(deadline_ns % kNsPerS);
-  // clock_nanosleep returns the error number instead of setting errno. With an absolute
-  // deadline, retrying after a signal cannot stretch the period.
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
-
-}  // namespace
 
 SlotPlan PlanNextSlot(std::int64_t deadline_ns, std::int64_t now_ns,
                       std::int64_t period_ns) noexcept {

@@ -13,7 +13,7 @@
 
 #include "bldc/rt/clock.hpp"
 #include "bldc/rt/latest_value.hpp"
-#include "bldc/rt/periodic_timer.hpp"
+#include "bldc/rt/sample_clock.hpp"
 #include "bldc/rt/spsc_queue.hpp"
 #include "bldc/rt/stop_flag.hpp"
 #include "bldc/server/command_intake.hpp"
@@ -140,21 +140,40 @@ void DriveServer::Impl::ControlThread() noexcept {
   const auto lockstep_timeout_ns =
       static_cast<std::int64_t>(std::llround(cfg.lockstep_timeout_s * 1e9));
   const bool realtime = cfg.timing == Timing::kRealtime;
-  rt::PeriodicTimer timer(period_ns);
-  timer.Start(rt::MonotonicNowNs() + period_ns);
+  // Real time runs on the power stage's samples as they arrive (its period is the stage's):
+  // a cycle per sample, or one per period of silence (rt::SampleCadence).
+  rt::SampleCadence cadence(period_ns, rt::MonotonicNowNs());
 
   drivers::Feedback fb;
+  if (realtime) {
+    // The stage's samples from before this loop started are not its to act on: it starts on
+    // the next one (their count is in the link's samples_received).
+    while (driver->Read(fb, 0) == drivers::DriverStatus::kOk) {
+    }
+  }
   core::DriveCommand command;
   CycleRecord rec;
   bool enabled = false;
   double first_t_s = std::nan("");
   std::int64_t sequence = 0;
   while (!rt::StopRequested()) {
-    rt::WakeInfo wake{};
-    if (realtime) wake = timer.WaitNext();
-    const std::int64_t t0_ns = rt::MonotonicNowNs();
+    // A lockstep cycle includes its wait for the answer; a real-time one starts on its sample.
+    const std::int64_t read_ns = rt::MonotonicNowNs();
     const drivers::DriverStatus status =
-        driver->Read(fb, realtime ? t0_ns : t0_ns + lockstep_timeout_ns);
+        driver->Read(fb, realtime ? cadence.deadline_ns() : read_ns + lockstep_timeout_ns);
+    // A silent cycle runs at the deadline even on a transport that cannot wait for it (a test
+    // double): the cadence never runs faster than the period.
+    const bool silent = status == drivers::DriverStatus::kNoNewSample ||
+                        status == drivers::DriverStatus::kPeerHolding;
+    if (realtime && silent) rt::SleepUntilNs(cadence.deadline_ns());
+    const std::int64_t t0_ns = realtime ? rt::MonotonicNowNs() : read_ns;
+    rt::SampleCadence::Cycle wake{};
+    if (realtime) {
+      // A peer fault's sample may be the previous one (a CAN Fault frame): not on the clock.
+      wake = status == drivers::DriverStatus::kOk
+                 ? cadence.OnSample(std::llround(fb.measurement.t_s * 1e9), t0_ns, fb.after_stall)
+                 : cadence.OnSilence(t0_ns);
+    }
     core::CycleInput in;
     in.status = ToSampleStatus(status);
     in.measurement = fb.measurement;
@@ -199,14 +218,14 @@ void DriveServer::Impl::ControlThread() noexcept {
     rec.truth = fb.truth;
     rec.tau_load_Nm = fb.tau_load_Nm;
     rec.wake_latency_us =
-        realtime ? static_cast<float>(static_cast<double>(wake.latency_ns) * 1e-3) : 0.0F;
+        realtime ? static_cast<float>(static_cast<double>(wake.late_ns) * 1e-3) : 0.0F;
     rec.compute_us = static_cast<float>(static_cast<double>(t1_ns - t0_ns) * 1e-3);
     rec.missed_slots = wake.missed_slots;
     rec.link = driver->Health();
     if (!out.stepped) rec.telemetry = core::StepTelemetry{};
     if (!queue.TryPush(rec)) dropped.fetch_add(1, std::memory_order_relaxed);
-    overruns.store(timer.overruns(), std::memory_order_relaxed);
-    missed_slots.store(timer.missed_slots(), std::memory_order_relaxed);
+    overruns.store(cadence.late_cycles(), std::memory_order_relaxed);
+    missed_slots.store(cadence.missed_slots(), std::memory_order_relaxed);
 
     ++sequence;
     if (out.sequence_done && cfg.exit_when_done) break;

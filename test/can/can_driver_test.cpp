@@ -325,7 +325,7 @@ TEST(CanDriver, TheFirstReadDeliversTheAnswerToTheProbe) {
   EXPECT_EQ(driver.Read(fb, Deadline()), DriverStatus::kTimeout);
 }
 
-TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
+TEST(CanDriver, RealTimeReadDeliversEveryFeedbackInOrderAndNoNewSampleWhenNone) {
   test::FakeCanLink link;
   CanDriverConfig c = Config();
   c.timing = core::Timing::kRealtime;
@@ -333,14 +333,17 @@ TEST(CanDriver, PolledReadDeliversTheNewestFeedbackAndNoNewSampleWhenNone) {
   FakeInverter inverter(link.B());
   OpenAgainst(driver, inverter);
   Feedback fb;
-  // The probe's answer proved the node is there; polled, it is not handed out as a sample.
+  // The probe's answer proved the node is there; in real time it is not handed out as a sample.
   EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kNoNewSample);
   inverter.Send(inverter.NextFeedback());  // 1.1 ms
   inverter.Send(inverter.NextFeedback());  // 1.2 ms
   inverter.Send(inverter.NextFeedback());  // 1.3 ms
-  ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kOk);
-  EXPECT_NEAR(fb.measurement.t_s, 1.3e-3, 1e-12);
+  for (const double t_s : {1.1e-3, 1.2e-3, 1.3e-3}) {
+    ASSERT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kOk);
+    EXPECT_NEAR(fb.measurement.t_s, t_s, 1e-12);
+  }
   EXPECT_EQ(driver.Read(fb, rt::MonotonicNowNs()), DriverStatus::kNoNewSample);
+  EXPECT_EQ(driver.Health().samples_received, 3u);
   EXPECT_EQ(driver.Health().timeouts, 0u);
 }
 

@@ -290,21 +290,45 @@ TEST(EmulatorDriver, APeerFaultBitIsReportedWithTheSampleFilledIn) {
   EXPECT_EQ(driver.Stats().peer_faults, 1u);
 }
 
-TEST(EmulatorDriver, InRealTimeReadDrainsTheQueueAndReturnsOnlyTheNewestSample) {
-  FakeEmulator fake(core::Timing::kRealtime, "drain");
+TEST(EmulatorDriver, InRealTimeReadReturnsEverySampleInOrderAndCountsTheLostOnes) {
+  FakeEmulator fake(core::Timing::kRealtime, "order");
   EmulatorDriver driver(ConfigFor(fake, false));
   fake.Connect(driver);
   for (std::uint64_t k = 1; k <= 5; ++k) fake.SendSample(k, 0);
   Feedback fb;
-  ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
-  EXPECT_EQ(fb.sequence, 5);
-  EXPECT_EQ(driver.Stats().samples_skipped, 5u);  // the connect sample and 1..4
+  for (std::int64_t k = 0; k <= 5; ++k) {  // the connect sample, then 1..5
+    ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
+    EXPECT_EQ(fb.sequence, k);
+  }
   EXPECT_EQ(driver.Read(fb, 0), DriverStatus::kNoNewSample);
-  fake.SendSample(3, 0);  // older than the last one returned
-  EXPECT_EQ(driver.Read(fb, 0), DriverStatus::kNoNewSample);
-  fake.SendSample(6, 0);
+  fake.SendSample(8, 0);  // 6 and 7 never came
   ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
-  EXPECT_EQ(fb.sequence, 6);
+  EXPECT_EQ(fb.sequence, 8);
+  EXPECT_EQ(driver.Health().frames_lost, 2u);
+  EXPECT_EQ(driver.Health().samples_received, 7u);
+  fake.SendSample(3, 0);  // older than the last one returned: never reordered
+  EXPECT_EQ(driver.Read(fb, 0), DriverStatus::kProtocolError);
+  EXPECT_EQ(driver.Health().protocol_errors, 1u);
+}
+
+TEST(EmulatorDriver, InRealTimeReadWaitsForTheNextSampleUntilItsDeadline) {
+  FakeEmulator fake(core::Timing::kRealtime, "wait");
+  EmulatorDriver driver(ConfigFor(fake, false));
+  fake.Connect(driver);
+  Feedback fb;
+  ASSERT_EQ(driver.Read(fb, 0), DriverStatus::kOk);
+  std::int64_t start = MonotonicNowNs();
+  EXPECT_EQ(driver.Read(fb, start + 3 * kNsPerMs), DriverStatus::kNoNewSample);
+  EXPECT_GE(MonotonicNowNs() - start, 3 * kNsPerMs);
+  std::thread sender([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    fake.SendSample(1, 0);
+  });
+  start = MonotonicNowNs();
+  EXPECT_EQ(driver.Read(fb, start + 5000 * kNsPerMs), DriverStatus::kOk);
+  EXPECT_LT(MonotonicNowNs() - start, 4000 * kNsPerMs) << "it returns when the sample comes";
+  sender.join();
+  EXPECT_EQ(fb.sequence, 1);
 }
 
 TEST(EmulatorDriver, InRealTimeWriteNeverBlocksAndCountsDropsWhenTheSocketIsFull) {

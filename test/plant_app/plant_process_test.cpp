@@ -128,6 +128,28 @@ void ExpectSameSample(const Feedback& fb, const core::Measurement& m, const core
   ASSERT_TRUE(SameBits(fb.tau_load_Nm, tau_Nm)) << "sample " << n;
 }
 
+/// Real time: takes every sample queued now, in order (Read hands them over one a call), calling
+/// on_sample(status) for each (kOk, or kPeerFault with the sample filled in); returns the status
+/// that ended it: kNoNewSample once the queue is empty, else what went wrong.
+template <typename OnSample>
+DriverStatus DrainQueued(EmulatorDriver& driver, Feedback& fb, OnSample&& on_sample) {
+  for (;;) {
+    const DriverStatus s = driver.Read(fb, 0);
+    if (s != DriverStatus::kOk && s != DriverStatus::kPeerFault) return s;
+    on_sample(s);
+  }
+}
+
+/// Real time: waits for a sample, then takes every one queued: fb holds the newest.
+DriverStatus ReadNewest(EmulatorDriver& driver, Feedback& fb) {
+  DriverStatus s = DriverStatus::kNoNewSample;
+  while ((s = driver.Read(fb, MonotonicNowNs() + 100 * kMs)) == DriverStatus::kNoNewSample) {
+  }
+  if (s != DriverStatus::kOk) return s;
+  const DriverStatus end = DrainQueued(driver, fb, [](DriverStatus) {});
+  return end == DriverStatus::kNoNewSample ? DriverStatus::kOk : end;
+}
+
 TEST(PlantProcess, LockstepSamplesAreBitIdenticalToAnInProcessPlantIncludingTheNoiseRestart) {
   constexpr int kPeriods = 600;
   constexpr int kModeChange = 300;  // the first "control" command answers sample 300
@@ -241,8 +263,7 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
   bool zero_after_trip = true;
   Feedback fb;
   while (MonotonicNowNs() - written_ns < 80 * kMs) {
-    const DriverStatus s = driver.Read(fb, 0);
-    if (s == DriverStatus::kOk || s == DriverStatus::kPeerFault) {
+    const DriverStatus s = DrainQueued(driver, fb, [&](DriverStatus) {
       const wire::SampleFrame& f = driver.Stats().last_sample;
       const double i = std::abs(fb.truth.i_A[0]);
       if ((fb.peer_status & wire::kStatusWatchdogTripped) != 0) {
@@ -256,9 +277,8 @@ TEST(PlantProcess, InRealTimeTheWatchdogZeroesTheVoltageAndFlagsTheSamplesWhenCo
         i_before_trip_A = std::max(i_before_trip_A, i);
       }
       i_last_A = i;
-    } else {
-      ASSERT_EQ(s, DriverStatus::kNoNewSample);
-    }
+    });
+    ASSERT_EQ(s, DriverStatus::kNoNewSample);
     std::this_thread::sleep_for(200us);
   }
   EXPECT_TRUE(saw_applied_voltage);
@@ -296,9 +316,8 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
     Watch w;
     const std::int64_t t0 = MonotonicNowNs();
     while (MonotonicNowNs() - t0 < duration_ns) {
-      const DriverStatus s = driver.Read(fb, 0);
-      EXPECT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
-      if (s == DriverStatus::kOk) {
+      const DriverStatus end = DrainQueued(driver, fb, [&](DriverStatus s) {
+        EXPECT_NE(s, DriverStatus::kPeerFault) << "a late set-point is no fault";
         const wire::SampleFrame& f = driver.Stats().last_sample;
         const auto period = static_cast<std::int64_t>(f.sequence);
         if ((f.flags & wire::kSampleBridgeEnabled) != 0 && f.u_V[0] == u[0]) {
@@ -310,20 +329,21 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
           EXPECT_EQ(fb.truth.i_A[0], 0.0) << "an open bridge carries no current";
           ++w.coasted;
         }
-      }
+      });
+      EXPECT_EQ(end, DriverStatus::kNoNewSample);
       std::this_thread::sleep_for(50us);
     }
     return w;
   };
-  // A set-point answers the newest sample the driver returned: read one just before writing.
-  // On a loaded machine (the TSan build, two busy processes beside it) the test may be
-  // descheduled for 3 periods between that Read and the Write, and the plant then rightly
-  // refuses the set-point as stale; or the polled Reads miss its 3 driven periods. So fresh
-  // set-points are written one at a time, each watched for 20 ms, until one is seen driving.
+  // A set-point answers the newest sample the driver returned: read up to it just before
+  // writing. On a loaded machine (the TSan build, two busy processes beside it) the test may
+  // be descheduled for 3 periods between that Read and the Write, and the plant then rightly
+  // refuses the set-point as stale. So fresh set-points are written one at a time, each
+  // watched for 20 ms, until one is seen driving.
   const auto drive_and_watch = [&] {
     Watch w;
     for (int attempt = 0; attempt < 20 && w.first_driven < 0; ++attempt) {
-      while (driver.Read(fb, 0) != DriverStatus::kOk) std::this_thread::sleep_for(10us);
+      EXPECT_EQ(ReadNewest(driver, fb), DriverStatus::kOk);
       EXPECT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
       w = watch(20 * kMs);
     }
@@ -331,8 +351,7 @@ TEST(PlantProcess, InRealTimeASetPointOutlivingItsLifetimeCoastsTheBridgeUntilTh
   };
   const Watch first = drive_and_watch();
   ASSERT_GE(first.first_driven, 0) << "no set-point drove the bridge in 20 tries";
-  // A polled Read returns the newest sample only, so some periods go unseen: the ones seen
-  // driven lie within the 3-period lifetime.
+  // Every period is seen: the ones driven lie within the 3-period lifetime.
   EXPECT_LE(first.last_driven - first.first_driven + 1, 3) << "driven beyond the lifetime";
   EXPECT_GT(first.coasted, 10);
   EXPECT_FALSE(first.driven_after_coast) << "driven again after coasting, with no new command";
@@ -361,11 +380,11 @@ TEST(PlantProcess, InRealTimeASetPointComputedFromAnOldSampleIsRefused) {
   ASSERT_EQ(driver.Write(u, DriveModeCode::kIdentify), DriverStatus::kOk);
   const std::int64_t start_ns = MonotonicNowNs();
   while (MonotonicNowNs() - start_ns < 10 * kMs) {
-    if (driver.Read(fb, 0) == DriverStatus::kOk) {
+    DrainQueued(driver, fb, [&](DriverStatus) {
       const wire::SampleFrame& f = driver.Stats().last_sample;
       ASSERT_EQ(f.flags & wire::kSampleBridgeEnabled, 0) << "a stale set-point drove it";
       ASSERT_EQ(f.u_V[0], 0.0);
-    }
+    });
     std::this_thread::sleep_for(50us);
   }
   const std::string err = plant.Terminate();
@@ -402,15 +421,15 @@ TEST(PlantProcess, KillingThePlantMakesReadReturnLinkLostWithinAFewPeriods) {
   int samples = 0;
   const std::int64_t start = MonotonicNowNs();
   while (samples < 20 && MonotonicNowNs() - start < 2000 * kMs) {
-    if (driver.Read(fb, 0) == DriverStatus::kOk) ++samples;
+    DrainQueued(driver, fb, [&](DriverStatus) { ++samples; });
     std::this_thread::sleep_for(50us);
   }
-  ASSERT_EQ(samples, 20);
+  ASSERT_GE(samples, 20);
   const std::int64_t killed_ns = MonotonicNowNs();
   plant.process.Signal(SIGKILL);
   DriverStatus s = DriverStatus::kOk;
   while (s != DriverStatus::kLinkLost && MonotonicNowNs() - killed_ns < 1000 * kMs) {
-    s = driver.Read(fb, 0);
+    s = DrainQueued(driver, fb, [](DriverStatus) {});  // the samples sent before it died
     std::this_thread::sleep_for(20us);
   }
   const double detected_ms = static_cast<double>(MonotonicNowNs() - killed_ns) * 1e-6;

@@ -5,6 +5,7 @@
 # One executable per label and schedule: each program costs a link (and, in CI, three).
 bldc_add_test(NAME rt_unit_test
               SOURCES clock_test.cpp spsc_queue_test.cpp latest_value_test.cpp slot_plan_test.cpp
+                      sample_clock_test.cpp
                       latency_histogram_test.cpp realtime_setup_test.cpp stop_flag_test.cpp
                       no_allocation_test.cpp ../support/alloc_counter.cpp
               LIBS bldc::rt LABELS unit)

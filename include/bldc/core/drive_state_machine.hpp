@@ -99,7 +99,8 @@ struct DriveStateMachineConfig {
   /// FAULT when the measured |ω| exceeds this [rad/s]; 0 disables.
   double over_speed_trip_rad_s = 1000.0;
   /// FAULT when this many consecutive fresh samples are bit-identical (currents, θ, ω) while
-  /// IDENTIFY or CONTROL holds more than stuck_min_voltage_V; 0 disables.
+  /// IDENTIFY or CONTROL drives more than stuck_min_voltage_V (the voltage the power stage
+  /// reports it applied over each sample's period, else the last command); 0 disables.
   int stuck_samples = 10;
   double stuck_min_voltage_V = 1.0;
   /// FAULT when more than max_late_cycles_per_block cycles of a block of overrun_block_cycles

@@ -61,8 +61,10 @@ struct LoopTiming {
   double period_us = 0.0;
   std::string timing;  ///< "in-process", "lockstep" or "realtime"
   std::int64_t cycles = 0;
-  std::int64_t overruns = 0;
-  std::int64_t missed_slots = 0;
+  std::int64_t overruns = 0;      ///< real time: cycles that fell behind the sample clock
+  std::int64_t missed_slots = 0;  ///< the periods they fell behind by
+  /// Real time: each cycle's start after its sample was due on the power stage's clock (the
+  /// loop's phase error), or after its deadline when no sample came.
   Percentiles wake_latency_us{};
   Percentiles compute_us{};
   std::int64_t telemetry_dropped = 0;

@@ -18,4 +18,8 @@ std::int64_t MonotonicNowNs() noexcept;
 /// set: never use it for intervals or deadlines.
 std::int64_t RealtimeNowUs() noexcept;
 
+/// Sleeps until the absolute CLOCK_MONOTONIC deadline [ns] (clock_nanosleep TIMER_ABSTIME,
+/// EINTR retried: a signal cannot stretch it); returns at once for a past deadline.
+void SleepUntilNs(std::int64_t deadline_ns) noexcept;
+
 }  // namespace bldc::rt

@@ -34,9 +34,11 @@ struct CycleRecord {
   bool has_truth = false;
   core::MotorState truth{};
   double tau_load_Nm = 0.0;
+  /// Real time: how late the cycle started on its sample against the power stage's sample
+  /// clock (the phase error, rt::SampleClock), or after its deadline when none came [µs].
   float wake_latency_us = 0.0F;
   float compute_us = 0.0F;
-  std::int64_t missed_slots = 0;  ///< slots skipped before this cycle (overrun)
+  std::int64_t missed_slots = 0;  ///< periods fallen further behind at this cycle (overrun)
   drivers::LinkHealth link{};
 };
 

@@ -18,8 +18,9 @@ namespace bldc::drivers {
 struct CanDriverConfig {
   std::uint8_t node_id = 0;  ///< the inverter's node id, 0..kInverterMaxNodeId
   /// kLockstep: Read waits for the Feedback answering the last Write (a lockstep virtual
-  /// inverter, or an inverter that samples on command). kRealtime (polled): Read drains what
-  /// has arrived without waiting and returns the newest Feedback, kNoNewSample when none is new.
+  /// inverter, or an inverter that samples on command). kRealtime (the inverter's sample
+  /// clock): Read returns the next Feedback in arrival order, waiting for it until its
+  /// deadline, kNoNewSample when none came by then.
   core::Timing timing = core::Timing::kLockstep;
   /// Open() sends a sync request and waits this long for the inverter's Feedback [ns].
   std::int64_t open_timeout_ns = 1'000'000'000;
@@ -53,16 +54,16 @@ struct CanDriverStats {
 
 /// Client side of the inverter link. Open() probes the node: a sync-request Command (no
 /// set-point) must be answered by a Feedback within open_timeout_ns; in lockstep that Feedback
-/// is the first Read's sample. Polled Read takes at most 64 frames per call, so a backlog
-/// (after a stall) is caught up over a few periods rather than in one long Read. Write sends one
-/// Command (enable flag from Enable/Disable, alive counter +1 per frame). Lockstep Read receives
-/// until the next usable Feedback of this node; polled Read takes every frame already queued and
-/// keeps the newest Feedback. Either fills out (measurement.t_s from the inverter's sample time,
-/// unwrapped; the applied voltages as u_applied_V). Frames with other IDs are ignored; Heartbeats
-/// are noted; a Fault frame returns kPeerFault with its bits in out.peer_status (out.measurement is
-/// left as it was). kTimeout at the deadline, kBusOff when the controller is bus-off, kLinkLost
-/// when the interface is gone (or the watchdog expired), kE2eFailure after max_e2e_failures
-/// consecutive E2E failures.
+/// is the first Read's sample. Write sends one Command (enable flag from Enable/Disable, alive
+/// counter +1 per frame). Lockstep Read receives until the next usable Feedback of this node;
+/// real-time Read receives until the next usable Feedback too, every Feedback once and in
+/// order (a gap in its alive counter is counted in LinkHealth::frames_lost), taking at most 64
+/// frames per call so that one Read stays bounded. Either fills out (measurement.t_s from the
+/// inverter's sample time, unwrapped; the applied voltages as u_applied_V). Frames with other IDs
+/// are ignored; Heartbeats are noted; a Fault frame returns kPeerFault with its bits in
+/// out.peer_status (out.measurement is left as it was). kTimeout at the deadline, kBusOff when the
+/// controller is bus-off, kLinkLost when the interface is gone (or the watchdog expired),
+/// kE2eFailure after max_e2e_failures consecutive E2E failures.
 ///
 /// The E2E check does not test frame age: bus time stamps are on the bus's own clock; the
 /// reply timeout bounds how old an answer can be instead.
@@ -105,7 +106,7 @@ class CanDriver final : public Driver {
   DriverStatus Handle(const wire::CanFrame& f, std::int64_t now_ns, wire::InverterFeedback& fb,
                       bool& got_feedback, Feedback& out) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
-  DriverStatus ReadPolled(Feedback& out) noexcept;
+  DriverStatus ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept;
 
   std::unique_ptr<transport::CanBus> owned_bus_;  // null when the bus is borrowed
   transport::CanBus& bus_;

@@ -15,7 +15,7 @@ namespace bldc::drivers {
 /// 3x faults the power stage reports; 4x bad calls.
 enum class DriverStatus : std::uint8_t {
   kOk = 0,
-  kNoNewSample = 1,  ///< nothing newer than the last Read (polled real-time mode)
+  kNoNewSample = 1,  ///< no sample by the deadline (real time: not an error by itself)
   /// Nothing newer for longer than the peer's stall bound, which it said it absorbs (the
   /// emulator's stall absorbing, wire/emulator_protocol.hpp): no verdict yet. The sample that
   /// ends the silence says whether the peer held its time over it (Feedback::after_stall).
@@ -66,8 +66,10 @@ struct LinkHealth {
   double round_trip_last_us = 0.0;
   double round_trip_max_us = 0.0;
   double round_trip_mean_us = 0.0;
-  std::uint64_t e2e_failures = 0;    ///< frames of this peer rejected by the E2E check
-  std::uint64_t frames_lost = 0;     ///< alive-counter gaps accepted (frames missing)
+  std::uint64_t e2e_failures = 0;  ///< frames of this peer rejected by the E2E check
+  /// Samples (CAN: frames) the power stage sent that never arrived: gaps in its sequence
+  /// (the emulator's sample counter, the CAN alive counters) accepted.
+  std::uint64_t frames_lost = 0;
   std::uint64_t frames_ignored = 0;  ///< frames for other nodes / messages
   std::uint64_t peer_faults = 0;     ///< fault frames / samples with fault bits
   /// Samples with the bridge open although the drive enabled it and had seen it closed: the
@@ -101,8 +103,10 @@ class Driver {
   virtual DriverStatus Disable() noexcept = 0;
   /// Phase voltages to hold from now until the next Write [V], and the drive's mode.
   virtual DriverStatus Write(const core::PhaseArray& u_V, DriveModeCode mode) noexcept = 0;
-  /// The newest sample. Lockstep transports wait for the reply to the last Write until
-  /// deadline_ns (CLOCK_MONOTONIC); polled transports return kNoNewSample when none is newer.
+  /// A sample. Lockstep: the reply to the last Write, waited for until deadline_ns
+  /// (CLOCK_MONOTONIC). Real time: the next sample the power stage sent, in order and each
+  /// once, waited for until deadline_ns; kNoNewSample when none came by then. The real-time
+  /// loop runs on each sample as it arrives, so its period is the power stage's.
   virtual DriverStatus Read(Feedback& out, std::int64_t deadline_ns) noexcept = 0;
   virtual LinkHealth Health() const noexcept = 0;
   virtual std::string_view Name() const noexcept = 0;

@@ -33,11 +33,11 @@ struct EmulatorDriverConfig {
 
 /// Counters beyond LinkHealth (telemetry, tests).
 struct EmulatorLinkStats {
-  std::uint64_t send_drops = 0;       ///< Writes refused because the socket was full
-  std::uint64_t samples_skipped = 0;  ///< real time: older samples drained and not returned
-  std::uint64_t peer_faults = 0;      ///< samples with a kStatus* fault bit
-  std::uint64_t round_trips = 0;      ///< Write → matching Sample round trips measured
-  double round_trip_sum_us = 0.0;     ///< their sum [µs] (mean = sum / round_trips)
+  std::uint64_t send_drops = 0;    ///< Writes refused because the socket was full
+  std::uint64_t samples_lost = 0;  ///< real time: Samples the emulator sent that never came
+  std::uint64_t peer_faults = 0;   ///< samples with a kStatus* fault bit
+  std::uint64_t round_trips = 0;   ///< Write → matching Sample round trips measured
+  double round_trip_sum_us = 0.0;  ///< their sum [µs] (mean = sum / round_trips)
   /// The same minus the emulator's own time from receiving the command to sending the answer
   /// (SampleFrame::service_ns, mostly the integration): the transport alone [µs].
   double transport_last_us = 0.0;
@@ -57,10 +57,12 @@ struct EmulatorLinkStats {
 /// ring; a Write then cannot see a closed emulator, the Read after it does (it looks at the
 /// socket every 10 ms while it waits).
 ///
-/// Real time (polled): Write sends without blocking (a full socket — the emulator has not read
-/// ~10 commands — drops the command, counts it and returns kTimeout); Read drains every queued
-/// Sample without blocking and returns the newest, or kNoNewSample if none is newer than the
-/// last one returned (deadline ignored). When the Hello announced stall absorbing
+/// Real time (on the emulator's sample clock): Write sends without blocking (a full socket —
+/// the emulator has not read ~10 commands — drops the command, counts it and returns
+/// kTimeout); Read returns the next Sample in the order sent, waiting for it until deadline_ns,
+/// or kNoNewSample when none came by then. Every Sample is returned, none twice, none out of
+/// order (that is kProtocolError); a gap in the sequence (the emulator could not send) is
+/// counted as lost (LinkHealth::frames_lost). When the Hello announced stall absorbing
 /// (stall_absorb_ns > 0), a silence of the emulator from stall_absorb_ns to stall_limit_ns
 /// since the newest sample arrived returns kPeerHolding instead: the drive defers its verdict
 /// to the sample that ends the silence (Feedback::after_stall). Stalls reported so far are in
@@ -102,7 +104,7 @@ class EmulatorDriver final : public Driver {
   DriverStatus SendCommand(const wire::CommandFrame& command,
                            std::int64_t deadline_ns = 0) noexcept;
   DriverStatus ReadLockstep(Feedback& out, std::int64_t deadline_ns) noexcept;
-  DriverStatus ReadPolled(Feedback& out) noexcept;
+  DriverStatus ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept;
   /// Lockstep through the ring: waits for the Sample into rx_, looking at the socket for the
   /// emulator's EOF every LockstepRing::kPeerCheckNs.
   transport::SocketStatus ReceiveFromRing(std::size_t& n, std::int64_t deadline_ns,
