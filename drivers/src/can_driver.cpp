@@ -315,9 +315,14 @@ DriverStatus CanDriver::ReadLockstep(Feedback& out, std::int64_t deadline_ns) no
 }
 
 DriverStatus CanDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept {
+  bool queued = true;  // every frame so far was waiting already
   for (int k = 0; k < kMaxFramesPerRead; ++k) {
     wire::CanFrame f{};
-    const transport::CanStatus s = bus_.Receive(f, deadline_ns);
+    transport::CanStatus s = queued ? bus_.Receive(f, 0) : transport::CanStatus::kTimeout;
+    if (s == transport::CanStatus::kTimeout) {
+      queued = false;
+      s = bus_.Receive(f, deadline_ns);
+    }
     const std::int64_t now_ns = rt::MonotonicNowNs();
     if (IsLinkFailure(s)) return LinkFailure(s);
     if (s == transport::CanStatus::kTimeout || s == transport::CanStatus::kInvalidFrame) {
@@ -328,7 +333,10 @@ DriverStatus CanDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexce
     bool got = false;
     const DriverStatus h = Handle(f, now_ns, m, got, out);
     if (h != DriverStatus::kOk) return h;
-    if (got) return Deliver(m, out, now_ns);
+    if (got) {
+      out.waiting_at_read = queued;
+      return Deliver(m, out, now_ns);
+    }
   }
   const std::int64_t now_ns = rt::MonotonicNowNs();
   if (config_.watchdog_ns > 0 && now_ns - last_rx_ns_ > config_.watchdog_ns) return LinkLost();

@@ -269,9 +269,14 @@ transport::SocketStatus EmulatorDriver::ReceiveFromRing(std::size_t& n, std::int
 }
 
 DriverStatus EmulatorDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept {
+  bool first = true;
   for (;;) {
     std::size_t n = 0;
-    const transport::SocketStatus st = socket_.Receive(rx_, n, deadline_ns, 0);
+    transport::SocketStatus st = transport::SocketStatus::kWouldBlock;
+    if (first) st = socket_.TryReceive(rx_, n);
+    const bool waiting = first && st != transport::SocketStatus::kWouldBlock;
+    first = false;
+    if (st == transport::SocketStatus::kWouldBlock) st = socket_.Receive(rx_, n, deadline_ns, 0);
     if (st == transport::SocketStatus::kTimeout) break;
     if (st == transport::SocketStatus::kTruncated) {
       link_.CountProtocolError();
@@ -286,6 +291,7 @@ DriverStatus EmulatorDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) n
     }
     NoteRoundTrip(s, rt::MonotonicNowNs());
     if (have_sample_) stats_.samples_lost += s.sequence - last_returned_sample_ - 1;
+    out.waiting_at_read = waiting;
     return Deliver(s, out);
   }
   if (hello_.stall_absorb_ns > 0 && have_sample_) {

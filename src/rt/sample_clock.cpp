@@ -55,13 +55,16 @@ SampleCadence::Cycle SampleCadence::Count(Cycle c) noexcept {
 }
 
 SampleCadence::Cycle SampleCadence::OnSample(std::int64_t stage_ns, std::int64_t cycle_ns,
-                                             bool rebase) noexcept {
+                                             bool rebase, bool waiting_at_read) noexcept {
   Cycle c;
   c.late_ns = clock_.Observe(stage_ns, cycle_ns, rebase);
   const std::int64_t behind = clock_.late_periods();
-  c.missed_slots = std::max<std::int64_t>(0, behind - behind_periods_);
+  if (waiting_at_read) c.missed_slots = std::max<std::int64_t>(0, behind - behind_periods_);
   behind_periods_ = behind;
-  deadline_ns_ = clock_.NextDue_ns() + period_ns_ / 2;
+  // The next sample is due a period after this one was taken (never earlier: NextDue_ns is at
+  // most that), waited for half a period more. Not from the floor: an emulator's clock slips a
+  // period whenever it oversleeps one, and the floor follows that only a block later.
+  deadline_ns_ = cycle_ns + period_ns_ + period_ns_ / 2;
   return Count(c);
 }
 

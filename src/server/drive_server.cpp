@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -145,11 +146,15 @@ void DriveServer::Impl::ControlThread() noexcept {
   rt::SampleCadence cadence(period_ns, rt::MonotonicNowNs());
 
   drivers::Feedback fb;
+  std::uint64_t lost_before_start = 0;
   if (realtime) {
-    // The stage's samples from before this loop started are not its to act on: it starts on
-    // the next one (their count is in the link's samples_received).
+    // The stage's samples from before this loop started are not its to act on, nor the gaps
+    // its full socket left among them: the loop starts after the first sample sent once the
+    // queue was empty (they all count in the link's samples_received).
     while (driver->Read(fb, 0) == drivers::DriverStatus::kOk) {
     }
+    (void)driver->Read(fb, rt::MonotonicNowNs() + 2 * period_ns);
+    lost_before_start = driver->Health().frames_lost;
   }
   core::DriveCommand command;
   CycleRecord rec;
@@ -171,7 +176,8 @@ void DriveServer::Impl::ControlThread() noexcept {
     if (realtime) {
       // A peer fault's sample may be the previous one (a CAN Fault frame): not on the clock.
       wake = status == drivers::DriverStatus::kOk
-                 ? cadence.OnSample(std::llround(fb.measurement.t_s * 1e9), t0_ns, fb.after_stall)
+                 ? cadence.OnSample(std::llround(fb.measurement.t_s * 1e9), t0_ns, fb.after_stall,
+                                    fb.waiting_at_read)
                  : cadence.OnSilence(t0_ns);
     }
     core::CycleInput in;
@@ -222,6 +228,7 @@ void DriveServer::Impl::ControlThread() noexcept {
     rec.compute_us = static_cast<float>(static_cast<double>(t1_ns - t0_ns) * 1e-3);
     rec.missed_slots = wake.missed_slots;
     rec.link = driver->Health();
+    rec.link.frames_lost -= std::min(rec.link.frames_lost, lost_before_start);
     if (!out.stepped) rec.telemetry = core::StepTelemetry{};
     if (!queue.TryPush(rec)) dropped.fetch_add(1, std::memory_order_relaxed);
     overruns.store(cadence.late_cycles(), std::memory_order_relaxed);

@@ -82,7 +82,7 @@ TEST(SampleCadence, WaitsForEachSampleUntilHalfAPeriodPastItsDueTime) {
   constexpr std::int64_t kStartNs = 1'000'000'000;
   SampleCadence cadence(kPeriodNs, kStartNs);
   EXPECT_EQ(cadence.deadline_ns(), kStartNs + kPeriodNs + kPeriodNs / 2);
-  const SampleCadence::Cycle c = cadence.OnSample(0, kStartNs + 20'000, false);
+  const SampleCadence::Cycle c = cadence.OnSample(0, kStartNs + 20'000, false, false);
   EXPECT_EQ(c.late_ns, 0);
   EXPECT_EQ(c.missed_slots, 0);
   EXPECT_EQ(cadence.deadline_ns(), kStartNs + 20'000 + kPeriodNs + kPeriodNs / 2);
@@ -90,7 +90,7 @@ TEST(SampleCadence, WaitsForEachSampleUntilHalfAPeriodPastItsDueTime) {
 
 TEST(SampleCadence, ASilenceRunsOneCycleAPeriodAndSkipsWhatTheLoopOverslept) {
   SampleCadence cadence(kPeriodNs, 0);
-  cadence.OnSample(0, 0, false);  // the next is due at 100 µs, waited for until 150 µs
+  cadence.OnSample(0, 0, false, false);  // the next is due at 100 µs, waited for until 150 µs
   SampleCadence::Cycle c = cadence.OnSilence(151'000);
   EXPECT_EQ(c.late_ns, 1'000);
   EXPECT_EQ(c.missed_slots, 0);
@@ -104,16 +104,28 @@ TEST(SampleCadence, ASilenceRunsOneCycleAPeriodAndSkipsWhatTheLoopOverslept) {
 
 TEST(SampleCadence, ABacklogCountsAsOneLateCycleNotOnePerSample) {
   SampleCadence cadence(kPeriodNs, 0);
-  for (std::int64_t k = 0; k < 10; ++k) cadence.OnSample(k * kPeriodNs, k * kPeriodNs, false);
+  for (std::int64_t k = 0; k < 10; ++k)
+    cadence.OnSample(k * kPeriodNs, k * kPeriodNs, false, false);
   // The loop was away for 5 periods: samples 10..15 wait for it and are taken at once.
   constexpr std::int64_t kBackAtNs = 15 * kPeriodNs + 5'000;
   for (std::int64_t k = 10; k <= 15; ++k) {
     const SampleCadence::Cycle c =
-        cadence.OnSample(k * kPeriodNs, kBackAtNs + (k - 10) * 1'000, false);
+        cadence.OnSample(k * kPeriodNs, kBackAtNs + (k - 10) * 1'000, false, true);
     EXPECT_EQ(c.missed_slots, k == 10 ? 5 : 0);
   }
   EXPECT_EQ(cadence.late_cycles(), 1);
   EXPECT_EQ(cadence.missed_slots(), 5);
+}
+
+TEST(SampleCadence, ASampleTheStageSentLateIsNoOverrunOfTheLoop) {
+  SampleCadence cadence(kPeriodNs, 0);
+  for (std::int64_t k = 0; k < 10; ++k)
+    cadence.OnSample(k * kPeriodNs, k * kPeriodNs, false, false);
+  // Sample 10 comes 3 periods late while the loop waits for it.
+  const SampleCadence::Cycle c = cadence.OnSample(10 * kPeriodNs, 13 * kPeriodNs, false, false);
+  EXPECT_EQ(c.late_ns, 3 * kPeriodNs);
+  EXPECT_EQ(c.missed_slots, 0);
+  EXPECT_EQ(cadence.late_cycles(), 0);
 }
 
 }  // namespace

@@ -30,12 +30,16 @@ std::int64_t MonotonicNowNs() noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-/// poll() timeout [ms] to reach deadline_ns, rounded up; 0 when already past.
-int PollTimeoutMs(std::int64_t deadline_ns) noexcept {
+/// Waits (ppoll: a real-time Read's deadline is a fraction of a millisecond, poll's unit) until
+/// fd has `events` or deadline_ns passes. False at the deadline, at once when it has passed;
+/// true when ready or interrupted (the caller tries again).
+bool WaitFor(int fd, short events, std::int64_t deadline_ns) noexcept {
   const std::int64_t left_ns = deadline_ns - MonotonicNowNs();
-  if (left_ns <= 0) return 0;
-  const std::int64_t ms = (left_ns + 999'999) / 1'000'000;
-  return ms > 1'000'000 ? 1'000'000 : static_cast<int>(ms);
+  if (left_ns <= 0) return false;
+  pollfd p{fd, events, 0};
+  const timespec ts{static_cast<time_t>(left_ns / 1'000'000'000),
+                    static_cast<long>(left_ns % 1'000'000'000)};
+  return ::ppoll(&p, 1, &ts, nullptr) != 0;
 }
 
 [[noreturn]] void ThrowErrno(const std::string& what, int err) {
@@ -136,9 +140,7 @@ CanStatus SocketCanBus::Send(const CanFrame& frame, std::int64_t deadline_ns) no
     if (err != EAGAIN && err != EWOULDBLOCK && err != ENOBUFS && err != EINTR) {
       return CanStatus::kIoError;
     }
-    pollfd p{socket_.Fd(), POLLOUT, 0};
-    const int timeout_ms = PollTimeoutMs(deadline_ns);
-    if (timeout_ms == 0 || ::poll(&p, 1, timeout_ms) == 0) {
+    if (!WaitFor(socket_.Fd(), POLLOUT, deadline_ns)) {
       ++counters_.tx_timeouts;
       return CanStatus::kTimeout;
     }
@@ -187,9 +189,7 @@ CanStatus SocketCanBus::Receive(CanFrame& out, std::int64_t deadline_ns) noexcep
       const int err = errno;
       if (err == ENETDOWN || err == ENODEV || err == ENXIO) return CanStatus::kNoInterface;
       if (err != EAGAIN && err != EWOULDBLOCK && err != EINTR) return CanStatus::kIoError;
-      pollfd p{socket_.Fd(), POLLIN, 0};
-      const int timeout_ms = PollTimeoutMs(deadline_ns);
-      if (timeout_ms == 0 || ::poll(&p, 1, timeout_ms) == 0) {
+      if (!WaitFor(socket_.Fd(), POLLIN, deadline_ns)) {
         ++counters_.rx_timeouts;
         return state_ == CanBusState::kBusOff ? CanStatus::kBusOff : CanStatus::kTimeout;
       }

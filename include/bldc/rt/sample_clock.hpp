@@ -16,8 +16,9 @@ namespace bldc::rt {
 
 class SampleClock {
  public:
-  /// Samples per block over which the floor is taken: 0.1 s at 10 kHz.
-  static constexpr std::int64_t kDefaultBlockSamples = 1000;
+  /// Samples per block over which the floor is taken: 10 ms at 10 kHz, so that a slip of the
+  /// stage's clock (an emulator that overslept a period) is followed within 20 ms.
+  static constexpr std::int64_t kDefaultBlockSamples = 100;
 
   /// period_ns > 0 and block_samples > 0, else a defect (aborts with file and line).
   explicit SampleClock(std::int64_t period_ns,
@@ -48,10 +49,13 @@ class SampleClock {
 };
 
 /// The cadence of a real-time loop that runs on the stage's samples: it waits for the next one
-/// until that sample's due time plus half a period, and runs a cycle without a sample when none
+/// until one and a half periods after it took the last, and runs a cycle without a sample when none
 /// came by then (one per period of silence, never a burst of them). Each cycle gets its
 /// lateness — the phase error to the sample clock, or how late the loop woke for its deadline —
-/// and the periods it fell further behind by, which is what the drive's overrun check counts.
+/// and the periods the loop itself fell further behind by, which is what the drive's overrun
+/// check counts: a sample that was already waiting when the loop asked for it and is later than
+/// the one before by a period or more, or a silent cycle that woke a period or more late. A
+/// sample the stage sent late, while the loop waited for it, is no overrun of the loop's.
 class SampleCadence {
  public:
   struct Cycle {
@@ -64,8 +68,10 @@ class SampleCadence {
 
   /// Until when the next wait for a sample lasts (CLOCK_MONOTONIC [ns]).
   std::int64_t deadline_ns() const noexcept { return deadline_ns_; }
-  /// A sample came: its stage time, when the cycle started on it, and SampleClock's rebase.
-  Cycle OnSample(std::int64_t stage_ns, std::int64_t cycle_ns, bool rebase) noexcept;
+  /// A sample came: its stage time, when the cycle started on it, SampleClock's rebase, and
+  /// whether it was already waiting when the loop asked for it.
+  Cycle OnSample(std::int64_t stage_ns, std::int64_t cycle_ns, bool rebase,
+                 bool waiting_at_read) noexcept;
   /// None came by the deadline; the cycle started at now_ns.
   Cycle OnSilence(std::int64_t now_ns) noexcept;
 

@@ -52,6 +52,9 @@ struct Feedback {
   /// [ns] (the emulator's stall absorbing; never on hardware).
   bool after_stall = false;
   std::int64_t stall_ns = 0;
+  /// Real time: the sample was already waiting when Read was called, so the loop, not the
+  /// power stage, was late for it.
+  bool waiting_at_read = false;
 };
 
 /// Counters of the link, for telemetry (BLDC_LINK_STATS). The bus and E2E fields are the CAN
