@@ -114,6 +114,28 @@ Eigen::MatrixXd Measured(std::span<const WindowSample> w, const SensorKnowledge&
   return y;
 }
 
+// A quantized angle is compared at its count edges: over an interval in which the reading
+// changed, the true angle crossed an edge at a time the samples do not show, so the mean of
+// the two readings (each at its count's middle) is the angle halfway along the interval, within
+// the interval's span (or one count, when it spans more): residual ((y(k−1) + y(k)) − (ŷ(k−1) +
+// ŷ(k)))/2, σ² = min(|ŷ(k) − ŷ(k−1)|, count)²/12. An interval without a change says only that
+// no edge was crossed and is not used; nor is the first sample. Unlike a white noise of count/√12
+// on every sample, this holds while the rotor moves less than a count per sample, when the
+// quantization error is a slow staircase, correlated from sample to sample.
+void ToEdgeObservable(Eigen::MatrixXd& m) {
+  for (Eigen::Index k = m.rows() - 1; k >= 1; --k) m(k, 4) = 0.5 * (m(k - 1, 4) + m(k, 4));
+  if (m.rows() > 0) m(0, 4) = 0.0;
+}
+
+// The smallest span an edge's σ is given, in counts: a model that barely moves over an interval
+// in which the reading changed must not get an unbounded weight.
+constexpr double kMinEdgeSpan_counts = 0.1;
+
+double EdgeSigma(double span_rad, double count_rad) {
+  return std::max(std::min(std::abs(span_rad), count_rad), kMinEdgeSpan_counts * count_rad) /
+         std::sqrt(12.0);
+}
+
 // Weighted residuals and their Jacobian in scaled unknowns v = x / scale.
 class Problem {
  public:
@@ -128,7 +150,9 @@ class Problem {
     if (!(x.head<4>().array() > 0.0).all()) return false;
     Simulate(w_, FromVector(x), c_.min_substeps, sim_);
     ++simulations;
-    const Eigen::MatrixXd e = (y - sim_).cwiseProduct(inv_sigma);
+    Eigen::MatrixXd e = y - sim_;
+    if (c_.sensor.encoder_count_rad > 0.0) ToEdgeObservable(e);
+    e = e.cwiseProduct(inv_sigma);
     r = Eigen::Map<const Eigen::VectorXd>(e.data(), e.size());
     return r.allFinite();
   }
@@ -160,7 +184,8 @@ class Problem {
       b[j] -= h;
       Simulate(w_, FromVector(a.cwiseProduct(scale_)), c_.min_substeps, plus);
       Simulate(w_, FromVector(b.cwiseProduct(scale_)), c_.min_substeps, sim_);
-      const Eigen::MatrixXd d = (plus - sim_) / (2.0 * h);
+      Eigen::MatrixXd d = (plus - sim_) / (2.0 * h);
+      if (c_.sensor.encoder_count_rad > 0.0) ToEdgeObservable(d);
       sens.col(j) = Eigen::Map<const Eigen::VectorXd>(d.data(), d.size());
     }
     return sens.allFinite();
@@ -266,6 +291,31 @@ VarianceFit FitVariance(const Eigen::VectorXd& d2, const Eigen::VectorXd& r2) {
   return f;
 }
 
+// The angle's weights at its count edges (ToEdgeObservable) into column 4 of `inv`: σ from the
+// model's span of each interval in which the reading changed, scaled up by the residuals'
+// RMS in σ when that exceeds 1 (an encoder noisier than its quantization, or a model still far
+// off); 0 elsewhere. Returns the RMS σ over the edges (0 without any).
+double EdgeWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model, double count_rad,
+                   Eigen::MatrixXd& inv) {
+  const Eigen::Index n = y.rows();
+  inv.col(4).setZero();
+  double chi2 = 0.0, sum_var = 0.0;
+  int edges = 0;
+  for (Eigen::Index k = 1; k < n; ++k) {
+    if (!(std::abs(y(k, 4) - y(k - 1, 4)) > 0.5 * count_rad)) continue;
+    const double sd = EdgeSigma(model(k, 4) - model(k - 1, 4), count_rad);
+    const double res = 0.5 * ((y(k - 1, 4) + y(k, 4)) - (model(k - 1, 4) + model(k, 4)));
+    chi2 += (res / sd) * (res / sd);
+    sum_var += sd * sd;
+    inv(k, 4) = 1.0 / sd;
+    ++edges;
+  }
+  if (edges == 0) return 0.0;
+  const double scale = std::max(1.0, std::sqrt(chi2 / edges));
+  inv.col(4) /= scale;
+  return scale * std::sqrt(sum_var / edges);
+}
+
 // 1/σ per sample and channel from the residuals y − model (rows: samples), and each channel's
 // RMS σ over the window (the phases pooled) in `summary`.
 Eigen::MatrixXd NoiseWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& model,
@@ -300,8 +350,12 @@ Eigen::MatrixXd NoiseWeights(const Eigen::MatrixXd& y, const Eigen::MatrixXd& mo
     inv(k, 3) = 1.0 / sd_w;
     sum_w += sd_w * sd_w;
   }
-  const double sd_t = std::max(std::sqrt(d.col(4).squaredNorm() / nn), floors.theta_rad);
-  inv.col(4).setConstant(1.0 / sd_t);
+  double sd_t = std::max(std::sqrt(d.col(4).squaredNorm() / nn), floors.theta_rad);
+  if (sensor.encoder_count_rad > 0.0) {
+    sd_t = EdgeWeights(y, model, sensor.encoder_count_rad, inv);
+  } else {
+    inv.col(4).setConstant(1.0 / sd_t);
+  }
   const double i_rms = std::sqrt(sum_i / (3.0 * nn));
   summary = ChannelSigma{{i_rms, i_rms, i_rms}, std::sqrt(sum_w / nn), sd_t};
   return inv;
@@ -488,13 +542,26 @@ MotorParams CramerRaoSigma(std::span<const WindowSample> window, const MotorPara
   if (!pr.Sensitivities(v, sens)) return none;
   // Rows of `sens` are column-major over (sample, channel): row = channel·N + sample.
   const auto n = static_cast<Eigen::Index>(window.size());
-  const double q2 =
-      std::max(kExactAngleSigma_rad * kExactAngleSigma_rad,
-               config.sensor.encoder_count_rad * config.sensor.encoder_count_rad / 12.0);
+  const double count = config.sensor.encoder_count_rad;
+  // The angle's variance per sample: an exact angle's, or at the count edges the true
+  // trajectory crosses (ToEdgeObservable; 0 marks an interval without an edge).
+  Eigen::VectorXd angle_var =
+      Eigen::VectorXd::Constant(n, kExactAngleSigma_rad * kExactAngleSigma_rad);
+  if (count > 0.0) {
+    Eigen::MatrixXd truth_out;
+    Simulate(window, Unknowns{truth, nuisance}, config.min_substeps, truth_out);
+    angle_var[0] = 0.0;
+    for (Eigen::Index k = 1; k < n; ++k) {
+      const bool crossed =
+          std::floor(truth_out(k, 4) / count) != std::floor(truth_out(k - 1, 4) / count);
+      const double sd = EdgeSigma(truth_out(k, 4) - truth_out(k - 1, 4), count);
+      angle_var[k] = crossed ? sd * sd : 0.0;
+    }
+  }
   Eigen::VectorXd w(n * kChannels);
   for (Eigen::Index k = 0; k < n; ++k) {
     const ChannelSigma& s = sigma[static_cast<std::size_t>(k)];
-    const double vt = s.theta_rad * s.theta_rad + q2;
+    const double vt = angle_var[k] > 0.0 ? s.theta_rad * s.theta_rad + angle_var[k] : 0.0;
     for (Eigen::Index c = 0; c < 3; ++c) {
       const double si = s.i_A[static_cast<std::size_t>(c)];
       w[c * n + k] = si > 0.0 ? 1.0 / (si * si) : 0.0;

@@ -37,7 +37,7 @@ Recording Record(const MotorParams& p, int samples = 500, double period_s = 1e-4
     w.u_V = u;  // held over the period that ended at this sample
     r.window.push_back(w);
     r.truth.push_back(s);
-    u = excitation.Step(w.t_s, s.i_A, period_s);
+    u = excitation.Step(w.t_s, s.i_A, s.theta_rad, period_s);
   }
   return r;
 }
@@ -70,12 +70,15 @@ TEST(OutputErrorFit, ItsSigmaMatchesTheSpreadOverNoiseSeedsAndTheBound) {
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> z;
+    // The encoder's zero where the seed puts it within a count: its quantization error varies
+    // from seed to seed, as the noise does.
+    const double q = cfg.sensor.encoder_count_rad;
+    const double offset = std::uniform_real_distribution<double>(0.0, q)(rng);
     std::vector<WindowSample> noisy = r.window;
     for (WindowSample& s : noisy) {
       for (double& i : s.i_A) i += kSigmaI_A * z(rng);
       s.omega_rad_s += kSigmaW_rad_s * z(rng);
-      s.theta_rad =
-          std::floor(s.theta_rad / cfg.sensor.encoder_count_rad) * cfg.sensor.encoder_count_rad;
+      s.theta_rad = std::floor((s.theta_rad + offset) / q) * q - offset;
     }
     const OutputErrorResult fit = FitOutputError(noisy, truth, cfg);
     ASSERT_NE(fit.status, FitStatus::kFailed) << "seed " << seed;
@@ -98,15 +101,54 @@ TEST(OutputErrorFit, ItsSigmaMatchesTheSpreadOverNoiseSeedsAndTheBound) {
   EXPECT_GT(spread, 0.4 * reported_ep_sigma);
   EXPECT_LT(spread, 2.5 * reported_ep_sigma);
   EXPECT_GT(reported_ep_sigma, 0.0);
-  // Doubling every σ doubles the bound: F scales with 1/σ².
+  // A coarser encoder carries less: a 10-bit one's bound on ep is wider.
+  OutputErrorConfig coarse = cfg;
+  coarse.sensor.encoder_count_rad *= 4.0;
+  EXPECT_GT(CramerRaoSigma(r.window, truth, n, sigma, coarse).ep_Nm_A, crb.ep_Nm_A);
+  // Doubling every σ doubles the bound: F scales with 1/σ² (an angle with white noise, as the
+  // quantized one's σ follows the trajectory).
+  OutputErrorConfig exact = cfg;
+  exact.sensor.encoder_count_rad = 0.0;
+  for (ChannelSigma& s : sigma) s.theta_rad = 1e-3;
+  const MotorParams crb1 = CramerRaoSigma(r.window, truth, n, sigma, exact);
   for (ChannelSigma& s : sigma) {
     for (double& i : s.i_A) i *= 2.0;
     s.omega_rad_s *= 2.0;
+    s.theta_rad *= 2.0;
   }
-  cfg.sensor.encoder_count_rad *= 2.0;
-  const MotorParams crb2 = CramerRaoSigma(r.window, truth, n, sigma, cfg);
-  EXPECT_NEAR(crb2.Rs_Ohm / crb.Rs_Ohm, 2.0, 1e-3);
-  EXPECT_NEAR(crb2.J_kgm2 / crb.J_kgm2, 2.0, 1e-3);
+  const MotorParams crb2 = CramerRaoSigma(r.window, truth, n, sigma, exact);
+  EXPECT_NEAR(crb2.Rs_Ohm / crb1.Rs_Ohm, 2.0, 1e-3);
+  EXPECT_NEAR(crb2.J_kgm2 / crb1.J_kgm2, 2.0, 1e-3);
+}
+
+// A slow rotor moves a fraction of a count per sample: the reading is a staircase whose error
+// is correlated from sample to sample. Compared at its edges the angle leaves ep and J
+// unbiased; as white noise of count/√12 per sample it pulled both the same way, by more than
+// half their spread, over seeds of the large motor.
+TEST(OutputErrorFit, AQuantizedSlowAngleIsComparedAtItsCountEdges) {
+  const MotorParams truth{0.1, 1.2e-3, 1.0, 2.0e-3};
+  const Recording r = Record(truth);
+  OutputErrorConfig cfg;
+  cfg.sensor.encoder_count_rad = 2.0 * 3.141592653589793 / 4096.0;
+  std::vector<WindowSample> quantized = r.window;
+  int changes = 0;
+  for (std::size_t k = 0; k < quantized.size(); ++k) {
+    WindowSample& s = quantized[k];
+    s.theta_rad =
+        std::floor(s.theta_rad / cfg.sensor.encoder_count_rad) * cfg.sensor.encoder_count_rad;
+    if (k > 0 && s.theta_rad != quantized[k - 1].theta_rad) ++changes;
+  }
+  // Slow: fewer changes of the reading than samples.
+  ASSERT_GT(changes, 10);
+  ASSERT_LT(changes, static_cast<int>(quantized.size()) / 2);
+  // Noise-free currents and speed: the angle's staircase alone may not bias the fit.
+  const OutputErrorResult fit = FitOutputError(quantized, truth, cfg);
+  ASSERT_NE(fit.status, FitStatus::kFailed);
+  EXPECT_LT(RelErr(fit.params.ep_Nm_A, truth.ep_Nm_A), 5e-4);
+  EXPECT_LT(RelErr(fit.params.J_kgm2, truth.J_kgm2), 5e-4);
+  // The angle's σ is within a count, not the residual of a staircase.
+  EXPECT_GT(fit.residual_rms.theta_rad, 0.0);
+  EXPECT_LT(fit.residual_rms.theta_rad, cfg.sensor.encoder_count_rad / std::sqrt(12.0) + 1e-12);
 }
 
 TEST(OutputErrorFit, AnUnusableAlgebraicStartFallsBackToTheIntegralFit) {

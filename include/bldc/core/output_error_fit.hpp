@@ -10,7 +10,13 @@
 /// residuals after each round with a two-term model per kind of sensor, σ² = a² + b²·R(k)²:
 /// an absolute floor and a part relative to the signal's running RMS R(k) up to sample k (the
 /// paper's 20 dB noise is of that kind; a plain sensor's is the floor). With Gaussian noise of
-/// that form the weighted least-squares fit is the maximum-likelihood estimate.
+/// that form the weighted least-squares fit is the maximum-likelihood estimate. A quantized
+/// angle is compared at its count edges only: over each interval in which the reading changed,
+/// the mean of the two readings against the model's angle halfway along the interval, with
+/// σ = min(the model's span over the interval, one count)/√12 (an edge crossed at an unseen
+/// time); intervals without a change are not used. So a rotor that moves a fraction of a count
+/// per sample, whose quantization error is a staircase correlated from sample to sample, is
+/// neither over-trusted nor biased.
 ///
 /// Not for the control thread: a fit allocates and takes milliseconds (Levenberg–Marquardt
 /// with finite-difference sensitivities of an RK4 simulation). Deterministic: the same window
@@ -101,9 +107,10 @@ OutputErrorResult FitOutputError(std::span<const WindowSample> window, const Mot
 /// Standard deviations of Rs, L, ep, J that no unbiased estimator can beat for this window's
 /// inputs (its times and voltages; its measured values are not used): sqrt(diag(F⁻¹)) of the
 /// Fisher information F of the measurement model at the true parameters and nuisance terms,
-/// with the given σ per sample (one entry per sample). The encoder's quantization is taken as
-/// noise of σ = count/√12 on top of `sigma[k].theta_rad` (an exact angle as good to 10 µrad, as
-/// in the fit). Zeros when F is singular.
+/// with the given σ per sample (one entry per sample). The encoder is modelled as in the fit: at
+/// the count edges the true trajectory crosses, each with σ² = min(span, count)²/12 plus
+/// `sigma[k].theta_rad`² (an exact angle as good to 10 µrad, as in the fit). Zeros when F is
+/// singular.
 MotorParams CramerRaoSigma(std::span<const WindowSample> window, const MotorParams& truth,
                            const WindowNuisance& nuisance, std::span<const ChannelSigma> sigma,
                            const OutputErrorConfig& config);
