@@ -23,6 +23,8 @@ core::DriveStateMachineConfig MakeDriveStateMachineConfig(const BenchConfig& c) 
   core.excitation.min_gain = id.min_gain;
   core.excitation.initial_gain = id.initial_gain;
   core.excitation.reversal_fraction = id.reversal_fraction;
+  core.excitation.commutation_fraction = id.commutation_fraction;
+  core.excitation.current_loop_gain = id.current_loop_gain;
   core.electrical.use_phase = {false, false, false};
   for (const std::int64_t p : id.phases) {
     if (p >= 1 && p <= 3) core.electrical.use_phase[static_cast<std::size_t>(p - 1)] = true;

@@ -65,10 +65,11 @@ inline const std::vector<Preset>& Presets() {
        "over-current trip off)",
        kControlUsers,
        {"identification.excitation", "identification.reversal_fraction",
-        "limits.over_current_trip_A"},
+        "identification.commutation_fraction", "limits.over_current_trip_A"},
        [](BenchConfig& c) {
          c.identification.excitation = "paper";
          c.identification.reversal_fraction = 0.0;
+         c.identification.commutation_fraction = 0.0;
          c.limits.over_current_trip_A = 0.0;
        }},
       {"--all-phases",
@@ -232,6 +233,19 @@ void VisitFields(C& c, V& v) {
         .programs = kControlUsers,
         .feeds = {"excitation.reversal_fraction"}},
     c.identification.reversal_fraction);
+  v(Key{.path = "identification.commutation_fraction",
+        .doc = "current-limited: from this fraction of duration_s on, the field follows the "
+               "encoder and a current loop (foldback_fraction of the limit) turns the rotor "
+               "forward, then brakes it to rest; 0: never",
+        .programs = kControlUsers,
+        .feeds = {"excitation.commutation_fraction"}},
+    c.identification.commutation_fraction);
+  v(Key{.path = "identification.current_loop_gain",
+        .doc = "the commutated part's current-loop gain, in amplitude_V per "
+               "limits.current_limit_A",
+        .programs = kControlUsers,
+        .feeds = {"excitation.current_loop_gain"}},
+    c.identification.current_loop_gain);
   v(Key{.path = "identification.phases",
         .doc = "phase equations stacked in (18): [1] the paper, [1, 2, 3] all (flag: 1,2,3)",
         .programs = kIdentifierUsers,

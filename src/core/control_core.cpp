@@ -258,7 +258,7 @@ void ControlCore::StepIdentify(const Measurement& m, double t, double dt,
   }
   mechanical_.Update(t, m.omega_rad_s, tau_u);
   if (++identify_samples_ % config_.solve_every == 0) UpdateEstimate();
-  u_V_ = excitation_.Step(t, m.i_A, dt);
+  u_V_ = excitation_.Step(t, m.i_A, m.theta_rad, dt);
   if (tel != nullptr) {
     tel->tau_u_A = tau_u;
     tel->excitation_gain = excitation_.gain();

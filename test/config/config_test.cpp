@@ -52,6 +52,9 @@ TEST(BenchConfig, ThePaperFileGivesTheDrivesControllerDefaults) {
   EXPECT_EQ(c.core.excitation.mode, d.core.excitation.mode);
   EXPECT_EQ(c.core.excitation.amplitude_V, d.core.excitation.amplitude_V);
   EXPECT_EQ(c.core.excitation.initial_gain, d.core.excitation.initial_gain);
+  EXPECT_EQ(c.core.excitation.reversal_fraction, d.core.excitation.reversal_fraction);
+  EXPECT_EQ(c.core.excitation.commutation_fraction, d.core.excitation.commutation_fraction);
+  EXPECT_EQ(c.core.excitation.current_loop_gain, d.core.excitation.current_loop_gain);
   EXPECT_EQ(c.core.electrical.use_phase, d.core.electrical.use_phase);
   EXPECT_EQ(c.core.electrical.min_rcond, d.core.electrical.min_rcond);
   EXPECT_EQ(c.core.mechanical.min_time_s, d.core.mechanical.min_time_s);

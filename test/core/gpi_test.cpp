@@ -1,11 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
+#include <numbers>
+#include <utility>
 
+#include "../support/rk4_motor.hpp"
 #include "bldc/core/current_gpi.hpp"
 #include "bldc/core/excitation.hpp"
 #include "bldc/core/gpi_gains.hpp"
+#include "bldc/core/motor_model.hpp"
 #include "bldc/core/reference.hpp"
 #include "bldc/core/velocity_gpi.hpp"
 
@@ -188,7 +193,7 @@ TEST(IdentificationExcitation, PaperModeIsExactlyEquation38) {
   IdentificationExcitation x(cfg);
   for (int k = 0; 1.7e-4 * k < 0.05; ++k) {
     const double t = 1.7e-4 * k;
-    const PhaseArray u = x.Step(t, {50.0, 50.0, 50.0}, 1e-4);
+    const PhaseArray u = x.Step(t, {50.0, 50.0, 50.0}, 0.0, 1e-4);
     EXPECT_DOUBLE_EQ(u[0], 70.0 * BackEmfShape(600.0 * t));
     EXPECT_DOUBLE_EQ(u[1], 70.0 * BackEmfShape(600.0 * t - 2.0 * std::numbers::pi / 3.0));
     EXPECT_DOUBLE_EQ(u[2], 70.0 * BackEmfShape(600.0 * t - 4.0 * std::numbers::pi / 3.0));
@@ -205,15 +210,15 @@ TEST(IdentificationExcitation, TurnsTheFieldBackAtItsFractionOfAPlannedIdentific
   for (int k = 0; k < 500; ++k) {
     const double t = 1e-4 * k;
     const double field = t < 0.02 ? 600.0 * t : 600.0 * (0.04 - t);  // forward, then back
-    const PhaseArray u = x.Step(t, {0.0, 0.0, 0.0}, 1e-4);
+    const PhaseArray u = x.Step(t, {0.0, 0.0, 0.0}, 0.0, 1e-4);
     for (std::size_t p = 0; p < 3; ++p) {
       EXPECT_NEAR(u[p], 70.0 * BackEmfShape(field - kPhaseShift_rad[p]), 1e-9) << "t = " << t;
     }
   }
   // Continuous at the reversal: the field's angle turns, it does not jump.
   x.Reset(0.05);
-  const PhaseArray before = x.Step(0.02 - 1e-9, {0.0, 0.0, 0.0}, 1e-4);
-  const PhaseArray after = x.Step(0.02 + 1e-9, {0.0, 0.0, 0.0}, 1e-4);
+  const PhaseArray before = x.Step(0.02 - 1e-9, {0.0, 0.0, 0.0}, 0.0, 1e-4);
+  const PhaseArray after = x.Step(0.02 + 1e-9, {0.0, 0.0, 0.0}, 0.0, 1e-4);
   for (std::size_t p = 0; p < 3; ++p) EXPECT_NEAR(before[p], after[p], 1e-3);
 
   x.Reset();  // open-ended: no end to take a fraction of, so (38) throughout
@@ -222,7 +227,8 @@ TEST(IdentificationExcitation, TurnsTheFieldBackAtItsFractionOfAPlannedIdentific
   IdentificationExcitation never(cfg);
   never.Reset(0.05);
   EXPECT_TRUE(std::isinf(never.reversal_s()));
-  EXPECT_DOUBLE_EQ(never.Step(0.04, {0.0, 0.0, 0.0}, 1e-4)[0], 70.0 * BackEmfShape(600.0 * 0.04));
+  EXPECT_DOUBLE_EQ(never.Step(0.04, {0.0, 0.0, 0.0}, 0.0, 1e-4)[0],
+                   70.0 * BackEmfShape(600.0 * 0.04));
 
   for (const double bad_fraction : {-0.1, 1.0, std::nan("")}) {
     ExcitationConfig bad;
@@ -236,16 +242,91 @@ TEST(IdentificationExcitation, TurnsTheFieldBackAtItsFractionOfAPlannedIdentific
 TEST(IdentificationExcitation, CurrentLimitedModeFoldsBackWhenACurrentExceedsItsThreshold) {
   IdentificationExcitation x;  // default: current limited, 10 A, fold back above 6 A
   const double g0 = x.gain();
-  x.Step(0.0, {1.0, 0.0, 0.0}, 1e-4);
+  x.Step(0.0, {1.0, 0.0, 0.0}, 0.0, 1e-4);
   EXPECT_GT(x.gain(), g0);  // recovers while below the threshold
   const double before = x.gain();
-  x.Step(1e-4, {0.0, -12.0, 0.0}, 1e-4);
+  x.Step(1e-4, {0.0, -12.0, 0.0}, 0.0, 1e-4);
   EXPECT_NEAR(x.gain(), before * 6.0 / 12.0, 1e-12);
-  for (int n = 0; n < 1000; ++n) x.Step(2e-4, {0.0, 100.0, 0.0}, 1e-4);
+  for (int n = 0; n < 1000; ++n) x.Step(2e-4, {0.0, 100.0, 0.0}, 0.0, 1e-4);
   EXPECT_DOUBLE_EQ(x.gain(), ExcitationConfig{}.min_gain);
   ExcitationConfig bad;
   bad.foldback_fraction = 1.5;
   EXPECT_NE(ValidateExcitation(bad).Message().find("foldback_fraction"), std::string::npos);
+}
+
+// What a commutated identification part does to the motor: the most travel, the peak true
+// current and the speed at the end.
+struct CommutatedRun {
+  double travel_rad = 0.0;
+  double peak_A = 0.0;
+  double end_omega_rad_s = 0.0;
+  double omega_max_rad_s = 0.0;
+};
+
+CommutatedRun RunCommutated(const MotorParams& motor, double amplitude_V, double period_s) {
+  ExcitationConfig cfg;
+  cfg.amplitude_V = amplitude_V;
+  cfg.commutation_fraction = 0.5;
+  IdentificationExcitation x(cfg);
+  x.Reset(0.05);
+  MotorStateVector s{};
+  PhaseArray u{0.0, 0.0, 0.0};
+  CommutatedRun out;
+  const int samples = static_cast<int>(std::lround(0.05 / period_s));
+  for (int k = 0; k < samples; ++k) {
+    const double t = k * period_s;
+    const MotorState m = FromVector(s);
+    for (double i : m.i_A) out.peak_A = std::max(out.peak_A, std::abs(i));
+    out.travel_rad = std::max(out.travel_rad, m.theta_rad);
+    out.omega_max_rad_s = std::max(out.omega_max_rad_s, std::abs(m.omega_rad_s));
+    // A 12-bit encoder's reading, as the drive sees it.
+    const double count = 2.0 * std::numbers::pi / 4096.0;
+    u = x.Step(t, m.i_A, std::floor(m.theta_rad / count) * count, period_s);
+    test::Rk4Advance(motor, s, u, 0.01, period_s, 20);
+  }
+  out.end_omega_rad_s = FromVector(s).omega_rad_s;
+  return out;
+}
+
+TEST(IdentificationExcitation, ItsCommutatedPartTurnsTheRotorAndBrakesItWithinTheCurrentLimit) {
+  ExcitationConfig cfg;
+  cfg.commutation_fraction = 0.5;
+  IdentificationExcitation x(cfg);
+  x.Reset(0.05);
+  EXPECT_NEAR(x.commutation_s(), 0.025, 1e-15);
+  x.Reset();  // open-ended: never commutated
+  EXPECT_TRUE(std::isinf(x.commutation_s()));
+  cfg.mode = ExcitationMode::kPaperOpenLoop;  // (38) exactly: never commutated
+  IdentificationExcitation paper(cfg);
+  paper.Reset(0.05);
+  EXPECT_TRUE(std::isinf(paper.commutation_s()));
+
+  // The paper's motor and a large slow one (J 10×, ep 2×): the rotor turns through hundreds of
+  // counts, the current stays below the limit through the turn to braking, and the rotor ends
+  // near rest (a few percent of its top speed).
+  const MotorParams large{0.1, 1.2e-3, 1.0, 2.0e-3};
+  for (const double period_s : {1e-4, 2.5e-4}) {
+    for (const auto& [motor, amplitude_V] :
+         {std::pair{PaperMotor(), 70.0}, std::pair{large, 40.0}}) {
+      const CommutatedRun r = RunCommutated(motor, amplitude_V, period_s);
+      EXPECT_GT(r.travel_rad, 0.3) << motor.J_kgm2 << " " << period_s;
+      EXPECT_LT(r.peak_A, 10.0) << motor.J_kgm2 << " " << period_s;
+      EXPECT_LT(std::abs(r.end_omega_rad_s), 0.1 * r.omega_max_rad_s)
+          << motor.J_kgm2 << " " << period_s;
+    }
+  }
+
+  for (const double bad_fraction : {-0.1, 1.0, std::nan("")}) {
+    ExcitationConfig bad;
+    bad.commutation_fraction = bad_fraction;
+    EXPECT_NE(ValidateExcitation(bad).Message().find("excitation.commutation_fraction"),
+              std::string::npos)
+        << bad_fraction;
+  }
+  ExcitationConfig bad;
+  bad.current_loop_gain = 0.0;
+  EXPECT_NE(ValidateExcitation(bad).Message().find("excitation.current_loop_gain"),
+            std::string::npos);
 }
 
 }  // namespace

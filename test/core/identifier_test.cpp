@@ -35,7 +35,7 @@ IdentifierRun RunIdentification(const MotorParams& motor, double tau_load_Nm, do
     const PhaseArray e = BackEmfShapes(s.theta_rad);
     electrical.Update(t, s.i_A, s.omega_rad_s, e, u);
     mechanical.Update(t, s.omega_rad_s, TorqueCurrent(e, s.i_A));
-    u = excitation.Step(t, s.i_A, period_s);
+    u = excitation.Step(t, s.i_A, s.theta_rad, period_s);
     test::Rk4Advance(motor, x, u, tau_load_Nm, period_s, 10);
   }
   return {electrical.Solve(), mechanical.Solve()};

@@ -33,7 +33,7 @@ std::vector<core::WindowSample> PaperWindow() {
     w.theta_rad = s.theta_rad;
     w.u_V = u;
     window.push_back(w);
-    u = excitation.Step(w.t_s, s.i_A, 1e-4);
+    u = excitation.Step(w.t_s, s.i_A, s.theta_rad, 1e-4);
   }
   return window;
 }

@@ -48,6 +48,8 @@ struct IdentificationSection {
   double min_gain = core::ExcitationConfig{}.min_gain;
   double initial_gain = core::ExcitationConfig{}.initial_gain;
   double reversal_fraction = core::ExcitationConfig{}.reversal_fraction;
+  double commutation_fraction = core::ExcitationConfig{}.commutation_fraction;
+  double current_loop_gain = core::ExcitationConfig{}.current_loop_gain;
   std::vector<std::int64_t> phases{1};  ///< phase equations stacked in (18), each 1..3
   double min_rcond = core::ElectricalIdentifierConfig{}.min_rcond;
   double mechanical_min_time_s = core::MechanicalIdentifierConfig{}.min_time_s;

@@ -72,7 +72,7 @@ int main() {
     const double t_s = n * period_s;
     const core::MotorState s = core::FromVector(x);
     identifier.Update(t_s, s.i_A, s.omega_rad_s, core::BackEmfShapes(s.theta_rad), u_V);
-    u_V = excitation.Step(t_s, s.i_A, period_s);
+    u_V = excitation.Step(t_s, s.i_A, s.theta_rad, period_s);
     Rk4(motor, x, u_V, period_s, 10);
   }
   const core::ElectricalEstimate est = identifier.Solve();
