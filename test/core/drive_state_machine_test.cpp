@@ -8,6 +8,7 @@
 
 #include "../support/alloc_counter.hpp"
 #include "../support/rk4_drive_motor.hpp"
+#include "bldc/core/excitation.hpp"
 
 namespace bldc::core {
 namespace {
@@ -91,7 +92,7 @@ TEST(DriveStateMachine, AnOpenBridgeDuringIdentificationRestartsItAndAFourthIsAF
   EXPECT_EQ(again.fault().value, 4.0);
 }
 
-TEST(DriveStateMachine, TurnsTheExcitationBackHalfWayThroughAPlannedIdentification) {
+TEST(DriveStateMachine, TurnsTheExcitationBackAtItsFractionOfAPlannedIdentification) {
   DriveStateMachine timed{DriveStateMachineConfig{}}, manual{DriveStateMachineConfig{}};
   Motor a, b;
   const DriveCommand planned = Identify(0.05, 0.0), open_ended = Identify(0.0, 0.0);
@@ -103,10 +104,12 @@ TEST(DriveStateMachine, TurnsTheExcitationBackHalfWayThroughAPlannedIdentificati
     a.Advance(x.u_V, x.power_enabled);
     b.Advance(y.u_V, y.power_enabled);
   }
-  // Sample 250 is t = 25 ms, the turning point itself (the same angle either way, to the
-  // round-off of the sample times).
-  EXPECT_GE(first_difference, 250) << "the field turns back at half of the planned 50 ms";
-  EXPECT_LE(first_difference, 251) << "the field turns back at half of the planned 50 ms";
+  // The turning point itself is the same angle either way, to the round-off of the sample
+  // times: the first difference is there or one sample later.
+  const auto turn = static_cast<int>(std::lround(ExcitationConfig{}.reversal_fraction * 500.0));
+  EXPECT_GE(first_difference, turn) << "the field turns back at its fraction of the planned 50 ms";
+  EXPECT_LE(first_difference, turn + 1)
+      << "the field turns back at its fraction of the planned 50 ms";
   EXPECT_EQ(timed.state(), DriveState::kIdentify);
 }
 

@@ -332,6 +332,9 @@ TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationNoiseFree) {
   // The link is under test, not the estimator: the loop below runs no refiner, so neither does
   // the reference.
   sc.drive.core.estimator = core::Estimator::kAlgebraic;
+  // Nor the excitation's current loop: fed back, the frames' quantisation moves its trajectory
+  // (the sample at which it sees the rotor turn back), and the runs part by more than the link.
+  sc.drive.core.excitation.commutation_fraction = 0.0;
   sc.plant.noise.mode = NoiseMode::kNone;
   // And the exact angle on both sides: what the estimate misses is then the link's.
   sim::SetEncoder(sc, 0);
@@ -356,6 +359,11 @@ TEST(CanInverterServer, ThePaperScenarioOverCanMatchesTheSimulationAt20dB) {
   // The link is under test, not the estimator: the loop below runs no refiner, so neither does
   // the reference.
   sc.drive.core.estimator = core::Estimator::kAlgebraic;
+  // As above, and the (38) part reversed half-way: the run these tolerances were measured on
+  // (the algebraic estimate's control amplifies the frames' quantisation differently for each
+  // input).
+  sc.drive.core.excitation.commutation_fraction = 0.0;
+  sc.drive.core.excitation.reversal_fraction = 0.5;
   sc.plant.noise.mode = NoiseMode::kSnr;
   sc.plant.noise.snr_db = 20.0;
   sc.plant.noise.seed = 1;
