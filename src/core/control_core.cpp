@@ -289,6 +289,11 @@ void ControlCore::StepControl(const Measurement& m, double t, double dt,
   } else if (online_.running()) {
     FollowOnline(dt);
   }
+  if (given_pending_) {
+    given_pending_ = false;
+    current_.SetParams(given_params_);
+    velocity_.SetEpOverJ(given_params_.ep_Nm_A / given_params_.J_kgm2);
+  }
   const PhaseArray e = BackEmfShapes(m.theta_rad);
   const double tau_u = TorqueCurrent(e, m.i_A);
   if (online_.running()) online_.Update(m, m.u_applied_valid ? m.u_applied_V : u_V_, tau_u);

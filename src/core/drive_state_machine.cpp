@@ -76,6 +76,17 @@ void DriveStateMachine::FeedTemperature(bool reference) noexcept {
   temperature_.Update(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
 }
 
+void DriveStateMachine::FeedOnlineTemperature() noexcept {
+  // Only an Rs the data are updating: a frozen one is the last informed value, held.
+  const OnlineEstimator& online = core_.online();
+  if (!online.running()) return;
+  const OnlineEstimate& e = online.estimate();
+  const OnlineState s = e.state[kOnlineRs];
+  if (s == OnlineState::kUpdating || s == OnlineState::kExciting) {
+    UpdateWindingResistance(e.params.Rs_Ohm, e.sigma.Rs_Ohm);
+  }
+}
+
 void DriveStateMachine::CheckTemperature() noexcept {
   const WindingTemperatureEstimate& t = temperature_.estimate();
   core_.SetCurrentLimitFactor(t.current_limit_factor);
@@ -383,6 +394,8 @@ CycleOutput DriveStateMachine::Cycle(const CycleInput& input, const DriveCommand
       const std::size_t bad = std::min<std::size_t>(core_.online().estimate().implausible_param, 3);
       Trip(FaultCode::kOnlineEstimateImplausible,
            PlausibilityFaultValue(PlausibilityStatus::kOutOfBounds, kFields[bad]));
+    } else {
+      FeedOnlineTemperature();
     }
     // Defence in depth: the cascade clamps to the bus limit, so this never trips; if it does,
     // nothing beyond the limit leaves the drive.

@@ -54,7 +54,9 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
   // The output-error fit runs inline: in process no deadline is at stake, and the state machine
   // takes its estimate at the same control sample as in a lockstep run of the processes.
   core::InlineRefiner refiner(config.drive.core.fit);
-  core::DriveStateMachine drive(config.drive, &refiner);
+  core::DriveStateMachineConfig drive_config = config.drive;
+  if (config.control_on_truth) drive_config.control_params = config.plant.params;
+  core::DriveStateMachine drive(drive_config, &refiner);
   ScenarioResult result;
   result.true_params = config.plant.params;
   report::SummaryAccumulator acc;
@@ -87,6 +89,7 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     in.measurement.u_applied_valid = true;
     in.measurement.u_applied_V = acting.u_V;
     in.bridge_open = !bridge_on;
+    if (config.control_on_truth) drive.GiveControlParams(motor.TrueParams());
     const core::DriveState before = drive.state();
     const core::CycleOutput out = drive.Cycle(in, command, &tel);
     if (before == core::DriveState::kIdentify && out.state != core::DriveState::kIdentify &&
@@ -98,9 +101,16 @@ ScenarioResult RunScenario(const ScenarioConfig& config) {
     if (out.stepped) {
       acc.Add(out.state == core::DriveState::kControl, tel.stage_time_s, truth.omega_rad_s,
               tel.reference.omega_rad_s, out.u_V, truth.i_A);
-      if (config.record_trace) {
-        result.trace.push_back(
-            TraceSample{in.measurement.t_s, tel, truth, motor.LoadTorque_Nm(), motor.TrueParams()});
+      if (config.record_trace || config.on_sample) {
+        TraceSample sample{in.measurement.t_s,
+                           tel,
+                           truth,
+                           motor.LoadTorque_Nm(),
+                           motor.TrueParams(),
+                           drive.core().params_in_use(),
+                           drive.winding_temperature()};
+        if (config.on_sample) config.on_sample(sample);
+        if (config.record_trace) result.trace.push_back(sample);
       }
       ++result.samples;
     }

@@ -246,5 +246,58 @@ TEST(Scenario, RejectsABadConfigurationNamingTheField) {
   EXPECT_NE(ValidateScenario(c).find("actuation_delay_periods"), std::string::npos);
 }
 
+// The on-line Rs feeds the winding's temperature (DriveStateMachine::UpdateWindingResistance)
+// while it updates: a winding heated by +30 % (76 K of copper) during CONTROL is reported hot,
+// half-way up the ramp and at its end; with the estimator off the reported temperature stays
+// that of the identification.
+struct HeatedWinding {
+  double mid_rise_K = 0.0;  // reported at control time kMid_s
+  double mid_truth_K = 0.0;
+  double end_rise_K = 0.0;
+  bool valid = false;
+};
+
+constexpr double kHeatMid_s = 0.9;  // control time, half-way up the ramp
+
+HeatedWinding RunHeatedWinding(bool online, std::uint64_t seed) {
+  ScenarioConfig c = Noisy(PaperScenario(), seed);
+  c.control_s = 1.7;
+  c.drive.core.reference.repeat_s = 1.0;
+  c.drive.core.online = online;
+  const double t0 = c.identification_s;  // control time 0 in plant time
+  c.plant.schedule.changes = {
+      {core::ScheduledParam::kRs, core::ChangeKind::kRamp, t0 + 0.4, t0 + 1.4, 1.3}};
+  const double rs0 = c.plant.params.Rs_Ohm;
+  const double alpha = c.drive.temperature.alpha_per_K;
+  HeatedWinding h;
+  c.on_sample = [&](const TraceSample& s) {
+    if (s.telemetry.stage == core::DriveState::kControl &&
+        std::abs(s.telemetry.stage_time_s - kHeatMid_s) < 0.5 * c.drive.core.period_s) {
+      h.mid_rise_K = s.winding.rise_K;
+      h.mid_truth_K = (s.true_params.Rs_Ohm / rs0 - 1.0) / alpha;
+    }
+  };
+  const ScenarioResult r = RunScenario(c);
+  EXPECT_TRUE(r.summary.faults.empty()) << r.summary.faults.front().name;
+  h.valid = r.summary.winding.valid;
+  h.end_rise_K = r.summary.winding.rise_K;
+  return h;
+}
+
+TEST(OnlineWindingTemperature, AHeatedWindingInControlRaisesTheReportedTemperatureWithTheOnlineRs) {
+  const double end_truth_K = 0.3 / core::WindingTemperatureConfig{}.alpha_per_K;  // 76.3 K
+  for (const std::uint64_t seed : {1u, 2u}) {
+    const HeatedWinding on = RunHeatedWinding(true, seed);
+    ASSERT_TRUE(on.valid);
+    EXPECT_NEAR(on.mid_truth_K, 0.5 * end_truth_K, 1.0);
+    // 15 K is 6 % of Rs: the on-line Rs follows the ramp within 2-3 % (scripts/bench track).
+    EXPECT_NEAR(on.mid_rise_K, on.mid_truth_K, 15.0) << "seed " << seed;
+    EXPECT_NEAR(on.end_rise_K, end_truth_K, 15.0) << "seed " << seed;
+    const HeatedWinding off = RunHeatedWinding(false, seed);
+    ASSERT_TRUE(off.valid);
+    EXPECT_NEAR(off.end_rise_K, 0.0, 1e-9) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace bldc::sim

@@ -132,6 +132,14 @@ class ControlCore {
   /// In CONTROL: moves the cascade to `params` (already checked plausible) linearly over
   /// refine_blend_s from the next step on, with the loops' states kept (bumpless).
   void ApplyRefined(const IdentifiedParams& params) noexcept;
+  /// In CONTROL: the cascade uses `params` (valid, ValidateMotorParams) at the next step, in
+  /// place of the estimate in use, its blend and the on-line estimator's (which still runs).
+  /// For a simulation's reference run, given the plant's true parameters before every step
+  /// (sim::ScenarioConfig::control_on_truth); a drive has no truth to give and never calls it.
+  void GiveParams(const MotorParams& params) noexcept {
+    given_params_ = params;
+    given_pending_ = true;
+  }
   /// The samples of the last identification, as recorded for the fit (at most window_capacity).
   std::span<const WindowSample> window() const noexcept { return window_; }
 
@@ -193,6 +201,8 @@ class ControlCore {
   MotorParams blend_from_{};
   OnlineEstimator online_;
   MotorParams online_in_use_{};  // what the cascade follows the on-line estimate with
+  MotorParams given_params_{};   // GiveParams: for the next control step
+  bool given_pending_ = false;
 };
 
 }  // namespace bldc::core

@@ -161,11 +161,16 @@ class DriveStateMachine {
   const WindingTemperatureEstimate& winding_temperature() const noexcept {
     return temperature_.estimate();
   }
-  /// A new estimate of the winding's resistance with its σ [Ω] (an on-line estimator's): the
-  /// temperature, the fold-back and the over-temperature check act on it from the next cycle.
+  /// A new estimate of the winding's resistance with its σ [Ω]: the temperature, the fold-back
+  /// and the over-temperature check act on it from the next cycle. Cycle() feeds it the on-line
+  /// estimator's Rs in CONTROL while that updates (ControlCoreConfig::online).
   void UpdateWindingResistance(double Rs_Ohm, double sigma_Ohm) noexcept {
     temperature_.Update(Rs_Ohm, sigma_Ohm);
   }
+  /// The cascade controls on `params` (valid) at the next control step, in place of every
+  /// estimate (ControlCore::GiveParams): a simulation's reference run, given the plant's truth
+  /// before every cycle. Not for a drive, which has no truth to give.
+  void GiveControlParams(const MotorParams& params) noexcept { core_.GiveParams(params); }
 
  private:
   void Trip(FaultCode code, double value) noexcept;
@@ -179,6 +184,7 @@ class DriveStateMachine {
   void CheckOverruns(std::int64_t missed_slots) noexcept;
   void RestartIdentification() noexcept;
   void FeedTemperature(bool reference) noexcept;
+  void FeedOnlineTemperature() noexcept;
   void CheckTemperature() noexcept;
 
   DriveStateMachineConfig config_;

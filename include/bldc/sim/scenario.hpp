@@ -5,6 +5,7 @@
 /// multi-process runs are checked against, and what the closed-loop tests run.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,8 @@
 
 namespace bldc::sim {
 
+struct TraceSample;
+
 struct ScenarioConfig {
   core::DriveStateMachineConfig drive{};  ///< drive.core.period_s is the control period
   plant::PlantConfig plant{};             ///< the true motor, load and noise
@@ -24,6 +27,14 @@ struct ScenarioConfig {
   double identification_s = 0.05;  ///< identification stage length (paper: 0.05 s)
   double control_s = 1.0;          ///< control stage length, control time runs from 0
   bool record_trace = false;       ///< keep every sample in ScenarioResult::trace
+  /// Set: called with every sample as the trace would keep it, in order (a benchmark scores a
+  /// long run without keeping it).
+  std::function<void(const TraceSample&)> on_sample;
+  /// The reference run of a benchmark, in process only: control starts on the plant's
+  /// parameters (drive.control_params = plant.params) and the cascade is given the plant's
+  /// true parameters before every sample (DriveStateMachine::GiveControlParams), schedule
+  /// included.
+  bool control_on_truth = false;
 };
 
 /// The paper's section V set-up: its motor, τL = 0.01 N·m, gains, reference, 10 kHz; noise as
@@ -43,7 +54,9 @@ struct TraceSample {
   core::StepTelemetry telemetry{};  ///< what the drive saw and computed
   core::MotorState truth{};         ///< the plant's true state at t_s
   double tau_load_Nm = 0.0;
-  core::MotorParams true_params{};  ///< the plant's parameters at t_s (PlantConfig::schedule)
+  core::MotorParams true_params{};    ///< the plant's parameters at t_s (PlantConfig::schedule)
+  core::MotorParams params_in_use{};  ///< the parameters the cascade used (control)
+  core::WindingTemperatureEstimate winding{};  ///< the drive's, after this sample
 };
 
 struct ScenarioResult {
