@@ -1,5 +1,5 @@
 # In-process closed loop: the core against the SUNDIALS plant (no processes, no LCM).
-add_library(bldc_sim scenario.cpp identification_trial.cpp)
+add_library(bldc_sim scenario.cpp identification_trial.cpp tracking_trial.cpp)
 add_library(bldc::sim ALIAS bldc_sim)
 target_include_directories(bldc_sim PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -15,4 +15,10 @@ target_link_libraries(bldc-sim PRIVATE bldc::sim bldc::config bldc::plant_app CL
 # The identification benchmark (scripts/bench identify): not installed.
 add_executable(bldc-identify-bench identify_bench_main.cpp)
 target_link_libraries(bldc-identify-bench PRIVATE bldc::sim bldc::config CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json bldc_warnings)
+
+# The tracking benchmark (scripts/bench track): the on-line estimator while the motor changes;
+# not installed.
+add_executable(bldc-track-bench track_bench_main.cpp)
+target_link_libraries(bldc-track-bench PRIVATE bldc::sim bldc::config CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json bldc_warnings)

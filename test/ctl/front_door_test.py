@@ -55,6 +55,9 @@ PROGRAM_CASES = [
     ("src/replay/bldc-replay", [], r"^bldc-replay: log is required"),
     ("src/sim/bldc-identify-bench", ["--bogus"],
      r"^bldc-identify-bench: unknown argument '--bogus'"),
+    ("src/sim/bldc-track-bench", ["--bogus"], r"^bldc-track-bench: unknown argument '--bogus'"),
+    ("src/sim/bldc-track-bench", ["--seeds", "0"], r"^bldc-track-bench: --seeds: Value 0 not in"),
+    ("src/sim/bldc-track-bench", ["--snr-db", "loud"], r"^bldc-track-bench: --snr-db: 'loud'"),
 ]
 
 
