@@ -269,15 +269,11 @@ transport::SocketStatus EmulatorDriver::ReceiveFromRing(std::size_t& n, std::int
 }
 
 DriverStatus EmulatorDriver::ReadNext(Feedback& out, std::int64_t deadline_ns) noexcept {
-  bool first = true;
-  for (;;) {
-    std::size_t n = 0;
-    transport::SocketStatus st = transport::SocketStatus::kWouldBlock;
-    if (first) st = socket_.TryReceive(rx_, n);
-    const bool waiting = first && st != transport::SocketStatus::kWouldBlock;
-    first = false;
-    if (st == transport::SocketStatus::kWouldBlock) st = socket_.Receive(rx_, n, deadline_ns, 0);
-    if (st == transport::SocketStatus::kTimeout) break;
+  std::size_t n = 0;
+  transport::SocketStatus st = socket_.TryReceive(rx_, n);
+  const bool waiting = st != transport::SocketStatus::kWouldBlock;  // there before the call
+  if (!waiting) st = socket_.Receive(rx_, n, deadline_ns, 0);
+  if (st != transport::SocketStatus::kTimeout) {
     if (st == transport::SocketStatus::kTruncated) {
       link_.CountProtocolError();
       return DriverStatus::kProtocolError;
