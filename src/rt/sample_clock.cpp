@@ -25,7 +25,19 @@ std::int64_t SampleClock::Observe(std::int64_t stage_ns, std::int64_t cycle_ns,
   block_min_ns_ = std::min(block_min_ns_, offset_ns);
   // Until a whole block was seen, the floor is the smallest offset so far.
   if (!full_block_seen_) floor_ns_ = std::min(floor_ns_, offset_ns);
-  const std::int64_t late_ns = std::max<std::int64_t>(0, offset_ns - floor_ns_);
+  std::int64_t late_ns = std::max<std::int64_t>(0, offset_ns - floor_ns_);
+  if (late_ns < period_ns_) {
+    slip_count_ = 0;
+  } else {
+    slip_min_ns_ = slip_count_ == 0 ? offset_ns : std::min(slip_min_ns_, offset_ns);
+    if (++slip_count_ >= kSlipSamples) {  // the stage's clock slipped: a new floor from here
+      floor_ns_ = block_min_ns_ = slip_min_ns_;
+      full_block_seen_ = false;
+      block_count_ = 0;
+      slip_count_ = 0;
+      late_ns = offset_ns - floor_ns_;
+    }
+  }
   late_periods_ = late_ns / period_ns_;
   newest_stage_ns_ = stage_ns;
   if (++block_count_ >= block_samples_) {  // this block's floor serves the next one

@@ -141,10 +141,6 @@ void DriveServer::Impl::ControlThread() noexcept {
   const auto lockstep_timeout_ns =
       static_cast<std::int64_t>(std::llround(cfg.lockstep_timeout_s * 1e9));
   const bool realtime = cfg.timing == Timing::kRealtime;
-  // Real time runs on the power stage's samples as they arrive (its period is the stage's):
-  // a cycle per sample, or one per period of silence (rt::SampleCadence).
-  rt::SampleCadence cadence(period_ns, rt::MonotonicNowNs());
-
   drivers::Feedback fb;
   std::uint64_t lost_before_start = 0;
   if (realtime) {
@@ -156,6 +152,9 @@ void DriveServer::Impl::ControlThread() noexcept {
     (void)driver->Read(fb, rt::MonotonicNowNs() + 2 * period_ns);
     lost_before_start = driver->Health().frames_lost;
   }
+  // Real time runs on the power stage's samples as they arrive (its period is the stage's):
+  // a cycle per sample, or one per period of silence (rt::SampleCadence), from now on.
+  rt::SampleCadence cadence(period_ns, rt::MonotonicNowNs());
   core::DriveCommand command;
   CycleRecord rec;
   bool enabled = false;

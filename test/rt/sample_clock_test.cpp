@@ -72,6 +72,32 @@ TEST(SampleClock, ARebaseTakesTheFloorAfreshAfterTheStageHeldItsTime) {
   EXPECT_EQ(unaware.late_periods(), 800);
 }
 
+TEST(SampleClock, AStageClockThatSlipsAPeriodIsFollowedAfterAFewSamples) {
+  SampleClock clock(kPeriodNs, 100);
+  for (std::int64_t k = 0; k < 200; ++k)
+    clock.Observe(k * kPeriodNs, kOffsetNs + k * kPeriodNs, false);
+  // The stage overslept a period and stepped no time for it: every sample comes a period later.
+  std::int64_t late_ns = 0;
+  for (std::int64_t k = 200; k < 200 + SampleClock::kSlipSamples; ++k) {
+    late_ns = clock.Observe(k * kPeriodNs, kOffsetNs + (k + 1) * kPeriodNs, false);
+  }
+  EXPECT_EQ(late_ns, 0) << "the slip is taken from the last of kSlipSamples late samples on";
+  EXPECT_EQ(clock.Observe(300 * kPeriodNs, kOffsetNs + 301 * kPeriodNs + 4'000, false), 4'000);
+}
+
+TEST(SampleClock, ABacklogWorkedOffIsNoSlip) {
+  SampleClock clock(kPeriodNs, 100);
+  for (std::int64_t k = 0; k < 200; ++k)
+    clock.Observe(k * kPeriodNs, kOffsetNs + k * kPeriodNs, false);
+  // The loop was away 3 ms: samples 200..230 waited and are taken 2 µs apart.
+  constexpr std::int64_t kBackNs = kOffsetNs + 230 * kPeriodNs;
+  for (std::int64_t k = 200; k <= 230; ++k)
+    clock.Observe(k * kPeriodNs, kBackNs + (k - 200) * 2'000, false);
+  // Caught up, on time again: no lateness left over from the backlog.
+  EXPECT_LE(clock.Observe(232 * kPeriodNs, kOffsetNs + 232 * kPeriodNs, false), 0);
+  EXPECT_EQ(clock.Observe(233 * kPeriodNs, kOffsetNs + 233 * kPeriodNs + 5'000, false), 5'000);
+}
+
 TEST(SampleClock, NothingIsDueBeforeTheFirstSample) {
   const SampleClock clock(kPeriodNs);
   EXPECT_EQ(clock.NextDue_ns(), 0);

@@ -6,7 +6,11 @@
 /// origins — plus how late this cycle is. The offset is the floor of that difference, the
 /// smallest over the previous block of samples (over the current one until a block is full),
 /// so a drift between the two clocks (ppm on hardware) is followed within two blocks. A
-/// sample's lateness, the loop's phase error, is its difference above the floor.
+/// sample's lateness, the loop's phase error, is its difference above the floor. When
+/// kSlipSamples samples in a row are a period or more late, the stage's clock slipped (an
+/// emulator that overslept a period steps no time for it): the floor moves up to their
+/// smallest offset and follows the smallest offset down again from there, as at the start, so
+/// a backlog the loop works off is not taken for a slip.
 ///
 /// Owned and called by the real-time thread only: noexcept, no allocation.
 
@@ -19,6 +23,8 @@ class SampleClock {
   /// Samples per block over which the floor is taken: 10 ms at 10 kHz, so that a slip of the
   /// stage's clock (an emulator that overslept a period) is followed within 20 ms.
   static constexpr std::int64_t kDefaultBlockSamples = 100;
+  /// Consecutive samples a period or more late that make a slip of the stage's clock.
+  static constexpr std::int64_t kSlipSamples = 8;
 
   /// period_ns > 0 and block_samples > 0, else a defect (aborts with file and line).
   explicit SampleClock(std::int64_t period_ns,
@@ -46,6 +52,8 @@ class SampleClock {
   bool full_block_seen_ = false;   // floor_ns_ is a whole block's minimum
   std::int64_t newest_stage_ns_ = 0;
   std::int64_t late_periods_ = 0;
+  std::int64_t slip_count_ = 0;   // consecutive samples a period or more late
+  std::int64_t slip_min_ns_ = 0;  // their smallest offset
 };
 
 /// The cadence of a real-time loop that runs on the stage's samples: it waits for the next one
