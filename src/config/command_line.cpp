@@ -1,6 +1,7 @@
 #include "bldc/config/command_line.hpp"
 
 #include <cstdio>
+#include <exception>
 #include <vector>
 
 // GCC 12 reports a false -Wnull-dereference inside libstdc++ when it inlines CLI11's string
@@ -59,6 +60,15 @@ int PrintCommandLineExit(const CommandLineExit& exit, std::string_view program) 
                  exit.message.c_str());
   }
   return exit.exit_code;
+}
+
+int RunMain(std::string_view program, int (*run)(int, char**), int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%.*s: %s\n", static_cast<int>(program.size()), program.data(), e.what());
+    return 1;
+  }
 }
 
 }  // namespace bldc::config

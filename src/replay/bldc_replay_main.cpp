@@ -584,12 +584,4 @@ int Run(int argc, char** argv) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  // Nothing may escape main: a failure is a message and exit code 1, not std::terminate.
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bldc-replay: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return bldc::config::RunMain("bldc-replay", Run, argc, argv); }

@@ -306,13 +306,4 @@ int Run(int argc, char** argv) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  // Nothing may escape main: what the handlers in Run miss (set-up before its try, a
-  // std::bad_alloc) is a message and exit code 1, not std::terminate.
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bldc-drive: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return bldc::config::RunMain("bldc-drive", Run, argc, argv); }

@@ -142,13 +142,4 @@ int Run(int argc, char** argv) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
-  // Nothing may escape main: a failure (SUNDIALS set-up, the summary file) is a message and
-  // exit code 1, not std::terminate.
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bldc-sim: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return bldc::config::RunMain("bldc-sim", Run, argc, argv); }

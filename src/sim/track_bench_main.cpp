@@ -462,11 +462,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Nothing may escape main: a failure is a message and exit code 1, not std::terminate.
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bldc-track-bench: %s\n", e.what());
-    return 1;
-  }
+  return bldc::config::RunMain("bldc-track-bench", Run, argc, argv);
 }

@@ -29,4 +29,9 @@ std::optional<CommandLineExit> ParseCommandLine(CLI::App& app, int argc, const c
 /// stderr) and returns its exit code.
 int PrintCommandLineExit(const CommandLineExit& exit, std::string_view program);
 
+/// A program's main: returns run(argc, argv). Nothing escapes it: an exception run lets through
+/// (a set-up failure, std::bad_alloc) is one line "PROGRAM: what" on stderr and exit code 1,
+/// not std::terminate.
+int RunMain(std::string_view program, int (*run)(int, char**), int argc, char** argv);
+
 }  // namespace bldc::config
