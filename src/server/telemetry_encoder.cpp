@@ -128,25 +128,34 @@ struct TelemetryEncoder::Impl {
     Publish(channels.state, m);
   }
 
-  void PublishIdentified(const CycleRecord& r) {
-    const core::IdentifiedParams& e = r.telemetry.estimate;
+  /// An identified_params_t of the cycle's sample with these parameters and their σ; the
+  /// estimator's own fields are the caller's.
+  static bldc_lcm::identified_params_t IdentifiedMessage(const CycleRecord& r,
+                                                         const core::MotorParams& p,
+                                                         const core::MotorParams& sigma) {
     bldc_lcm::identified_params_t m{};
     m.utime = rt::RealtimeNowUs();
     m.sample_utime = r.sample_utime;
     m.sample_t_s = r.telemetry.measurement.t_s;
-    m.Rs_Ohm = e.params.Rs_Ohm;
-    m.L_H = e.params.L_H;
-    m.ep_Nm_A = e.params.ep_Nm_A;
-    m.J_kgm2 = e.params.J_kgm2;
+    m.Rs_Ohm = p.Rs_Ohm;
+    m.L_H = p.L_H;
+    m.ep_Nm_A = p.ep_Nm_A;
+    m.J_kgm2 = p.J_kgm2;
+    m.Rs_sigma_Ohm = sigma.Rs_Ohm;
+    m.L_sigma_H = sigma.L_H;
+    m.ep_sigma_Nm_A = sigma.ep_Nm_A;
+    m.J_sigma_kgm2 = sigma.J_kgm2;
+    return m;
+  }
+
+  void PublishIdentified(const CycleRecord& r) {
+    const core::IdentifiedParams& e = r.telemetry.estimate;
+    bldc_lcm::identified_params_t m = IdentifiedMessage(r, e.params, e.sigma);
     m.ep_over_J = e.ep_over_J;
     m.electrical_conditioned = e.electrical_conditioned;
     m.mechanical_conditioned = e.mechanical_conditioned;
     m.gram_rcond = e.gram_rcond;
     m.estimator = static_cast<std::int8_t>(e.source);
-    m.Rs_sigma_Ohm = e.sigma.Rs_Ohm;
-    m.L_sigma_H = e.sigma.L_H;
-    m.ep_sigma_Nm_A = e.sigma.ep_Nm_A;
-    m.J_sigma_kgm2 = e.sigma.J_kgm2;
     m.fit_compute_s = e.compute_s;
     m.fit_iterations = e.fit_iterations;
     m.refine_status = r.refined ? static_cast<std::int8_t>(r.refine_status)
@@ -156,21 +165,10 @@ struct TelemetryEncoder::Impl {
 
   void PublishOnline(const CycleRecord& r) {
     const core::OnlineEstimate& e = r.telemetry.online;
-    bldc_lcm::identified_params_t m{};
-    m.utime = rt::RealtimeNowUs();
-    m.sample_utime = r.sample_utime;
-    m.sample_t_s = r.telemetry.measurement.t_s;
-    m.Rs_Ohm = e.params.Rs_Ohm;
-    m.L_H = e.params.L_H;
-    m.ep_Nm_A = e.params.ep_Nm_A;
-    m.J_kgm2 = e.params.J_kgm2;
+    bldc_lcm::identified_params_t m = IdentifiedMessage(r, e.params, e.sigma);
     m.ep_over_J = e.params.ep_Nm_A / e.params.J_kgm2;
     m.electrical_conditioned = m.mechanical_conditioned = e.plausible;
     m.estimator = bldc_lcm::identified_params_t::ESTIMATOR_ONLINE;
-    m.Rs_sigma_Ohm = e.sigma.Rs_Ohm;
-    m.L_sigma_H = e.sigma.L_H;
-    m.ep_sigma_Nm_A = e.sigma.ep_Nm_A;
-    m.J_sigma_kgm2 = e.sigma.J_kgm2;
     m.refine_status = bldc_lcm::identified_params_t::REFINE_NONE;
     m.tau_load_Nm = e.tau_load_Nm;
     m.tau_load_sigma_Nm = e.tau_load_sigma_Nm;
