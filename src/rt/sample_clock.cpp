@@ -13,15 +13,18 @@ SampleClock::SampleClock(std::int64_t period_ns, std::int64_t block_samples) noe
   BLDC_CHECK(block_samples > 0, "SampleClock needs a positive block length");
 }
 
+void SampleClock::StartFloor(std::int64_t offset_ns) noexcept {
+  have_floor_ = true;
+  full_block_seen_ = false;
+  floor_ns_ = block_min_ns_ = offset_ns;
+  block_count_ = 0;
+  slip_count_ = 0;
+}
+
 std::int64_t SampleClock::Observe(std::int64_t stage_ns, std::int64_t cycle_ns,
                                   bool rebase) noexcept {
   const std::int64_t offset_ns = cycle_ns - stage_ns;
-  if (rebase || !have_floor_) {
-    have_floor_ = true;
-    full_block_seen_ = false;
-    floor_ns_ = block_min_ns_ = offset_ns;
-    block_count_ = 0;
-  }
+  if (rebase || !have_floor_) StartFloor(offset_ns);
   block_min_ns_ = std::min(block_min_ns_, offset_ns);
   // Until a whole block was seen, the floor is the smallest offset so far.
   if (!full_block_seen_) floor_ns_ = std::min(floor_ns_, offset_ns);
@@ -31,10 +34,7 @@ std::int64_t SampleClock::Observe(std::int64_t stage_ns, std::int64_t cycle_ns,
   } else {
     slip_min_ns_ = slip_count_ == 0 ? offset_ns : std::min(slip_min_ns_, offset_ns);
     if (++slip_count_ >= kSlipSamples) {  // the stage's clock slipped: a new floor from here
-      floor_ns_ = block_min_ns_ = slip_min_ns_;
-      full_block_seen_ = false;
-      block_count_ = 0;
-      slip_count_ = 0;
+      StartFloor(slip_min_ns_);
       late_ns = offset_ns - floor_ns_;
     }
   }

@@ -43,6 +43,9 @@ class SampleClock {
   std::int64_t period_ns() const noexcept { return period_ns_; }
 
  private:
+  /// The floor taken afresh at offset_ns, followed down as at the start.
+  void StartFloor(std::int64_t offset_ns) noexcept;
+
   std::int64_t period_ns_;
   std::int64_t block_samples_;
   bool have_floor_ = false;
